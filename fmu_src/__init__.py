@@ -1,0 +1,1 @@
+"""satfmu.fmu_src."""

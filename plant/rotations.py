@@ -1,0 +1,118 @@
+"""Rotation matrices, Euler angles and quaternions used by the model.
+
+Conventions of the reference model (§1):
+* base and mounting attitude: X-Y-Z Euler (a, b, c), R = Rx(a) Ry(b) Rz(c);
+* target attitude: Z-Y-X Euler (psi, theta, phi), R = Rz(psi) Ry(theta) Rx(phi);
+* quaternions are scalar-first [w, x, y, z] and rotate body vectors into the inertial frame.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def rot_x(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_y(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rot_z(a: float) -> np.ndarray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def cross(a, b) -> np.ndarray:
+    """a x b for 3-vectors (np.cross is general and ~10x slower on single vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    """The cross-product matrix: skew(v) @ u == cross(v, u)."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def euler_xyz_to_matrix(angles) -> np.ndarray:
+    """R = Rx(a) Ry(b) Rz(c) (intrinsic x, then y', then z'')."""
+    a, b, c = angles
+    return rot_x(a) @ rot_y(b) @ rot_z(c)
+
+
+def matrix_to_euler_xyz(R: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`euler_xyz_to_matrix`, with b in [-pi/2, pi/2]."""
+    b = math.asin(max(-1.0, min(1.0, R[0, 2])))
+    a = math.atan2(-R[1, 2], R[2, 2])
+    c = math.atan2(-R[0, 1], R[0, 0])
+    return np.array([a, b, c])
+
+
+def euler_zyx_to_matrix(angles) -> np.ndarray:
+    """R = Rz(psi) Ry(theta) Rx(phi); angles are given as (psi, theta, phi)."""
+    psi, theta, phi = angles
+    return rot_z(psi) @ rot_y(theta) @ rot_x(phi)
+
+
+def matrix_to_euler_zyx(R: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`euler_zyx_to_matrix`: (psi, theta, phi), theta in [-pi/2, pi/2]."""
+    theta = -math.asin(max(-1.0, min(1.0, R[2, 0])))
+    phi = math.atan2(R[2, 1], R[2, 2])
+    psi = math.atan2(R[1, 0], R[0, 0])
+    return np.array([psi, theta, phi])
+
+
+def quat_to_matrix(q) -> np.ndarray:
+    """Rotation matrix of a (not necessarily unit) scalar-first quaternion."""
+    w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def matrix_to_quat(R: np.ndarray) -> np.ndarray:
+    """Unit scalar-first quaternion (w >= 0) of a rotation matrix (Shepperd's method)."""
+    tr = np.trace(R)
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(tr + 1.0)
+        q = [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+    else:
+        i = int(np.argmax(np.diag(R)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k])
+        q = [0.0] * 4
+        q[0] = (R[k, j] - R[j, k]) / s
+        q[1 + i] = 0.25 * s
+        q[1 + j] = (R[j, i] + R[i, j]) / s
+        q[1 + k] = (R[k, i] + R[i, k]) / s
+    q = np.array(q)
+    return q if q[0] >= 0.0 else -q
+
+
+def quat_derivative(q, w_inertial) -> np.ndarray:
+    """dq/dt for an angular velocity given in the inertial frame: 0.5 [0, w] (x) q."""
+    w0, x, y, z = q
+    wx, wy, wz = w_inertial
+    return 0.5 * np.array([
+        -wx * x - wy * y - wz * z,
+        wx * w0 + wy * z - wz * y,
+        -wx * z + wy * w0 + wz * x,
+        wx * y - wy * x + wz * w0,
+    ])
+
+
+def rotation_error(R_actual: np.ndarray, R_desired: np.ndarray) -> np.ndarray:
+    """Rotation vector (axis * angle, inertial frame) taking R_desired to R_actual."""
+    E = R_actual @ R_desired.T
+    cos_angle = max(-1.0, min(1.0, 0.5 * (np.trace(E) - 1.0)))
+    angle = math.acos(cos_angle)
+    v = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+    s = math.sin(angle)
+    if s < 1e-12:
+        return v  # small-angle limit (angle ~ sin(angle))
+    return v * (angle / s)

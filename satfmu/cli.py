@@ -1,0 +1,52 @@
+"""The ``satfmu`` command line: one sub-command per job of the toolchain."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def _cmd_model(args: argparse.Namespace) -> int:
+    from satfmu.plant import ParameterError, build_model, load_parameters
+    from satfmu.plant.summary import format_summary, summary
+
+    try:
+        model = build_model(load_parameters(args.params))
+    except ParameterError as exc:
+        print(f"satfmu model: bad parameter file: {exc}", file=sys.stderr)
+        return 2
+    s = summary(model)
+    if args.json:
+        print(json.dumps(s, indent=2))
+    else:
+        print(format_summary(s))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="satfmu",
+        description="FMI co-simulation of base pose stabilisation of a dual-arm space robot "
+                    "while it transposes a captured satellite (Hu et al., Sensors 2026).")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    p = sub.add_parser("model", help="print the reference model's summary (masses, composite inertia, reach)",
+                       description="Load and validate a parameter set and print its headline numbers: masses, "
+                                   "payload ratio, system centre of mass, the locked 6x6 composite inertia about "
+                                   "the base CoM at t = 0, and whether Arm-a reaches the whole mission path.")
+    p.add_argument("--params", type=Path, default=None,
+                   help="parameter file (JSON); default: the reference set plant/reference_model.json")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    p.set_defaults(func=_cmd_model)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
