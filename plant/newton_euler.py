@@ -105,16 +105,19 @@ def chain_recursion(chain: Chain, base: BaseMotion, q, qd, qdd) -> ChainState:
     return st
 
 
-def reaction_wrench(model: CombinedSystem, base: BaseMotion, q, qd, qdd) -> np.ndarray:
-    """[F; T]: wrench both arms exert on the base, moment about the base CoM (paper Eq. 20)."""
+def _reaction_from(base: BaseMotion, states: list[ChainState]) -> np.ndarray:
     F = np.zeros(3)
     T = np.zeros(3)
-    for chain in model.chains:
-        st = chain_recursion(chain, base, q, qd, qdd)
+    for st in states:
         # the base exerts (f_1, n_1 about O_0) on link 1; link 1 exerts the opposite on the base
         F -= st.f[0]
         T -= st.n[0] + cross(st.origin[0] - base.r, st.f[0])
     return np.concatenate([F, T])
+
+
+def reaction_wrench(model: CombinedSystem, base: BaseMotion, q, qd, qdd) -> np.ndarray:
+    """[F; T]: wrench both arms exert on the base, moment about the base CoM (paper Eq. 20)."""
+    return _reaction_from(base, [chain_recursion(chain, base, q, qd, qdd) for chain in model.chains])
 
 
 def joint_torques(model: CombinedSystem, base: BaseMotion, q, qd, qdd) -> np.ndarray:
@@ -127,20 +130,33 @@ def joint_torques(model: CombinedSystem, base: BaseMotion, q, qd, qdd) -> np.nda
     return tau
 
 
+def _locked_inertia(model: CombinedSystem, R_base, states: list[ChainState]) -> np.ndarray:
+    H = spatial_inertia_about(model.base.mass, np.zeros(3), R_base @ model.base.inertia @ R_base.T)
+    r_b = states[0].origin[0] - R_base @ model.chains[0].mount_position
+    for chain, st in zip(model.chains, states):
+        for i, row in enumerate(chain.rows):
+            I = st.R[i] @ row.body.inertia @ st.R[i].T
+            H += spatial_inertia_about(row.body.mass, st.com[i] - r_b, I)
+    return H
+
+
 def composite_inertia(model: CombinedSystem, R_base, q) -> np.ndarray:
     """6x6 inertia of the whole system, joints locked, about the base CoM (inertial axes).
 
     Parallel-axis sum of every body's spatial inertia: maps [a_b; alpha_b] to [F; T].
-    Computed from positions only, independently of the recursion.
+    Computed from body positions only, independently of the force recursion.
     """
-    H = spatial_inertia_about(model.base.mass, np.zeros(3), R_base @ model.base.inertia @ R_base.T)
-    zero = BaseMotion(R=R_base)
-    for chain in model.chains:
-        st = chain_recursion(chain, zero, q, np.zeros_like(q), np.zeros_like(q))
-        for i, row in enumerate(chain.rows):
-            I = st.R[i] @ row.body.inertia @ st.R[i].T
-            H += spatial_inertia_about(row.body.mass, st.com[i], I)
-    return H
+    zero = BaseMotion(R=np.asarray(R_base, float))
+    states = [chain_recursion(chain, zero, q, np.zeros_like(q), np.zeros_like(q)) for chain in model.chains]
+    return _locked_inertia(model, zero.R, states)
+
+
+def _base_balance(model: CombinedSystem, base: BaseMotion, states, wrench_ext, h_wheels) -> np.ndarray:
+    h_i = base.R @ (np.zeros(3) if h_wheels is None else np.asarray(h_wheels))
+    J = base.R @ model.base.inertia @ base.R.T
+    own = np.concatenate([model.base.mass * base.a, J @ base.alpha + cross(base.w, J @ base.w)])
+    gyro = np.concatenate([np.zeros(3), -cross(base.w, h_i)])
+    return own - (np.asarray(wrench_ext) + _reaction_from(base, states) + gyro)
 
 
 def base_wrench_residual(model: CombinedSystem, base: BaseMotion, q, qd, qdd,
@@ -149,11 +165,8 @@ def base_wrench_residual(model: CombinedSystem, base: BaseMotion, q, qd, qdd,
 
     Zero when `base.a`, `base.alpha` are the true base accelerations.
     """
-    h_i = base.R @ (np.zeros(3) if h_wheels is None else np.asarray(h_wheels))
-    J = base.R @ model.base.inertia @ base.R.T
-    own = np.concatenate([model.base.mass * base.a, J @ base.alpha + cross(base.w, J @ base.w)])
-    gyro = np.concatenate([np.zeros(3), -cross(base.w, h_i)])
-    return own - (np.asarray(wrench_ext) + reaction_wrench(model, base, q, qd, qdd) + gyro)
+    states = [chain_recursion(chain, base, q, qd, qdd) for chain in model.chains]
+    return _base_balance(model, base, states, wrench_ext, h_wheels)
 
 
 def base_forward_dynamics(model: CombinedSystem, r_base, R_base, v_base, w_base, q, qd, qdd,
@@ -161,12 +174,14 @@ def base_forward_dynamics(model: CombinedSystem, r_base, R_base, v_base, w_base,
     """Base acceleration [a_b; alpha_b] (inertial) with prescribed joint motion.
 
     H acc = W_ext - b, with H the composite inertia about the base CoM and b the
-    bias wrench: the base balance residual at zero base acceleration.
+    bias wrench: the base balance residual at zero base acceleration. One
+    recursion per chain serves both (H needs only the body poses).
     """
     base = BaseMotion(np.asarray(r_base, float), np.asarray(R_base, float),
                       np.asarray(v_base, float), np.asarray(w_base, float))
-    bias = base_wrench_residual(model, base, q, qd, qdd, np.zeros(6), h_wheels)
-    H = composite_inertia(model, base.R, q)
+    states = [chain_recursion(chain, base, q, qd, qdd) for chain in model.chains]
+    bias = _base_balance(model, base, states, np.zeros(6), h_wheels)
+    H = _locked_inertia(model, base.R, states)
     return np.linalg.solve(H, np.asarray(wrench_ext, float) - bias)
 
 
