@@ -1,0 +1,218 @@
+/*
+ * satdyn: dynamics core of the combined system (free-floating base, 7-DoF
+ * Arm-a holding the captured target, 5-segment serpentine Arm-b).
+ *
+ * Pure C11, no dependencies, no FMI, no global mutable state. As in
+ * Pinocchio, the constant model (sat_model, built once from sat_params) and
+ * the workspace (sat_data) are kept apart; no function allocates.
+ *
+ * Conventions (shared/design/reference-model.md §1, and plant/ in Python):
+ *   - all matrices are row-major double[9] (3x3) or double[36] (6x6);
+ *   - all vectors of the base motion are inertial, at the base CoM;
+ *   - base attitude: rotation matrix R (body -> inertial);
+ *   - active joints q[17] = Arm-a q1..q7, Arm-b p1,y1,...,p5,y5;
+ *     Arm-b row (segment s, UJ j): pitch = q[7+2s], yaw = q[8+2s];
+ *   - standard D-H: T = Rz(q+offset) Tz(d) Tx(a) Rx(alpha), angles in rad;
+ *   - a wrench is [F(3); T(3)], the moment about the base CoM;
+ *   - h_wheels: spin momentum of the wheels relative to the base, base frame;
+ *     the base receives the gyroscopic torque -w x (R h_wheels).
+ *
+ * This header is the contract between the core, the plant FMU's model file
+ * and the Python binding (plant/cdynamics.py).
+ */
+#ifndef SATDYN_H
+#define SATDYN_H
+
+#include <stddef.h>
+
+/* SATDYN_API marks the public functions.
+ *   - SATDYN_BUILD_SHARED: exported with default visibility (the shared library
+ *     plant/cdynamics.py loads with ctypes; build/lib/libsatdyn.so);
+ *   - SATDYN_STATIC: `static` (a unity build that #includes satdyn.c into an FMU's
+ *     single translation unit; unused functions raise no warning);
+ *   - neither: plain external declarations (an FMU compiled with
+ *     -fvisibility=hidden then keeps them internal to its binary).
+ * A build may also define SATDYN_API itself. */
+#ifndef SATDYN_API
+#  if defined(SATDYN_BUILD_SHARED)
+#    if defined(_WIN32)
+#      define SATDYN_API __declspec(dllexport)
+#    else
+#      define SATDYN_API __attribute__((visibility("default")))
+#    endif
+#  elif defined(SATDYN_STATIC)
+#    if defined(__GNUC__)
+#      define SATDYN_API static __attribute__((unused))
+#    else
+#      define SATDYN_API static
+#    endif
+#  else
+#    define SATDYN_API
+#  endif
+#endif
+
+#define SAT_NA 7             /* Arm-a joints */
+#define SAT_NB 10            /* Arm-b active joints (pitch, yaw per segment) */
+#define SAT_NQ (SAT_NA + SAT_NB)
+#define SAT_NB_SEG 5         /* Arm-b segments */
+#define SAT_NB_UJ 6          /* universal joints per segment */
+#define SAT_NB_ROWS (2 * SAT_NB_SEG * SAT_NB_UJ)
+
+typedef struct {
+    double mass;
+    double com[3];      /* in the body's frame */
+    double inertia[9];  /* about the CoM, in the body's frame */
+} sat_body;
+
+typedef struct {
+    double a, alpha, d, theta_offset;
+} sat_dh;
+
+/* The raw parameters: exactly the model part of plant/reference_model.json (SI, radians). */
+typedef struct {
+    sat_body base;
+    double arm_a_mount_position[3];
+    double arm_a_mount_euler_xyz[3];
+    sat_dh arm_a_dh[SAT_NA];
+    sat_body arm_a_link[SAT_NA];
+    double arm_b_mount_position[3];
+    double arm_b_mount_euler_xyz[3];
+    sat_dh arm_b_pitch_row;
+    sat_dh arm_b_yaw_row;
+    sat_body arm_b_cross;       /* on every pitch row's frame */
+    sat_body arm_b_link;        /* on every yaw row's frame */
+    sat_body arm_b_camera;      /* on the last yaw row's frame, merged into the last link */
+    double monitoring_point[3]; /* in Arm-b's last frame */
+    sat_body target;            /* com ignored: the target frame is at its centroid */
+    double target_centroid_in_frame7[3];
+    double target_euler_xyz_in_frame7[3];
+} sat_params;
+
+typedef struct {
+    double r[3];      /* base CoM position */
+    double R[9];      /* base rotation, body -> inertial */
+    double v[3];      /* base CoM velocity */
+    double w[3];      /* base angular velocity */
+} sat_base;
+
+/* ------------------------------------------------------------------------
+ * Model and Data. Both are plain, fixed-size and pointer-free, so a host (the
+ * plant FMU) can embed them by value in its own state and copy them with
+ * memcpy. Treat their fields as private to satdyn.c: fill a model only with
+ * sat_model_init, read results only through the functions below.
+ * ------------------------------------------------------------------------ */
+
+/* One D-H row with the trig of its constant twist precomputed. */
+typedef struct {
+    double a, d, cos_alpha, sin_alpha, theta_offset;
+} sat_row;
+
+/* A rigid body as the algorithms use it: mass, CoM and inertia about the CoM
+ * (in the body's frame), and the first moment mass*com. */
+typedef struct {
+    double mass;
+    double com[3];
+    double inertia[9];
+    double mcom[3];
+} sat_rigid;
+
+struct sat_model {
+    double total_mass;
+    sat_rigid base;                 /* com = 0: the base frame is at the base CoM */
+    /* Arm-a */
+    double arm_a_mount_R[9];        /* base -> Arm-a frame {0} */
+    double arm_a_mount_p[3];        /* in the base frame */
+    sat_row arm_a_row[SAT_NA];
+    sat_rigid arm_a_body[SAT_NA];   /* link 7 already merged with the target (Eq. 18-19) */
+    double target_R7[9];            /* target -> frame {7} */
+    double target_p7[3];            /* target centroid in frame {7} */
+    /* Arm-b */
+    double arm_b_mount_R[9];
+    double arm_b_mount_p[3];
+    sat_row arm_b_pitch, arm_b_yaw;
+    sat_rigid arm_b_cross;          /* on every pitch row */
+    sat_rigid arm_b_link;           /* on every yaw row but the last */
+    sat_rigid arm_b_last;           /* last link merged with the camera */
+    double monitoring_point[3];     /* in Arm-b's last frame */
+};
+
+struct sat_data {
+    double reaction[6];             /* arms' wrench on the base at the computed acceleration */
+    double reaction0[6];            /* the same at zero base acceleration */
+    double H[36];                   /* composite inertia about the base CoM, inertial axes */
+    double H_arms[36];              /* the arms' part of H */
+};
+
+typedef struct sat_model sat_model;
+typedef struct sat_data sat_data;
+
+SATDYN_API size_t sat_model_size(void);
+SATDYN_API size_t sat_data_size(void);
+SATDYN_API size_t sat_params_size(void);   /* lets a binding check its copy of sat_params */
+
+/* Builds the model from parameters (merges link 7 + target, last link + camera;
+ * paper Eq. 18-19). Returns 0 on success; otherwise non-zero and writes a
+ * message naming the bad field (e.g. "arm_a_link[3].mass = -1: must be > 0")
+ * into msg (msg_len bytes, always NUL-terminated; msg may be NULL).
+ * Checks: every number finite, masses > 0, inertias symmetric, positive
+ * definite and obeying the triangle inequality of principal moments. */
+SATDYN_API int sat_model_init(sat_model *model, const sat_params *params, char *msg, size_t msg_len);
+
+/* Total mass of the combined system. */
+SATDYN_API double sat_model_total_mass(const sat_model *model);
+
+/* Base forward dynamics with prescribed joint motion.
+ * acc[6] = [a_b; alpha_b] (inertial) such that H acc = wrench_ext - bias.
+ * Also leaves in data: the reaction wrench of the arms on the base at that
+ * acceleration (sat_data_reaction) and the composite inertia (sat_data_H).
+ * wrench_ext and h_wheels may be NULL (zero). */
+SATDYN_API void sat_forward_dynamics(const sat_model *model, sat_data *data, const sat_base *base,
+                                     const double q[SAT_NQ], const double qd[SAT_NQ], const double qdd[SAT_NQ],
+                                     const double wrench_ext[6], const double h_wheels[3], double acc[6]);
+
+/* Wrench [F; T] both arms exert on the base (paper Eq. 20) for a given base
+ * motion including its acceleration acc[6] = [a_b; alpha_b] (NULL: zero). */
+SATDYN_API void sat_reaction_wrench(const sat_model *model, sat_data *data, const sat_base *base, const double acc[6],
+                                    const double q[SAT_NQ], const double qd[SAT_NQ], const double qdd[SAT_NQ],
+                                    double wrench[6]);
+
+/* Composite (joints locked) inertia of the whole system about the base CoM,
+ * inertial axes: maps [a_b; alpha_b] to [F; T]. Needs only R of the base. */
+SATDYN_API void sat_composite_inertia(const sat_model *model, sat_data *data, const sat_base *base,
+                                      const double q[SAT_NQ], double H[36]);
+
+/* Results of the last sat_forward_dynamics call. */
+SATDYN_API const double *sat_data_reaction(const sat_data *data);   /* [6] */
+SATDYN_API const double *sat_data_H(const sat_data *data);          /* [36], row-major, about the base CoM */
+
+/* Total linear momentum and angular momentum about the inertial origin (wheels included;
+ * h_wheels may be NULL). */
+SATDYN_API void sat_momentum(const sat_model *model, sat_data *data, const sat_base *base,
+                             const double q[SAT_NQ], const double qd[SAT_NQ], const double h_wheels[3],
+                             double P[3], double L[3]);
+
+/* System centre of mass (inertial). */
+SATDYN_API void sat_center_of_mass(const sat_model *model, sat_data *data, const sat_base *base,
+                                   const double q[SAT_NQ], double com[3]);
+
+/* Target centroid pose (inertial): position and rotation (target -> inertial). */
+SATDYN_API void sat_target_pose(const sat_model *model, sat_data *data, const sat_base *base,
+                                const double q[SAT_NQ], double p[3], double R[9]);
+
+/* Kinematics for inverse kinematics (only r and R of the base are used).
+ * Arm-a frame {7} (capture point; z7 = approach axis): position p, rotation R
+ * (frame {7} -> inertial) and, if J is not NULL, the 6x7 geometric Jacobian
+ * (row-major; rows: linear velocity of the origin of {7}, angular velocity of
+ * link 7; columns: q1..q7, base held fixed). Matches plant/kinematics.py
+ * arm_a_tip and arm_a_tip_jacobian. */
+SATDYN_API void sat_arm_a_tip(const sat_model *model, sat_data *data, const sat_base *base,
+                              const double q[SAT_NQ], double p[3], double R[9], double J[6 * SAT_NA]);
+
+/* Arm-b monitoring point (camera optical centre; optical axis = x of R):
+ * pose and, if J is not NULL, its 6x10 geometric Jacobian w.r.t. the active
+ * joints p1,y1,...,p5,y5 (every passive row's column added to its active one).
+ * Matches plant/kinematics.py monitoring_pose and arm_b_tip_jacobian. */
+SATDYN_API void sat_arm_b_monitoring(const sat_model *model, sat_data *data, const sat_base *base,
+                                     const double q[SAT_NQ], double p[3], double R[9], double J[6 * SAT_NB]);
+
+#endif

@@ -1,0 +1,411 @@
+"""ctypes binding of the C dynamics core (``fmu_src/core/satdyn.c``).
+
+The shared library is built on demand with the project's compiler helper
+(:mod:`satfmu.fmu_src.cc`) into ``$SATFMU_BUILD_DIR/lib/libsatdyn.so``
+(default ``<repo>/build``) and rebuilt when a source is newer.
+
+:class:`CoreModel` holds one C model and its workspace. Its methods have the
+signatures and results of the numpy reference (:mod:`satfmu.plant.newton_euler`,
+:mod:`satfmu.plant.kinematics`) without the leading ``model`` argument, e.g.
+``core.reaction_wrench(base, q, qd, qdd)`` == ``newton_euler.reaction_wrench(model, base, q, qd, qdd)``.
+For hot loops (the controller's feedforward, inverse kinematics) every input
+goes into preallocated buffers whose addresses are computed once, so a call
+costs a few microseconds of Python on top of the C time.
+
+:func:`param_fields` is the one mapping from a :class:`Parameters` set to the
+C ``sat_params`` fields (by their C path, e.g. ``arm_a_link[6].inertia[8]``);
+:func:`to_sat_params` fills the ctypes struct from it.
+"""
+from __future__ import annotations
+
+import ctypes
+import os
+import re
+import threading
+from pathlib import Path
+
+import numpy as np
+
+from .kinematics import Pose
+from .newton_euler import BaseMotion
+from .parameters import ParameterError, Parameters, load_parameters
+
+NA, NB = 7, 10
+NQ = NA + NB
+NB_SEG, NB_UJ = 5, 6
+
+_PACKAGE_ROOT = Path(__file__).resolve().parents[1]
+CORE_DIR = _PACKAGE_ROOT / "fmu_src" / "core"
+CORE_SOURCES = (CORE_DIR / "satdyn.c",)
+CORE_HEADERS = (CORE_DIR / "satdyn.h",)
+LIBRARY_NAME = "libsatdyn.so"
+
+
+# --------------------------------------------------------------------------
+# the C structs of satdyn.h that Python fills
+# --------------------------------------------------------------------------
+
+class SatBody(ctypes.Structure):
+    _fields_ = [("mass", ctypes.c_double), ("com", ctypes.c_double * 3), ("inertia", ctypes.c_double * 9)]
+
+
+class SatDH(ctypes.Structure):
+    _fields_ = [("a", ctypes.c_double), ("alpha", ctypes.c_double), ("d", ctypes.c_double),
+                ("theta_offset", ctypes.c_double)]
+
+
+class SatParams(ctypes.Structure):
+    _fields_ = [
+        ("base", SatBody),
+        ("arm_a_mount_position", ctypes.c_double * 3),
+        ("arm_a_mount_euler_xyz", ctypes.c_double * 3),
+        ("arm_a_dh", SatDH * NA),
+        ("arm_a_link", SatBody * NA),
+        ("arm_b_mount_position", ctypes.c_double * 3),
+        ("arm_b_mount_euler_xyz", ctypes.c_double * 3),
+        ("arm_b_pitch_row", SatDH),
+        ("arm_b_yaw_row", SatDH),
+        ("arm_b_cross", SatBody),
+        ("arm_b_link", SatBody),
+        ("arm_b_camera", SatBody),
+        ("monitoring_point", ctypes.c_double * 3),
+        ("target", SatBody),
+        ("target_centroid_in_frame7", ctypes.c_double * 3),
+        ("target_euler_xyz_in_frame7", ctypes.c_double * 3),
+    ]
+
+
+class SatBase(ctypes.Structure):
+    _fields_ = [("r", ctypes.c_double * 3), ("R", ctypes.c_double * 9),
+                ("v", ctypes.c_double * 3), ("w", ctypes.c_double * 3)]
+
+
+# --------------------------------------------------------------------------
+# Parameters -> sat_params
+# --------------------------------------------------------------------------
+
+def param_fields(params: Parameters) -> dict[str, float]:
+    """Every scalar of ``sat_params`` by its C path (``"arm_a_link[6].inertia[8]"``), in struct order.
+
+    The one mapping from the parameter set to the C core; angles in radians,
+    matrices row-major. Arm-b must have the core's fixed shape (5 segments x 6 UJs).
+    """
+    b = params.arm_b
+    if (b.segments, b.joints_per_segment) != (NB_SEG, NB_UJ):
+        raise ParameterError(f"arm_b: the C core is built for {NB_SEG} segments x {NB_UJ} universal joints, "
+                             f"got {b.segments} x {b.joints_per_segment}")
+    out: dict[str, float] = {}
+
+    def put(path: str, value) -> None:
+        arr = np.asarray(value, dtype=float)
+        if arr.ndim == 0:
+            out[path] = float(arr)
+        else:
+            for i, x in enumerate(arr.ravel()):
+                out[f"{path}[{i}]"] = float(x)
+
+    def body(path: str, mass, com, inertia) -> None:
+        put(f"{path}.mass", mass)
+        put(f"{path}.com", com)
+        put(f"{path}.inertia", inertia)
+
+    def dh(path: str, row) -> None:
+        for name in ("a", "alpha", "d", "theta_offset"):
+            put(f"{path}.{name}", getattr(row, name))
+
+    body("base", params.base.mass, np.zeros(3), params.base.inertia)
+    a = params.arm_a
+    put("arm_a_mount_position", a.mount_position)
+    put("arm_a_mount_euler_xyz", a.mount_euler_xyz)
+    for i, row in enumerate(a.joints):
+        dh(f"arm_a_dh[{i}]", row)
+    for i, link in enumerate(a.links):
+        body(f"arm_a_link[{i}]", link.mass, link.com, link.inertia)
+    put("arm_b_mount_position", b.mount_position)
+    put("arm_b_mount_euler_xyz", b.mount_euler_xyz)
+    dh("arm_b_pitch_row", b.pitch_row)
+    dh("arm_b_yaw_row", b.yaw_row)
+    for name in ("cross", "link", "camera"):
+        x = getattr(b, name)
+        body(f"arm_b_{name}", x.mass, x.com, x.inertia)
+    put("monitoring_point", b.monitoring_point)
+    t = params.target
+    body("target", t.mass, np.zeros(3), t.inertia)
+    put("target_centroid_in_frame7", t.centroid_in_frame7)
+    put("target_euler_xyz_in_frame7", t.euler_xyz_in_frame7)
+    return out
+
+
+_TOKEN = re.compile(r"^(\w+)(?:\[(\d+)\])?$")
+
+
+def to_sat_params(params: Parameters) -> SatParams:
+    """A filled ctypes ``sat_params`` (every field set from :func:`param_fields`)."""
+    p = SatParams()
+    fields = param_fields(params)
+    for path, value in fields.items():
+        obj = p
+        parts = path.split(".")
+        for depth, part in enumerate(parts):
+            name, index = _TOKEN.match(part).groups()
+            if depth == len(parts) - 1:
+                if index is None:
+                    setattr(obj, name, value)
+                else:
+                    getattr(obj, name)[int(index)] = value
+            else:
+                obj = getattr(obj, name)
+                if index is not None:
+                    obj = obj[int(index)]
+    n_scalars = ctypes.sizeof(SatParams) // ctypes.sizeof(ctypes.c_double)
+    if len(fields) != n_scalars:
+        raise AssertionError(f"param_fields gives {len(fields)} values for {n_scalars} doubles of sat_params")
+    return p
+
+
+# --------------------------------------------------------------------------
+# building and loading the shared library
+# --------------------------------------------------------------------------
+
+def build_dir() -> Path:
+    """``$SATFMU_BUILD_DIR`` or ``<repo>/build``."""
+    env = os.environ.get("SATFMU_BUILD_DIR")
+    return Path(env) if env else _PACKAGE_ROOT / "build"
+
+
+def library_path() -> Path:
+    return build_dir() / "lib" / LIBRARY_NAME
+
+
+def build_library(output: str | Path | None = None, force: bool = False) -> Path:
+    """Compile the core into a shared library (if missing or older than its sources); return its path."""
+    from satfmu.fmu_src.cc import compile_shared, needs_rebuild
+
+    output = Path(output) if output is not None else library_path()
+    if force or needs_rebuild(output, (*CORE_SOURCES, *CORE_HEADERS)):
+        compile_shared(CORE_SOURCES, output, include_dirs=[CORE_DIR], defines={"SATDYN_BUILD_SHARED": None},
+                       extra_flags=["-fvisibility=hidden"])
+    return output
+
+
+_c_double_p = ctypes.POINTER(ctypes.c_double)
+_vp = ctypes.c_void_p
+_SIGNATURES = {
+    "sat_model_size": (ctypes.c_size_t, []),
+    "sat_data_size": (ctypes.c_size_t, []),
+    "sat_params_size": (ctypes.c_size_t, []),
+    "sat_model_init": (ctypes.c_int, [_vp, _vp, ctypes.c_char_p, ctypes.c_size_t]),
+    "sat_model_total_mass": (ctypes.c_double, [_vp]),
+    "sat_forward_dynamics": (None, [_vp] * 9),
+    "sat_reaction_wrench": (None, [_vp] * 8),
+    "sat_composite_inertia": (None, [_vp] * 5),
+    "sat_data_reaction": (_c_double_p, [_vp]),
+    "sat_data_H": (_c_double_p, [_vp]),
+    "sat_momentum": (None, [_vp] * 8),
+    "sat_center_of_mass": (None, [_vp] * 5),
+    "sat_target_pose": (None, [_vp] * 6),
+    "sat_arm_a_tip": (None, [_vp] * 7),
+    "sat_arm_b_monitoring": (None, [_vp] * 7),
+}
+_LIBS: dict[Path, ctypes.CDLL] = {}
+_LOCK = threading.Lock()
+
+
+def load_library(path: str | Path | None = None) -> ctypes.CDLL:
+    """The loaded core library (built first when ``path`` is None); cached per path."""
+    with _LOCK:
+        path = Path(path) if path is not None else build_library()
+        path = path.resolve()
+        lib = _LIBS.get(path)
+        if lib is None:
+            lib = ctypes.CDLL(str(path))
+            for name, (res, args) in _SIGNATURES.items():
+                fn = getattr(lib, name)
+                fn.restype = res
+                fn.argtypes = args
+            if lib.sat_params_size() != ctypes.sizeof(SatParams):
+                raise RuntimeError(f"{path}: sat_params is {lib.sat_params_size()} bytes in C but "
+                                   f"{ctypes.sizeof(SatParams)} in {__name__}: the binding is out of date")
+            _LIBS[path] = lib
+        return lib
+
+
+# --------------------------------------------------------------------------
+# the model
+# --------------------------------------------------------------------------
+
+def _addr(a: np.ndarray) -> int:
+    return a.ctypes.data
+
+
+class CoreModel:
+    """One C model (built from a parameter set) and its workspace.
+
+    Methods mirror the numpy reference; see the module docstring. Not
+    thread-safe: give each thread its own CoreModel.
+    """
+
+    def __init__(self, params: Parameters | SatParams | None = None, library: str | Path | None = None):
+        if isinstance(params, SatParams):       # raw C parameters (self.params is then None)
+            self.params, self._sat_params = None, params
+        else:
+            self.params = load_parameters() if params is None else params
+            self._sat_params = to_sat_params(self.params)
+        self._lib = lib = load_library(library)
+        self._model = ctypes.create_string_buffer(lib.sat_model_size())
+        self._data = ctypes.create_string_buffer(lib.sat_data_size())
+        msg = ctypes.create_string_buffer(512)
+        if lib.sat_model_init(self._model, ctypes.byref(self._sat_params), msg, len(msg)) != 0:
+            raise ParameterError(f"C core rejected the parameters: {msg.value.decode()}")
+        self.total_mass = lib.sat_model_total_mass(self._model)
+
+        # preallocated inputs and outputs, and their addresses
+        self._base = SatBase()
+        self._r = np.ctypeslib.as_array(self._base.r)
+        self._R = np.ctypeslib.as_array(self._base.R).reshape(3, 3)
+        self._v = np.ctypeslib.as_array(self._base.v)
+        self._w = np.ctypeslib.as_array(self._base.w)
+        self._q, self._qd, self._qdd = np.zeros(NQ), np.zeros(NQ), np.zeros(NQ)
+        self._acc_in, self._wext, self._hw = np.zeros(6), np.zeros(6), np.zeros(3)
+        self._out6, self._out3a, self._out3b = np.zeros(6), np.zeros(3), np.zeros(3)
+        self._out9 = np.zeros((3, 3))
+        self._H = np.zeros((6, 6))
+        self._Ja, self._Jb = np.zeros((6, NA)), np.zeros((6, NB))
+        m, d, b = ctypes.addressof(self._model), ctypes.addressof(self._data), ctypes.addressof(self._base)
+        self._m, self._d, self._b = m, d, b
+        A = _addr
+        self._pq, self._pqd, self._pqdd = A(self._q), A(self._qd), A(self._qdd)
+        self._pacc, self._pwext, self._phw = A(self._acc_in), A(self._wext), A(self._hw)
+        self._pout6, self._pout3a, self._pout3b, self._pout9 = A(self._out6), A(self._out3a), A(self._out3b), A(self._out9)
+        self._pH, self._pJa, self._pJb = A(self._H), A(self._Ja), A(self._Jb)
+        self._reaction = np.ctypeslib.as_array(lib.sat_data_reaction(d), shape=(6,))
+        self._Hdata = np.ctypeslib.as_array(lib.sat_data_H(d), shape=(36,)).reshape(6, 6)
+
+    @classmethod
+    def from_system(cls, system, library: str | Path | None = None) -> "CoreModel":
+        """The C model of a :class:`CombinedSystem` (built from the same parameter set)."""
+        return cls(system.params, library)
+
+    # ---------------------------------------------------------------- input staging
+    def _set_pose(self, r, R) -> None:
+        self._r[:] = r
+        self._R[...] = R
+
+    def _set_twist(self, v, w) -> None:
+        self._v[:] = v
+        self._w[:] = w
+
+    # ---------------------------------------------------------------- dynamics
+    def base_forward_dynamics(self, r_base, R_base, v_base, w_base, q, qd, qdd, wrench_ext,
+                              h_wheels=None) -> np.ndarray:
+        """Base acceleration [a_b; alpha_b]; afterwards :attr:`last_reaction` and :attr:`last_H` hold
+        the arms' wrench at that acceleration and the composite inertia."""
+        self._set_pose(r_base, R_base)
+        self._set_twist(v_base, w_base)
+        self._q[:] = q
+        self._qd[:] = qd
+        self._qdd[:] = qdd
+        self._wext[:] = wrench_ext
+        self._hw[:] = 0.0 if h_wheels is None else h_wheels
+        self._lib.sat_forward_dynamics(self._m, self._d, self._b, self._pq, self._pqd, self._pqdd,
+                                       self._pwext, self._phw, self._pout6)
+        return self._out6.copy()
+
+    @property
+    def last_reaction(self) -> np.ndarray:
+        """Reaction wrench of the arms at the acceleration of the last forward-dynamics call."""
+        return self._reaction.copy()
+
+    @property
+    def last_H(self) -> np.ndarray:
+        """Composite inertia of the last forward-dynamics call."""
+        return self._Hdata.copy()
+
+    def reaction_wrench_at(self, r_base, R_base, v_base, w_base, q, qd, qdd, acc=None, out=None) -> np.ndarray:
+        """[F; T] both arms exert on the base (paper Eq. 20); base acceleration acc (default zero).
+
+        The low-overhead form of :meth:`reaction_wrench`; writes into ``out`` if given.
+        """
+        self._set_pose(r_base, R_base)
+        self._set_twist(v_base, w_base)
+        self._q[:] = q
+        self._qd[:] = qd
+        self._qdd[:] = qdd
+        if acc is None:
+            self._acc_in[:] = 0.0
+        else:
+            self._acc_in[:] = acc
+        self._lib.sat_reaction_wrench(self._m, self._d, self._b, self._pacc, self._pq, self._pqd, self._pqdd,
+                                      self._pout6)
+        if out is None:
+            return self._out6.copy()
+        out[:] = self._out6
+        return out
+
+    def reaction_wrench(self, base: BaseMotion, q, qd, qdd) -> np.ndarray:
+        """As :func:`newton_euler.reaction_wrench`."""
+        return self.reaction_wrench_at(base.r, base.R, base.v, base.w, q, qd, qdd,
+                                       np.concatenate([base.a, base.alpha]))
+
+    def composite_inertia(self, R_base, q) -> np.ndarray:
+        """As :func:`newton_euler.composite_inertia` (6x6 about the base CoM, inertial axes)."""
+        self._set_pose((0.0, 0.0, 0.0), R_base)
+        self._q[:] = q
+        self._lib.sat_composite_inertia(self._m, self._d, self._b, self._pq, self._pH)
+        return self._H.copy()
+
+    def momentum(self, r_base, R_base, v_base, w_base, q, qd, h_wheels=None):
+        """As :func:`newton_euler.momentum`: (P, L about the inertial origin)."""
+        self._set_pose(r_base, R_base)
+        self._set_twist(v_base, w_base)
+        self._q[:] = q
+        self._qd[:] = qd
+        self._hw[:] = 0.0 if h_wheels is None else h_wheels
+        self._lib.sat_momentum(self._m, self._d, self._b, self._pq, self._pqd, self._phw, self._pout3a, self._pout3b)
+        return self._out3a.copy(), self._out3b.copy()
+
+    def center_of_mass(self, r_base, R_base, q) -> np.ndarray:
+        self._set_pose(r_base, R_base)
+        self._q[:] = q
+        self._lib.sat_center_of_mass(self._m, self._d, self._b, self._pq, self._pout3a)
+        return self._out3a.copy()
+
+    # ---------------------------------------------------------------- kinematics
+    def target_pose(self, r_base, R_base, q) -> Pose:
+        """As :func:`kinematics.target_pose`."""
+        self._set_pose(r_base, R_base)
+        self._q[:] = q
+        self._lib.sat_target_pose(self._m, self._d, self._b, self._pq, self._pout3a, self._pout9)
+        return Pose(self._out9.copy(), self._out3a.copy())
+
+    def arm_a_tip_and_jacobian(self, r_base, R_base, q, jacobian: bool = True) -> tuple[Pose, np.ndarray | None]:
+        """Frame {7} pose and its 6x7 Jacobian in one call (for inverse kinematics)."""
+        self._set_pose(r_base, R_base)
+        self._q[:] = q
+        self._lib.sat_arm_a_tip(self._m, self._d, self._b, self._pq, self._pout3a, self._pout9,
+                                self._pJa if jacobian else None)
+        return Pose(self._out9.copy(), self._out3a.copy()), (self._Ja.copy() if jacobian else None)
+
+    def monitoring_pose_and_jacobian(self, r_base, R_base, q, jacobian: bool = True) -> tuple[Pose, np.ndarray | None]:
+        """Arm-b monitoring-point pose and its 6x10 Jacobian in one call (for inverse kinematics)."""
+        self._set_pose(r_base, R_base)
+        self._q[:] = q
+        self._lib.sat_arm_b_monitoring(self._m, self._d, self._b, self._pq, self._pout3a, self._pout9,
+                                       self._pJb if jacobian else None)
+        return Pose(self._out9.copy(), self._out3a.copy()), (self._Jb.copy() if jacobian else None)
+
+    def arm_a_tip(self, r_base, R_base, q) -> Pose:
+        """As :func:`kinematics.arm_a_tip`."""
+        return self.arm_a_tip_and_jacobian(r_base, R_base, q, jacobian=False)[0]
+
+    def arm_a_tip_jacobian(self, r_base, R_base, q) -> np.ndarray:
+        """As :func:`kinematics.arm_a_tip_jacobian`."""
+        return self.arm_a_tip_and_jacobian(r_base, R_base, q)[1]
+
+    def monitoring_pose(self, r_base, R_base, q) -> Pose:
+        """As :func:`kinematics.monitoring_pose`."""
+        return self.monitoring_pose_and_jacobian(r_base, R_base, q, jacobian=False)[0]
+
+    def arm_b_tip_jacobian(self, r_base, R_base, q) -> np.ndarray:
+        """As :func:`kinematics.arm_b_tip_jacobian`."""
+        return self.monitoring_pose_and_jacobian(r_base, R_base, q)[1]
