@@ -1,0 +1,462 @@
+/*
+ * instance.c: what FMI 2 and FMI 3 share (generic, no model knowledge):
+ * instance life cycle, logging, the mode and variable checks, FMU state.
+ */
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "model.h"
+
+/* ------------------------------------------------------------------ */
+/* life cycle                                                          */
+/* ------------------------------------------------------------------ */
+
+ModelInstance *createModelInstance(const char *instanceName, InterfaceType type, int fmiVersion,
+                                   bool loggingOn, void *environment, void (*logger)(void),
+                                   LogForward forward, void *(*allocate)(size_t, size_t),
+                                   void (*release)(void *)) {
+    ModelInstance *comp = (ModelInstance *)allocate(1, sizeof(ModelInstance));
+    if (!comp) return NULL;
+    memset(comp, 0, sizeof(ModelInstance));
+    const char *name = instanceName ? instanceName : "";
+    size_t len = strlen(name) + 1;
+    comp->instanceName = (char *)allocate(len, 1);
+    if (!comp->instanceName) {
+        release(comp);
+        return NULL;
+    }
+    memcpy(comp->instanceName, name, len);
+    comp->type = type;
+    comp->fmiVersion = fmiVersion;
+    comp->loggingOn = loggingOn;
+    comp->environment = environment;
+    comp->logger = logger;
+    comp->forward = forward;
+    comp->allocate = allocate;
+    comp->release = release;
+    resetModelInstance(comp);
+    return comp;
+}
+
+void freeModelInstance(ModelInstance *comp) {
+    if (!comp) return;
+    void (*release)(void *) = comp->release;
+    release(comp->instanceName);
+    release(comp);
+}
+
+void resetModelInstance(ModelInstance *comp) {
+    memset(&comp->s, 0, sizeof(comp->s));
+    comp->s.time = 0.0;
+    comp->s.state = Instantiated;
+    comp->s.valuesValid = false;
+    modelSetStartValues(comp);
+}
+
+/* ------------------------------------------------------------------ */
+/* logging                                                             */
+/* ------------------------------------------------------------------ */
+
+static void logv(const ModelInstance *comp, Status status, const char *category, const char *fmt,
+                 va_list args) {
+    if (!comp || !comp->forward || !comp->logger) return;
+    char message[1024];
+    vsnprintf(message, sizeof(message), fmt, args);
+    /* an FMI 2 logger treats the message as a format string: keep it free of conversions */
+    for (char *c = message; *c; c++)
+        if (*c == '%') *c = '#';
+    comp->forward(comp, status, category, message);
+}
+
+void logError(const ModelInstance *comp, const char *fmt, ...) {
+    va_list args;
+    va_start(args, fmt);
+    logv(comp, Error, "logStatusError", fmt, args);
+    va_end(args);
+}
+
+void logWarning(const ModelInstance *comp, const char *fmt, ...) {
+    va_list args;
+    va_start(args, fmt);
+    logv(comp, Warning, "logStatusWarning", fmt, args);
+    va_end(args);
+}
+
+void logDebug(const ModelInstance *comp, const char *fmt, ...) {
+    if (!comp || !comp->loggingOn) return;
+    va_list args;
+    va_start(args, fmt);
+    logv(comp, OK, "logDebug", fmt, args);
+    va_end(args);
+}
+
+const char *stateName(ModelState state) {
+    switch (state) {
+        case StartAndEnd: return "StartAndEnd";
+        case ConfigurationMode: return "ConfigurationMode";
+        case Instantiated: return "Instantiated";
+        case InitializationMode: return "InitializationMode";
+        case EventMode: return "EventMode";
+        case ContinuousTimeMode: return "ContinuousTimeMode";
+        case StepMode: return "StepMode";
+        case Terminated: return "Terminated";
+    }
+    return "unknown";
+}
+
+Status checkState(const ModelInstance *comp, const char *function, unsigned int allowedStates) {
+    if (((unsigned int)comp->s.state & allowedStates) == 0u) {
+        logError(comp, "%s must not be called in state %s.", function, stateName(comp->s.state));
+        return Error;
+    }
+    return OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* variable access                                                     */
+/* ------------------------------------------------------------------ */
+
+static const char *causalityName(uint8_t c) {
+    switch (c) {
+        case CausalityParameter: return "parameter";
+        case CausalityCalculatedParameter: return "calculated parameter";
+        case CausalityInput: return "input";
+        case CausalityOutput: return "output";
+        case CausalityLocal: return "local variable";
+        case CausalityIndependent: return "independent variable";
+        default: return "variable";
+    }
+}
+
+static const char *variabilityName(uint8_t v) {
+    switch (v) {
+        case VariabilityConstant: return "constant";
+        case VariabilityFixed: return "fixed";
+        case VariabilityTunable: return "tunable";
+        case VariabilityDiscrete: return "discrete";
+        case VariabilityContinuous: return "continuous";
+        default: return "unknown";
+    }
+}
+
+static Status checkReference(const ModelInstance *comp, const char *function, ValueReference vr,
+                             VariableType type) {
+    if (vr >= N_VARIABLES) {
+        logError(comp, "%s: unknown value reference %u (this model has 0..%u).", function, (unsigned)vr,
+                 (unsigned)(N_VARIABLES - 1));
+        return Error;
+    }
+    if (MODEL_VARIABLES[vr].type != type) {
+        logError(comp, "%s: value reference %u (%s) is not of type %s.", function, (unsigned)vr,
+                 MODEL_VARIABLES[vr].name, type == TypeFloat64 ? "Float64/Real" : "Boolean");
+        return Error;
+    }
+    return OK;
+}
+
+/* The FMI rules for which variables may be set in which mode (FMI 2.0.4 §3.2.3 / §4.2.4,
+ * FMI 3.0 §3.2): before and during initialization every non-constant variable with a
+ * start value (initial exact or approx, and inputs); afterwards inputs and tunable
+ * parameters, in continuous-time mode only continuous inputs. */
+static Status checkSettable(const ModelInstance *comp, const char *function, ValueReference vr) {
+    const VariableInfo *v = &MODEL_VARIABLES[vr];
+    bool ok = false;
+    switch (comp->s.state) {
+        case Instantiated:
+        case InitializationMode:
+            ok = v->variability != VariabilityConstant &&
+                 (v->causality == CausalityInput ||
+                  (v->causality != CausalityIndependent &&
+                   (v->initial == InitialExact || v->initial == InitialApprox)));
+            break;
+        case EventMode:
+        case StepMode:
+            ok = v->causality == CausalityInput ||
+                 (v->causality == CausalityParameter && v->variability == VariabilityTunable);
+            break;
+        case ContinuousTimeMode:
+            ok = v->causality == CausalityInput && v->variability == VariabilityContinuous;
+            break;
+        default:
+            ok = false;
+    }
+    if (!ok) {
+        logError(comp, "%s: %s \"%s\" (variability %s) cannot be set in state %s.", function,
+                 causalityName(v->causality), v->name, variabilityName(v->variability),
+                 stateName(comp->s.state));
+        return Error;
+    }
+    return OK;
+}
+
+#define GET_STATES (InitializationMode | EventMode | ContinuousTimeMode | StepMode | Terminated)
+#define SET_STATES (Instantiated | InitializationMode | EventMode | ContinuousTimeMode | StepMode)
+
+static Status ensureValues(ModelInstance *comp) {
+    if (comp->s.valuesValid) return OK;
+    Status status = modelCalculateValues(comp);
+    if (status <= Warning) comp->s.valuesValid = true;
+    return status;
+}
+
+Status getFloat64s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
+                   double values[]) {
+    if (checkState(comp, function, GET_STATES) > Warning) return Error;
+    if (n > 0 && (!vr || !values)) {
+        logError(comp, "%s: null array argument.", function);
+        return Error;
+    }
+    for (size_t i = 0; i < n; i++)
+        if (checkReference(comp, function, vr[i], TypeFloat64) > Warning) return Error;
+    Status status = ensureValues(comp);
+    if (status > Warning) return status;
+    for (size_t i = 0; i < n; i++) values[i] = vr[i] == 0 ? comp->s.time : modelGetFloat64(comp, vr[i]);
+    return status;
+}
+
+Status setFloat64s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
+                   const double values[]) {
+    if (checkState(comp, function, SET_STATES) > Warning) return Error;
+    if (n > 0 && (!vr || !values)) {
+        logError(comp, "%s: null array argument.", function);
+        return Error;
+    }
+    for (size_t i = 0; i < n; i++) {
+        if (checkReference(comp, function, vr[i], TypeFloat64) > Warning) return Error;
+        if (checkSettable(comp, function, vr[i]) > Warning) return Error;
+        if (!isfinite(values[i])) {
+            logError(comp, "%s: %s \"%s\" = %g is not a finite number; the value was rejected.", function,
+                     causalityName(MODEL_VARIABLES[vr[i]].causality), MODEL_VARIABLES[vr[i]].name, values[i]);
+            return Error;
+        }
+    }
+    Status status = OK;
+    for (size_t i = 0; i < n; i++) {
+        Status s = modelSetFloat64(comp, vr[i], values[i]);
+        if (s > status) status = s;
+        if (status > Warning) break;
+    }
+    comp->s.valuesValid = false;
+    return status;
+}
+
+Status getBooleans(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
+                   bool values[]) {
+    if (checkState(comp, function, GET_STATES) > Warning) return Error;
+    if (n > 0 && (!vr || !values)) {
+        logError(comp, "%s: null array argument.", function);
+        return Error;
+    }
+    for (size_t i = 0; i < n; i++)
+        if (checkReference(comp, function, vr[i], TypeBoolean) > Warning) return Error;
+    Status status = ensureValues(comp);
+    if (status > Warning) return status;
+    for (size_t i = 0; i < n; i++) values[i] = modelGetBoolean(comp, vr[i]);
+    return status;
+}
+
+Status setBooleans(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
+                   const bool values[]) {
+    if (checkState(comp, function, SET_STATES) > Warning) return Error;
+    if (n > 0 && (!vr || !values)) {
+        logError(comp, "%s: null array argument.", function);
+        return Error;
+    }
+    for (size_t i = 0; i < n; i++) {
+        if (checkReference(comp, function, vr[i], TypeBoolean) > Warning) return Error;
+        if (checkSettable(comp, function, vr[i]) > Warning) return Error;
+    }
+    Status status = OK;
+    for (size_t i = 0; i < n; i++) {
+        Status s = modelSetBoolean(comp, vr[i], values[i]);
+        if (s > status) status = s;
+        if (status > Warning) break;
+    }
+    comp->s.valuesValid = false;
+    return status;
+}
+
+/* ------------------------------------------------------------------ */
+/* mode transitions                                                    */
+/* ------------------------------------------------------------------ */
+
+Status enterInitialization(ModelInstance *comp, double startTime) {
+    if (!isfinite(startTime)) {
+        logError(comp, "start time %g is not a finite number.", startTime);
+        return Error;
+    }
+    comp->s.time = startTime;
+    comp->s.state = InitializationMode;
+    comp->s.valuesValid = false;
+    modelEnterInitialization(comp, startTime);
+    return OK;
+}
+
+Status exitInitialization(ModelInstance *comp) {
+    Status status = modelExitInitialization(comp);
+    if (status > Warning) return status; /* stays in initialization mode: parameters can be fixed */
+    comp->s.state = comp->type == ModelExchange ? EventMode : StepMode;
+    comp->s.valuesValid = false;
+    return status;
+}
+
+/* ------------------------------------------------------------------ */
+/* FMU state                                                           */
+/* ------------------------------------------------------------------ */
+
+/* serialized form: magic, format version, payload size, token hash, payload */
+#define STATE_MAGIC 0x53544154u /* "STAT" */
+#define STATE_FORMAT 1u
+
+typedef struct {
+    uint32_t magic;
+    uint32_t format;
+    uint64_t size;
+    uint64_t token;
+} StateHeader;
+
+static uint64_t tokenHash(void) {
+    /* FNV-1a of the instantiation token: a state only fits the same model build */
+    uint64_t h = 1469598103934665603ull;
+    for (const char *c = INSTANTIATION_TOKEN; *c; c++) {
+        h ^= (unsigned char)*c;
+        h *= 1099511628211ull;
+    }
+    return h;
+}
+
+Status getState(ModelInstance *comp, void **state) {
+    if (!state) {
+        logError(comp, "get FMU state: null state pointer.");
+        return Error;
+    }
+    InstanceState *copy = (InstanceState *)*state;
+    if (!copy) {
+        copy = (InstanceState *)comp->allocate(1, sizeof(InstanceState));
+        if (!copy) {
+            logError(comp, "get FMU state: out of memory (%zu bytes).", sizeof(InstanceState));
+            return Error;
+        }
+    }
+    memcpy(copy, &comp->s, sizeof(InstanceState));
+    *state = copy;
+    return OK;
+}
+
+Status setState(ModelInstance *comp, const void *state) {
+    if (!state) {
+        logError(comp, "set FMU state: null state.");
+        return Error;
+    }
+    memcpy(&comp->s, state, sizeof(InstanceState));
+    return OK;
+}
+
+void freeState(ModelInstance *comp, void *state) {
+    if (state) comp->release(state);
+}
+
+size_t serializedStateSize(void) { return sizeof(StateHeader) + sizeof(InstanceState); }
+
+Status serializeState(ModelInstance *comp, const void *state, unsigned char *buffer, size_t size) {
+    if (!state || !buffer) {
+        logError(comp, "serialize FMU state: null argument.");
+        return Error;
+    }
+    if (size < serializedStateSize()) {
+        logError(comp, "serialize FMU state: buffer of %zu bytes is smaller than the state (%zu bytes).", size,
+                 serializedStateSize());
+        return Error;
+    }
+    StateHeader header = {STATE_MAGIC, STATE_FORMAT, sizeof(InstanceState), tokenHash()};
+    memcpy(buffer, &header, sizeof(header));
+    memcpy(buffer + sizeof(header), state, sizeof(InstanceState));
+    return OK;
+}
+
+Status deserializeState(ModelInstance *comp, const unsigned char *buffer, size_t size, void **state) {
+    if (!buffer || !state) {
+        logError(comp, "deserialize FMU state: null argument.");
+        return Error;
+    }
+    StateHeader header;
+    if (size != serializedStateSize()) {
+        logError(comp, "deserialize FMU state: %zu bytes given, a state of this FMU has %zu.", size,
+                 serializedStateSize());
+        return Error;
+    }
+    memcpy(&header, buffer, sizeof(header));
+    if (header.magic != STATE_MAGIC || header.format != STATE_FORMAT || header.size != sizeof(InstanceState) ||
+        header.token != tokenHash()) {
+        logError(comp, "deserialize FMU state: the bytes are not a state of this FMU build (token %s).",
+                 INSTANTIATION_TOKEN);
+        return Error;
+    }
+    InstanceState *copy = (InstanceState *)*state;
+    if (!copy) {
+        copy = (InstanceState *)comp->allocate(1, sizeof(InstanceState));
+        if (!copy) {
+            logError(comp, "deserialize FMU state: out of memory.");
+            return Error;
+        }
+    }
+    memcpy(copy, buffer + sizeof(header), sizeof(InstanceState));
+    *state = copy;
+    return OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* Model Exchange                                                      */
+/* ------------------------------------------------------------------ */
+
+Status getContinuousStatesChecked(ModelInstance *comp, const char *function, double x[], size_t nx) {
+    if (checkState(comp, function, InitializationMode | EventMode | ContinuousTimeMode | Terminated) > Warning)
+        return Error;
+    if (nx != NX || (nx > 0 && !x)) {
+        logError(comp, "%s: %zu states requested, this model has %d.", function, nx, NX);
+        return Error;
+    }
+    modelGetContinuousStates(comp, x);
+    return OK;
+}
+
+Status setContinuousStatesChecked(ModelInstance *comp, const char *function, const double x[], size_t nx) {
+    if (checkState(comp, function, ContinuousTimeMode) > Warning) return Error;
+    if (nx != NX || (nx > 0 && !x)) {
+        logError(comp, "%s: %zu states given, this model has %d.", function, nx, NX);
+        return Error;
+    }
+    for (size_t i = 0; i < nx; i++) {
+        if (!isfinite(x[i])) {
+            logError(comp, "%s: state %zu (\"%s\") = %g is not a finite number.", function, i + 1,
+                     MODEL_VARIABLES[modelStateValueReference(i)].name, x[i]);
+            return Error;
+        }
+    }
+    modelSetContinuousStates(comp, x);
+    comp->s.valuesValid = false;
+    return OK;
+}
+
+Status getDerivativesChecked(ModelInstance *comp, const char *function, double dx[], size_t nx) {
+    if (checkState(comp, function, InitializationMode | EventMode | ContinuousTimeMode | Terminated) > Warning)
+        return Error;
+    if (nx != NX || (nx > 0 && !dx)) {
+        logError(comp, "%s: %zu derivatives requested, this model has %d states.", function, nx, NX);
+        return Error;
+    }
+    return modelGetDerivatives(comp, dx);
+}
+
+Status setTimeChecked(ModelInstance *comp, const char *function, double time) {
+    if (checkState(comp, function, EventMode | ContinuousTimeMode) > Warning) return Error;
+    if (!isfinite(time)) {
+        logError(comp, "%s: time %g is not a finite number.", function, time);
+        return Error;
+    }
+    comp->s.time = time;
+    comp->s.valuesValid = false;
+    return OK;
+}

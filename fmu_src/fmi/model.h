@@ -1,0 +1,207 @@
+/*
+ * model.h: the interface between the generic FMI layer and one model.
+ *
+ * The generic layer (instance.c, cosimulation.c, fmi2Functions.c,
+ * fmi3Functions.c) implements everything FMI: the state machine, argument
+ * and value checks, logging, FMU state, the fixed-step Co-Simulation
+ * integrator. It knows nothing about the model beyond this header.
+ *
+ * A model provides a folder with
+ *   config.h  - MODEL_IDENTIFIER, INSTANTIATION_TOKEN, the number of
+ *               continuous states NX, the variable table (N_VARIABLES,
+ *               MODEL_VARIABLES[], generated from the model's variable table)
+ *               and two pointer-free structs: ModelData (everything that
+ *               makes up the FMU state) and ModelWorkspace (scratch memory,
+ *               never part of the state);
+ *   model.c   - the callbacks declared at the end of this file; it calls no
+ *               FMI function.
+ *
+ * Value references index MODEL_VARIABLES directly (vr 0 is the independent
+ * variable "time"), so one table serves FMI 2 and FMI 3 alike.
+ */
+#ifndef FMI_MODEL_H
+#define FMI_MODEL_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+typedef uint32_t ValueReference;
+
+typedef enum { OK, Warning, Discard, Error, Fatal } Status;
+
+typedef enum { ModelExchange, CoSimulation } InterfaceType;
+
+/* Modes of the FMI state machines (FMI 3 names; FMI 2's StepComplete is StepMode). */
+typedef enum {
+    StartAndEnd = 1 << 0,
+    ConfigurationMode = 1 << 1,
+    Instantiated = 1 << 2,
+    InitializationMode = 1 << 3,
+    EventMode = 1 << 4,
+    ContinuousTimeMode = 1 << 5,
+    StepMode = 1 << 6,
+    Terminated = 1 << 7
+} ModelState;
+
+#define ANY_STATE                                                                                   \
+    (Instantiated | InitializationMode | EventMode | ContinuousTimeMode | StepMode | Terminated |  \
+     ConfigurationMode)
+
+/* One row of the variable table. */
+typedef enum { TypeFloat64, TypeBoolean } VariableType;
+typedef enum {
+    CausalityParameter,
+    CausalityCalculatedParameter,
+    CausalityInput,
+    CausalityOutput,
+    CausalityLocal,
+    CausalityIndependent
+} Causality;
+typedef enum {
+    VariabilityConstant,
+    VariabilityFixed,
+    VariabilityTunable,
+    VariabilityDiscrete,
+    VariabilityContinuous
+} Variability;
+typedef enum { InitialNone, InitialExact, InitialApprox, InitialCalculated } Initial;
+
+typedef struct {
+    const char *name;
+    uint8_t type;        /* VariableType */
+    uint8_t causality;   /* Causality */
+    uint8_t variability; /* Variability */
+    uint8_t initial;     /* Initial */
+} VariableInfo;
+
+#include "config.h"
+
+/* The part of an instance that is its FMU state: pointer-free, so that a
+ * copy (memcpy) is a complete snapshot and serialization is that copy. */
+typedef struct {
+    double time;
+    ModelState state;
+    bool valuesValid; /* model's computed variables are up to date */
+    ModelData data;
+} InstanceState;
+
+typedef struct ModelInstance ModelInstance;
+
+/* Forwards a finished message to the importer (set by the FMI 2 or FMI 3 front end). */
+typedef void (*LogForward)(const ModelInstance *comp, Status status, const char *category,
+                           const char *message);
+
+struct ModelInstance {
+    /* not part of the FMU state */
+    char *instanceName;
+    InterfaceType type;
+    int fmiVersion;
+    bool loggingOn;
+    void *environment;     /* the importer's component or instance environment */
+    void (*logger)(void);  /* the importer's log callback, cast back by the front end */
+    LogForward forward;
+    void *(*allocate)(size_t nobj, size_t size);
+    void (*release)(void *p);
+    ModelWorkspace work;
+
+    /* the FMU state */
+    InstanceState s;
+};
+
+/* ------------------------------------------------------------------ */
+/* generic services (instance.c)                                       */
+/* ------------------------------------------------------------------ */
+
+/* Creates an instance (all memory through allocate), NULL if allocation fails. */
+ModelInstance *createModelInstance(const char *instanceName, InterfaceType type, int fmiVersion,
+                                   bool loggingOn, void *environment, void (*logger)(void),
+                                   LogForward forward, void *(*allocate)(size_t, size_t),
+                                   void (*release)(void *));
+void freeModelInstance(ModelInstance *comp);
+/* Back to the instantiated state with start values (fmi2Reset / fmi3Reset). */
+void resetModelInstance(ModelInstance *comp);
+
+/* Logging: errors and warnings always reach the importer, debug messages only if logging is on. */
+void logError(const ModelInstance *comp, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+void logWarning(const ModelInstance *comp, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+void logDebug(const ModelInstance *comp, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* Mode check of an FMI function: OK if comp->s.state is in the mask, else logs and returns Error. */
+Status checkState(const ModelInstance *comp, const char *function, unsigned int allowedStates);
+const char *stateName(ModelState state);
+
+/* Whole value-reference arrays, with every check (known vr, type, causality
+ * and variability against the mode, finite numbers). A failed check logs a
+ * message naming the variable and the value, leaves the rest untouched and
+ * returns Error. */
+Status getFloat64s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
+                   double values[]);
+Status setFloat64s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
+                   const double values[]);
+Status getBooleans(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
+                   bool values[]);
+Status setBooleans(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
+                   const bool values[]);
+
+/* Shared mode transitions. */
+Status enterInitialization(ModelInstance *comp, double startTime);
+Status exitInitialization(ModelInstance *comp);
+
+/* FMU state: a heap copy of comp->s; serialized form = a small header + that copy. */
+Status getState(ModelInstance *comp, void **state);
+Status setState(ModelInstance *comp, const void *state);
+void freeState(ModelInstance *comp, void *state);
+size_t serializedStateSize(void);
+Status serializeState(ModelInstance *comp, const void *state, unsigned char *buffer, size_t size);
+Status deserializeState(ModelInstance *comp, const unsigned char *buffer, size_t size, void **state);
+
+/* Model Exchange helpers with the size checks. */
+Status getContinuousStatesChecked(ModelInstance *comp, const char *function, double x[], size_t nx);
+Status setContinuousStatesChecked(ModelInstance *comp, const char *function, const double x[], size_t nx);
+Status getDerivativesChecked(ModelInstance *comp, const char *function, double dx[], size_t nx);
+Status setTimeChecked(ModelInstance *comp, const char *function, double time);
+
+/* Co-Simulation (cosimulation.c): checks the step against the instance's
+ * time, then integrates [t, t + h] with classic RK4 substeps of
+ * modelSolverStepSize(); the last substep is shorter when h is not a
+ * multiple of it. */
+Status doStep(ModelInstance *comp, const char *function, double currentCommunicationPoint,
+              double communicationStepSize);
+
+/* ------------------------------------------------------------------ */
+/* what the model implements (model.c)                                */
+/* ------------------------------------------------------------------ */
+
+/* Start values of every variable and of the model's private data. */
+void modelSetStartValues(ModelInstance *comp);
+/* Called when entering initialization mode with the start time. */
+void modelEnterInitialization(ModelInstance *comp, double startTime);
+/* Validates the parameters, builds what depends on them and the initial states. */
+Status modelExitInitialization(ModelInstance *comp);
+/* The model's computed variables (outputs, derivatives) at the current time, states and inputs. */
+Status modelCalculateValues(ModelInstance *comp);
+
+/* Value access by vr; the generic layer has already checked that the call is allowed. */
+double modelGetFloat64(const ModelInstance *comp, ValueReference vr);
+Status modelSetFloat64(ModelInstance *comp, ValueReference vr, double value);
+bool modelGetBoolean(const ModelInstance *comp, ValueReference vr);
+Status modelSetBoolean(ModelInstance *comp, ValueReference vr, bool value);
+
+/* Continuous states (NX of them) and their derivatives. */
+void modelGetContinuousStates(const ModelInstance *comp, double x[]);
+void modelSetContinuousStates(ModelInstance *comp, const double x[]);
+Status modelGetDerivatives(ModelInstance *comp, double dx[]);
+/* Value references of the states, in state-vector order (for the derivative structure). */
+ValueReference modelStateValueReference(size_t i);
+/* Nominal magnitude of each state (for an importer's error control). */
+double modelStateNominal(size_t i);
+
+/* After each Co-Simulation RK4 substep: a chance to project the states (e.g. normalise a
+ * quaternion). Not called in Model Exchange, where the importer owns the state vector. */
+void modelAfterSubstep(ModelInstance *comp);
+
+/* Internal integrator step of Co-Simulation (s). */
+double modelSolverStepSize(const ModelInstance *comp);
+
+#endif

@@ -1,0 +1,52 @@
+"""Build the CombinedSystem plant FMUs (FMI 2.0 and FMI 3.0, each Co-Simulation
+and Model Exchange) from the C sources, the variable table and a parameter set.
+
+``build(build_dir)`` writes ``<build_dir>/fmus/CombinedSystem.fmu`` (FMI 2.0)
+and ``<build_dir>/fmus/CombinedSystem_fmi3.fmu`` (FMI 3.0); it is the plant's
+entry of ``satfmu build`` (see :mod:`satfmu.build`).
+"""
+from __future__ import annotations
+
+from functools import partial
+from pathlib import Path
+
+from ..fmu_build import CSources, build_c_fmu
+from . import generate
+from .variables import MODEL_NAME
+
+FMU_SRC = Path(__file__).resolve().parent.parent
+
+#: output names per FMI version, under <build_dir>/fmus/
+FMU_NAMES = {2: f"{MODEL_NAME}.fmu", 3: f"{MODEL_NAME}_fmi3.fmu"}
+
+
+def plant_sources(params, fmi_version: int) -> CSources:
+    """The C sources of the plant FMU: the core, the generic layer, the model file, the generated table."""
+    return CSources(
+        files=[FMU_SRC / "core" / "satdyn.c", FMU_SRC / "fmi" / "instance.c", FMU_SRC / "fmi" / "cosimulation.c",
+               FMU_SRC / "plant_fmu" / "model.c", FMU_SRC / "fmi" / f"fmi{fmi_version}Functions.c"],
+        headers=[FMU_SRC / "core" / "satdyn.h", FMU_SRC / "fmi" / "model.h", FMU_SRC / "plant_fmu" / "config.h"],
+        generated={generate.HEADER_NAME: generate.c_header(params)},
+        # the core's functions become static in the FMU's one translation unit
+        preamble=["#define SATDYN_STATIC"],
+    )
+
+
+def build_plant_fmu(output: str | Path, fmi_version: int, params=None, force: bool = False) -> tuple[Path, bool]:
+    """Build one plant FMU; returns (path, rebuilt)."""
+    from satfmu.plant import load_parameters
+
+    if params is None:
+        params = load_parameters()
+    if fmi_version == 2:
+        describe = partial(generate.model_description_fmi2, params)
+    else:
+        describe = lambda _files: generate.model_description_fmi3(params)  # noqa: E731
+    return build_c_fmu(output, model_identifier=MODEL_NAME, fmi_version=fmi_version, model_description=describe,
+                       sources=plant_sources(params, fmi_version), force=force)
+
+
+def build(build_dir: str | Path, force: bool = False, params=None) -> list[tuple[Path, bool]]:
+    """Both plant FMUs into ``<build_dir>/fmus/``; returns [(path, rebuilt), ...]."""
+    out = Path(build_dir) / "fmus"
+    return [build_plant_fmu(out / FMU_NAMES[v], v, params, force) for v in (2, 3)]

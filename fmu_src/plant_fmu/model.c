@@ -1,0 +1,410 @@
+/*
+ * model.c: the CombinedSystem plant (reference-model.md §7, architecture.md
+ * data flow step 3). It implements the model callbacks of fmu_src/fmi/model.h
+ * and calls no FMI function; the dynamics are the core's (satdyn.h).
+ *
+ * States (inertial frame, at the base CoM): base.r, base.quat (scalar first,
+ * base -> inertial), base.v, base.w, and the wheel speeds relative to the base.
+ *
+ * Per derivative evaluation at time t:
+ *   - joint motion prescribed by the inputs, extrapolated to second order from
+ *     the time they were given: q + qd s + qdd s^2/2, qd + qdd s, qdd (s = t - t_joint);
+ *   - thrusters: f_i = clamp(thruster.F[i], 0, Fmax_i) along u_i at r_i (base
+ *     frame); force R sum f_i u_i, torque R sum r_i x f_i u_i (Eq. 26);
+ *   - wheels: tau_k = clamp(wheel.tau[k], +-tau_max_k), and 0 while
+ *     |Omega_k| >= speed_max_k with tau_k speeding the wheel up further (the speed
+ *     can pass the limit by at most tau_max h / J in one substep); J_k dOmega_k/dt
+ *     = tau_k, the base receives -R sum tau_k a_k and, through the core, the
+ *     gyroscopic torque -w x (R h_w) with h_w = sum J_k Omega_k a_k;
+ *   - disturbance: dist.F/T plus, if dist.builtin, d0 + d1 sin(2 pi t / period);
+ *   - base acceleration from the core: H acc = wrench_ext - bias (composite
+ *     inertia of the whole system about the base CoM, Newton-Euler bias).
+ */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "model.h"
+
+#define D (&comp->s.data)
+#define V(vr) (comp->s.data.real[(vr)])
+
+static const double TWO_PI = 6.28318530717958647692;
+
+/* ------------------------------------------------------------------ */
+/* small rotation helpers (quaternions scalar first [w, x, y, z])      */
+/* ------------------------------------------------------------------ */
+
+static void quat_multiply(const double a[4], const double b[4], double out[4]) {
+    const double w = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3];
+    const double x = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2];
+    const double y = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1];
+    const double z = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0];
+    out[0] = w;
+    out[1] = x;
+    out[2] = y;
+    out[3] = z;
+}
+
+/* R = Rx(a) Ry(b) Rz(c) as a quaternion: q = qx(a) qy(b) qz(c). */
+static void quat_from_euler_xyz(const double e[3], double q[4]) {
+    const double qx[4] = {cos(0.5 * e[0]), sin(0.5 * e[0]), 0.0, 0.0};
+    const double qy[4] = {cos(0.5 * e[1]), 0.0, sin(0.5 * e[1]), 0.0};
+    const double qz[4] = {cos(0.5 * e[2]), 0.0, 0.0, sin(0.5 * e[2])};
+    double t[4];
+    quat_multiply(qx, qy, t);
+    quat_multiply(t, qz, q);
+}
+
+/* Rotation matrix (row-major) of the normalised quaternion. */
+static void quat_to_matrix(const double q_in[4], double R[9]) {
+    const double n = sqrt(q_in[0] * q_in[0] + q_in[1] * q_in[1] + q_in[2] * q_in[2] + q_in[3] * q_in[3]);
+    const double w = q_in[0] / n, x = q_in[1] / n, y = q_in[2] / n, z = q_in[3] / n;
+    R[0] = 1 - 2 * (y * y + z * z);
+    R[1] = 2 * (x * y - w * z);
+    R[2] = 2 * (x * z + w * y);
+    R[3] = 2 * (x * y + w * z);
+    R[4] = 1 - 2 * (x * x + z * z);
+    R[5] = 2 * (y * z - w * x);
+    R[6] = 2 * (x * z - w * y);
+    R[7] = 2 * (y * z + w * x);
+    R[8] = 1 - 2 * (x * x + y * y);
+}
+
+static double clamp_unit(double x) { return x < -1.0 ? -1.0 : (x > 1.0 ? 1.0 : x); }
+
+/* X-Y-Z Euler angles (a, b, c) of R = Rx(a) Ry(b) Rz(c), b in [-pi/2, pi/2]. */
+static void matrix_to_euler_xyz(const double R[9], double e[3]) {
+    e[1] = asin(clamp_unit(R[2]));
+    e[0] = atan2(-R[5], R[8]);
+    e[2] = atan2(-R[1], R[0]);
+}
+
+/* Z-Y-X Euler angles (psi, theta, phi) of R = Rz(psi) Ry(theta) Rx(phi). */
+static void matrix_to_euler_zyx(const double R[9], double e[3]) {
+    e[1] = -asin(clamp_unit(R[6]));
+    e[2] = atan2(R[7], R[8]);
+    e[0] = atan2(R[3], R[0]);
+}
+
+static void rotate_to_inertial(const double R[9], const double v[3], double out[3]) {
+    for (int i = 0; i < 3; i++) out[i] = R[3 * i] * v[0] + R[3 * i + 1] * v[1] + R[3 * i + 2] * v[2];
+}
+
+/* ------------------------------------------------------------------ */
+/* start values, parameters and initial state                          */
+/* ------------------------------------------------------------------ */
+
+void modelSetStartValues(ModelInstance *comp) {
+    memcpy(D->real, START_FLOAT64, sizeof(D->real));
+    memcpy(D->boolean, START_BOOLEAN, sizeof(D->boolean));
+    D->joint_time = 0.0;
+    D->model_ready = false;
+}
+
+void modelEnterInitialization(ModelInstance *comp, double startTime) {
+    /* joint inputs given before or during initialization hold at the start time */
+    D->joint_time = startTime;
+    D->model_ready = false;
+}
+
+/* The core names fields as sat_params does (e.g. "arm_a_link[3].mass"); say the variable's name. */
+static void core_message_to_variables(const char *msg, char *out, size_t n) {
+    int best = -1;
+    size_t best_len = 0;
+    for (int i = 0; i < N_CORE_FIELD_NAMES; i++) {
+        const size_t len = strlen(CORE_FIELD_NAMES[i][0]);
+        if (len <= best_len || strncmp(msg, CORE_FIELD_NAMES[i][0], len) != 0) continue;
+        const char next = msg[len];
+        if (next == '\0' || next == ' ' || next == ':' || next == '=') {
+            best = i;
+            best_len = len;
+        }
+    }
+    if (best >= 0)
+        snprintf(out, n, "%s%s", CORE_FIELD_NAMES[best][1], msg + best_len);
+    else
+        snprintf(out, n, "%s", msg);
+}
+
+static Status require_positive(ModelInstance *comp, ValueReference vr) {
+    if (V(vr) > 0.0) return OK;
+    logError(comp, "invalid parameter: %s = %g: must be > 0.", MODEL_VARIABLES[vr].name, V(vr));
+    return Error;
+}
+
+/* Copies the unit direction of the 3-vector at vr into out (a direction must not be near zero). */
+static Status require_direction(ModelInstance *comp, ValueReference vr, const char *what, double out[3]) {
+    const double *v = &V(vr);
+    const double norm = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (!(norm >= 0.5)) { /* as plant/parameters.py: a printed unit vector is never this short */
+        logError(comp, "invalid parameter: %s = (%g, %g, %g) (norm %g) is not a %s direction.",
+                 MODEL_VARIABLES[vr].name, v[0], v[1], v[2], norm, what);
+        return Error;
+    }
+    for (int j = 0; j < 3; j++) out[j] = v[j] / norm;
+    return OK;
+}
+
+/* Validates every parameter and builds the core model. */
+static Status prepare_model(ModelInstance *comp) {
+    if (D->model_ready) return OK;
+    if (require_positive(comp, VR_SOLVER_H) > Warning || require_positive(comp, VR_DIST_PERIOD) > Warning) return Error;
+    for (int i = 0; i < N_THRUSTER_FMAX; i++) {
+        if (require_positive(comp, VR_THRUSTER_FMAX + i) > Warning) return Error;
+        if (require_direction(comp, VR_THRUSTER_U + 3 * i, "thrust", D->thruster_u[i]) > Warning) return Error;
+    }
+    for (int k = 0; k < N_WHEEL_J; k++) {
+        if (require_positive(comp, VR_WHEEL_J + k) > Warning || require_positive(comp, VR_WHEEL_TAU_MAX + k) > Warning ||
+            require_positive(comp, VR_WHEEL_SPEED_MAX + k) > Warning)
+            return Error;
+        if (require_direction(comp, VR_WHEEL_AXIS + 3 * k, "spin-axis", D->wheel_axis[k]) > Warning) return Error;
+    }
+    sat_params params;
+    char msg[512], named[640];
+    core_params_from_values(&params, D->real);
+    if (sat_model_init(&D->model, &params, msg, sizeof(msg)) != 0) {
+        core_message_to_variables(msg, named, sizeof(named));
+        logError(comp, "invalid parameter: %s.", named);
+        return Error;
+    }
+    D->model_ready = true;
+    return OK;
+}
+
+/* The state vector the parameters prescribe at the start. */
+static void initial_state_vector(const ModelInstance *comp, double x[NX]) {
+    double real[N_VARIABLES];
+    memcpy(real, comp->s.data.real, sizeof(real));
+    double q[4];
+    quat_from_euler_xyz(&real[VR_BASE_EULER0], q);
+    for (int j = 0; j < 3; j++) {
+        real[VR_BASE_R + j] = real[VR_BASE_R0 + j];
+        real[VR_BASE_V + j] = real[VR_BASE_V0 + j];
+        real[VR_BASE_W + j] = real[VR_BASE_W0 + j];
+    }
+    for (int j = 0; j < 4; j++) real[VR_BASE_QUAT + j] = q[j];
+    for (int k = 0; k < N_WHEEL_SPEED; k++) real[VR_WHEEL_SPEED + k] = real[VR_WHEEL_SPEED0 + k];
+    for (int i = 0; i < NX; i++) x[i] = real[STATE_VRS[i]];
+}
+
+static bool initializing(const ModelInstance *comp) {
+    return comp->s.state == Instantiated || comp->s.state == InitializationMode;
+}
+
+/* Before the end of initialization the states follow the parameters. */
+static Status sync_initial(ModelInstance *comp) {
+    if (!initializing(comp)) return OK;
+    if (prepare_model(comp) > Warning) return Error;
+    double x[NX];
+    initial_state_vector(comp, x);
+    modelSetContinuousStates(comp, x);
+    return OK;
+}
+
+Status modelExitInitialization(ModelInstance *comp) {
+    return sync_initial(comp);
+}
+
+/* ------------------------------------------------------------------ */
+/* variables                                                           */
+/* ------------------------------------------------------------------ */
+
+double modelGetFloat64(const ModelInstance *comp, ValueReference vr) { return comp->s.data.real[vr]; }
+
+bool modelGetBoolean(const ModelInstance *comp, ValueReference vr) { return comp->s.data.boolean[vr]; }
+
+#define JOINT_FIRST VR_ARMA_Q
+#define JOINT_END (VR_ARMB_QDD + N_ARMB_QDD)
+
+/* Joint positions, rates and accelerations at the current time (17 active joints). */
+static void joint_motion(const ModelInstance *comp, double q[SAT_NQ], double qd[SAT_NQ], double qdd[SAT_NQ]) {
+    const double *v = comp->s.data.real;
+    const double s = comp->s.time - comp->s.data.joint_time;
+    for (int i = 0; i < SAT_NQ; i++) {
+        const int a = i < SAT_NA;
+        const int k = a ? i : i - SAT_NA;
+        const double q0 = v[(a ? VR_ARMA_Q : VR_ARMB_Q) + k];
+        const double qd0 = v[(a ? VR_ARMA_QD : VR_ARMB_QD) + k];
+        const double acc = v[(a ? VR_ARMA_QDD : VR_ARMB_QDD) + k];
+        q[i] = q0 + s * (qd0 + 0.5 * s * acc);
+        qd[i] = qd0 + s * acc;
+        qdd[i] = acc;
+    }
+}
+
+Status modelSetFloat64(ModelInstance *comp, ValueReference vr, double value) {
+    if (vr >= JOINT_FIRST && vr < JOINT_END && !initializing(comp) && comp->s.time != D->joint_time) {
+        /* a new joint input at a later time: continue every joint's extrapolation up to now first */
+        double q[SAT_NQ], qd[SAT_NQ], qdd[SAT_NQ];
+        joint_motion(comp, q, qd, qdd);
+        for (int i = 0; i < SAT_NQ; i++) {
+            const int a = i < SAT_NA;
+            const int k = a ? i : i - SAT_NA;
+            V((a ? VR_ARMA_Q : VR_ARMB_Q) + k) = q[i];
+            V((a ? VR_ARMA_QD : VR_ARMB_QD) + k) = qd[i];
+        }
+        D->joint_time = comp->s.time;
+    }
+    if (MODEL_VARIABLES[vr].causality == CausalityParameter) D->model_ready = false;
+    V(vr) = value;
+    return OK;
+}
+
+Status modelSetBoolean(ModelInstance *comp, ValueReference vr, bool value) {
+    if (MODEL_VARIABLES[vr].causality == CausalityParameter) D->model_ready = false;
+    D->boolean[vr] = value;
+    return OK;
+}
+
+/* ------------------------------------------------------------------ */
+/* dynamics                                                            */
+/* ------------------------------------------------------------------ */
+
+void modelGetContinuousStates(const ModelInstance *comp, double x[]) {
+    if (initializing(comp)) {
+        initial_state_vector(comp, x);
+        return;
+    }
+    for (int i = 0; i < NX; i++) x[i] = comp->s.data.real[STATE_VRS[i]];
+}
+
+void modelSetContinuousStates(ModelInstance *comp, const double x[]) {
+    for (int i = 0; i < NX; i++) V(STATE_VRS[i]) = x[i];
+}
+
+ValueReference modelStateValueReference(size_t i) { return STATE_VRS[i]; }
+
+double modelStateNominal(size_t i) { return STATE_NOMINALS[i]; }
+
+double modelSolverStepSize(const ModelInstance *comp) { return comp->s.data.real[VR_SOLVER_H]; }
+
+void modelAfterSubstep(ModelInstance *comp) {
+    double *q = &V(VR_BASE_QUAT);
+    const double n = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    for (int j = 0; j < 4; j++) q[j] /= n;
+}
+
+typedef struct {
+    sat_base base;
+    double q[SAT_NQ], qd[SAT_NQ], qdd[SAT_NQ];
+    double h_wheels[3];    /* base frame */
+    double control[6];     /* actuator wrench, inertial, about the base CoM */
+    double disturbance[6]; /* inertial */
+    double acc[6];
+} Evaluation;
+
+/* Everything at the current time and state; writes the derivatives and the applied actuator values. */
+static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
+    if (prepare_model(comp) > Warning) return Error;
+    const double *quat = &V(VR_BASE_QUAT);
+    const double qn = sqrt(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3]);
+    if (!(qn > 1e-6)) {
+        logError(comp, "base.quat = (%g, %g, %g, %g) is not an attitude (norm %g).", quat[0], quat[1], quat[2],
+                 quat[3], qn);
+        return Error;
+    }
+    for (int j = 0; j < 3; j++) {
+        e->base.r[j] = V(VR_BASE_R + j);
+        e->base.v[j] = V(VR_BASE_V + j);
+        e->base.w[j] = V(VR_BASE_W + j);
+    }
+    quat_to_matrix(quat, e->base.R);
+    joint_motion(comp, e->q, e->qd, e->qdd);
+
+    /* thrusters (Eq. 26): force and torque in the base frame */
+    double F0[3] = {0, 0, 0}, T0[3] = {0, 0, 0};
+    for (int i = 0; i < N_THRUSTER_F; i++) {
+        const double fmax = V(VR_THRUSTER_FMAX + i);
+        double f = V(VR_THRUSTER_F + i);
+        f = f < 0.0 ? 0.0 : (f > fmax ? fmax : f);
+        V(VR_THRUSTER_F_APPLIED + i) = f;
+        const double *u = D->thruster_u[i];
+        const double *r = &V(VR_THRUSTER_R + 3 * i);
+        for (int j = 0; j < 3; j++) F0[j] += f * u[j];
+        T0[0] += f * (r[1] * u[2] - r[2] * u[1]);
+        T0[1] += f * (r[2] * u[0] - r[0] * u[2]);
+        T0[2] += f * (r[0] * u[1] - r[1] * u[0]);
+    }
+    /* reaction wheels: motor torque on the wheel, its reaction on the base, spin momentum */
+    for (int j = 0; j < 3; j++) e->h_wheels[j] = 0.0;
+    for (int k = 0; k < N_WHEEL_TAU; k++) {
+        const double tmax = V(VR_WHEEL_TAU_MAX + k), smax = V(VR_WHEEL_SPEED_MAX + k);
+        const double speed = V(VR_WHEEL_SPEED + k), J = V(VR_WHEEL_J + k);
+        double tau = V(VR_WHEEL_TAU + k);
+        tau = tau < -tmax ? -tmax : (tau > tmax ? tmax : tau);
+        if ((speed >= smax && tau > 0.0) || (speed <= -smax && tau < 0.0)) tau = 0.0;
+        V(VR_WHEEL_TAU_APPLIED + k) = tau;
+        V(VR_DER_WHEEL_SPEED + k) = tau / J;
+        const double *a = D->wheel_axis[k];
+        for (int j = 0; j < 3; j++) {
+            T0[j] -= tau * a[j];
+            e->h_wheels[j] += J * speed * a[j];
+        }
+    }
+    rotate_to_inertial(e->base.R, F0, &e->control[0]);
+    rotate_to_inertial(e->base.R, T0, &e->control[3]);
+
+    /* disturbance (reference model §8.4) */
+    const double s = D->boolean[VR_DIST_BUILTIN] ? sin(TWO_PI * comp->s.time / V(VR_DIST_PERIOD)) : 0.0;
+    const double on = D->boolean[VR_DIST_BUILTIN] ? 1.0 : 0.0;
+    for (int j = 0; j < 3; j++) {
+        e->disturbance[j] = V(VR_DIST_F + j) + on * (V(VR_DIST_F0 + j) + V(VR_DIST_F1 + j) * s);
+        e->disturbance[3 + j] = V(VR_DIST_T + j) + on * (V(VR_DIST_T0 + j) + V(VR_DIST_T1 + j) * s);
+    }
+    double wrench[6];
+    for (int j = 0; j < 6; j++) wrench[j] = e->control[j] + e->disturbance[j];
+
+    sat_forward_dynamics(&D->model, &comp->work.data, &e->base, e->q, e->qd, e->qdd, wrench, e->h_wheels, e->acc);
+
+    /* state derivatives: dq/dt = 0.5 [0, w] (x) q with w inertial */
+    const double wq[4] = {0.0, e->base.w[0], e->base.w[1], e->base.w[2]};
+    double dq[4];
+    quat_multiply(wq, quat, dq);
+    for (int j = 0; j < 4; j++) V(VR_DER_BASE_QUAT + j) = 0.5 * dq[j];
+    for (int j = 0; j < 3; j++) {
+        V(VR_DER_BASE_R + j) = e->base.v[j];
+        V(VR_DER_BASE_V + j) = e->acc[j];
+        V(VR_DER_BASE_W + j) = e->acc[3 + j];
+    }
+    for (int j = 0; j < 6; j++) {
+        if (!isfinite(e->acc[j])) {
+            logError(comp, "the base acceleration is not finite at t = %.9g s (component %d = %g).", comp->s.time,
+                     j + 1, e->acc[j]);
+            return Error;
+        }
+    }
+    return OK;
+}
+
+Status modelGetDerivatives(ModelInstance *comp, double dx[]) {
+    if (sync_initial(comp) > Warning) return Error;
+    Evaluation e;
+    if (evaluate_plant(comp, &e) > Warning) return Error;
+    for (int i = 0; i < NX; i++) dx[i] = V(DERIVATIVE_VRS[i]);
+    return OK;
+}
+
+Status modelCalculateValues(ModelInstance *comp) {
+    if (sync_initial(comp) > Warning) return Error;
+    Evaluation e;
+    if (evaluate_plant(comp, &e) > Warning) return Error;
+    const double *reaction = sat_data_reaction(&comp->work.data);
+    for (int j = 0; j < 3; j++) {
+        V(VR_REACTION_F + j) = reaction[j];
+        V(VR_REACTION_T + j) = reaction[3 + j];
+        V(VR_CONTROL_F + j) = e.control[j];
+        V(VR_CONTROL_T + j) = e.control[3 + j];
+        V(VR_DIST_F_APPLIED + j) = e.disturbance[j];
+        V(VR_DIST_T_APPLIED + j) = e.disturbance[3 + j];
+    }
+    matrix_to_euler_xyz(e.base.R, &V(VR_BASE_EULER));
+    double p[3], Rt[9];
+    sat_target_pose(&D->model, &comp->work.data, &e.base, e.q, p, Rt);
+    for (int j = 0; j < 3; j++) V(VR_TARGET_R + j) = p[j];
+    matrix_to_euler_zyx(Rt, &V(VR_TARGET_EULER));
+    sat_momentum(&D->model, &comp->work.data, &e.base, e.q, e.qd, e.h_wheels, &V(VR_MOMENTUM_P),
+                 &V(VR_MOMENTUM_L));
+    sat_center_of_mass(&D->model, &comp->work.data, &e.base, e.q, &V(VR_SYSTEM_COM));
+    return OK;
+}

@@ -1,0 +1,393 @@
+"""The variable table of the CombinedSystem plant FMU: the one list from which
+both modelDescription.xml files (FMI 2.0 and 3.0) and the C header of value
+references, start values and the parameter-to-core mapping are generated
+(:mod:`satfmu.fmu_src.plant_fmu.generate`).
+
+Each :class:`Group` is one array of scalar variables. Its name template has a
+placeholder per dimension (``"thruster.r[{0},{1}]"``); indices are 1-based in
+names and row-major in value references, so that ``VR_<C>`` + flat index
+addresses an element from C. Parameter start values are read from the
+parameter set (:func:`satfmu.plant.load_parameters`), never written here.
+
+Name scheme (SI units; angles in rad, shown in deg; vectors in the frame
+stated in the description):
+
+============================  ============================================================
+``base.*``                    base body: ``mass``, ``inertia.xx`` .. ``inertia.yz`` (about
+                              its CoM, base frame), initial state ``r0``, ``euler0`` (X-Y-Z),
+                              ``v0``, ``w0``; outputs ``r``, ``euler``, ``v``, ``w``
+``armA.mount.r/euler``        Arm-a frame {0} in the base frame (position, X-Y-Z Euler)
+``armA.dh[i].a/alpha/d/offset``  standard D-H row of joint i
+``armA.link[i].*``            link i: ``mass``, ``com[1..3]`` (frame {i}), ``inertia.*``
+``armB.mount.*``              Arm-b frame {0} in the base frame
+``armB.pitch.*``, ``armB.yaw.*``  the D-H rows of every universal joint (pitch, yaw)
+``armB.cross.*``, ``armB.link.*``, ``armB.camera.*``  bodies on the pitch rows, yaw rows
+                              and the last frame; ``armB.monitoring_point[1..3]``
+``target.*``                  ``mass``, ``inertia.*`` (about its centroid, target frame),
+                              ``grasp.r``/``grasp.euler``: centroid frame in Arm-a frame {7};
+                              outputs ``target.r``, ``target.euler`` (Z-Y-X)
+``thruster.*``                ``r[i,1..3]`` position, ``u[i,1..3]`` force direction (base
+                              frame), ``Fmax[i]``; input ``F[i]``, output ``F_applied[i]``
+``wheel.*``                   ``axis[k,1..3]``, ``J[k]``, ``tau_max[k]``, ``speed_max[k]``,
+                              ``speed0[k]``; input ``tau[k]``; outputs ``tau_applied[k]``,
+                              ``speed[k]``
+``dist.*``                    built-in profile d0 + d1 sin(2 pi t / period): ``builtin``,
+                              ``period``, ``F0``, ``F1``, ``T0``, ``T1``; inputs ``F``, ``T``;
+                              outputs ``F_applied``, ``T_applied`` (total applied)
+``solver.h``                  RK4 substep of Co-Simulation
+============================  ============================================================
+
+Not variables of the plant: the box sizes (drawing only), joint limits and
+the mission and controller sections (the controller's business), the
+monitoring frame fixed in the target (Arm-b's IK task), and the Arm-b
+segment counts (5 x 6, fixed in the C core: a parameter file with other
+counts is rejected by the generator).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from itertools import product
+from typing import Any, Callable
+
+import numpy as np
+
+#: components of a symmetric inertia tensor: name -> (row, column) of the upper triangle
+INERTIA_COMPONENTS = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
+
+XYZ = (1, 2, 3)
+
+
+@dataclass(frozen=True)
+class Unit:
+    """An SI unit: base-unit exponents and optional display units (name -> factor, display = factor * value)."""
+    name: str
+    base: dict
+    display: dict = field(default_factory=dict)
+
+
+UNITS = {u.name: u for u in (
+    Unit("s", {"s": 1}),
+    Unit("m", {"m": 1}, {"mm": 1000.0}),
+    Unit("kg", {"kg": 1}),
+    Unit("kg.m2", {"kg": 1, "m": 2}),
+    Unit("rad", {"rad": 1}, {"deg": 180.0 / math.pi}),
+    Unit("m/s", {"m": 1, "s": -1}, {"mm/s": 1000.0}),
+    Unit("rad/s", {"rad": 1, "s": -1}, {"deg/s": 180.0 / math.pi, "rpm": 30.0 / math.pi}),
+    Unit("m/s2", {"m": 1, "s": -2}),
+    Unit("rad/s2", {"rad": 1, "s": -2}, {"deg/s2": 180.0 / math.pi}),
+    Unit("N", {"kg": 1, "m": 1, "s": -2}),
+    Unit("N.m", {"kg": 1, "m": 2, "s": -2}),
+    Unit("N.s", {"kg": 1, "m": 1, "s": -1}),
+    Unit("N.m.s", {"kg": 1, "m": 2, "s": -1}),
+)}
+
+
+@dataclass(frozen=True)
+class Group:
+    """An array of scalar variables of one kind.
+
+    name: template with ``{0}``, ``{1}`` ... for the dimensions (1-based numbers or labels).
+    c: C identifier suffix: the header defines ``VR_<c>`` (first element) and ``N_<c>``.
+    dims: per dimension, a tuple of labels (ints are shown 1-based as given).
+    causality, variability, initial: FMI attributes (``initial`` None: the FMI default).
+    start: for parameters and inputs, ``start(params)`` -> array of the group's shape
+        (or a scalar for a group without dimensions).
+    core: for parameters of the dynamics core, a template of the ``sat_params`` field with
+        0-based ``{0}``, ``{1}`` (an inertia group names the 3x3 field; its components
+        fill both symmetric entries).
+    derivative_of: for a state derivative, the ``c`` of the state group (same shape).
+    state: the group is part of the continuous state vector (in table order).
+    """
+    name: str
+    c: str
+    causality: str
+    variability: str
+    description: str
+    unit: str | None = None
+    display_unit: str | None = None
+    type: str = "Float64"
+    dims: tuple = ()
+    initial: str | None = None
+    start: Callable[[Any], Any] | None = None
+    core: str | None = None
+    derivative_of: str | None = None
+    state: bool = False
+    nominal: float | None = None
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        return tuple(len(d) for d in self.dims)
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape)) if self.dims else 1
+
+    @property
+    def is_inertia(self) -> bool:
+        return bool(self.dims) and self.dims[-1] == tuple(INERTIA_COMPONENTS)
+
+    def element_names(self) -> list[str]:
+        if not self.dims:
+            return [self.name]
+        return [self.name.format(*labels) for labels in product(*self.dims)]
+
+    def element_indices(self) -> list[tuple]:
+        """0-based index tuples in value-reference order."""
+        if not self.dims:
+            return [()]
+        return list(product(*(range(len(d)) for d in self.dims)))
+
+
+def _inertia6(matrix) -> list[float]:
+    m = np.asarray(matrix, dtype=float)
+    return [float(m[i, j]) for i, j in INERTIA_COMPONENTS.values()]
+
+
+IDX = lambda n: tuple(range(1, n + 1))  # noqa: E731  1-based labels
+INERTIA = tuple(INERTIA_COMPONENTS)
+
+
+def _body(prefix: str, c: str, what: str, core: str, get, n: int | None = None, com: bool = True) -> list[Group]:
+    """mass, com[1..3] and inertia.* of one body (or of n bodies: ``prefix`` then holds ``[{0}]``)."""
+    lead = (IDX(n),) if n else ()
+    idx0 = "[{0}]" if n else ""
+    shift = 1 if n else 0
+
+    def each(fn):
+        if n:
+            return lambda p: [fn(b) for b in get(p)]
+        return lambda p: fn(get(p))
+
+    def ph(k):  # placeholder of the k-th component dimension
+        return "{" + str(k + shift) + "}"
+
+    groups = [Group(f"{prefix}.mass", f"{c}_MASS", "parameter", "fixed", f"mass of {what}", "kg", dims=lead,
+                    start=each(lambda b: b.mass), core=f"{core}{idx0}.mass")]
+    if com:
+        groups.append(Group(f"{prefix}.com[{ph(0)}]", f"{c}_COM", "parameter", "fixed",
+                            f"centre of mass of {what} in its frame", "m", dims=lead + (XYZ,),
+                            start=each(lambda b: list(b.com)), core=f"{core}{idx0}.com[{ph(0)}]"))
+    groups.append(Group(f"{prefix}.inertia.{ph(0)}", f"{c}_INERTIA", "parameter", "fixed",
+                        f"inertia tensor of {what} about its centre of mass, in its frame", "kg.m2",
+                        dims=lead + (INERTIA,), start=each(lambda b: _inertia6(b.inertia)),
+                        core=f"{core}{idx0}.inertia"))
+    return groups
+
+
+def _dh(prefix: str, c: str, what: str, core: str, get, n: int | None = None) -> list[Group]:
+    lead = (IDX(n),) if n else ()
+    idx0 = "[{0}]" if n else ""
+
+    def each(fn):
+        if n:
+            return lambda p: [fn(r) for r in get(p)]
+        return lambda p: fn(get(p))
+
+    return [
+        Group(f"{prefix}.a", f"{c}_A", "parameter", "fixed", f"D-H link length a of {what}", "m", dims=lead,
+              start=each(lambda r: r.a), core=f"{core}{idx0}.a"),
+        Group(f"{prefix}.alpha", f"{c}_ALPHA", "parameter", "fixed", f"D-H twist alpha of {what}", "rad", "deg",
+              dims=lead, start=each(lambda r: r.alpha), core=f"{core}{idx0}.alpha"),
+        Group(f"{prefix}.d", f"{c}_D", "parameter", "fixed", f"D-H offset d of {what}", "m", dims=lead,
+              start=each(lambda r: r.d), core=f"{core}{idx0}.d"),
+        Group(f"{prefix}.offset", f"{c}_OFFSET", "parameter", "fixed",
+              f"D-H joint angle offset of {what} (theta = q + offset)", "rad", "deg", dims=lead,
+              start=each(lambda r: r.theta_offset), core=f"{core}{idx0}.theta_offset"),
+    ]
+
+
+def _vec(name, c, description, unit, start, core=None, display=None, causality="parameter",
+         variability="fixed", dims=(XYZ,)) -> Group:
+    return Group(name, c, causality, variability, description, unit, display, dims=dims, start=start, core=core)
+
+
+def _state3(name, c, description, unit, display=None, nominal=None, causality="output") -> Group:
+    return Group(name + "[{0}]", c, causality, "continuous", description, unit, display, dims=(XYZ,),
+                 initial="calculated", state=True, nominal=nominal)
+
+
+def _der(name, c, of, description, unit, n=3) -> Group:
+    return Group(f"der({name}[{{0}}])", c, "local", "continuous", description, unit, dims=(IDX(n),),
+                 initial="calculated", derivative_of=of)
+
+
+def _out3(name, c, description, unit, display=None) -> Group:
+    return Group(name + "[{0}]", c, "output", "continuous", description, unit, display, dims=(XYZ,),
+                 initial="calculated")
+
+
+TABLE: list[Group] = [
+    # ---------------------------------------------------------------- inputs
+    Group("thruster.F[{0}]", "THRUSTER_F", "input", "continuous",
+          "commanded thrust of thruster i (pushes only: clamped to [0, thruster.Fmax[i]], see F_applied)",
+          "N", dims=(IDX(12),), start=lambda p: [0.0] * len(p.thrusters)),
+    Group("wheel.tau[{0}]", "WHEEL_TAU", "input", "continuous",
+          "commanded motor torque on reaction wheel k about its axis (J dOmega/dt = tau; the base receives "
+          "-tau axis); clamped to +-wheel.tau_max[k], and cut to 0 while the wheel is at wheel.speed_max[k] "
+          "and tau would speed it up further",
+          "N.m", dims=(IDX(4),), start=lambda p: [0.0] * len(p.wheels)),
+    Group("armA.q[{0}]", "ARMA_Q", "input", "continuous", "Arm-a joint angle q_i at the step's start", "rad",
+          "deg", dims=(IDX(7),), start=lambda p: list(p.mission.arm_a_initial)),
+    Group("armA.qd[{0}]", "ARMA_QD", "input", "continuous", "Arm-a joint rate at the step's start", "rad/s",
+          "deg/s", dims=(IDX(7),), start=lambda p: [0.0] * 7),
+    Group("armA.qdd[{0}]", "ARMA_QDD", "input", "continuous",
+          "Arm-a joint acceleration, held constant over the communication step", "rad/s2", "deg/s2",
+          dims=(IDX(7),), start=lambda p: [0.0] * 7),
+    Group("armB.q[{0}]", "ARMB_Q", "input", "continuous",
+          "Arm-b active joint angle (segment s: pitch 2s-1, yaw 2s; the segment's 6 universal joints all "
+          "take it) at the step's start", "rad", "deg", dims=(IDX(10),),
+          start=lambda p: list(p.mission.arm_b_initial)),
+    Group("armB.qd[{0}]", "ARMB_QD", "input", "continuous", "Arm-b active joint rate at the step's start",
+          "rad/s", "deg/s", dims=(IDX(10),), start=lambda p: [0.0] * 10),
+    Group("armB.qdd[{0}]", "ARMB_QDD", "input", "continuous",
+          "Arm-b active joint acceleration, held constant over the communication step", "rad/s2", "deg/s2",
+          dims=(IDX(10),), start=lambda p: [0.0] * 10),
+    _vec("dist.F[{0}]", "DIST_F", "extra disturbance force at the base CoM, inertial frame (added to the "
+         "built-in profile)", "N", lambda p: [0.0] * 3, causality="input", variability="continuous"),
+    _vec("dist.T[{0}]", "DIST_T", "extra disturbance torque about the base CoM, inertial frame", "N.m",
+         lambda p: [0.0] * 3, causality="input", variability="continuous"),
+    # ---------------------------------------------------------------- states and outputs
+    _state3("base.r", "BASE_R", "base CoM position, inertial frame (state)", "m", "mm", nominal=1.0),
+    Group("base.quat[{0}]", "BASE_QUAT", "local", "continuous",
+          "base attitude quaternion, scalar first [w, x, y, z], base -> inertial (state; used normalised)",
+          None, dims=(IDX(4),), initial="calculated", state=True, nominal=1.0),
+    _state3("base.v", "BASE_V", "base CoM velocity, inertial frame (state)", "m/s", "mm/s", nominal=0.01),
+    _state3("base.w", "BASE_W", "base angular velocity, inertial frame (state)", "rad/s", "deg/s", nominal=0.01),
+    Group("wheel.speed[{0}]", "WHEEL_SPEED", "output", "continuous",
+          "spin rate of reaction wheel k relative to the base (state)", "rad/s", "rpm", dims=(IDX(4),),
+          initial="calculated", state=True, nominal=100.0),
+    _der("base.r", "DER_BASE_R", "BASE_R", "base CoM velocity", "m/s"),
+    _der("base.quat", "DER_BASE_QUAT", "BASE_QUAT", "quaternion rate 0.5 [0, w] (x) quat", None, n=4),
+    _der("base.v", "DER_BASE_V", "BASE_V", "base CoM acceleration, inertial frame", "m/s2"),
+    _der("base.w", "DER_BASE_W", "BASE_W", "base angular acceleration, inertial frame", "rad/s2"),
+    _der("wheel.speed", "DER_WHEEL_SPEED", "WHEEL_SPEED", "wheel spin acceleration tau_applied / J", "rad/s2",
+         n=4),
+    _out3("base.euler", "BASE_EULER", "base attitude, X-Y-Z Euler angles (R = Rx Ry Rz)", "rad", "deg"),
+    _out3("target.r", "TARGET_R", "target centroid position, inertial frame", "m", "mm"),
+    _out3("target.euler", "TARGET_EULER",
+          "target attitude, Z-Y-X Euler angles (psi, theta, phi), R = Rz(psi) Ry(theta) Rx(phi)", "rad", "deg"),
+    _out3("reaction.F", "REACTION_F", "force both arms exert on the base (paper Eq. 20), inertial frame", "N"),
+    _out3("reaction.T", "REACTION_T", "torque both arms exert on the base about its CoM, inertial frame", "N.m"),
+    _out3("control.F", "CONTROL_F", "force the thrusters apply to the base, inertial frame", "N"),
+    _out3("control.T", "CONTROL_T",
+          "torque the thrusters and reaction wheels apply to the base about its CoM, inertial frame "
+          "(without the wheels' gyroscopic term)", "N.m"),
+    _out3("momentum.P", "MOMENTUM_P", "total linear momentum of the system, inertial frame", "N.s"),
+    _out3("momentum.L", "MOMENTUM_L",
+          "total angular momentum about the inertial origin, wheels' spin included, inertial frame", "N.m.s"),
+    _out3("system.com", "SYSTEM_COM", "centre of mass of the whole system, inertial frame", "m", "mm"),
+    Group("thruster.F_applied[{0}]", "THRUSTER_F_APPLIED", "output", "continuous",
+          "thrust applied by thruster i (thruster.F clamped to [0, Fmax])", "N", dims=(IDX(12),),
+          initial="calculated"),
+    Group("wheel.tau_applied[{0}]", "WHEEL_TAU_APPLIED", "output", "continuous",
+          "motor torque applied to reaction wheel k (wheel.tau after its limits)", "N.m", dims=(IDX(4),),
+          initial="calculated"),
+    _out3("dist.F_applied", "DIST_F_APPLIED", "total disturbance force applied (built-in + dist.F), inertial",
+          "N"),
+    _out3("dist.T_applied", "DIST_T_APPLIED", "total disturbance torque applied (built-in + dist.T), inertial",
+          "N.m"),
+    # ---------------------------------------------------------------- parameters: solver and initial state
+    Group("solver.h", "SOLVER_H", "parameter", "fixed",
+          "RK4 substep of Co-Simulation (a communication step that is not a multiple ends with a shorter "
+          "substep)", "s", start=lambda p: 1e-3),
+    _vec("base.r0[{0}]", "BASE_R0", "initial base CoM position, inertial frame", "m",
+         lambda p: list(p.base.initial_position)),
+    _vec("base.euler0[{0}]", "BASE_EULER0", "initial base attitude, X-Y-Z Euler angles", "rad",
+         lambda p: list(p.base.initial_euler_xyz), display="deg"),
+    _vec("base.v0[{0}]", "BASE_V0", "initial base CoM velocity, inertial frame", "m/s",
+         lambda p: list(p.base.initial_velocity)),
+    _vec("base.w0[{0}]", "BASE_W0", "initial base angular velocity, inertial frame", "rad/s",
+         lambda p: list(p.base.initial_angular_velocity), display="deg/s"),
+    # ---------------------------------------------------------------- parameters: the dynamics core
+    *_body("base", "BASE", "the base (thrusters, wheels and propellant included)", "base",
+           lambda p: p.base, com=False),
+    _vec("armA.mount.r[{0}]", "ARMA_MOUNT_R", "origin of Arm-a frame {0} in the base frame", "m",
+         lambda p: list(p.arm_a.mount_position), core="arm_a_mount_position[{0}]"),
+    _vec("armA.mount.euler[{0}]", "ARMA_MOUNT_EULER", "attitude of Arm-a frame {0} in the base frame, X-Y-Z Euler",
+         "rad", lambda p: list(p.arm_a.mount_euler_xyz), core="arm_a_mount_euler_xyz[{0}]", display="deg"),
+    *_dh("armA.dh[{0}]", "ARMA_DH", "Arm-a joint i", "arm_a_dh", lambda p: p.arm_a.joints, n=7),
+    *_body("armA.link[{0}]", "ARMA_LINK", "Arm-a link i (link 7 without the target)", "arm_a_link",
+           lambda p: p.arm_a.links, n=7),
+    _vec("armB.mount.r[{0}]", "ARMB_MOUNT_R", "origin of Arm-b frame {0} in the base frame", "m",
+         lambda p: list(p.arm_b.mount_position), core="arm_b_mount_position[{0}]"),
+    _vec("armB.mount.euler[{0}]", "ARMB_MOUNT_EULER", "attitude of Arm-b frame {0} in the base frame, X-Y-Z Euler",
+         "rad", lambda p: list(p.arm_b.mount_euler_xyz), core="arm_b_mount_euler_xyz[{0}]", display="deg"),
+    *_dh("armB.pitch", "ARMB_PITCH", "the pitch row of every Arm-b universal joint", "arm_b_pitch_row",
+         lambda p: p.arm_b.pitch_row),
+    *_dh("armB.yaw", "ARMB_YAW", "the yaw row of every Arm-b universal joint", "arm_b_yaw_row",
+         lambda p: p.arm_b.yaw_row),
+    *_body("armB.cross", "ARMB_CROSS", "each universal-joint cross (pitch-row frame)", "arm_b_cross",
+           lambda p: p.arm_b.cross),
+    *_body("armB.link", "ARMB_LINK", "each Arm-b link disk (yaw-row frame)", "arm_b_link",
+           lambda p: p.arm_b.link),
+    *_body("armB.camera", "ARMB_CAMERA", "the camera on Arm-b's last link (last frame)", "arm_b_camera",
+           lambda p: p.arm_b.camera),
+    _vec("armB.monitoring_point[{0}]", "ARMB_MONITORING_POINT", "camera optical centre in Arm-b's last frame",
+         "m", lambda p: list(p.arm_b.monitoring_point), core="monitoring_point[{0}]"),
+    *_body("target", "TARGET", "the captured target satellite", "target", lambda p: p.target, com=False),
+    _vec("target.grasp.r[{0}]", "TARGET_GRASP_R", "target centroid in Arm-a frame {7} (grasped)", "m",
+         lambda p: list(p.target.centroid_in_frame7), core="target_centroid_in_frame7[{0}]"),
+    _vec("target.grasp.euler[{0}]", "TARGET_GRASP_EULER",
+         "attitude of the target frame in Arm-a frame {7}, X-Y-Z Euler", "rad",
+         lambda p: list(p.target.euler_xyz_in_frame7), core="target_euler_xyz_in_frame7[{0}]", display="deg"),
+    # ---------------------------------------------------------------- parameters: actuators
+    Group("thruster.r[{0},{1}]", "THRUSTER_R", "parameter", "fixed", "position of thruster i in the base frame",
+          "m", dims=(IDX(12), XYZ), start=lambda p: [list(t.position) for t in p.thrusters]),
+    Group("thruster.u[{0},{1}]", "THRUSTER_U", "parameter", "fixed",
+          "direction of the force thruster i exerts on the base, base frame (normalised on use)", None,
+          dims=(IDX(12), XYZ), start=lambda p: [list(t.direction) for t in p.thrusters]),
+    Group("thruster.Fmax[{0}]", "THRUSTER_FMAX", "parameter", "fixed", "maximum thrust of thruster i", "N",
+          dims=(IDX(12),), start=lambda p: [t.max_thrust for t in p.thrusters]),
+    Group("wheel.axis[{0},{1}]", "WHEEL_AXIS", "parameter", "fixed",
+          "spin axis of reaction wheel k in the base frame (normalised on use)", None, dims=(IDX(4), XYZ),
+          start=lambda p: [list(w.axis) for w in p.wheels]),
+    Group("wheel.J[{0}]", "WHEEL_J", "parameter", "fixed", "spin inertia of reaction wheel k", "kg.m2",
+          dims=(IDX(4),), start=lambda p: [w.inertia for w in p.wheels]),
+    Group("wheel.tau_max[{0}]", "WHEEL_TAU_MAX", "parameter", "fixed", "motor torque limit of reaction wheel k",
+          "N.m", dims=(IDX(4),), start=lambda p: [w.max_torque for w in p.wheels]),
+    Group("wheel.speed_max[{0}]", "WHEEL_SPEED_MAX", "parameter", "fixed",
+          "speed limit of reaction wheel k: the motor torque is cut while it would exceed it", "rad/s", "rpm",
+          dims=(IDX(4),), start=lambda p: [w.max_speed for w in p.wheels]),
+    Group("wheel.speed0[{0}]", "WHEEL_SPEED0", "parameter", "fixed", "initial spin rate of reaction wheel k",
+          "rad/s", "rpm", dims=(IDX(4),), start=lambda p: [w.initial_speed for w in p.wheels]),
+    # ---------------------------------------------------------------- parameters: disturbance
+    Group("dist.builtin", "DIST_BUILTIN", "parameter", "fixed",
+          "apply the reference model's disturbance d0 + d1 sin(2 pi t / period) (inertial, at the base CoM)",
+          type="Boolean", start=lambda p: True),
+    Group("dist.period", "DIST_PERIOD", "parameter", "fixed", "period of the built-in disturbance", "s",
+          start=lambda p: p.disturbance.period),
+    _vec("dist.F0[{0}]", "DIST_F0", "built-in disturbance force, constant part, inertial", "N",
+         lambda p: list(p.disturbance.force_d0)),
+    _vec("dist.F1[{0}]", "DIST_F1", "built-in disturbance force, sine amplitude, inertial", "N",
+         lambda p: list(p.disturbance.force_d1)),
+    _vec("dist.T0[{0}]", "DIST_T0", "built-in disturbance torque, constant part, inertial", "N.m",
+         lambda p: list(p.disturbance.torque_d0)),
+    _vec("dist.T1[{0}]", "DIST_T1", "built-in disturbance torque, sine amplitude, inertial", "N.m",
+         lambda p: list(p.disturbance.torque_d1)),
+]
+
+MODEL_NAME = "CombinedSystem"
+
+DESCRIPTION = (
+    "Free-floating combined system of Hu et al. (Sensors 2026): 2000 kg base, 7-DoF Arm-a holding the "
+    "400 kg captured target, 5-segment serpentine Arm-b; exact Newton-Euler base dynamics with prescribed "
+    "joint motion. Within a communication step [t, t+h] the joint motion is the second-order extrapolation "
+    "of the joint inputs from the step's start (q + qd s + qdd s^2/2, qd + qdd s, constant qdd); a joint "
+    "input left unset continues that extrapolation. Thrust, wheel torque and the extra disturbance are held "
+    "over the step; the base pose, twist and wheel speeds are integrated with RK4 substeps of solver.h. "
+    "Model Exchange: states base.r, base.quat, base.v, base.w, wheel.speed.")
+
+
+def check_parameters(params) -> None:
+    """Reject a parameter set whose structure the C core cannot represent."""
+    from satfmu.plant import ParameterError
+
+    b = params.arm_b
+    if (b.segments, b.joints_per_segment) != (5, 6):
+        raise ParameterError(f"arm_b: the plant FMU is built for 5 segments x 6 universal joints, got "
+                             f"{b.segments} x {b.joints_per_segment}")
+    if len(params.arm_a.joints) != 7:
+        raise ParameterError(f"arm_a.joints: the plant FMU is built for 7 joints, got {len(params.arm_a.joints)}")
+    if len(params.thrusters) != 12:
+        raise ParameterError(f"thrusters: the plant FMU is built for 12 thrusters, got {len(params.thrusters)}")
