@@ -1,0 +1,205 @@
+"""Build the BaseController FMUs: ``BaseController.fmu`` (FMI 2.0 CS, pythonfmu) and
+``BaseController_fmi3.fmu`` (FMI 3.0 CS, pythonfmu3).
+
+Each FMU's ``resources/`` holds
+* ``<module>.py``: the slave class (``fmi2_slave.py`` / ``fmi3_slave.py``) under a
+  module name unique to this FMU, ``satfmu_base_controller_fmi<N>_<hash>`` with
+  the hash of everything bundled, so that several controller FMUs (FMI 2 and 3,
+  or two builds) can run in one Python process without sharing modules
+  (PythonFMU issue #228);
+* ``<module>_pkg/``: ``plant/`` (parameter set, kinematic tree, the C core's
+  binding), ``controller/``, this folder's runtime, and ``lib/libsatdyn.so``
+  (the C dynamics core, compiled for this platform);
+* pythonfmu's own Python files (added by its builder).
+
+pythonfmu 0.7.0 writes an FMI 2 modelDescription without
+``ModelStructure/InitialUnknowns`` and without units; :func:`fix_fmi2_model_description`
+adds both, and every FMU must pass ``fmpy.validation.validate_fmu``.
+
+The binary of a pythonfmu FMU is not linked against libpython: in a Python host
+(fmpy, libcosimpy) it runs in the host's interpreter; a native tool must
+preload libpython (controller/README.md).
+"""
+from __future__ import annotations
+
+import hashlib
+import shutil
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from .variables import UNITS, VARIABLES
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[1]                 # the project root: plant/, controller/, fmu_src/
+FMU_NAMES = {2: "BaseController.fmu", 3: "BaseController_fmi3.fmu"}
+SLAVES = {2: HERE / "fmi2_slave.py", 3: HERE / "fmi3_slave.py"}
+RUNTIME_FILES = ("__init__.py", "runtime.py", "variables.py")
+
+
+class ControllerBuildError(RuntimeError):
+    """A controller FMU could not be built or does not validate."""
+
+
+def default_out_dir() -> Path:
+    from ...plant.cdynamics import build_dir
+    return build_dir() / "fmus"
+
+
+def _copy_python_package(src: Path, dst: Path, names=None) -> None:
+    dst.mkdir(parents=True, exist_ok=True)
+    files = [src / n for n in names] if names else sorted(src.glob("*.py")) + sorted(src.glob("*.json"))
+    for f in files:
+        shutil.copy2(f, dst / f.name)
+
+
+def stage_package(pkg_dir: Path) -> None:
+    """Copy the controller's code, the parameter set and the compiled C core into ``pkg_dir``."""
+    from ...plant import cdynamics
+
+    pkg_dir.mkdir(parents=True)
+    (pkg_dir / "__init__.py").write_text('"""satfmu\'s base controller, bundled inside an FMU."""\n')
+    _copy_python_package(ROOT / "plant", pkg_dir / "plant")
+    _copy_python_package(ROOT / "controller", pkg_dir / "controller")
+    (pkg_dir / "fmu_src").mkdir()
+    shutil.copy2(ROOT / "fmu_src" / "__init__.py", pkg_dir / "fmu_src" / "__init__.py")
+    _copy_python_package(HERE, pkg_dir / "fmu_src" / "controller_fmu", RUNTIME_FILES)
+    cdynamics.build_library(pkg_dir / "lib" / cdynamics.LIBRARY_NAME, force=True)
+
+
+def content_hash(pkg_dir: Path, slave: Path) -> str:
+    """8 hex digits of the SHA-256 of the bundled sources (Python, JSON, the core's C sources)."""
+    from ...plant import cdynamics
+
+    h = hashlib.sha256()
+    files = sorted(p for p in pkg_dir.rglob("*") if p.suffix in (".py", ".json"))
+    for f in [slave, *files, *cdynamics.CORE_SOURCES, *cdynamics.CORE_HEADERS]:
+        h.update(str(f.relative_to(pkg_dir) if f.is_relative_to(pkg_dir) else f.name).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:8]
+
+
+def _indent(elem: ET.Element, level: int = 0) -> None:
+    pad = "\n" + "  " * level
+    if len(elem):
+        if not (elem.text or "").strip():
+            elem.text = pad + "  "
+        for child in elem:
+            _indent(child, level + 1)
+        if not (child.tail or "").strip():
+            child.tail = pad
+    if level and not (elem.tail or "").strip():
+        elem.tail = pad
+
+
+def fix_fmi2_model_description(xml: bytes) -> bytes:
+    """Add units (UnitDefinitions and Real@unit) and ModelStructure/InitialUnknowns to pythonfmu's output."""
+    root = ET.fromstring(xml)
+    units = {v.name: v.unit for v in VARIABLES if v.type == "Real" and v.unit}
+    used = set()
+    variables = root.find("ModelVariables")
+    outputs = []
+    for index, sv in enumerate(variables.findall("ScalarVariable"), start=1):
+        unit = units.get(sv.get("name"))
+        real = sv.find("Real")
+        if unit and real is not None:
+            real.set("unit", unit)
+            used.add(unit)
+        if sv.get("causality") == "output":
+            outputs.append(index)
+    if used:
+        defs = ET.Element("UnitDefinitions")
+        for name in sorted(used):
+            unit = ET.SubElement(defs, "Unit", name=name)
+            ET.SubElement(unit, "BaseUnit", {k: str(v) for k, v in UNITS[name].items()})
+        position = list(root).index(root.find("CoSimulation")) + 1
+        root.insert(position, defs)
+    structure = root.find("ModelStructure")
+    if structure.find("InitialUnknowns") is None:
+        # every output is calculated from the parameters and inputs during initialisation
+        initial = ET.SubElement(structure, "InitialUnknowns")
+        for index in outputs:
+            ET.SubElement(initial, "Unknown", index=str(index))
+    for elem in root.iter():
+        elem.text = None if elem.text is not None and not elem.text.strip() else elem.text
+        elem.tail = None
+    _indent(root)
+    return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
+
+
+def _finish_fmu(fmu: Path, platform_dir: str, fix_model_description=None) -> None:
+    """Rewrite the built FMU: keep only this platform's binary (the bundled C core is compiled for
+    this platform alone) and, if given, transform modelDescription.xml."""
+    tmp = fmu.with_suffix(".tmp")
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            parts = item.filename.split("/")
+            if parts[0] == "binaries" and len(parts) > 2 and parts[1] != platform_dir:
+                continue
+            data = src.read(item.filename)
+            if item.filename == "modelDescription.xml" and fix_model_description is not None:
+                data = fix_model_description(data)
+            dst.writestr(item, data)
+    tmp.replace(fmu)
+
+
+def _forget_modules(prefix: str) -> None:
+    """Drop the staged modules the builders imported, so that loading the FMU in this process
+    later imports its own copy from the FMU's resources."""
+    for name in [m for m in sys.modules if m == prefix or m.startswith(prefix + "_pkg") or m.startswith(prefix + ".")]:
+        del sys.modules[name]
+
+
+def build_controller_fmu(fmi_version: int, out_dir: str | Path | None = None) -> Path:
+    """Build one controller FMU (FMI 2 or 3) into ``out_dir`` (default ``build/fmus``) and validate it."""
+    from fmpy.validation import validate_fmu
+
+    if fmi_version not in FMU_NAMES:
+        raise ControllerBuildError(f"FMI version {fmi_version!r}: the controller FMU exists for FMI 2 and 3")
+    out_dir = Path(out_dir) if out_dir is not None else default_out_dir()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="satfmu_controller_") as tmp:
+        tmp = Path(tmp)
+        staging = tmp / "stage"
+        staging.mkdir()
+        pkg_tmp = staging / "pkg"
+        stage_package(pkg_tmp)
+        module = f"satfmu_base_controller_fmi{fmi_version}_{content_hash(pkg_tmp, SLAVES[fmi_version])}"
+        pkg_dir = staging / f"{module}_pkg"
+        pkg_tmp.rename(pkg_dir)
+        script = staging / f"{module}.py"
+        shutil.copy2(SLAVES[fmi_version], script)
+        if fmi_version == 2:
+            from pythonfmu.builder import FmuBuilder
+            from pythonfmu.osutil import get_platform
+            options = dict(canGetAndSetFMUstate=True, canSerializeFMUstate=True,
+                           canHandleVariableCommunicationStepSize=True)
+        else:
+            from pythonfmu3.builder import FmuBuilder
+            from pythonfmu3.osutil import get_platform
+            options = dict(canGetAndSetFMUState=True, canSerializeFMUState=True,
+                           canHandleVariableCommunicationStepSize=True)
+        built_dir = tmp / "out"
+        path_before = list(sys.path)
+        try:
+            built = Path(FmuBuilder.build_FMU(script, dest=built_dir, project_files=[pkg_dir], **options))
+        except Exception as exc:
+            raise ControllerBuildError(f"pythonfmu{'3' if fmi_version == 3 else ''} could not build the "
+                                       f"FMI {fmi_version} controller FMU: {exc}") from exc
+        finally:
+            sys.path[:] = path_before
+            _forget_modules(module)
+        _finish_fmu(built, get_platform(), fix_fmi2_model_description if fmi_version == 2 else None)
+        target = out_dir / FMU_NAMES[fmi_version]
+        shutil.move(str(built), target)
+    problems = validate_fmu(str(target))
+    if problems:
+        raise ControllerBuildError(f"{target} does not pass fmpy.validation.validate_fmu:\n  " + "\n  ".join(problems))
+    return target
+
+
+def build_controller_fmus(out_dir: str | Path | None = None) -> list[Path]:
+    """Build ``BaseController.fmu`` (FMI 2.0 CS) and ``BaseController_fmi3.fmu`` (FMI 3.0 CS)."""
+    return [build_controller_fmu(v, out_dir) for v in (2, 3)]

@@ -1,0 +1,239 @@
+"""What both BaseController FMU classes (FMI 2.0 and FMI 3.0) delegate to.
+
+:class:`ControllerInstance` holds the parameter values, the inputs and the held
+outputs of one FMU instance and drives a :class:`BaseController`:
+
+* ``__init__`` is cheap (pythonfmu instantiates the class at build time to write
+  the modelDescription): it reads the parameter set for the start values only;
+* the mission is planned when initialisation ends (or when an output is read
+  during initialisation), after every parameter has been set; bad parameters
+  raise :class:`FmuError`, whose message pythonfmu hands to the FMI logger
+  (the call returns fmi2Fatal / fmi3Fatal; the host keeps running);
+* ``do_step(t, h)`` computes the outputs for the interval [t, t + h] from the
+  inputs at t (the planned joint motion at t, the control wrench and its
+  allocation) and holds them: in a Gauss-Seidel master (controller first) the
+  plant applies them over the same step, in a Jacobi master one step later;
+* ``get_state`` / ``set_state`` round-trip everything needed to resume: the
+  parameters, inputs, held outputs, time and phase (the plan is rebuilt from
+  the parameters, or taken from the per-process cache).
+"""
+from __future__ import annotations
+
+import ctypes
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ...controller.base_controller import BaseController, ControllerOutputs, ControllerSettings, SettingsError
+from ...controller.planning import PlanningError
+from ...plant.parameters import load_parameters
+from .variables import N_INPUTS, UNITS, VARIABLES, Variable
+
+# Read once, when the module is imported: a host that instantiates the FMU again after deleting
+# the first extraction directory (fmpy.simulate_fmu does) gets this module from sys.modules.
+#: the C core's shared library inside an FMU's resources (absent in the source tree: built on demand)
+_BUNDLED_LIBRARY = Path(__file__).resolve().parents[2] / "lib" / "libsatdyn.so"
+LIBRARY = str(_BUNDLED_LIBRARY) if _BUNDLED_LIBRARY.is_file() else None
+#: the parameter set (start values, the controller's model)
+PARAMETERS = load_parameters()
+
+INPUT_NAMES = [v.name for v in VARIABLES if v.causality == "input"]
+
+DESCRIPTION = ("Base pose controller of the dual-arm space robot transposing a captured satellite "
+               "(Hu et al., Sensors 2026): quintic mission planning and inverse kinematics of both arms at "
+               "initialisation, FF+PD / PD / Backstepping, thruster and reaction-wheel allocation. "
+               "doStep(t, h) computes the outputs for [t, t+h] from the inputs at t and holds them.")
+
+
+class FmuError(RuntimeError):
+    """An FMU call cannot be served; the message names the variable and its value."""
+
+
+def guarded(method, error_status):
+    """Wrap a slave method that pythonfmu calls: an exception is logged (status error, with
+    the clean message) and re-raised, so that the call returns fmi2Fatal / fmi3Fatal.
+
+    pythonfmu 0.7.0 and pythonfmu3 0.3.4 release their references to the slave object, its
+    log queue and its class when they report a Python exception, and release them again when
+    the instance is freed: fmi2FreeInstance / fmi3FreeInstance after a failed call would free
+    them twice and crash the host. Each failing call therefore first takes one extra
+    reference to each of the three, which pythonfmu's second release gives back.
+    """
+    def call(self, *args):
+        try:
+            return method(self, *args)
+        except Exception as exc:
+            self.log(str(exc), error_status)
+            for obj in (self, self.log_queue, type(self)):
+                ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
+            raise
+    call.__name__ = method.__name__
+    call.__doc__ = method.__doc__
+    return call
+
+
+class ControllerInstance:
+    """Parameters, inputs and held outputs of one controller FMU instance."""
+
+    def __init__(self):
+        self.params = PARAMETERS
+        self.settings = ControllerSettings.from_parameters(self.params)
+        b = self.params.base
+        self.inputs = np.concatenate([b.initial_position, b.initial_euler_xyz, b.initial_velocity,
+                                      b.initial_angular_velocity]).astype(float)
+        assert len(self.inputs) == N_INPUTS
+        p = self.params
+        self._zero = ControllerOutputs(len(p.thrusters), len(p.wheels), len(p.arm_a.joints), p.arm_b.n_active)
+        self.held = self._zero
+        self.controller: BaseController | None = None
+        self._built_for: dict | None = None
+        self.start_time = 0.0
+        self.time = 0.0
+        self.phase = "instantiated"      # -> "initialization" -> "stepping"
+        self._dirty = True
+
+    # ------------------------------------------------------------------ variable access
+    def getter(self, var: Variable):
+        if var.causality == "parameter":
+            if var.index is None:
+                return lambda: getattr(self.settings, var.field)
+            return lambda: float(getattr(self.settings, var.field)[var.index])
+        if var.causality == "input":
+            return lambda: float(self.inputs[var.index])
+
+        def output():
+            if self.phase != "stepping" and self._dirty:
+                self.refresh()
+            return float(getattr(self.held, var.field)[var.index])
+        return output
+
+    def setter(self, var: Variable):
+        if var.causality == "output":
+            return None
+        if var.causality == "input":
+            def set_input(value):
+                self.inputs[var.index] = value
+                self._dirty = True
+            return set_input
+
+        def set_parameter(value):
+            if self.phase == "stepping":
+                raise FmuError(f"{var.name}: a fixed parameter cannot be set after initialisation "
+                               f"(tried {value!r} at t = {self.time:g} s)")
+            if var.index is None:
+                if var.type == "Integer":
+                    value = int(value)
+                setattr(self.settings, var.field, value)
+            else:
+                getattr(self.settings, var.field)[var.index] = value
+            self._dirty = True
+        return set_parameter
+
+    # ------------------------------------------------------------------ life cycle
+    def setup_experiment(self, start_time: float) -> None:
+        if not math.isfinite(start_time):
+            raise FmuError(f"start time = {start_time!r}: must be finite")
+        self.start_time = self.time = float(start_time)
+
+    def enter_initialization_mode(self) -> None:
+        self.phase = "initialization"
+
+    def exit_initialization_mode(self) -> None:
+        self.refresh()
+        self.phase = "stepping"
+
+    def _check_inputs(self, t: float) -> None:
+        if not np.all(np.isfinite(self.inputs)):
+            i = int(np.flatnonzero(~np.isfinite(self.inputs))[0])
+            raise FmuError(f"{INPUT_NAMES[i]} = {self.inputs[i]!r} at t = {t:g} s: inputs must be finite")
+
+    def _build(self) -> None:
+        """(Re)build the controller for the current settings: validation, C model, planning."""
+        wanted = self.settings.as_dict()
+        if self.controller is not None and self._built_for == wanted:
+            return
+        self.controller = None
+        self.held = self._zero
+        try:
+            controller = BaseController(self.settings, self.params, LIBRARY)
+            controller.initialize()
+        except (SettingsError, PlanningError) as exc:
+            raise FmuError(f"initialisation failed: {exc}") from None
+        self.controller = controller
+        self.held = controller.outputs
+        self._built_for = wanted
+
+    def refresh(self) -> None:
+        """Outputs at the current time from the current parameters and inputs (initialisation)."""
+        self._build()
+        self._check_inputs(self.time)
+        x = self.inputs
+        self.controller.step(self.time, x[0:3], x[3:6], x[6:9], x[9:12])
+        self._dirty = False
+
+    def do_step(self, t: float, h: float) -> bool:
+        if self.phase != "stepping":
+            raise FmuError(f"doStep at t = {t:g} s before initialisation has ended")
+        if not (math.isfinite(h) and h > 0.0):
+            raise FmuError(f"communication step size = {h!r} at t = {t:g} s: must be finite and > 0")
+        if not math.isfinite(t):
+            raise FmuError(f"communication point t = {t!r}: must be finite")
+        self._check_inputs(t)
+        x = self.inputs
+        self.controller.step(t, x[0:3], x[3:6], x[6:9], x[9:12])
+        self.time = t + h
+        return True
+
+    # ------------------------------------------------------------------ FMU state
+    _OUTPUT_FIELDS = ("thrust", "wheel_tau", "q", "qd", "qdd", "cmd_F", "cmd_T", "ff_F", "ff_T",
+                      "target_r", "target_euler")
+
+    def get_state(self) -> dict:
+        """A plain-data (JSON-serialisable) copy of everything needed to resume."""
+        return {
+            "settings": self.settings.as_dict(),
+            "inputs": self.inputs.tolist(),
+            "outputs": {f: getattr(self.held, f).tolist() for f in self._OUTPUT_FIELDS},
+            "time": self.time,
+            "start_time": self.start_time,
+            "phase": self.phase,
+            "dirty": self._dirty,
+        }
+
+    def set_state(self, state: dict) -> None:
+        if "_error" in state:
+            raise FmuError(state["_error"])
+        try:
+            values = state["settings"]
+            settings = ControllerSettings(**{k: (np.array(v, dtype=float) if isinstance(v, list) else v)
+                                             for k, v in values.items()})
+            inputs = np.array(state["inputs"], dtype=float)
+            outputs = state["outputs"]
+            time, start, phase, dirty = state["time"], state["start_time"], state["phase"], state["dirty"]
+        except (KeyError, TypeError) as exc:
+            raise FmuError(f"not a BaseController FMU state ({exc!r})") from None
+        if inputs.shape != self.inputs.shape:
+            raise FmuError(f"FMU state holds {inputs.size} inputs, expected {self.inputs.size}")
+        self.settings = settings
+        self.inputs = inputs
+        self.time, self.start_time, self.phase, self._dirty = float(time), float(start), phase, bool(dirty)
+        if phase == "stepping" or not dirty:
+            self._build()
+            for f in self._OUTPUT_FIELDS:
+                getattr(self.held, f)[:] = outputs[f]
+        else:
+            self.controller, self._built_for, self.held = None, None, self._zero
+
+
+def state_from_bytes(data: bytes) -> dict:
+    """The FMU state from its serialized form (JSON). Never raises (pythonfmu calls it without an
+    instance to protect, see :func:`guarded`): a bad blob becomes a state that set_state rejects."""
+    try:
+        state = json.loads(bytes(data).decode("utf-8"))
+        if not isinstance(state, dict):
+            raise ValueError("not a JSON object")
+        return state
+    except Exception as exc:     # any decoding problem
+        return {"_error": f"cannot deserialize the FMU state ({len(data)} bytes): {exc}"}

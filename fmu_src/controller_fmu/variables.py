@@ -1,0 +1,109 @@
+"""The BaseController FMU's variable table: one list for the FMI 2.0 and FMI 3.0 FMUs.
+
+Every variable is a scalar with a structured name (``base.r[1]``, ``armA.q[3]``),
+an SI unit and a description. Parameters take their start values from the
+parameter set (reference model); inputs and outputs are the plant's outputs and
+inputs with the same names. Value references are the positions in this list
+(FMI 3 adds the independent variable ``time`` in front).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: (name prefix, ControllerSettings field, count, unit, description)
+_VECTOR_PARAMETERS = (
+    ("mission.target0.r", "target_initial_position", "m", "initial target centroid position (inertial)"),
+    ("mission.target0.euler", "target_initial_euler_zyx", "rad",
+     "initial target attitude, Z-Y-X Euler angles (psi, theta, phi)"),
+    ("mission.targetf.r", "target_final_position", "m", "final target centroid position (inertial)"),
+    ("mission.targetf.euler", "target_final_euler_zyx", "rad",
+     "final target attitude, Z-Y-X Euler angles (psi, theta, phi)"),
+    ("base_des.r", "base_desired_position", "m", "desired base CoM position (the pose at grasp)"),
+    ("base_des.euler", "base_desired_euler_xyz", "rad", "desired base attitude, X-Y-Z Euler angles"),
+)
+
+_SCALAR_PARAMETERS = (
+    ("method", "method", "Integer", "",
+     "control law: 1 = FF+PD (Newton-Euler feedforward + PD, Eq. 20-22), 2 = PD, 3 = Backstepping"),
+    ("gain.pos.kp_bar", "kp_bar_p", "Real", "1/s2", "normalised position stiffness: Kp = m_b * kp_bar"),
+    ("gain.pos.kd_bar", "kd_bar_p", "Real", "1/s", "normalised position damping: Kd = m_b * kd_bar"),
+    ("gain.att.kp_bar", "kp_bar_o", "Real", "1/s2", "normalised attitude stiffness: Kp = kp_bar * J_b"),
+    ("gain.att.kd_bar", "kd_bar_o", "Real", "1/s", "normalised attitude damping: Kd = kd_bar * J_b"),
+    ("backstepping.c1_p", "c1_p", "Real", "1/s", "Backstepping virtual-control gain, position"),
+    ("backstepping.c2_p", "c2_p", "Real", "1/s", "Backstepping error gain, position"),
+    ("backstepping.c1_o", "c1_o", "Real", "1/s", "Backstepping virtual-control gain, attitude"),
+    ("backstepping.c2_o", "c2_o", "Real", "1/s", "Backstepping error gain, attitude"),
+    ("model.uncertainty", "uncertainty", "Real", "1",
+     "the controller's internal model overestimates every mass and inertia by this fraction (0.05 = 5 %)"),
+    ("wheel.failed", "wheel_failed", "Integer", "",
+     "failed reaction wheel: 0 = none, 1..3 = that wheel (the oblique wheel 4 takes over its axis)"),
+    ("ff.limit_F", "ff_limit_force", "Real", "N", "feedforward limiter, force per axis (Eq. 30)"),
+    ("ff.limit_T", "ff_limit_torque", "Real", "N.m", "feedforward limiter, torque per axis (Eq. 30)"),
+    ("plan.dt", "control_period", "Real", "s",
+     "sample period of the planned joint trajectories (the control period)"),
+    ("mission.tf", "tf", "Real", "s", "duration of the target transposition"),
+)
+
+#: inputs: (prefix, count, unit, description)
+_INPUTS = (
+    ("base.r", 3, "m", "measured base CoM position (inertial)"),
+    ("base.euler", 3, "rad", "measured base attitude, X-Y-Z Euler angles"),
+    ("base.v", 3, "m/s", "measured base CoM velocity (inertial)"),
+    ("base.w", 3, "rad/s", "measured base angular velocity (inertial)"),
+)
+
+#: outputs: (prefix, ControllerOutputs attribute, first index, count, unit, description)
+_OUTPUTS = (
+    ("thruster.F", "thrust", 0, 12, "N", "thrust of each thruster (>= 0; firing pairs 1&4, 5&8, 9&12)"),
+    ("wheel.tau", "wheel_tau", 0, 4, "N.m",
+     "motor torque on each reaction wheel (J_w dOmega/dt = tau; the base receives -tau * axis)"),
+    ("armA.q", "q", 0, 7, "rad", "planned Arm-a joint angle"),
+    ("armA.qd", "qd", 0, 7, "rad/s", "planned Arm-a joint rate"),
+    ("armA.qdd", "qdd", 0, 7, "rad/s2", "planned Arm-a joint acceleration"),
+    ("armB.q", "q", 7, 10, "rad", "planned Arm-b active joint angle (segment i: pitch 2i-1, yaw 2i)"),
+    ("armB.qd", "qd", 7, 10, "rad/s", "planned Arm-b active joint rate"),
+    ("armB.qdd", "qdd", 7, 10, "rad/s2", "planned Arm-b active joint acceleration"),
+    ("cmd.F", "cmd_F", 0, 3, "N", "commanded control force (inertial)"),
+    ("cmd.T", "cmd_T", 0, 3, "N.m", "commanded control torque about the base CoM (inertial)"),
+    ("ff.F", "ff_F", 0, 3, "N", "feedforward force after the limiter (zero unless method = 1)"),
+    ("ff.T", "ff_T", 0, 3, "N.m", "feedforward torque after the limiter (zero unless method = 1)"),
+    ("target_des.r", "target_r", 0, 3, "m", "planned target centroid position (inertial)"),
+    ("target_des.euler", "target_euler", 0, 3, "rad", "planned target attitude, Z-Y-X Euler angles"),
+)
+
+UNITS = {  # unit name -> SI base-unit exponents (kg, m, s, rad)
+    "m": dict(m=1), "m/s": dict(m=1, s=-1), "rad": dict(rad=1), "rad/s": dict(rad=1, s=-1),
+    "rad/s2": dict(rad=1, s=-2), "N": dict(kg=1, m=1, s=-2), "N.m": dict(kg=1, m=2, s=-2),
+    "s": dict(s=1), "1/s": dict(s=-1), "1/s2": dict(s=-2), "1": {},
+}
+
+
+@dataclass(frozen=True)
+class Variable:
+    name: str
+    causality: str       # "parameter" | "input" | "output"
+    type: str            # "Real" | "Integer"
+    unit: str
+    description: str
+    field: str           # ControllerSettings field, "inputs" array or ControllerOutputs attribute
+    index: int | None    # element of that field (None: a scalar field)
+
+
+def _build() -> tuple[Variable, ...]:
+    out = []
+    for name, fld, typ, unit, desc in _SCALAR_PARAMETERS:
+        out.append(Variable(name, "parameter", typ, unit, desc, fld, None))
+    for prefix, fld, unit, desc in _VECTOR_PARAMETERS:
+        for i in range(3):
+            out.append(Variable(f"{prefix}[{i + 1}]", "parameter", "Real", unit, desc, fld, i))
+    for k, (prefix, n, unit, desc) in enumerate(_INPUTS):
+        for i in range(n):
+            out.append(Variable(f"{prefix}[{i + 1}]", "input", "Real", unit, desc, "inputs", 3 * k + i))
+    for prefix, attr, first, n, unit, desc in _OUTPUTS:
+        for i in range(n):
+            out.append(Variable(f"{prefix}[{i + 1}]", "output", "Real", unit, desc, attr, first + i))
+    return tuple(out)
+
+
+VARIABLES: tuple[Variable, ...] = _build()
+N_INPUTS = sum(n for _, n, _, _ in _INPUTS)

@@ -1,0 +1,244 @@
+"""The BaseController FMUs (FMI 2.0 and 3.0 Co-Simulation, pythonfmu): build, validation, runs in fmpy,
+FMU state, error reporting."""
+import ctypes
+import shutil
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi2 import defaultCallbacks as fmi2_default_callbacks
+from fmpy.fmi3 import FMU3Slave
+from fmpy.validation import validate_fmu
+
+from satfmu.controller.base_controller import BaseController, ControllerSettings
+from satfmu.fmu_src.controller_fmu.build import build_controller_fmus
+
+PLANT_INPUTS = ([f"thruster.F[{i}]" for i in range(1, 13)] + [f"wheel.tau[{i}]" for i in range(1, 5)]
+                + [f"armA.{s}[{i}]" for s in ("q", "qd", "qdd") for i in range(1, 8)]
+                + [f"armB.{s}[{i}]" for s in ("q", "qd", "qdd") for i in range(1, 11)])
+EXTRA_OUTPUTS = [f"{p}[{i}]" for p in ("cmd.F", "cmd.T", "ff.F", "ff.T", "target_des.r", "target_des.euler")
+                 for i in (1, 2, 3)]
+INPUTS = [f"base.{s}[{i}]" for s in ("r", "euler", "v", "w") for i in (1, 2, 3)]
+OUTPUTS = PLANT_INPUTS + EXTRA_OUTPUTS
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fmus")
+    fmi2, fmi3 = build_controller_fmus(out)
+    return {2: fmi2, 3: fmi3}
+
+
+class Runner:
+    """One FMU instance driven through fmpy's low-level classes."""
+
+    def __init__(self, path, fmi_version, name, logger=None):
+        self.md = read_model_description(str(path))
+        self.dir = extract(str(path))
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        cls = FMU2Slave if fmi_version == 2 else FMU3Slave
+        self.fmi = fmi_version
+        self.fmu = cls(guid=self.md.guid, unzipDirectory=self.dir,
+                       modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=name)
+        if fmi_version == 2:
+            callbacks = None
+            if logger is not None:
+                callbacks = fmi2CallbackFunctions()
+                callbacks.logger = fmi2CallbackLoggerTYPE(
+                    lambda env, inst, status, cat, msg: logger(status, msg.decode()))
+                callbacks.allocateMemory = fmi2_default_callbacks.allocateMemory
+                callbacks.freeMemory = fmi2_default_callbacks.freeMemory
+                from fmpy.logging import addLoggerProxy
+                addLoggerProxy(ctypes.byref(callbacks))
+            self._callbacks = callbacks
+            # pythonfmu 0.7.0 forwards log messages only with logging on
+            self.fmu.instantiate(callbacks=callbacks, loggingOn=logger is not None)
+            self.fmu.setupExperiment(startTime=0.0)
+        else:
+            kw = {} if logger is None else {"logMessage": lambda env, status, cat, msg: logger(status, msg.decode())}
+            self.fmu.instantiate(**kw)
+        self.in_vr = [self.vr[n] for n in INPUTS]
+        self.out_vr = [self.vr[n] for n in OUTPUTS]
+
+    def set_real(self, names, values):
+        vrs = [self.vr[n] for n in names]
+        (self.fmu.setReal if self.fmi == 2 else self.fmu.setFloat64)(vrs, list(values))
+
+    def set_int(self, name, value):
+        (self.fmu.setInteger if self.fmi == 2 else self.fmu.setInt32)([self.vr[name]], [value])
+
+    def init(self):
+        if self.fmi == 2:
+            self.fmu.enterInitializationMode()
+        else:
+            self.fmu.enterInitializationMode(startTime=0.0)
+        self.fmu.exitInitializationMode()
+
+    def outputs(self):
+        get = self.fmu.getReal if self.fmi == 2 else self.fmu.getFloat64
+        return np.array(get(self.out_vr))
+
+    def step(self, t, h, inputs):
+        (self.fmu.setReal if self.fmi == 2 else self.fmu.setFloat64)(self.in_vr, list(inputs))
+        self.fmu.doStep(t, h)
+        return self.outputs()
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def python_outputs(controller, t, x):
+    o = controller.step(t, x[0:3], x[3:6], x[6:9], x[9:12])
+    return np.concatenate([o.thrust, o.wheel_tau, o.q[:7], o.qd[:7], o.qdd[:7], o.q[7:], o.qd[7:], o.qdd[7:],
+                           o.cmd_F, o.cmd_T, o.ff_F, o.ff_T, o.target_r, o.target_euler])
+
+
+def base_state(t):
+    """A plausible measured base state (sub-millimetre, sub-milliradian, varying in time)."""
+    s = np.sin(0.7 * t + np.arange(12))
+    return np.concatenate([1e-4 * s[:3], 2e-4 * s[3:6], 1e-5 * s[6:9], 3e-5 * s[9:12]])
+
+
+@pytest.mark.parametrize("fmi_version", [2, 3])
+def test_fmu_validates_and_declares_the_plant_names(fmus, fmi_version):
+    assert validate_fmu(str(fmus[fmi_version])) == []
+    md = read_model_description(str(fmus[fmi_version]))
+    by_name = {v.name: v for v in md.modelVariables}
+    for name in INPUTS:
+        assert by_name[name].causality == "input"
+    for name in OUTPUTS:
+        assert by_name[name].causality == "output"
+    assert by_name["base.r[1]"].unit == "m" and by_name["wheel.tau[4]"].unit == "N.m"
+    assert by_name["method"].causality == "parameter" and by_name["method"].start == "1"
+    assert float(by_name["mission.tf"].start) == 60.0
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    if fmi_version == 2:
+        assert len(md.initialUnknowns) == len(OUTPUTS)
+
+
+def test_both_fmus_in_one_process_reproduce_the_python_controller(fmus):
+    """FMI 2 and FMI 3 instances side by side (each FMU has its own module names) give the
+    Python controller's outputs exactly, before the first step and after each one."""
+    ref = BaseController(ControllerSettings.from_parameters())
+    ref.initialize()
+    runners = [Runner(fmus[2], 2, "c2"), Runner(fmus[3], 3, "c3")]
+    try:
+        x0 = base_state(0.0)
+        for r in runners:
+            r.set_real(INPUTS, x0)
+            r.init()
+            np.testing.assert_array_equal(r.outputs(), python_outputs(ref, 0.0, x0))
+        t = 0.0
+        times = [0.0, 0.01, 0.02, 0.03, 12.6, 12.61, 47.3]
+        for t_next in times[1:]:
+            x = base_state(t)
+            want = python_outputs(ref, t, x)
+            for r in runners:
+                np.testing.assert_array_equal(r.step(t, t_next - t, x), want)
+            t = t_next
+        # the feedforward is working inside the FMU: at 12.6 s it is near its peak (~1.7 N m about z)
+        ff_tz = OUTPUTS.index("ff.T[3]")
+        assert abs(python_outputs(ref, 12.6, base_state(12.6))[ff_tz]) > 1.5
+    finally:
+        for r in runners:
+            r.close()
+
+
+def test_fmu_runs_in_fmpy_simulate(fmus):
+    """The standard fmpy driver (extracts, instantiates, steps, frees) with its default settings."""
+    res = simulate_fmu(str(fmus[3]), stop_time=0.5, step_size=0.01, output_interval=0.01, output=["armA.q[4]", "thruster.F[1]"])
+    assert len(res) == 51
+    assert res["armA.q[4]"][0] == pytest.approx(np.radians(-106.691727), abs=1e-8)
+    res = simulate_fmu(str(fmus[2]), stop_time=0.2, step_size=0.01, output_interval=0.01, output=["armA.q[4]"])
+    assert len(res) == 21
+
+
+@pytest.mark.parametrize("fmi_version", [2, 3])
+def test_fmu_state_round_trip(fmus, fmi_version):
+    """get state, step, set state, step again: bit-identical; a serialized state restored in a
+    second instance continues identically."""
+    a = Runner(fmus[fmi_version], fmi_version, "a")
+    b = Runner(fmus[fmi_version], fmi_version, "b")
+    try:
+        for r in (a, b):
+            r.set_int("method", 1)
+            r.init()
+        t, h = 0.0, 0.01
+        for k in range(5):
+            a.step(t, h, base_state(t))
+            t += h
+        state = a.fmu.getFMUState() if fmi_version == 3 else a.fmu.getFMUstate()
+        blob = a.fmu.serializeFMUState(state) if fmi_version == 3 else a.fmu.serializeFMUstate(state)
+        t_saved = t
+        first = []
+        for k in range(5):
+            first.append(a.step(t, h, base_state(t)))
+            t += h
+        if fmi_version == 3:
+            a.fmu.setFMUState(state)
+        else:
+            a.fmu.setFMUstate(state)
+        t = t_saved
+        again = []
+        for k in range(5):
+            again.append(a.step(t, h, base_state(t)))
+            t += h
+        np.testing.assert_array_equal(np.array(again), np.array(first))
+        restored = b.fmu.deserializeFMUState(blob) if fmi_version == 3 else b.fmu.deSerializeFMUstate(blob)
+        if fmi_version == 3:
+            b.fmu.setFMUState(restored)
+        else:
+            b.fmu.setFMUstate(restored)
+        t = t_saved
+        other = []
+        for k in range(5):
+            other.append(b.step(t, h, base_state(t)))
+            t += h
+        np.testing.assert_array_equal(np.array(other), np.array(first))
+    finally:
+        a.close()
+        b.close()
+
+
+@pytest.mark.parametrize("name, value, message", [
+    ("method", 7, "method = 7: unknown control law"),
+    ("model.uncertainty", -0.1, "model.uncertainty = -0.1: must be >= 0"),
+    ("mission.tf", 0.0, "mission.tf = 0.0: must be finite and > 0"),
+    ("wheel.failed", 5, "wheel.failed = 5"),
+    ("mission.target0.r[1]", 9.0, "out of reach"),
+])
+def test_bad_parameter_fails_initialisation_with_a_logged_message(fmus, name, value, message):
+    """The call fails (fmi2Fatal: pythonfmu turns a Python exception into it), the logger gets
+    the message naming the variable, and freeing the failed instance does not crash the host."""
+    messages = []
+    r = Runner(fmus[2], 2, "bad", logger=lambda status, msg: messages.append((status, msg)))
+    try:
+        if name in ("method", "wheel.failed"):
+            r.set_int(name, value)
+        else:
+            r.set_real([name], [value])
+        r.fmu.enterInitializationMode()
+        with pytest.raises(FMICallException):
+            r.fmu.exitInitializationMode()
+        assert any(message in msg and status >= 3 for status, msg in messages), messages
+    finally:
+        r.fmu.freeInstance()
+        shutil.rmtree(r.dir, ignore_errors=True)
+
+
+def test_bad_parameter_fails_initialisation_fmi3(fmus):
+    messages = []
+    r = Runner(fmus[3], 3, "bad3", logger=lambda status, msg: messages.append((status, msg)))
+    try:
+        r.set_int("method", 0)
+        r.fmu.enterInitializationMode(startTime=0.0)
+        with pytest.raises(FMICallException):
+            r.fmu.exitInitializationMode()
+        assert any("method = 0: unknown control law" in msg for _, msg in messages), messages
+    finally:
+        r.fmu.freeInstance()
+        shutil.rmtree(r.dir, ignore_errors=True)
