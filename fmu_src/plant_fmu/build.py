@@ -48,5 +48,13 @@ def build_plant_fmu(output: str | Path, fmi_version: int, params=None, force: bo
 
 def build(build_dir: str | Path, force: bool = False, params=None) -> list[tuple[Path, bool]]:
     """Both plant FMUs into ``<build_dir>/fmus/``; returns [(path, rebuilt), ...]."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from satfmu.plant import load_parameters
+
+    if params is None:
+        params = load_parameters()
     out = Path(build_dir) / "fmus"
-    return [build_plant_fmu(out / FMU_NAMES[v], v, params, force) for v in (2, 3)]
+    with ThreadPoolExecutor(max_workers=2) as pool:   # the two compilations run side by side
+        jobs = [pool.submit(build_plant_fmu, out / FMU_NAMES[v], v, params, force) for v in (2, 3)]
+        return [job.result() for job in jobs]

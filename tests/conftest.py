@@ -1,0 +1,11 @@
+import pytest
+
+
+@pytest.fixture(scope="session")
+def plant_fmus(tmp_path_factory):
+    """The CombinedSystem plant FMUs, built once per test session: {2: FMI 2.0 path, 3: FMI 3.0 path}."""
+    from satfmu.fmu_src.plant_fmu.build import FMU_NAMES, build
+
+    out = tmp_path_factory.mktemp("build")
+    build(out)
+    return {v: out / "fmus" / name for v, name in FMU_NAMES.items()}

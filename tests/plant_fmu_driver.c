@@ -1,0 +1,141 @@
+/*
+ * A minimal FMI 2.0 importer of the CombinedSystem plant FMU, for valgrind:
+ * dlopens the binary and runs, twice, a Co-Simulation instance through
+ * instantiate / initialise / N steps (inputs set and outputs read at every
+ * step, FMU state got, serialized, restored and freed, one rejected NaN
+ * input) / terminate / free, and a Model Exchange instance through a few
+ * derivative evaluations.
+ *
+ * usage: plant_fmu_driver BINARY GUID VR_THRUST1 VR_QDD1 VR_BASE_R1 VR_SOLVER_H STEPS
+ * exit status 0 when every call behaved as expected.
+ */
+#include <dlfcn.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...) {
+    (void)env;
+    (void)category;
+    if (status != fmi2OK) fprintf(stderr, "[%s status %d] %s\n", name, (int)status, message);
+}
+
+static void *symbol(void *lib, const char *name) {
+    void *s = dlsym(lib, name);
+    if (!s) {
+        fprintf(stderr, "missing symbol %s\n", name);
+        exit(2);
+    }
+    return s;
+}
+
+#define LOAD(T, name) T *name; { void *s_ = symbol(lib, #name); memcpy(&name, &s_, sizeof(name)); }
+#define CHECK(call)                                                                 \
+    do {                                                                            \
+        if ((call) != fmi2OK) {                                                     \
+            fprintf(stderr, "failed: %s (line %d)\n", #call, __LINE__);              \
+            return 1;                                                               \
+        }                                                                           \
+    } while (0)
+
+int main(int argc, char **argv) {
+    if (argc != 8) {
+        fprintf(stderr, "usage: %s BINARY GUID VR_THRUST1 VR_QDD1 VR_BASE_R1 VR_SOLVER_H STEPS\n", argv[0]);
+        return 2;
+    }
+    const fmi2ValueReference vr_thrust = (fmi2ValueReference)atoi(argv[3]);
+    const fmi2ValueReference vr_qdd = (fmi2ValueReference)atoi(argv[4]);
+    const fmi2ValueReference vr_r = (fmi2ValueReference)atoi(argv[5]);
+    const fmi2ValueReference vr_h = (fmi2ValueReference)atoi(argv[6]);
+    const int steps = atoi(argv[7]);
+    void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+        fprintf(stderr, "dlopen: %s\n", dlerror());
+        return 2;
+    }
+    LOAD(fmi2InstantiateTYPE, fmi2Instantiate)
+    LOAD(fmi2FreeInstanceTYPE, fmi2FreeInstance)
+    LOAD(fmi2SetupExperimentTYPE, fmi2SetupExperiment)
+    LOAD(fmi2EnterInitializationModeTYPE, fmi2EnterInitializationMode)
+    LOAD(fmi2ExitInitializationModeTYPE, fmi2ExitInitializationMode)
+    LOAD(fmi2TerminateTYPE, fmi2Terminate)
+    LOAD(fmi2SetRealTYPE, fmi2SetReal)
+    LOAD(fmi2GetRealTYPE, fmi2GetReal)
+    LOAD(fmi2DoStepTYPE, fmi2DoStep)
+    LOAD(fmi2GetFMUstateTYPE, fmi2GetFMUstate)
+    LOAD(fmi2SetFMUstateTYPE, fmi2SetFMUstate)
+    LOAD(fmi2FreeFMUstateTYPE, fmi2FreeFMUstate)
+    LOAD(fmi2SerializedFMUstateSizeTYPE, fmi2SerializedFMUstateSize)
+    LOAD(fmi2SerializeFMUstateTYPE, fmi2SerializeFMUstate)
+    LOAD(fmi2DeSerializeFMUstateTYPE, fmi2DeSerializeFMUstate)
+    LOAD(fmi2NewDiscreteStatesTYPE, fmi2NewDiscreteStates)
+    LOAD(fmi2EnterContinuousTimeModeTYPE, fmi2EnterContinuousTimeMode)
+    LOAD(fmi2SetTimeTYPE, fmi2SetTime)
+    LOAD(fmi2GetContinuousStatesTYPE, fmi2GetContinuousStates)
+    LOAD(fmi2SetContinuousStatesTYPE, fmi2SetContinuousStates)
+    LOAD(fmi2GetDerivativesTYPE, fmi2GetDerivatives)
+
+    const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    for (int loop = 0; loop < 2; loop++) {
+        fmi2Component c = fmi2Instantiate("cs", fmi2CoSimulation, argv[2], "", &callbacks, fmi2False, fmi2False);
+        if (!c) return 1;
+        const double h = 1e-3;
+        CHECK(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+        CHECK(fmi2EnterInitializationMode(c));
+        CHECK(fmi2SetReal(c, &vr_h, 1, &h));
+        CHECK(fmi2ExitInitializationMode(c));
+        double t = 0.0, r[3];
+        const fmi2ValueReference vr_rs[3] = {vr_r, vr_r + 1, vr_r + 2};
+        for (int n = 0; n < steps; n++) {
+            const double thrust = 1.0 + sin(t), qdd = 0.01 * cos(t);
+            CHECK(fmi2SetReal(c, &vr_thrust, 1, &thrust));
+            CHECK(fmi2SetReal(c, &vr_qdd, 1, &qdd));
+            CHECK(fmi2DoStep(c, t, h, fmi2True));
+            t = (n + 1) * h;
+            CHECK(fmi2GetReal(c, vr_rs, 3, r));
+            if (n == steps / 2) {
+                fmi2FMUstate s = NULL, s2 = NULL;
+                size_t size = 0;
+                CHECK(fmi2GetFMUstate(c, &s));
+                CHECK(fmi2SerializedFMUstateSize(c, s, &size));
+                fmi2Byte *blob = malloc(size);
+                CHECK(fmi2SerializeFMUstate(c, s, blob, size));
+                CHECK(fmi2DeSerializeFMUstate(c, blob, size, &s2));
+                CHECK(fmi2SetFMUstate(c, s2));
+                free(blob);
+                CHECK(fmi2FreeFMUstate(c, &s));
+                CHECK(fmi2FreeFMUstate(c, &s2));
+                const double bad = NAN;
+                if (fmi2SetReal(c, &vr_thrust, 1, &bad) != fmi2Error) return 1;
+            }
+        }
+        if (!(fabs(r[0]) > 0.0) || !isfinite(r[0])) return 1;
+        CHECK(fmi2Terminate(c));
+        fmi2FreeInstance(c);
+
+        fmi2Component m = fmi2Instantiate("me", fmi2ModelExchange, argv[2], "", &callbacks, fmi2False, fmi2False);
+        if (!m) return 1;
+        fmi2EventInfo info;
+        double x[17], dx[17];
+        CHECK(fmi2SetupExperiment(m, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+        CHECK(fmi2EnterInitializationMode(m));
+        CHECK(fmi2ExitInitializationMode(m));
+        CHECK(fmi2NewDiscreteStates(m, &info));
+        CHECK(fmi2EnterContinuousTimeMode(m));
+        CHECK(fmi2GetContinuousStates(m, x, 17));
+        for (int k = 0; k < 10; k++) {
+            CHECK(fmi2SetTime(m, 0.01 * k));
+            CHECK(fmi2SetContinuousStates(m, x, 17));
+            CHECK(fmi2GetDerivatives(m, dx, 17));
+            for (int i = 0; i < 17; i++) x[i] += 0.01 * dx[i];
+        }
+        CHECK(fmi2Terminate(m));
+        fmi2FreeInstance(m);
+    }
+    dlclose(lib);
+    return 0;
+}

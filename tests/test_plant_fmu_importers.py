@@ -1,0 +1,113 @@
+"""The plant FMU in third-party hands: libcosim (via libcosimpy, parsing with
+the FMI Library) gives fmpy's outputs; valgrind finds no leak or invalid
+access in a plain C importer; fmpy rebuilds the binary from the FMU's sources."""
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from plant_fmu_harness import Plant, names
+from satfmu.fmu_src import cc
+from satfmu.fmu_src.fmu_build import fmi_headers_dir
+
+START = {"thruster.F[1]": 1.2, "thruster.F[9]": 0.7, "wheel.tau[3]": 0.4, "armA.qd[2]": 0.01,
+         "armA.qdd[4]": 0.003, "armB.qdd[3]": -0.002, "base.w0[1]": 0.001}
+OUTPUTS = (names("base.r", 3) + names("base.euler", 3) + names("base.v", 3) + names("base.w", 3)
+           + names("target.r", 3) + names("reaction.T", 3) + names("momentum.L", 3) + names("wheel.speed", 4))
+H = 0.01
+STEPS = 200
+
+
+def fmpy_run(fmu) -> np.ndarray:
+    p = Plant(fmu, start=START)
+    rows = []
+    for _ in range(STEPS):
+        p.step(H)
+        rows.append(p.get(OUTPUTS))
+    p.free()
+    return np.array(rows)
+
+
+def test_libcosim_runs_the_fmi2_fmu_like_fmpy(plant_fmus):
+    pytest.importorskip("libcosimpy")
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    execution = CosimExecution.from_step_size(round(H * 1e9))           # libcosim counts nanoseconds
+    index = execution.add_local_slave(CosimLocalSlave(fmu_path=str(plant_fmus[2]), instance_name="plant"))
+    refs = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
+    for name, value in START.items():
+        assert execution.real_initial_value(index, refs[name], value)
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    rows = []
+    for _ in range(STEPS):
+        assert execution.step(1)
+        rows.append(observer.last_real_values(index, [refs[n] for n in OUTPUTS]))
+    assert execution.status().current_time == STEPS * round(H * 1e9)
+    libcosim = np.array(rows)
+    reference = fmpy_run(plant_fmus[2])
+    scale = np.maximum(np.abs(reference).max(axis=0), 1e-300)
+    print("largest relative difference libcosim - fmpy:", np.max(np.abs(libcosim - reference) / scale))
+    assert np.max(np.abs(libcosim - reference) / scale) <= 1e-12
+    assert np.abs(reference[-1, :3]).max() > 1e-5          # the base did move
+
+
+def test_valgrind_finds_no_leak_or_invalid_access(plant_fmus, tmp_path):
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind is not installed (apt-get install valgrind)")
+    driver = cc.compile_program([Path(__file__).with_name("plant_fmu_driver.c")], tmp_path / "driver",
+                                include_dirs=[fmi_headers_dir()], libraries=("m", "dl"), extra_flags=("-g",))
+    shutil.unpack_archive(plant_fmus[2], tmp_path / "fmu", "zip")
+    (binary,) = (tmp_path / "fmu" / "binaries").rglob("*.so")
+    p = Plant(plant_fmus[2], initialize=False)
+    vr = {n: str(p.vars[n].valueReference) for n in ("thruster.F[1]", "armA.qdd[1]", "base.r[1]", "solver.h")}
+    guid = p.md.guid
+    p.free()
+    cmd = ["valgrind", "--error-exitcode=99", "--leak-check=full", "--show-leak-kinds=all",
+           "--errors-for-leak-kinds=definite,indirect,possible", "--track-origins=yes",
+           str(driver), str(binary), guid, vr["thruster.F[1]"], vr["armA.qdd[1]"], vr["base.r[1]"],
+           vr["solver.h"], "1000"]
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-4000:]
+    assert "ERROR SUMMARY: 0 errors" in run.stderr
+    assert "definitely lost" not in run.stderr or "definitely lost: 0 bytes" in run.stderr
+    # the driver's one deliberate NaN input was rejected with a message naming it
+    assert 'input "thruster.F[1]" = nan is not a finite number' in run.stderr
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmpy_rebuilds_the_binary_from_the_sources(plant_fmus, version, tmp_path):
+    if shutil.which("cmake") is None:
+        pytest.skip("cmake is not installed (fmpy builds with CMake)")
+    from fmpy.build import build_platform_binary
+
+    unzipped = tmp_path / "fmu"
+    shutil.unpack_archive(plant_fmus[version], unzipped, "zip")
+    shutil.rmtree(unzipped / "binaries")
+    build_dir = tmp_path / "cmake"
+    build_dir.mkdir()
+    # fmpy's CMake project on fmpy/c-code compiles the files listed in <SourceFiles> / buildDescription.xml,
+    # with only fmpy's FMI headers and sources/ on the include path
+    build_platform_binary(unzipped, build_dir=build_dir)
+    (binary,) = (unzipped / "binaries").rglob("CombinedSystem.*")
+    assert binary.stat().st_size > 0
+    rebuilt = np.array(fmpy_run_dir(unzipped))
+    original = np.array(fmpy_run_dir(plant_fmus[version]))
+    scale = np.maximum(np.abs(original).max(axis=0), 1e-300)
+    assert np.max(np.abs(rebuilt - original) / scale) <= 1e-12
+
+
+def fmpy_run_dir(fmu):
+    p = Plant(fmu, start=START)
+    rows = []
+    for _ in range(50):
+        p.step(H)
+        rows.append(p.get(OUTPUTS))
+    p.free()
+    return rows
