@@ -1,0 +1,347 @@
+"""Write the SSP 1.0 package of the transposition study: ``build/ssp/Transposition.ssp``.
+
+Written for the weakest importer (libcosim, fmpy.ssp, OMSimulator), see architecture.md:
+
+* a flat top-level system with two components, ``plant`` (CombinedSystem) and ``controller``
+  (BaseController); connectors generated from the FMUs' modelDescription.xml, every one typed
+  (``ssc:Real`` with its unit, ``ssc:Integer`` ...), no hyphens in any name; only the inputs that
+  are connected are declared (fmpy.ssp mis-wires a declared but unconnected input);
+* connections by name: every controller output that is a plant input, every plant output that is
+  a controller input;
+* exactly one parameter binding per component, on the component (libcosim applies only the first
+  binding of a component and ignores system-level bindings), from an ``.ssv`` file under
+  ``resources/``: ``plant_nominal.ssv`` (the reference parameter set) and ``controller_<case>.ssv``;
+* every study case its own variant: ``<case>.ssd`` (FMI 2 FMUs) and ``<case>_fmi3.ssd`` (FMI 3 FMUs)
+  at the root of the package, ``SystemStructure.ssd`` being the nominal FF+PD case with FMI 2;
+* a default experiment from 0 to the mission time with the control period as fixed master step
+  (OSP annotation, placed last), the FMUs under ``resources/``; Integer rather than Enumeration.
+
+Every file is checked against the SSP 1.0 schemas before the package is written.
+"""
+from __future__ import annotations
+
+import math
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from lxml import etree
+
+from .cases import CONTROLLER, NOMINAL, PLANT, STUDY_CASES, Case
+from .reader import OSP_ANNOTATION, OSP_NS
+from .schema import NS, validate_tree
+
+PACKAGE_NAME = "Transposition.ssp"
+PLANT_FMUS = {2: "CombinedSystem.fmu", 3: "CombinedSystem_fmi3.fmu"}
+CONTROLLER_FMUS = {2: "BaseController.fmu", 3: "BaseController_fmi3.fmu"}
+
+_SSP_TYPE = {
+    "Real": "Real", "Float64": "Real", "Float32": "Real",
+    "Integer": "Integer", "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer", "UInt16": "Integer",
+    "Int32": "Integer", "UInt32": "Integer", "Int64": "Integer", "UInt64": "Integer",
+    "Boolean": "Boolean", "String": "String",
+}
+_ZIP_DATE = (2000, 1, 1, 0, 0, 0)   # fixed time stamps: the same inputs give the same archive
+
+
+class AuthoringError(ValueError):
+    """The FMUs cannot be assembled into the study's SSP (missing FMU, names that do not match...)."""
+
+
+@dataclass(frozen=True)
+class _FmuInfo:
+    path: Path
+    md: object                       # fmpy ModelDescription
+
+    @property
+    def fmi(self) -> int:
+        return int(self.md.fmiVersion.split(".")[0])
+
+    def variables(self, causality: str) -> list:
+        return [v for v in self.md.modelVariables if v.causality == causality]
+
+
+def _read(path: Path) -> _FmuInfo:
+    from fmpy import read_model_description
+
+    if not path.is_file():
+        raise AuthoringError(f"{path}: FMU not found (run `satfmu build` first)")
+    md = read_model_description(str(path))
+    if md.coSimulation is None:
+        raise AuthoringError(f"{path}: the FMU has no Co-Simulation interface")
+    return _FmuInfo(path, md)
+
+
+def _el(parent, ns: str, tag: str, **attrib) -> etree._Element:
+    attrib = {k: str(v) for k, v in attrib.items() if v is not None}
+    return etree.SubElement(parent, f"{{{NS[ns]}}}{tag}", attrib)
+
+
+def _real(x: float) -> str:
+    if not math.isfinite(x):
+        raise AuthoringError(f"parameter value {x!r} is not finite")
+    return repr(float(x))
+
+
+def _check_name(name: str, what: str) -> str:
+    if "-" in name:
+        raise AuthoringError(f"{what} {name!r} contains a hyphen, which OMSimulator and others reject")
+    return name
+
+
+# --------------------------------------------------------------------------
+# parameter sets (.ssv)
+# --------------------------------------------------------------------------
+
+def fmu_parameter_values(info: _FmuInfo) -> dict[str, tuple[str, object]]:
+    """Every settable scalar parameter of an FMU with its start value: name -> (SSP type, value).
+
+    The FMU builders generate these start values from the parameter set (plant/reference_model.json
+    via plant/parameters.py), so this is the parameter set expressed in the FMU's variable names.
+    Enumerations and array variables are left out (Integer rather than Enumeration).
+    """
+    out = {}
+    for v in info.variables("parameter"):
+        if v.variability == "constant" or v.start is None or v.dimensions:
+            continue
+        kind = _SSP_TYPE.get(v.type)
+        if kind is None:
+            continue
+        if kind == "Real":
+            value = float(v.start)
+        elif kind == "Integer":
+            value = int(v.start)
+        elif kind == "Boolean":
+            value = str(v.start).lower() in ("true", "1")
+        else:
+            value = str(v.start)
+        out[_check_name(v.name, f"{info.path.name}: parameter")] = (kind, value)
+    return out
+
+
+def _ssv(name: str, values: dict[str, tuple[str, object]], description: str) -> etree._Element:
+    root = etree.Element(f"{{{NS['ssv']}}}ParameterSet", {"version": "1.0", "name": name,
+                                                          "description": description,
+                                                          "generationTool": "satfmu"},
+                         nsmap={"ssv": NS["ssv"], "ssc": NS["ssc"]})
+    params = _el(root, "ssv", "Parameters")
+    for pname, (kind, value) in values.items():
+        p = _el(params, "ssv", "Parameter", name=pname)
+        if kind == "Real":
+            _el(p, "ssv", "Real", value=_real(value))
+        elif kind == "Integer":
+            _el(p, "ssv", "Integer", value=int(value))
+        elif kind == "Boolean":
+            _el(p, "ssv", "Boolean", value="true" if value else "false")
+        else:
+            _el(p, "ssv", "String", value=value)
+    return root
+
+
+# --------------------------------------------------------------------------
+# the system structure (.ssd)
+# --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class _Wiring:
+    """Connections of the two FMUs by variable name, and the connectors each needs."""
+    to_plant: list[str]          # controller output = plant input
+    to_controller: list[str]     # plant output = controller input
+    unconnected_plant_inputs: list[str]
+
+
+def _wiring(plant: _FmuInfo, controller: _FmuInfo) -> _Wiring:
+    p_in = {v.name: v for v in plant.variables("input")}
+    p_out = {v.name: v for v in plant.variables("output")}
+    c_in = {v.name: v for v in controller.variables("input")}
+    c_out = {v.name: v for v in controller.variables("output")}
+    to_plant = [n for n in c_out if n in p_in]
+    to_controller = [n for n in p_out if n in c_in]
+    missing = [n for n in c_in if n not in p_out]
+    if missing:
+        raise AuthoringError(f"controller inputs without a plant output of the same name: {missing}")
+    for n in to_plant + to_controller:
+        a, b = (c_out[n], p_in[n]) if n in to_plant else (p_out[n], c_in[n])
+        if _SSP_TYPE.get(a.type) != _SSP_TYPE.get(b.type):
+            raise AuthoringError(f"connection {n}: types differ ({a.type} vs {b.type})")
+    if not to_plant:
+        raise AuthoringError("no controller output matches a plant input by name")
+    return _Wiring(to_plant, to_controller, [n for n in p_in if n not in to_plant])
+
+
+def _units(infos: list[_FmuInfo]) -> dict[str, object]:
+    units = {}
+    for info in infos:
+        for u in info.md.unitDefinitions:
+            units.setdefault(u.name, u.baseUnit)
+    return units
+
+
+def _connector(parent, var, kind: str, units: dict) -> None:
+    c = _el(parent, "ssd", "Connector", name=_check_name(var.name, "connector"), kind=kind)
+    kind_type = _SSP_TYPE.get(var.type)
+    if kind_type is None:
+        raise AuthoringError(f"connector {var.name!r}: FMI type {var.type} has no SSP 1.0 equivalent here")
+    unit = var.unit if (kind_type == "Real" and var.unit in units) else None
+    _el(c, "ssc", kind_type, unit=unit)
+
+
+def _component(elements, name: str, fmu: str, info: _FmuInfo, inputs: list[str], ssv: str,
+               units: dict) -> None:
+    comp = _el(elements, "ssd", "Component", name=name, type="application/x-fmu-sharedlibrary",
+               source=f"resources/{fmu}", implementation="CoSimulation")
+    connectors = _el(comp, "ssd", "Connectors")
+    by_name = {v.name: v for v in info.md.modelVariables}
+    for n in inputs:
+        _connector(connectors, by_name[n], "input", units)
+    for v in info.variables("output"):
+        _connector(connectors, v, "output", units)
+    bindings = _el(comp, "ssd", "ParameterBindings")
+    _el(bindings, "ssd", "ParameterBinding", type="application/x-ssp-parameter-set", source=f"resources/{ssv}")
+
+
+def _ssd(case: Case, fmi: int, plant: _FmuInfo, controller: _FmuInfo, wiring: _Wiring, plant_ssv: str,
+         stop_time: float, step: float) -> etree._Element:
+    name = f"Transposition_{case.name}" + ("_fmi3" if fmi == 3 else "")
+    root = etree.Element(f"{{{NS['ssd']}}}SystemStructureDescription",
+                         {"version": "1.0", "name": name,
+                          "description": f"Transposition of a captured target satellite by a dual-arm space "
+                                         f"robot; base controller {case.label}; FMI {fmi}.0 FMUs",
+                          "generationTool": "satfmu"},
+                         nsmap={"ssd": NS["ssd"], "ssc": NS["ssc"], "ssv": NS["ssv"], "osp": OSP_NS})
+    system = _el(root, "ssd", "System", name="Transposition",
+                 description="BaseController FMU (planning, control, allocation) coupled to the CombinedSystem "
+                             "plant FMU (free-floating base, Arm-a with the target, Arm-b)")
+    elements = _el(system, "ssd", "Elements")
+    units = _units([plant, controller])
+    _component(elements, CONTROLLER, CONTROLLER_FMUS[fmi], controller, wiring.to_controller,
+               f"{case.parameter_set}.ssv", units)
+    _component(elements, PLANT, PLANT_FMUS[fmi], plant, wiring.to_plant, plant_ssv, units)
+    connections = _el(system, "ssd", "Connections")
+    for n in wiring.to_plant:
+        _el(connections, "ssd", "Connection", startElement=CONTROLLER, startConnector=n,
+            endElement=PLANT, endConnector=n)
+    for n in wiring.to_controller:
+        _el(connections, "ssd", "Connection", startElement=PLANT, startConnector=n,
+            endElement=CONTROLLER, endConnector=n)
+    if units:
+        unit_root = _el(root, "ssd", "Units")
+        for uname, base in units.items():
+            u = _el(unit_root, "ssc", "Unit", name=uname)
+            attrs = {}
+            if base is not None:
+                for k in ("kg", "m", "s", "A", "K", "mol", "cd", "rad"):
+                    if getattr(base, k):
+                        attrs[k] = getattr(base, k)
+                if base.factor != 1.0:
+                    attrs["factor"] = repr(base.factor)
+                if base.offset != 0.0:
+                    attrs["offset"] = repr(base.offset)
+            _el(u, "ssc", "BaseUnit", **attrs)
+    exp = _el(root, "ssd", "DefaultExperiment", startTime="0.0", stopTime=repr(float(stop_time)))
+    ann = _el(_el(exp, "ssd", "Annotations"), "ssc", "Annotation", type=OSP_ANNOTATION)
+    alg = etree.SubElement(ann, f"{{{OSP_NS}}}Algorithm")
+    etree.SubElement(alg, f"{{{OSP_NS}}}FixedStepAlgorithm", baseStepSize=repr(float(step)))
+    return root
+
+
+
+# --------------------------------------------------------------------------
+# the package
+# --------------------------------------------------------------------------
+
+def _bytes(root: etree._Element, label: str) -> bytes:
+    problems = validate_tree(root, label)
+    if problems:
+        raise AuthoringError("the generated file violates the SSP 1.0 schema:\n  " + "\n  ".join(problems))
+    return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
+
+
+def build_ssp(build_dir: str | Path = "build", fmu_dir: str | Path | None = None,
+              out: str | Path | None = None, force: bool = False) -> tuple[Path, bool]:
+    """Write ``<build_dir>/ssp/Transposition.ssp`` from the FMUs in ``<build_dir>/fmus``.
+
+    Returns (path, rebuilt): the archive is deterministic, and an identical existing file is left
+    alone (``force`` rewrites it). FMI 3 variants are written when both FMI 3 FMUs exist; the FMI 2
+    FMUs are required.
+    """
+    from satfmu.plant import load_parameters
+
+    build_dir = Path(build_dir)
+    fmu_dir = Path(fmu_dir) if fmu_dir is not None else build_dir / "fmus"
+    out = Path(out) if out is not None else build_dir / "ssp" / PACKAGE_NAME
+    params = load_parameters()
+    stop_time, step = params.mission.tf, params.controller.control_period
+
+    pairs: dict[int, tuple[_FmuInfo, _FmuInfo]] = {}
+    for fmi in (2, 3):
+        p, c = fmu_dir / PLANT_FMUS[fmi], fmu_dir / CONTROLLER_FMUS[fmi]
+        if fmi == 3 and not (p.is_file() and c.is_file()):
+            continue
+        pair = (_read(p), _read(c))
+        for info in pair:
+            if info.fmi != fmi:
+                raise AuthoringError(f"{info.path}: expected an FMI {fmi} FMU, it is FMI {info.md.fmiVersion}")
+        pairs[fmi] = pair
+
+    files: dict[str, bytes] = {}
+    plant_sets: dict[tuple, str] = {}
+    for fmi, (plant, controller) in pairs.items():
+        wiring = _wiring(plant, controller)
+        plant_values = fmu_parameter_values(plant)
+        key = tuple(sorted(plant_values.items()))
+        if key not in plant_sets:
+            name = "plant_nominal" + ("" if not plant_sets else f"_fmi{fmi}")
+            plant_sets[key] = name + ".ssv"
+            files[f"resources/{name}.ssv"] = _bytes(
+                _ssv(name, plant_values, "the reference parameter set (plant/reference_model.json)"), name)
+        plant_ssv = plant_sets[key]
+        nominal_controller = fmu_parameter_values(controller)
+        for case in STUDY_CASES:
+            values = dict(nominal_controller)
+            for pname, (kind, value) in case.controller_values().items():
+                if pname not in values:
+                    raise AuthoringError(f"{controller.path.name}: no parameter {pname!r} to select the case "
+                                         f"{case.name}")
+                values[pname] = (kind, value)
+            ssv_name = f"resources/{case.parameter_set}.ssv"
+            data = _bytes(_ssv(case.parameter_set, values, f"controller of case {case.name}: {case.label}"),
+                          ssv_name)
+            if files.setdefault(ssv_name, data) != data:
+                raise AuthoringError(f"the FMI 2 and FMI 3 controllers have different parameters; "
+                                     f"{ssv_name} cannot serve both")
+            ssd = _bytes(_ssd(case, fmi, plant, controller, wiring, plant_ssv, stop_time, step), case.variant(fmi))
+            files[case.variant(fmi)] = ssd
+            if fmi == 2 and case == NOMINAL:
+                files["SystemStructure.ssd"] = ssd
+        files[f"resources/{PLANT_FMUS[fmi]}"] = plant.path.read_bytes()
+        files[f"resources/{CONTROLLER_FMUS[fmi]}"] = controller.path.read_bytes()
+
+    data = _archive(files)
+    if not force and out.is_file() and out.read_bytes() == data:
+        return out, False
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".ssp.tmp")
+    tmp.write_bytes(data)
+    tmp.replace(out)
+    return out, True
+
+
+def _archive(files: dict[str, bytes]) -> bytes:
+    """A deterministic ZIP: SystemStructure.ssd first, then sorted names, fixed time stamps."""
+    import io
+
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w") as zf:
+        for name in sorted(files, key=lambda n: (n != "SystemStructure.ssd", n)):
+            info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
+            info.compress_type = zipfile.ZIP_STORED if name.endswith(".fmu") else zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            zf.writestr(info, files[name])
+    return buf.getvalue()
+
+
+def build(build_dir: str | Path, force: bool = False) -> list[tuple[Path, bool]]:
+    """The ``satfmu build`` builder (see satfmu/build.py): the package from the FMUs in build_dir/fmus."""
+    path, rebuilt = build_ssp(build_dir, force=force)
+    return [(path, rebuilt)]

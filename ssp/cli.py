@@ -1,0 +1,132 @@
+"""The ``satfmu run`` and ``satfmu validate`` sub-commands (registered in satfmu/cli.py COMMANDS)."""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _positive(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not x > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return x
+
+
+def _fraction(text: str) -> float:
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not 0.0 <= x < 1.0:
+        raise argparse.ArgumentTypeError(f"model uncertainty is a fraction in [0, 1), e.g. 0.05 for 5 %; got {text}")
+    return x
+
+
+def _fmt(v) -> str:
+    if isinstance(v, list):
+        return "[" + ", ".join(_fmt(x) for x in v) + "]"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .cases import Case
+    from .master import MasterError
+    from .reader import SSPError
+    from .run import default_build_dir, run_case
+
+    case = Case(args.method, args.uncertainty)
+    out = args.out if args.out is not None else default_build_dir() / "runs"
+    stem = args.name or f"{case.name}_{args.master.replace('-', '_')}_fmi{args.fmi}"
+    try:
+        result = run_case(case, fmi=args.fmi, master=args.master, step=args.step, stop=args.stop, ssp=args.ssp,
+                          out=out, stem=stem, progress=not args.no_progress)
+    except MasterError as err:
+        print(f"satfmu run: the co-simulation stopped: {err}", file=sys.stderr)
+        if err.result is not None:
+            print(f"satfmu run: partial results ({len(err.result)} rows) written to {out / (stem + '.csv')} "
+                  f"and {out / (stem + '_metrics.json')}", file=sys.stderr)
+        return 1
+    except (FileNotFoundError, SSPError, ValueError) as exc:
+        print(f"satfmu run: {exc}", file=sys.stderr)
+        return 2
+    m = result.metrics()
+    print(f"{case.label}: {m['master']} master, h = {m['step_s']:g} s, FMI {m['fmi_version']}, "
+          f"0 to {m['end_time_s']:g} s in {m['wall_time_s']:.2f} s wall")
+    for key in ("base_pos_max_mm", "base_att_max_deg", "target_pos_max_mm", "target_att_max_deg",
+                "peak_thrust_N", "peak_wheel_torque_Nm", "thruster_impulse_Ns"):
+        if key in m:
+            print(f"  {key:22s} {_fmt(m[key])}")
+    print(f"written: {out / (stem + '.csv')}, {out / (stem + '_metrics.json')}")
+    return 0
+
+
+def register_run(sub) -> None:
+    from .cases import METHODS
+    from .master import ALGORITHMS
+
+    p = sub.add_parser(
+        "run", help="run one co-simulation of the SSP package (CSV time series + JSON metrics)",
+        description="Co-simulate the transposition study from the SSP package: the BaseController FMU and the "
+                    "CombinedSystem plant FMU on a fixed communication step. Writes <out>/<name>.csv (time, then "
+                    "one column per recorded output, named component.variable) and <out>/<name>_metrics.json "
+                    "(maximum base and target errors, actuator use, timing). If an FMU fails or a value becomes "
+                    "non-finite the run stops with a message and the partial results are written.")
+    p.add_argument("--method", choices=list(METHODS), default="ffpd",
+                   help="base controller: ffpd = feedforward + PD (the paper's method), pd, backstepping "
+                        "(default ffpd)")
+    p.add_argument("--uncertainty", type=_fraction, default=0.0, metavar="U",
+                   help="model uncertainty of the controller's internal model, a fraction (0.05 = 5 %%; default 0)")
+    p.add_argument("--master", choices=list(ALGORITHMS), default="jacobi",
+                   help="Jacobi (both FMUs step from the same values) or Gauss-Seidel (controller first, the plant "
+                        "sees its fresh outputs); default jacobi")
+    p.add_argument("--step", type=_positive, default=None, metavar="H",
+                   help="communication step in s (default: the package's, 0.01)")
+    p.add_argument("--stop", type=_positive, default=None, metavar="T",
+                   help="stop time in s (default: the package's default experiment, 60)")
+    p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the FMUs (default 2)")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR", help="output directory (default build/runs)")
+    p.add_argument("--name", default=None, help="file name stem (default <case>_<master>_fmi<N>)")
+    p.add_argument("--ssp", type=Path, default=None,
+                   help="the SSP package (default build/ssp/Transposition.ssp)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from .run import default_ssp
+    from .validate import validate_path
+
+    path = args.path if args.path is not None else default_ssp()
+    reports = validate_path(path, stop=args.stop, step=args.step, all_variants=args.all_variants)
+    for r in reports:
+        print(r.text())
+    bad = [r for r in reports if not r.ok]
+    n_checks = sum(len(r.checks) for r in reports)
+    n_failed = sum(not c.ok for r in reports for c in r.checks)
+    if bad:
+        print(f"VERDICT: FAILED - {n_failed} of {n_checks} checks failed in {len(bad)} of {len(reports)} file(s)")
+        return 1
+    print(f"VERDICT: OK - {n_checks} checks passed for {len(reports)} file(s)")
+    return 0
+
+
+def register_validate(sub) -> None:
+    p = sub.add_parser(
+        "validate", help="check FMUs and SSP packages: schemas, fmpy validation, a short run",
+        description="Validate an SSP package (SSP 1.0 schemas of every .ssd/.ssv/.ssm, every variant read and "
+                    "wired, parameter bindings applied, fmpy validation of every FMU, a short co-simulation), an "
+                    "FMU (fmpy validation and a short standalone run) or every .ssp and .fmu below a directory. "
+                    "Prints a verdict; exit status 0 when everything passes.")
+    p.add_argument("path", nargs="?", type=Path, default=None,
+                   help="an .ssp, .ssd, .fmu or a directory (default build/ssp/Transposition.ssp)")
+    p.add_argument("--stop", type=_positive, default=1.0, metavar="T",
+                   help="length of the short run in s (default 1; FMUs alone: at most 0.1)")
+    p.add_argument("--step", type=_positive, default=None, metavar="H", help="communication step of the short run")
+    p.add_argument("--all-variants", action="store_true", help="run every variant, not only SystemStructure.ssd")
+    p.set_defaults(func=cmd_validate)

@@ -1,0 +1,752 @@
+"""Fixed-step co-simulation master on fmpy's low-level FMI 2 and FMI 3 Co-Simulation classes.
+
+One communication step of length h from t_k to t_(k+1) = t_0 + (k + 1) h:
+
+* **Jacobi**: every component gets its inputs from the outputs read at t_k, then every component
+  steps from t_k, then every output is read at t_(k+1);
+* **Gauss-Seidel**: components in order (the SSD's order; for the transposition study the
+  controller first), each one sets its inputs from the latest values (so the plant sees the
+  controller's fresh outputs), steps and is read before the next one.
+
+Before the first step the master propagates outputs to inputs in initialisation mode and again
+after it (two passes in component order), so both algorithms start from the same consistent
+point at t_0. Row k of the result holds every Real output read at t_k.
+
+The hot loop uses arrays built once: the output values of all components live in one float64
+vector whose slices fmi2GetReal / fmi3GetFloat64 fill directly, input values are gathered from it
+by index (or passed as a slice when they are contiguous), and the FMI functions are called
+through ctypes prototypes taking plain addresses. A status above Warning or a non-finite output
+stops the run with a :class:`MasterError` that names the component, the variable (when it is
+known), the time and the FMI status, and carries the partial :class:`Result`.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+import shutil
+import tempfile
+import time as _time
+import weakref
+from collections import deque
+from ctypes import CFUNCTYPE, c_bool, c_double, c_int, c_size_t, c_uint32, c_void_p
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import numpy as np
+
+from .results import Result
+from .system import SystemDescription
+
+ALGORITHMS = ("jacobi", "gauss-seidel")
+_STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+
+def status_name(fmi: int, status: int) -> str:
+    label = _STATUS[status] if 0 <= status < len(_STATUS) else f"status {status}"
+    return f"fmi{fmi}{label}"
+
+
+class MasterError(RuntimeError):
+    """A co-simulation stopped: FMU error, non-finite value, or a system the master cannot run."""
+
+    def __init__(self, message: str, *, component: str | None = None, variable: str | None = None,
+                 time: float | None = None, status: str | None = None, result: Result | None = None):
+        super().__init__(message)
+        self.component = component
+        self.variable = variable
+        self.time = time
+        self.status = status
+        self.result = result
+
+
+class _Failure(Exception):
+    """Raised inside the hot loop; turned into a MasterError with the partial result."""
+
+    def __init__(self, slot: "_Slot", kind: str, call: str, status: int | None, t: float,
+                 nonfinite: bool = False):
+        self.slot, self.kind, self.call, self.status, self.t, self.nonfinite = slot, kind, call, status, t, nonfinite
+
+
+# --------------------------------------------------------------------------
+# FMU log messages: one process-wide FMI 2 logger (fmpy's variadic proxy keeps a single target),
+# dispatched on the componentEnvironment pointer; FMI 3 gets a closure per instance
+# --------------------------------------------------------------------------
+
+_LOGS: dict[int, deque] = {}
+_next_env = [1]
+
+
+def _fmi2_logger(env, instance_name, status, category, message):
+    log = _LOGS.get(env or 0)
+    if log is not None:
+        log.append((status, (category or b"").decode("utf-8", "replace"),
+                    (message or b"").decode("utf-8", "replace")))
+
+
+_FMI2_LOGGER = None
+
+
+def _fmi2_callbacks(env: int):
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                           fmi2CallbackLoggerTYPE)
+    from fmpy.logging import addLoggerProxy
+
+    global _FMI2_LOGGER
+    if _FMI2_LOGGER is None:
+        _FMI2_LOGGER = (fmi2CallbackLoggerTYPE(_fmi2_logger), fmi2CallbackAllocateMemoryTYPE(calloc),
+                        fmi2CallbackFreeMemoryTYPE(free))
+    cb = fmi2CallbackFunctions()
+    cb.logger, cb.allocateMemory, cb.freeMemory = _FMI2_LOGGER
+    cb.componentEnvironment = env
+    addLoggerProxy(ctypes.byref(cb))   # formats the variadic message, then calls _fmi2_logger
+    return cb
+
+
+# --------------------------------------------------------------------------
+# one component
+# --------------------------------------------------------------------------
+
+_P_RW2 = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p)
+_P_STEP2 = CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
+_P_RW3 = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p, c_size_t)
+_P_STEP3 = CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_bool, c_void_p, c_void_p, c_void_p, c_void_p)
+
+
+def _raw(fmu, name: str, proto):
+    return proto(ctypes.cast(getattr(fmu.dll, name), c_void_p).value)
+
+
+@dataclass
+class _Slot:
+    name: str
+    path: Path
+    md: Any
+    fmi: int
+    unzipdir: Path
+    parameters: dict
+    fmu: Any = None
+    instance: int | None = None
+    env: int = 0
+    log: deque = field(default_factory=lambda: deque(maxlen=20))
+    variables: dict | None = None
+    state: str = "none"    # none | instantiated | configured | initialising | stepping | terminated | failed
+    # outputs: Real outputs, read into v[out0 : out0 + n_out]
+    out_names: list = field(default_factory=list)
+    out_vrs: list = field(default_factory=list)
+    out0: int = 0
+    # inputs: Real inputs fed by connections, value = factor * v[src] + offset
+    in_names: list = field(default_factory=list)
+    in_vrs: list = field(default_factory=list)
+    in_src: list = field(default_factory=list)
+    in_factor: list = field(default_factory=list)
+    in_offset: list = field(default_factory=list)
+    in_from: list = field(default_factory=list)      # "component.variable" of each source
+    # filled by _bind()
+    push: Callable = None
+    step: Callable = None
+    pull: Callable = None
+    calls_s: float = 0.0                # wall time inside set/get calls
+    step_s: float = 0.0                 # wall time inside doStep
+
+    @property
+    def n_out(self) -> int:
+        return len(self.out_vrs)
+
+    def log_text(self, last: int = 5) -> str:
+        msgs = list(self.log)[-last:]
+        return "; ".join(f"[{_STATUS[s] if 0 <= s < len(_STATUS) else s}] {m.strip()}" for s, _, m in msgs)
+
+
+class Master:
+    """Runs a :class:`SystemDescription` of Co-Simulation FMUs (FMI 2 or 3) with a fixed step.
+
+    The FMUs are extracted and loaded once; instances are created by the first :meth:`run` and
+    reset (``fmi2Reset``/``fmi3Reset``) before each further run, so one master serves many runs
+    (uncertainty sweeps, Monte Carlo). Use it as a context manager or call :meth:`close`.
+    """
+
+    def __init__(self, system: SystemDescription, order: Iterable[str] | None = None,
+                 record: Iterable[str] | None = None, debug_logging: bool = False):
+        from fmpy import extract, read_model_description
+
+        self.system = system
+        self.debug_logging = debug_logging
+        names = [c.name for c in system.components]
+        order = list(order) if order is not None else names
+        if sorted(order) != sorted(names):
+            raise MasterError(f"order {order} must list every component exactly once: {names}")
+        self._tmp = Path(tempfile.mkdtemp(prefix="satfmu_master_"))
+        self._slots: list[_Slot] = []
+        self._finalizer = weakref.finalize(self, _cleanup, self._slots, str(self._tmp))
+        by_name = {c.name: c for c in system.components}
+        for name in order:
+            comp = by_name[name]
+            if comp.implementation == "ModelExchange":
+                raise MasterError(f"component {name!r}: the SSD asks for the Model Exchange interface; "
+                                  "this master runs Co-Simulation FMUs only")
+            try:
+                md = read_model_description(str(comp.path))
+            except Exception as exc:
+                raise MasterError(f"component {name!r}: cannot read {comp.path} ({exc})") from None
+            if md.coSimulation is None:
+                raise MasterError(f"component {name!r}: {comp.path.name} has no Co-Simulation interface")
+            fmi = int(md.fmiVersion.split(".")[0])
+            if fmi not in (2, 3):
+                raise MasterError(f"component {name!r}: FMI {md.fmiVersion} is not supported (FMI 2 and 3 only)")
+            unzipdir = self._tmp / _safe(name)
+            extract(str(comp.path), unzipdir=str(unzipdir))
+            self._slots.append(_Slot(name, comp.path, md, fmi, unzipdir, dict(comp.parameters)))
+        self._layout(record)
+
+    # -- layout of the signal vector ---------------------------------------------------------
+
+    def _layout(self, record: Iterable[str] | None) -> None:
+        real = {"Real", "Float64"}
+        index: dict[str, int] = {}
+        pos = 0
+        for s in self._slots:
+            s.out0 = pos
+            for v in s.md.modelVariables:
+                if v.causality == "output" and v.type in real and not v.dimensions:
+                    s.out_names.append(v.name)
+                    s.out_vrs.append(v.valueReference)
+                    index[f"{s.name}.{v.name}"] = pos
+                    pos += 1
+        self._v = np.zeros(pos)
+        self._names = [f"{s.name}.{n}" for s in self._slots for n in s.out_names]
+        by_name = {s.name: s for s in self._slots}
+        for con in self.system.connections:
+            dst = by_name[con.end_component]
+            var = _variable(dst, con.end_variable)
+            if var is None:
+                raise MasterError(f"connection {con.start} -> {con.end}: {con.end_component} has no variable "
+                                  f"{con.end_variable!r}")
+            src_var = _variable(by_name[con.start_component], con.start_variable)
+            if src_var is None:
+                raise MasterError(f"connection {con.start} -> {con.end}: {con.start_component} has no variable "
+                                  f"{con.start_variable!r}")
+            if var.type not in real or src_var.type not in real:
+                raise MasterError(f"connection {con.start} -> {con.end}: only Real (Float64) connections are "
+                                  f"supported, this one is {src_var.type} -> {var.type}")
+            if con.start not in index:
+                raise MasterError(f"connection {con.start} -> {con.end}: {con.start} is not an output")
+            dst.in_names.append(con.end_variable)
+            dst.in_vrs.append(var.valueReference)
+            dst.in_src.append(index[con.start])
+            dst.in_factor.append(con.factor)
+            dst.in_offset.append(con.offset)
+            dst.in_from.append(con.start)
+        for s in self._slots:       # order inputs by source so that contiguous sources need no gather
+            order = sorted(range(len(s.in_src)), key=lambda i: s.in_src[i])
+            for attr in ("in_names", "in_vrs", "in_src", "in_factor", "in_offset", "in_from"):
+                setattr(s, attr, [getattr(s, attr)[i] for i in order])
+        if record is None:
+            self._record = None
+            self.columns = list(self._names)
+        else:
+            record = list(record)
+            unknown = [r for r in record if r not in index]
+            if unknown:
+                raise MasterError(f"cannot record {unknown}: not Real outputs of the system")
+            self._record = np.array([index[r] for r in record], dtype=np.intp)
+            self.columns = record
+
+    # -- instances ---------------------------------------------------------------------------
+
+    def _instantiate(self, s: _Slot) -> None:
+        from fmpy.fmi2 import FMU2Slave
+        from fmpy.fmi3 import FMU3Slave
+
+        kwargs = dict(guid=s.md.guid, unzipDirectory=str(s.unzipdir),
+                      modelIdentifier=s.md.coSimulation.modelIdentifier, instanceName=s.name)
+        s.env = _next_env[0]
+        _next_env[0] += 1
+        _LOGS[s.env] = s.log
+        try:
+            if s.fmi == 2:
+                s.fmu = FMU2Slave(**kwargs)
+                s._callbacks = _fmi2_callbacks(s.env)
+                s.fmu.instantiate(callbacks=s._callbacks, loggingOn=True)
+            else:
+                s.fmu = FMU3Slave(**kwargs)
+                log = s.log
+
+                def log_message(env, status, category, message, log=log):
+                    log.append((status, (category or b"").decode("utf-8", "replace"),
+                                (message or b"").decode("utf-8", "replace")))
+
+                s.fmu.instantiate(loggingOn=True, logMessage=log_message)
+        except Exception as exc:
+            raise MasterError(f"component {s.name!r}: instantiation of {s.path.name} failed ({exc}); "
+                              f"FMU log: {s.log_text() or 'empty'}", component=s.name) from None
+        s.instance = s.fmu.component
+        s.state = "instantiated"
+        self._logging(s)
+        self._bind(s)
+
+    def _logging(self, s: _Slot) -> None:
+        """Debug logging on request; otherwise only the FMU's warning/error categories, so that error
+        messages reach the log (pythonfmu sends nothing with logging off) without debug chatter."""
+        if self.debug_logging:
+            return
+        names = [c.name for c in s.md.logCategories]
+        keep = [n for n in names if any(w in n.lower() for w in ("error", "warning", "discard", "fatal"))]
+        try:
+            s.fmu.setDebugLogging(bool(keep), keep)
+        except Exception:
+            pass
+
+    def _bind(self, s: _Slot) -> None:
+        """The three hot-loop closures of a component: push inputs, step, pull outputs."""
+        v = self._v
+        inst = s.instance
+        n_out = s.n_out
+        out_vr = (c_uint32 * max(n_out, 1))(*s.out_vrs)
+        out_vr_addr = ctypes.addressof(out_vr)
+        out_addr = v.ctypes.data + 8 * s.out0
+        out_view = v[s.out0:s.out0 + n_out]
+        out_zero = np.zeros(n_out)
+        n_in = len(s.in_vrs)
+        in_vr = (c_uint32 * max(n_in, 1))(*s.in_vrs)
+        in_vr_addr = ctypes.addressof(in_vr)
+        src = np.array(s.in_src, dtype=np.intp)
+        fac = np.array(s.in_factor)
+        off = np.array(s.in_offset)
+        transform = bool(n_in) and not (np.all(fac == 1.0) and np.all(off == 0.0))
+        contiguous = bool(n_in) and not transform and np.array_equal(src, np.arange(src[0], src[0] + n_in))
+        buf = np.zeros(max(n_in, 1))
+        buf_zero = np.zeros(n_in)
+        buf_addr = v.ctypes.data + 8 * int(src[0]) if contiguous else buf.ctypes.data
+        s._keep = (out_vr, in_vr, buf)
+        clock = _time.perf_counter
+        fmi = s.fmi
+
+        if fmi == 2:
+            set_ = _raw(s.fmu, "fmi2SetReal", _P_RW2)
+            get_ = _raw(s.fmu, "fmi2GetReal", _P_RW2)
+            step_ = _raw(s.fmu, "fmi2DoStep", _P_STEP2)
+
+            def do_set():
+                return set_(inst, in_vr_addr, n_in, buf_addr)
+
+            def do_get():
+                return get_(inst, out_vr_addr, n_out, out_addr)
+
+            def step(t, h):
+                t0 = clock()
+                st = step_(inst, t, h, 1)
+                s.step_s += clock() - t0
+                if st > 1:
+                    raise _Failure(s, "step", f"fmi2DoStep(t = {t:.6g} s, h = {h:.6g} s)", st, t)
+        else:
+            set_ = _raw(s.fmu, "fmi3SetFloat64", _P_RW3)
+            get_ = _raw(s.fmu, "fmi3GetFloat64", _P_RW3)
+            step_ = _raw(s.fmu, "fmi3DoStep", _P_STEP3)
+            flags = (c_bool * 3)()
+            last = c_double()
+            s._keep += (flags, last)
+            a_event, a_term, a_early = (ctypes.addressof(flags) + i for i in range(3))
+            a_last = ctypes.addressof(last)
+
+            def do_set():
+                return set_(inst, in_vr_addr, n_in, buf_addr, n_in)
+
+            def do_get():
+                return get_(inst, out_vr_addr, n_out, out_addr, n_out)
+
+            def step(t, h):
+                t0 = clock()
+                st = step_(inst, t, h, True, a_event, a_term, a_early, a_last)
+                s.step_s += clock() - t0
+                if st > 1:
+                    raise _Failure(s, "step", f"fmi3DoStep(t = {t:.6g} s, h = {h:.6g} s)", st, t)
+                if flags[1]:
+                    raise _Failure(s, "step", f"fmi3DoStep(t = {t:.6g} s, h = {h:.6g} s) asked to terminate "
+                                              f"the simulation", st, t)
+
+        set_name = "fmi2SetReal" if fmi == 2 else "fmi3SetFloat64"
+        get_name = "fmi2GetReal" if fmi == 2 else "fmi3GetFloat64"
+
+        def push(t):
+            if not n_in:
+                return
+            if not contiguous:
+                np.take(v, src, out=buf)
+                if transform:
+                    np.multiply(buf, fac, out=buf)
+                    np.add(buf, off, out=buf)
+                    if buf.dot(buf_zero) != 0.0:
+                        raise _Failure(s, "set", f"{set_name} (inputs after the connections' linear "
+                                                 f"transformation)", None, t, nonfinite=True)
+            t0 = clock()
+            st = do_set()
+            s.calls_s += clock() - t0
+            if st > 1:
+                raise _Failure(s, "set", f"{set_name} of the inputs at t = {t:.6g} s", st, t)
+
+        def pull(t):
+            if not n_out:
+                return
+            t0 = clock()
+            st = do_get()
+            s.calls_s += clock() - t0
+            if st > 1:
+                raise _Failure(s, "get", f"{get_name} of the outputs at t = {t:.6g} s", st, t)
+            if out_view.dot(out_zero) != 0.0:      # NaN or Inf anywhere gives NaN, finite values 0
+                raise _Failure(s, "get", f"{get_name} of the outputs at t = {t:.6g} s", st, t, nonfinite=True)
+
+        s.push, s.step, s.pull = push, step, pull
+        s.input_values = (lambda: v[src] if contiguous else buf[:n_in])
+
+    def _set_parameters(self, s: _Slot, overrides: dict) -> None:
+        values = dict(s.parameters)
+        values.update(overrides)
+        for name, p in values.items():
+            var = _variable(s, name)
+            origin = p.origin or "override"
+            if var is None:
+                raise MasterError(f"component {s.name!r} has no variable {name!r} (set by {origin})",
+                                  component=s.name, variable=name)
+            try:
+                value = _convert(var, p.value)
+            except (TypeError, ValueError):
+                raise MasterError(f"{s.name}.{name} is {var.type}; {p.value!r} ({origin}) is not a valid value",
+                                  component=s.name, variable=name) from None
+            try:
+                _setter(s, var)([var.valueReference], [value])
+            except Exception as exc:
+                raise MasterError(
+                    f"{s.name}.{name} = {value!r} ({origin}) was rejected: {exc}; "
+                    f"FMU log: {s.log_text() or 'empty'}", component=s.name, variable=name,
+                    status=_status_of(exc, s.fmi)) from None
+
+    # -- running -----------------------------------------------------------------------------
+
+    def run(self, stop_time: float | None = None, step: float | None = None, algorithm: str = "jacobi",
+            start_time: float | None = None, parameters: dict | None = None, progress: bool | None = None,
+            description: str = "co-simulation") -> Result:
+        """Run from ``start_time`` to ``stop_time`` (defaults: the SSD's default experiment) with step ``step``.
+
+        ``parameters`` overrides values for this run: ``{"controller.model.uncertainty": 0.05}``.
+        Returns the :class:`Result`; raises :class:`MasterError` (with ``.result``) if the run stops early.
+        """
+        wall0 = _time.perf_counter()
+        if algorithm not in ALGORITHMS:
+            raise MasterError(f"unknown master algorithm {algorithm!r} (choose {' or '.join(ALGORITHMS)})")
+        t0 = self.system.start_time if start_time is None else float(start_time)
+        tend = self.system.stop_time if stop_time is None else float(stop_time)
+        h = self.system.step_size if step is None else float(step)
+        if tend is None:
+            raise MasterError("no stop time: the SSD has no default experiment stop time; give one")
+        if h is None:
+            raise MasterError("no communication step: the SSD names none; give one")
+        if not (math.isfinite(h) and h > 0):
+            raise MasterError(f"communication step must be finite and > 0, got {h!r}")
+        if not (math.isfinite(tend) and tend > t0):
+            raise MasterError(f"stop time must be finite and after the start time {t0!r}, got {tend!r}")
+        n = round((tend - t0) / h)
+        if n < 1 or abs(t0 + n * h - tend) > 1e-9 * max(1.0, abs(tend)):
+            raise MasterError(f"stop time {tend!r} s minus start time {t0!r} s is not a whole number of steps "
+                              f"of {h!r} s")
+        overrides = self._overrides(parameters or {})
+        gauss_seidel = algorithm == "gauss-seidel"
+        slots = self._slots
+
+        # instantiate or reset, parameters, initialisation
+        for s in slots:
+            s.log.clear()
+            s.calls_s = s.step_s = 0.0
+            if s.instance is None:
+                self._instantiate(s)
+            elif s.state != "instantiated":
+                self._reset(s)
+            s.state = "configured"           # parameters changed: reset before the next run
+            self._set_parameters(s, overrides.get(s.name, {}))
+        for s in slots:
+            s.state = "initialising"
+            if s.fmi == 2:
+                self._call(s, "fmi2SetupExperiment", lambda s=s: s.fmu.setupExperiment(startTime=t0, stopTime=tend), t0)
+                self._call(s, "fmi2EnterInitializationMode", s.fmu.enterInitializationMode, t0)
+            else:
+                self._call(s, "fmi3EnterInitializationMode",
+                           lambda s=s: s.fmu.enterInitializationMode(startTime=t0, stopTime=tend), t0)
+        v = self._v
+        v[:] = 0.0
+        rows = np.full((n + 1, len(self.columns)), np.nan)
+        times = t0 + h * np.arange(n + 1)
+        info = {"master": algorithm, "fmi_version": sorted({s.fmi for s in slots}), "step_s": h,
+                "start_time_s": t0, "stop_time_s": tend, "steps": n,
+                "components": {s.name: s.path.name for s in slots}}
+        if len(info["fmi_version"]) == 1:
+            info["fmi_version"] = info["fmi_version"][0]
+        last_row = -1
+        self._k = None
+        try:
+            self._exchange(t0)
+            for s in slots:
+                self._call(s, f"fmi{s.fmi}ExitInitializationMode", s.fmu.exitInitializationMode, t0)
+                s.state = "stepping"
+            self._exchange(t0)
+            self._store(rows, 0)
+            last_row = 0
+            init_s = _time.perf_counter() - wall0
+            for s in slots:                  # FMU times below are those of the stepping loop only
+                s.calls_s = s.step_s = 0.0
+            loop0 = _time.perf_counter()
+            last_row = self._loop(rows, n, t0, h, gauss_seidel, progress, description)
+            loop_s = _time.perf_counter() - loop0
+            for s in slots:
+                self._call(s, f"fmi{s.fmi}Terminate", s.fmu.terminate, tend)
+                s.state = "terminated"
+        except (_Failure, MasterError) as exc:
+            for s in slots:
+                if s.state != "terminated":
+                    s.state = "failed"
+            if isinstance(exc, _Failure):
+                last_row = self._failed_row(exc, rows, gauss_seidel, last_row)
+                err = self._describe(exc)
+            else:
+                err = exc
+            info.update(self._timing(wall0, None, n))
+            info.update(completed=False, error=str(err))
+            err.result = Result(times[:last_row + 1], list(self.columns), rows[:last_row + 1], info)
+            raise err from None
+        info.update(self._timing(wall0, loop_s, n))
+        info["init_time_s"] = init_s
+        info["completed"] = True
+        return Result(times, list(self.columns), rows, info)
+
+    def _loop(self, rows, n, t0, h, gauss_seidel, progress, description) -> int:
+        from tqdm import tqdm
+
+        slots = self._slots
+        pushes = [s.push for s in slots]
+        steps = [s.step for s in slots]
+        pulls = [s.pull for s in slots]
+        v = self._v
+        record = self._record
+        chunk = max(1, min(n // 100, 1000))
+        bar = tqdm(total=n, unit="step", desc=description, delay=1.0, leave=False,
+                   disable=(progress is False), mininterval=0.5)
+        self._k = 0
+        try:
+            for k0 in range(0, n, chunk):
+                k1 = min(n, k0 + chunk)
+                for k in range(k0, k1):
+                    self._k = k
+                    t = t0 + k * h
+                    t1 = t0 + (k + 1) * h
+                    if gauss_seidel:
+                        for push, step, pull in zip(pushes, steps, pulls):
+                            push(t)
+                            step(t, h)
+                            pull(t1)
+                    else:
+                        for push in pushes:
+                            push(t)
+                        for step in steps:
+                            step(t, h)
+                        for pull in pulls:
+                            pull(t1)
+                    if record is None:
+                        rows[k + 1] = v
+                    else:
+                        np.take(v, record, out=rows[k + 1])
+                bar.update(k1 - k0)
+        finally:
+            bar.close()
+        return n
+
+    def _exchange(self, t: float) -> None:
+        """Outputs to inputs at one instant: read everything, then two passes in component order."""
+        for s in self._slots:
+            s.pull(t)
+        for _ in range(2):
+            for s in self._slots:
+                s.push(t)
+                s.pull(t)
+
+    def _store(self, rows, k: int) -> None:
+        if self._record is None:
+            rows[k] = self._v
+        else:
+            np.take(self._v, self._record, out=rows[k])
+
+    def _failed_row(self, f: _Failure, rows, gauss_seidel: bool, last_row: int) -> int:
+        """Index of the last row to keep. A non-finite output read in step k is kept in row k + 1,
+        completed with the other components' outputs (Jacobi: they stepped too; Gauss-Seidel: those
+        after the failing one have not, their columns are NaN)."""
+        k = self._k
+        if k is None:                        # failed before or during initialisation
+            return last_row
+        if f.nonfinite and f.kind == "get":
+            later = self._slots[self._slots.index(f.slot) + 1:]
+            for s in later:
+                if gauss_seidel:
+                    self._v[s.out0:s.out0 + s.n_out] = np.nan
+                else:
+                    try:
+                        s.pull(f.t)
+                    except _Failure:
+                        pass
+            self._store(rows, k + 1)
+            return k + 1
+        return k
+
+    def _describe(self, f: _Failure) -> MasterError:
+        s = f.slot
+        status = status_name(s.fmi, f.status) if f.status is not None else None
+        log = s.log_text()
+        if f.nonfinite:
+            if f.kind == "get":
+                vals = self._v[s.out0:s.out0 + s.n_out]
+                bad = [i for i in range(s.n_out) if not math.isfinite(vals[i])]
+                names = [f"{s.name}.{s.out_names[i]} = {float(vals[i])!r}" for i in bad]
+                variable = s.out_names[bad[0]] if bad else None
+            else:
+                vals = s.input_values()
+                bad = [i for i in range(len(vals)) if not math.isfinite(vals[i])]
+                names = [f"{s.name}.{s.in_names[i]} = {float(vals[i])!r} (from {s.in_from[i]})" for i in bad]
+                variable = s.in_names[bad[0]] if bad else None
+            shown = ", ".join(names[:5]) + (f" and {len(names) - 5} more" if len(names) > 5 else "")
+            msg = (f"non-finite value: {shown} at t = {f.t:.6g} s ({f.call} returned {status or 'no status'})")
+        else:
+            variable = None
+            msg = f"component {s.name!r}: {f.call} returned {status}"
+            bad_inputs = [f"{s.name}.{n} = {x!r}" for n, x in zip(s.in_names, s.input_values())
+                          if not math.isfinite(x)]
+            if bad_inputs:
+                msg += f"; non-finite inputs: {', '.join(bad_inputs[:5])}"
+                variable = bad_inputs[0].split(" = ")[0][len(s.name) + 1:]
+        if log:
+            msg += f"; FMU log: {log}"
+        return MasterError(msg, component=s.name, variable=variable, time=f.t, status=status)
+
+    def _call(self, s: _Slot, what: str, fn, t: float):
+        try:
+            return fn()
+        except Exception as exc:
+            raise MasterError(f"component {s.name!r}: {what} at t = {t:.6g} s failed ({exc}); "
+                              f"FMU log: {s.log_text() or 'empty'}", component=s.name, time=t,
+                              status=_status_of(exc, s.fmi)) from None
+
+    def _reset(self, s: _Slot) -> None:
+        """Back to the instantiated state; a failed instance that refuses reset is recreated."""
+        try:
+            if s.state in ("initialising", "stepping"):
+                s.fmu.terminate()
+            s.fmu.reset()
+            s.state = "instantiated"
+        except Exception:
+            self._free(s)
+            self._instantiate(s)
+
+    def _free(self, s: _Slot) -> None:
+        try:
+            s.fmu.freeInstance()
+        except Exception:
+            pass
+        _LOGS.pop(s.env, None)
+        s.fmu = None
+        s.instance = None
+        s.state = "none"
+
+    def _overrides(self, parameters: dict) -> dict:
+        from .system import Parameter
+
+        names = {s.name for s in self._slots}
+        out: dict[str, dict] = {}
+        for key, value in parameters.items():
+            comp = max((n for n in names if key.startswith(n + ".")), key=len, default=None)
+            if comp is None:
+                raise MasterError(f"parameter override {key!r}: expected 'component.variable' with a component "
+                                  f"of {sorted(names)}")
+            out.setdefault(comp, {})[key[len(comp) + 1:]] = Parameter(key[len(comp) + 1:], "", value, "override")
+        return out
+
+    def _timing(self, wall0: float, loop_s: float | None, n: int) -> dict:
+        wall = _time.perf_counter() - wall0
+        d = {"wall_time_s": wall,
+             "fmu_step_time_s": {s.name: s.step_s for s in self._slots},
+             "fmu_io_time_s": {s.name: s.calls_s for s in self._slots}}
+        if loop_s is not None:
+            d["loop_time_s"] = loop_s
+            fmu = sum(s.step_s + s.calls_s for s in self._slots)
+            d["master_overhead_us_per_step"] = (loop_s - fmu) / n * 1e6
+        return d
+
+    def close(self) -> None:
+        """Free every instance and the extracted FMUs (the master cannot run afterwards)."""
+        for s in self._slots:
+            if s.fmu is not None:
+                if s.state in ("initialising", "stepping"):
+                    try:
+                        s.fmu.terminate()
+                    except Exception:
+                        pass
+                self._free(s)
+        self._finalizer()
+
+    def __enter__(self) -> "Master":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _cleanup(slots: list, tmp: str) -> None:
+    for s in slots:
+        if s.fmu is not None:
+            try:
+                s.fmu.freeInstance()
+            except Exception:
+                pass
+            s.fmu = None
+            _LOGS.pop(s.env, None)
+    shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _safe(name: str) -> str:
+    return "".join(ch if ch.isalnum() or ch in "._" else "_" for ch in name)
+
+
+def _variable(slot: "_Slot", name: str):
+    if slot.variables is None:
+        slot.variables = {v.name: v for v in slot.md.modelVariables}
+    return slot.variables.get(name)
+
+
+def _setter(s: _Slot, var) -> Callable:
+    t = var.type
+    if s.fmi == 2:
+        return {"Real": s.fmu.setReal, "Integer": s.fmu.setInteger, "Enumeration": s.fmu.setInteger,
+                "Boolean": s.fmu.setBoolean, "String": s.fmu.setString}[t]
+    if t == "Enumeration":
+        return s.fmu.setInt64
+    return getattr(s.fmu, f"set{t}")
+
+
+def _convert(var, value):
+    t = var.type
+    if t in ("Real", "Float64", "Float32"):
+        if isinstance(value, bool):
+            raise TypeError(value)
+        return float(value)
+    if t == "Boolean":
+        if isinstance(value, str):
+            if value.lower() not in ("true", "false", "1", "0"):
+                raise ValueError(value)
+            return value.lower() in ("true", "1")
+        return bool(value)
+    if t == "String":
+        return str(value)
+    if isinstance(value, bool) or float(value) != int(float(value)):
+        raise ValueError(value)
+    return int(float(value))
+
+
+def _status_of(exc: Exception, fmi: int) -> str | None:
+    status = getattr(exc, "status", None)
+    return status_name(fmi, status) if isinstance(status, int) else None

@@ -1,0 +1,108 @@
+"""Run one study case of the transposition SSP in one call: what ``satfmu run`` and ``satfmu paper`` use.
+
+>>> from satfmu.ssp import run_case
+>>> result = run_case("pd", stop=60.0)              # Jacobi, h = 10 ms, FMI 2 FMUs
+>>> result.metrics()["base_pos_max_mm"]             # [x, y, z], signed extremes
+>>> result["plant.base.r[1]"], result.time          # arrays
+
+The case's variant of the package is used (``pd.ssd``, ``ffpd_u05_fmi3.ssd``, ...); a model
+uncertainty that has no variant of its own runs the method's nominal variant with the controller
+parameter ``model.uncertainty`` overridden.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from .author import PACKAGE_NAME
+from .cases import CONTROLLER, Case, case_by_name, check_fmi
+from .master import Master, MasterError
+from .reader import list_variants, read_ssp
+from .results import Result
+from .system import SystemDescription
+
+
+def default_build_dir() -> Path:
+    """``$SATFMU_BUILD_DIR`` if set, else ``build`` in the current directory."""
+    return Path(os.environ.get("SATFMU_BUILD_DIR", "build"))
+
+
+def default_ssp() -> Path:
+    return default_build_dir() / "ssp" / PACKAGE_NAME
+
+
+def as_case(case: Case | str, uncertainty: float | None = None) -> Case:
+    """A Case from a Case, a case name (``ffpd_u05``) or a method name, with an optional uncertainty."""
+    if isinstance(case, Case):
+        base = case
+    elif case in ("ffpd", "pd", "backstepping"):
+        base = Case(case)
+    else:
+        base = case_by_name(case)
+    if uncertainty is not None:
+        base = Case(base.method, float(uncertainty))
+    return base
+
+
+def load_case(case: Case | str, fmi: int = 2, ssp: str | Path | None = None,
+              uncertainty: float | None = None) -> SystemDescription:
+    """The system description of a case (its variant, or the method's variant plus an override)."""
+    c = as_case(case, uncertainty)
+    check_fmi(fmi)
+    ssp = Path(ssp) if ssp is not None else default_ssp()
+    if not ssp.exists():
+        raise FileNotFoundError(f"{ssp}: no SSP package (run `satfmu build` first)")
+    variants = list_variants(ssp)
+    if c.variant(fmi) in variants:
+        return read_ssp(ssp, c.variant(fmi))
+    nominal = Case(c.method).variant(fmi)
+    if nominal not in variants:
+        raise FileNotFoundError(f"{ssp}: no variant {c.variant(fmi)} nor {nominal} "
+                                f"(variants: {', '.join(variants)})")
+    system = read_ssp(ssp, nominal)
+    for name, (kind, value) in c.controller_values().items():
+        system.set_parameter(CONTROLLER, name, value, kind, origin=f"case {c.name}")
+    system.variant = f"{nominal} + model.uncertainty = {c.uncertainty!r}"
+    return system
+
+
+def run_case(case: Case | str = "ffpd", *, uncertainty: float | None = None, fmi: int = 2,
+             master: str = "jacobi", step: float | None = None, stop: float | None = None,
+             ssp: str | Path | None = None, out: str | Path | None = None, stem: str | None = None,
+             parameters: dict | None = None, progress: bool | None = None) -> Result:
+    """Run one case and return its Result (arrays + ``metrics()``); with ``out``, also write
+    ``<stem>.csv`` and ``<stem>_metrics.json`` there (stem default: the case name).
+
+    If the run stops early, the partial result is written all the same and the
+    :class:`MasterError` is raised with it (``err.result``).
+    """
+    c = as_case(case, uncertainty)
+    system = load_case(c, fmi, ssp)
+    info = {"case": c.name, "method": c.method, "uncertainty": c.uncertainty,
+            "variant": system.variant, "ssp": str(system.source)}
+    return run_system(system, master=master, step=step, stop=stop, out=out, stem=stem or c.name,
+                      parameters=parameters, progress=progress, info=info,
+                      description=f"{c.name} ({master}, FMI {fmi})")
+
+
+def run_system(system: SystemDescription, *, master: str = "jacobi", step: float | None = None,
+               stop: float | None = None, out: str | Path | None = None, stem: str = "run",
+               parameters: dict | None = None, progress: bool | None = None, info: dict | None = None,
+               description: str = "co-simulation") -> Result:
+    """Run any system description once; with ``out``, write ``<stem>.csv`` and ``<stem>_metrics.json``,
+    also (partially) when the run stops early, before the MasterError is re-raised."""
+    info = info or {}
+    with Master(system) as m:
+        try:
+            result = m.run(stop_time=stop, step=step, algorithm=master, parameters=parameters,
+                           progress=progress, description=description)
+        except MasterError as err:
+            if err.result is not None:
+                err.result.info.update(info)
+                if out is not None:
+                    err.result.write(out, stem)
+            raise
+    result.info.update(info)
+    if out is not None:
+        result.write(out, stem)
+    return result

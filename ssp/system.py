@@ -1,0 +1,127 @@
+"""A plain system description: what the reader produces and the master executes.
+
+It is independent of XML: components (an FMU each, with the parameter values that
+the SSP's bindings give it, already applied), connections from an output to an
+input (with the linear transformation of the connection, if any) and the default
+experiment. A hierarchy of systems in the SSD is flattened: a component of a
+sub-system ``sub`` containing ``plant`` is called ``sub.plant``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+#: SSP connector/parameter types (ssc:Real, ssv:Integer, ...)
+SSP_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
+
+
+class SystemDescriptionError(ValueError):
+    """A system description is inconsistent (unknown component, bad connection, ...)."""
+
+
+@dataclass(frozen=True)
+class Connector:
+    name: str
+    kind: str                 # input | output | parameter | calculatedParameter | inout
+    type: str | None = None   # one of SSP_TYPES, None if the SSD leaves it untyped
+    unit: str | None = None
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One value bound to a component variable, with where it came from (for messages)."""
+    name: str
+    type: str                 # Real | Integer | Boolean | String
+    value: Any
+    origin: str = ""
+
+
+@dataclass
+class Component:
+    name: str
+    source: str                          # the URI written in the SSD
+    path: Path                           # the resolved FMU file
+    implementation: str = "any"          # any | CoSimulation | ModelExchange
+    connectors: dict[str, Connector] = field(default_factory=dict)
+    parameters: dict[str, Parameter] = field(default_factory=dict)
+    step_size_hint: float | None = None
+
+
+@dataclass(frozen=True)
+class Connection:
+    """Data flows from ``start`` (an output) to ``end`` (an input): end = factor * start + offset."""
+    start_component: str
+    start_variable: str
+    end_component: str
+    end_variable: str
+    factor: float = 1.0
+    offset: float = 0.0
+
+    @property
+    def start(self) -> str:
+        return f"{self.start_component}.{self.start_variable}"
+
+    @property
+    def end(self) -> str:
+        return f"{self.end_component}.{self.end_variable}"
+
+    @property
+    def is_identity(self) -> bool:
+        return self.factor == 1.0 and self.offset == 0.0
+
+
+@dataclass
+class SystemDescription:
+    name: str
+    components: list[Component]
+    connections: list[Connection]
+    start_time: float = 0.0
+    stop_time: float | None = None
+    step_size: float | None = None       # a fixed master step named in the SSD (OSP annotation), if any
+    source: Path | None = None           # the .ssp / .ssd it was read from
+    variant: str | None = None           # the .ssd file name inside the package
+    warnings: list[str] = field(default_factory=list)
+    #: keeps an extracted package alive as long as the description (files of ``Component.path``)
+    workdir: Any = field(default=None, repr=False, compare=False)
+
+    def component(self, name: str) -> Component:
+        for c in self.components:
+            if c.name == name:
+                return c
+        raise SystemDescriptionError(f"system {self.name!r} has no component {name!r} "
+                           f"(components: {', '.join(c.name for c in self.components)})")
+
+    def set_parameter(self, component: str, name: str, value: Any, type: str | None = None,
+                      origin: str = "override") -> None:
+        """Override (or add) one parameter value of a component, e.g. from the command line."""
+        comp = self.component(component)
+        if type is None:
+            old = comp.parameters.get(name)
+            if old is not None:
+                type = old.type
+            elif isinstance(value, bool):
+                type = "Boolean"
+            elif isinstance(value, int):
+                type = "Integer"
+            elif isinstance(value, str):
+                type = "String"
+            else:
+                type = "Real"
+        comp.parameters[name] = Parameter(name, type, value, origin)
+
+    def check(self) -> None:
+        """Every connection joins two known components; no input is driven twice."""
+        names = [c.name for c in self.components]
+        if len(set(names)) != len(names):
+            dup = sorted({n for n in names if names.count(n) > 1})
+            raise SystemDescriptionError(f"system {self.name!r}: component names are not unique: {dup}")
+        known = set(names)
+        driven: dict[str, str] = {}
+        for con in self.connections:
+            for comp in (con.start_component, con.end_component):
+                if comp not in known:
+                    raise SystemDescriptionError(f"connection {con.start} -> {con.end}: no component {comp!r}")
+            if con.end in driven:
+                raise SystemDescriptionError(f"input {con.end} is driven twice: by {driven[con.end]} and by {con.start}")
+            driven[con.end] = con.start
