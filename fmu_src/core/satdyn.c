@@ -35,23 +35,47 @@ static inline void matvec(const double M[9], const double v[3], double out[3])
     out[2] = z;
 }
 
-static void matmul(const double A[9], const double B[9], double out[9])
+/* out = A B (straight-line: the compiler keeps everything in registers) */
+static inline void matmul(const double A[9], const double B[9], double out[9])
 {
-    double C[9];
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            C[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
-    memcpy(out, C, sizeof C);
+    const double c0 = A[0] * B[0] + A[1] * B[3] + A[2] * B[6];
+    const double c1 = A[0] * B[1] + A[1] * B[4] + A[2] * B[7];
+    const double c2 = A[0] * B[2] + A[1] * B[5] + A[2] * B[8];
+    const double c3 = A[3] * B[0] + A[4] * B[3] + A[5] * B[6];
+    const double c4 = A[3] * B[1] + A[4] * B[4] + A[5] * B[7];
+    const double c5 = A[3] * B[2] + A[4] * B[5] + A[5] * B[8];
+    const double c6 = A[6] * B[0] + A[7] * B[3] + A[8] * B[6];
+    const double c7 = A[6] * B[1] + A[7] * B[4] + A[8] * B[7];
+    const double c8 = A[6] * B[2] + A[7] * B[5] + A[8] * B[8];
+    out[0] = c0; out[1] = c1; out[2] = c2;
+    out[3] = c3; out[4] = c4; out[5] = c5;
+    out[6] = c6; out[7] = c7; out[8] = c8;
 }
 
-/* out = A B A^T */
-static void congruence(const double A[9], const double B[9], double out[9])
+/* out = A S A^T for a symmetric S (only its upper triangle is read); out is exactly symmetric. */
+static inline void congruence(const double A[9], const double S[9], double out[9])
 {
-    double AB[9];
-    matmul(A, B, AB);
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            out[3 * i + j] = AB[3 * i] * A[3 * j] + AB[3 * i + 1] * A[3 * j + 1] + AB[3 * i + 2] * A[3 * j + 2];
+    const double s00 = S[0], s01 = S[1], s02 = S[2], s11 = S[4], s12 = S[5], s22 = S[8];
+    /* B = A S */
+    const double b00 = A[0] * s00 + A[1] * s01 + A[2] * s02;
+    const double b01 = A[0] * s01 + A[1] * s11 + A[2] * s12;
+    const double b02 = A[0] * s02 + A[1] * s12 + A[2] * s22;
+    const double b10 = A[3] * s00 + A[4] * s01 + A[5] * s02;
+    const double b11 = A[3] * s01 + A[4] * s11 + A[5] * s12;
+    const double b12 = A[3] * s02 + A[4] * s12 + A[5] * s22;
+    const double b20 = A[6] * s00 + A[7] * s01 + A[8] * s02;
+    const double b21 = A[6] * s01 + A[7] * s11 + A[8] * s12;
+    const double b22 = A[6] * s02 + A[7] * s12 + A[8] * s22;
+    /* B A^T, upper triangle */
+    const double o00 = b00 * A[0] + b01 * A[1] + b02 * A[2];
+    const double o01 = b00 * A[3] + b01 * A[4] + b02 * A[5];
+    const double o02 = b00 * A[6] + b01 * A[7] + b02 * A[8];
+    const double o11 = b10 * A[3] + b11 * A[4] + b12 * A[5];
+    const double o12 = b10 * A[6] + b11 * A[7] + b12 * A[8];
+    const double o22 = b20 * A[6] + b21 * A[7] + b22 * A[8];
+    out[0] = o00; out[1] = o01; out[2] = o02;
+    out[3] = o01; out[4] = o11; out[5] = o12;
+    out[6] = o02; out[7] = o12; out[8] = o22;
 }
 
 static void euler_xyz(const double e[3], double R[9])
@@ -214,6 +238,19 @@ static int validate(msgbuf *mb, const sat_params *p)
     return 0;
 }
 
+/* Parallel-axis term m (|d|^2 E - d d^T), added to a symmetric I. */
+static inline void add_shift(double I[9], double m, const double d[3])
+{
+    const double mx = m * d[0], my = m * d[1], mz = m * d[2];
+    const double xy = -mx * d[1], xz = -mx * d[2], yz = -my * d[2];
+    I[0] += my * d[1] + mz * d[2];
+    I[4] += mx * d[0] + mz * d[2];
+    I[8] += mx * d[0] + my * d[1];
+    I[1] += xy; I[3] += xy;
+    I[2] += xz; I[6] += xz;
+    I[5] += yz; I[7] += yz;
+}
+
 static void set_rigid(sat_rigid *out, double mass, const double com[3], const double inertia[9])
 {
     out->mass = mass;
@@ -224,15 +261,8 @@ static void set_rigid(sat_rigid *out, double mass, const double com[3], const do
     for (int i = 0; i < 3; ++i)       /* exactly symmetric */
         for (int j = 0; j < 3; ++j)
             out->inertia[3 * i + j] = 0.5 * (inertia[3 * i + j] + inertia[3 * j + i]);
-}
-
-/* Parallel-axis term m (|d|^2 E - d d^T), added to I. */
-static void add_shift(double I[9], double m, const double d[3])
-{
-    const double dd = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            I[3 * i + j] += m * ((i == j ? dd : 0.0) - d[i] * d[j]);
+    memcpy(out->inertia_origin, out->inertia, sizeof out->inertia);
+    add_shift(out->inertia_origin, mass, com);
 }
 
 /* Lump body 2 (frame at p12, rotation R12 in body 1's frame) into body 1: paper Eq. 18-19. */
@@ -320,185 +350,545 @@ SATDYN_API int sat_model_init(sat_model *model, const sat_params *p, char *msg, 
 SATDYN_API double sat_model_total_mass(const sat_model *model) { return model->total_mass; }
 
 /* ======================================================================
- * The recursion over the rows of both chains (paper §3)
- *
- * Only the base is free; the joints are prescribed. A single outward sweep
- * gives every body's CoM acceleration, angular velocity and acceleration;
- * the wrench the arms exert on the base is minus the sum of the bodies'
- * inertial wrenches (Newton m a_c, Euler I wd + w x I w), moments about the
- * base CoM: the same as the inward force recursion's base wrench, without
- * the joint torques nobody needs here.
- * All vectors inertial; positions s relative to the base CoM.
+ * Kinematics: inertial frames row by row (poses, Jacobians)
  * ====================================================================== */
 
+/* cos and sin of every row angle q + theta_offset, computed once per active
+ * joint (Arm-b's passive rows share the angle of their active joint). */
 typedef struct {
-    double R[9];   /* frame rotation (frame -> inertial) */
-    double s[3];   /* frame origin relative to the base CoM */
-    double v[3];   /* origin velocity */
-    double a[3];   /* origin acceleration */
-    double w[3];   /* angular velocity of the body carrying the frame */
-    double wd[3];  /* its angular acceleration */
-} frame;
+    double c[SAT_NQ], s[SAT_NQ];
+} joint_trig;
 
-enum { SWEEP_VEL = 1, SWEEP_ACC = 2, SWEEP_INERTIA = 4 };
-
-typedef struct {
-    double mass, first[3];     /* sum m, sum m s_c */
-    double J[9];               /* sum I_c + m (|s_c|^2 E - s_c s_c^T): rotational inertia about the base CoM */
-    double F[3], T[3];         /* sum of inertial wrenches m a_c, s_c x m a_c + I wd + w x I w */
-    double P[3], L[3];         /* sum m v_c, sum s_c x m v_c + I w (about the base CoM) */
-} sums;
-
-static void chain_start(frame *f, const sat_base *b, const double acc[6], const double mount_R[9],
-                        const double mount_p[3], int flags)
+static void trig_init(joint_trig *t, const sat_model *m, const double q[SAT_NQ])
 {
-    double t[3];
-    matmul(b->R, mount_R, f->R);
-    matvec(b->R, mount_p, f->s);
-    memset(f->v, 0, sizeof f->v);
-    memset(f->a, 0, sizeof f->a);
-    memset(f->w, 0, sizeof f->w);
-    memset(f->wd, 0, sizeof f->wd);
-    if (flags & (SWEEP_VEL | SWEEP_ACC)) {
-        cross3(b->w, f->s, t);
-        for (int i = 0; i < 3; ++i) {
-            f->v[i] = b->v[i] + t[i];
-            f->w[i] = b->w[i];
-        }
+    for (int i = 0; i < SAT_NA; ++i) {
+        const double th = q[i] + m->arm_a_row[i].theta_offset;
+        t->c[i] = cos(th);
+        t->s[i] = sin(th);
     }
-    if (flags & SWEEP_ACC) {
-        double u[3];
-        cross3(b->w, t, u);
-        for (int i = 0; i < 3; ++i)
-            f->a[i] = u[i];
-        if (acc != NULL) {
-            cross3(acc + 3, f->s, t);
-            for (int i = 0; i < 3; ++i) {
-                f->a[i] += acc[i] + t[i];
-                f->wd[i] = acc[3 + i];
-            }
-        }
+    for (int i = SAT_NA; i < SAT_NQ; i += 2) {
+        const double tp = q[i] + m->arm_b_pitch.theta_offset, ty = q[i + 1] + m->arm_b_yaw.theta_offset;
+        t->c[i] = cos(tp);
+        t->s[i] = sin(tp);
+        t->c[i + 1] = cos(ty);
+        t->s[i + 1] = sin(ty);
     }
 }
 
-/* Advance through one revolute D-H row: joint about z of the current frame. */
-static void row_advance(frame *f, const sat_row *row, double q, double qd, double qdd, int flags)
+typedef struct {
+    double R[9];   /* frame -> inertial */
+    double s[3];   /* origin relative to the base CoM (inertial axes) */
+} frame;
+
+static void frame_start(frame *f, const sat_base *b, const double mount_R[9], const double mount_p[3])
 {
-    const double th = q + row->theta_offset;
-    const double ct = cos(th), st = sin(th);
+    matmul(b->R, mount_R, f->R);
+    matvec(b->R, mount_p, f->s);
+}
+
+/* Through one D-H row: R <- R Rz(theta) Rx(alpha), s <- s + R [a c, a s, d]. */
+static void frame_advance(frame *f, const sat_row *row, double ct, double st)
+{
     const double ca = row->cos_alpha, sa = row->sin_alpha;
-    const double k[3] = {f->R[2], f->R[5], f->R[8]};
-    double R[9], d[3];
     for (int i = 0; i < 3; ++i) {
         const double x = f->R[3 * i], y = f->R[3 * i + 1], z = f->R[3 * i + 2];
         const double u = -st * x + ct * y;
-        R[3 * i] = ct * x + st * y;
-        R[3 * i + 1] = ca * u + sa * z;
-        R[3 * i + 2] = -sa * u + ca * z;
-        d[i] = row->a * R[3 * i] + row->d * z;     /* O_{i-1} -> O_i = R_{i-1} [a c, a s, d] */
+        const double xn = ct * x + st * y;
+        f->R[3 * i] = xn;
+        f->R[3 * i + 1] = ca * u + sa * z;
+        f->R[3 * i + 2] = -sa * u + ca * z;
+        f->s[i] += row->a * xn + row->d * z;
     }
-    if (flags & (SWEEP_VEL | SWEEP_ACC)) {
-        double kqd[3], t[3];
-        for (int i = 0; i < 3; ++i)
-            kqd[i] = k[i] * qd;
-        if (flags & SWEEP_ACC) {
-            cross3(f->w, kqd, t);
-            for (int i = 0; i < 3; ++i)
-                f->wd[i] += k[i] * qdd + t[i];
-        }
-        for (int i = 0; i < 3; ++i)
-            f->w[i] += kqd[i];
-        cross3(f->w, d, t);
-        if (flags & SWEEP_ACC) {
-            double u[3], e[3];
-            cross3(f->wd, d, u);
-            cross3(f->w, t, e);
-            for (int i = 0; i < 3; ++i)
-                f->a[i] += u[i] + e[i];
-        }
-        for (int i = 0; i < 3; ++i)
-            f->v[i] += t[i];
-    }
-    memcpy(f->R, R, sizeof R);
-    for (int i = 0; i < 3; ++i)
-        f->s[i] += d[i];
 }
 
-/* Add the body carried by the current frame to the sums. */
-static void body_accumulate(sums *S, const frame *f, const sat_rigid *b, int flags)
+/* ======================================================================
+ * Dynamics (paper §3): recursion in each body's own frame
+ *
+ * Only the base is free; the joints are prescribed. The outward recursion
+ * gives each body's angular velocity and acceleration and the acceleration
+ * of a point fixed in it; the body's inertial wrench about that point is
+ *     f = m a_O + wd x h + w x (w x h),   n = h x a_O + I_O wd + w x I_O w
+ * (h = m (c - O) its first moment, I_O its inertia about O). The inward
+ * recursion carries the sum of these to the chain's mount; the wrench the
+ * arm exerts on the base is minus it, and it equals the base wrench of the
+ * inward force recursion of newton_euler.py. The same inward sweep
+ * accumulates the locked composite inertia (mass, first moment, inertia
+ * about the mount) and, at velocity level, the momentum (m v_O + w x h,
+ * h x v_O + I_O w).
+ *
+ * Frames: Arm-a row i maps frame {i-1} to {i} with Rz(theta) Rx(alpha); its
+ * body is constant in {i}. Arm-b: the 6 universal joints of a segment have
+ * the same angles, so their geometry and inertias are the same in the frame
+ * of the link before each UJ: they are computed once per segment (sat_uj),
+ * and one step of the recursion crosses a whole UJ (cross + link), with a
+ * full 3x3 rotation R_u = R_pitch R_yaw. No trig and no inertia rotation
+ * per row.
+ * ====================================================================== */
+
+enum { DYN_ACC = 1, DYN_VEL = 2, DYN_INERTIA = 4 };
+
+/* A body set about a point: mass, first moment, inertia (all in one frame). */
+typedef struct {
+    double m, h[3], I[9];
+} inertia_at;
+
+/* In the frame of one chain's mount, about its origin. */
+typedef struct {
+    double w[6];       /* DYN_ACC: inertial wrench [f; n]; DYN_VEL: momentum [P; L] */
+    inertia_at J;      /* DYN_INERTIA */
+} chain_sums;
+
+/* out = R^T v */
+static inline void mattvec(const double R[9], const double v[3], double out[3])
 {
-    double c[3], sc[3];
-    matvec(f->R, b->com, c);
-    for (int i = 0; i < 3; ++i)
-        sc[i] = f->s[i] + c[i];
-    S->mass += b->mass;
-    for (int i = 0; i < 3; ++i)
-        S->first[i] += b->mass * sc[i];
-    if (!(flags & (SWEEP_VEL | SWEEP_ACC | SWEEP_INERTIA)))
+    const double x = R[0] * v[0] + R[3] * v[1] + R[6] * v[2];
+    const double y = R[1] * v[0] + R[4] * v[1] + R[7] * v[2];
+    const double z = R[2] * v[0] + R[5] * v[1] + R[8] * v[2];
+    out[0] = x;
+    out[1] = y;
+    out[2] = z;
+}
+
+/* Rrel = Rz(theta) Rx(alpha) of a D-H row as a 3x3 matrix. */
+static void row_rotation(const sat_row *row, double ct, double st, double R[9])
+{
+    const double ca = row->cos_alpha, sa = row->sin_alpha;
+    R[0] = ct; R[1] = -st * ca; R[2] = st * sa;
+    R[3] = st; R[4] = ct * ca;  R[5] = -ct * sa;
+    R[6] = 0;  R[7] = sa;       R[8] = ca;
+}
+
+/* a point fixed in a body: a_P = a_O + wd x r + w x (w x r) (or, with wd = NULL, v_P = v_O + w x r) */
+static inline void point_motion(const double aO[3], const double w[3], const double wd[3], const double r[3],
+                                double out[3])
+{
+    double t[3], u[3];
+    cross3(w, r, t);
+    if (wd == NULL) {
+        for (int i = 0; i < 3; ++i)
+            out[i] = aO[i] + t[i];
         return;
-    double I[9];
-    congruence(f->R, b->inertia, I);
-    if (flags & SWEEP_INERTIA) {
-        for (int i = 0; i < 9; ++i)
-            S->J[i] += I[i];
-        add_shift(S->J, b->mass, sc);
     }
-    double t[3], Iw[3];
-    matvec(I, f->w, Iw);
-    cross3(f->w, c, t);
-    if (flags & SWEEP_VEL) {
-        double vc[3], u[3];
-        for (int i = 0; i < 3; ++i)
-            vc[i] = b->mass * (f->v[i] + t[i]);
-        cross3(sc, vc, u);
+    cross3(w, t, u);
+    cross3(wd, r, t);
+    for (int i = 0; i < 3; ++i)
+        out[i] = aO[i] + t[i] + u[i];
+}
+
+/* Inertial wrench of a body about a point O of it (mode DYN_ACC), or its momentum (DYN_VEL).
+ * aO: acceleration (or velocity) of O; h, I: first moment and inertia about O. Adds to out[6]. */
+static inline void body_wrench(int mode, double m, const double h[3], const double I[9], const double aO[3],
+                               const double w[3], const double wd[3], double out[6])
+{
+    double Iw[3], t[3], u[3];
+    matvec(I, w, Iw);
+    cross3(w, h, t);
+    if (mode == DYN_VEL) {
+        cross3(h, aO, u);
         for (int i = 0; i < 3; ++i) {
-            S->P[i] += vc[i];
-            S->L[i] += u[i] + Iw[i];
+            out[i] += m * aO[i] + t[i];
+            out[3 + i] += u[i] + Iw[i];
         }
+        return;
     }
-    if (flags & SWEEP_ACC) {
-        double u[3], e[3], Fm[3], n[3], g[3], Iwd[3];
-        cross3(f->wd, c, u);
-        cross3(f->w, t, e);
-        for (int i = 0; i < 3; ++i)
-            Fm[i] = b->mass * (f->a[i] + u[i] + e[i]);                 /* Newton */
-        cross3(sc, Fm, n);
-        matvec(I, f->wd, Iwd);
-        cross3(f->w, Iw, g);
-        for (int i = 0; i < 3; ++i) {
-            S->F[i] += Fm[i];
-            S->T[i] += n[i] + Iwd[i] + g[i];                           /* Euler, moment about the base CoM */
-        }
+    double e[3], g[3], Iwd[3];
+    cross3(w, t, e);
+    cross3(wd, h, u);
+    for (int i = 0; i < 3; ++i)
+        out[i] += m * aO[i] + u[i] + e[i];
+    cross3(h, aO, u);
+    matvec(I, wd, Iwd);
+    cross3(w, Iw, g);
+    for (int i = 0; i < 3; ++i)
+        out[3 + i] += u[i] + Iwd[i] + g[i];
+}
+
+/* Carry a wrench (or momentum) given about O' = O + p, in a frame rotated by R, to O: out += [R f; R n + p x R f]. */
+static inline void wrench_carry(const double R[9], const double p[3], const double in[6], double out[6])
+{
+    double f[3], n[3], t[3];
+    matvec(R, in, f);
+    matvec(R, in + 3, n);
+    cross3(p, f, t);
+    for (int i = 0; i < 3; ++i) {
+        out[i] += f[i];
+        out[3 + i] += n[i] + t[i];
     }
 }
 
-static void sweep(const sat_model *m, const sat_base *b, const double acc[6], const double q[SAT_NQ],
-                  const double qd[SAT_NQ], const double qdd[SAT_NQ], int flags, sums *S)
+/* I += m (|d|^2 E - d d^T) + 2 (d . h) E - d h^T - h d^T: the inertia about O of a body set whose
+ * inertia about O + d was I (h: its first moment about O + d). I symmetric. */
+static inline void inertia_shift(double I[9], double m, const double d[3], const double h[3])
 {
-    static const double zeros[SAT_NQ] = {0};
-    frame f;
-    memset(S, 0, sizeof *S);
-    if (qd == NULL)
-        qd = zeros;
-    if (qdd == NULL)
-        qdd = zeros;
+    const double g0 = m * d[0] + 2.0 * h[0], g1 = m * d[1] + 2.0 * h[1], g2 = m * d[2] + 2.0 * h[2];
+    /* diagonal: sum_{k != i} d_k g_k; off-diagonal (i, j): -(m d_i d_j + d_i h_j + h_i d_j) */
+    const double p0 = d[0] * g0, p1 = d[1] * g1, p2 = d[2] * g2;
+    I[0] += p1 + p2;
+    I[4] += p0 + p2;
+    I[8] += p0 + p1;
+    const double o01 = -(m * d[0] * d[1] + d[0] * h[1] + h[0] * d[1]);
+    const double o02 = -(m * d[0] * d[2] + d[0] * h[2] + h[0] * d[2]);
+    const double o12 = -(m * d[1] * d[2] + d[1] * h[2] + h[1] * d[2]);
+    I[1] += o01; I[3] += o01;
+    I[2] += o02; I[6] += o02;
+    I[5] += o12; I[7] += o12;
+}
 
-    chain_start(&f, b, acc, m->arm_a_mount_R, m->arm_a_mount_p, flags);
-    for (int i = 0; i < SAT_NA; ++i) {
-        row_advance(&f, &m->arm_a_row[i], q[i], qd[i], qdd[i], flags);
-        body_accumulate(S, &f, &m->arm_a_body[i], flags);
+/* Carry a body set (in) about O + p, rotated by R, to O, and add it to out. */
+static void inertia_carry(const double R[9], const double p[3], const inertia_at *in, inertia_at *out)
+{
+    double I[9], h[3];
+    congruence(R, in->I, I);
+    matvec(R, in->h, h);
+    inertia_shift(I, in->m, p, h);
+    out->m += in->m;
+    for (int i = 0; i < 3; ++i)
+        out->h[i] += h[i] + in->m * p[i];
+    for (int i = 0; i < 9; ++i)
+        out->I[i] += I[i];
+}
+
+/* --- Arm-b: constants of one segment's universal joints (paper: passive joints mirror the active one)
+ *
+ * A UJ (cross + link) is treated as one composite body moving rigidly with
+ * the cross (origin O_j fixed in it, angular velocity w_c), plus the motion
+ * of the link relative to the cross: rotation about the yaw axis k_y through
+ * O_c with rate yd (delta = k_y yd) and, seen from the cross, angular
+ * acceleration kappa = k_y ydd. For a link point y from O_c:
+ *   v = v_rigid + delta x y,   a = a_rigid + kappa x y + delta x (delta x y) + 2 w_c x (delta x y).
+ * Summed over the link (first moment h_l, inertia I_l about O_c, r = p_c + y):
+ *   f_rel = kappa x h_l + delta x (delta x h_l) + 2 w_c x (delta x h_l)
+ *   n_rel = p_c x [kappa x h_l + delta x (delta x h_l)] + I_l kappa + delta x I_l delta + N w_c,
+ *   N = -2 [delta] Y - 2 [p_c][delta x h_l],  Y = sum m y y^T = tr(I_l)/2 E - I_l,
+ * using sum m y x (w x (delta x y)) = -[delta] Y w. Everything but w_c is a
+ * constant of the segment for this call, so a UJ costs one rigid-body wrench
+ * plus a cross product and a 3x3 product. */
+
+static inline void skew_mul(const double a[3], const double M[9], double out[9])
+{
+    /* out = [a] M */
+    for (int j = 0; j < 3; ++j) {
+        const double m0 = M[j], m1 = M[3 + j], m2 = M[6 + j];
+        out[j] = a[1] * m2 - a[2] * m1;
+        out[3 + j] = a[2] * m0 - a[0] * m2;
+        out[6 + j] = a[0] * m1 - a[1] * m0;
     }
+}
 
-    chain_start(&f, b, acc, m->arm_b_mount_R, m->arm_b_mount_p, flags);
-    for (int s = 0; s < SAT_NB_SEG; ++s) {
-        const int jp = SAT_NA + 2 * s, jy = jp + 1;
-        for (int u = 0; u < SAT_NB_UJ; ++u) {
-            const int last = (s == SAT_NB_SEG - 1) && (u == SAT_NB_UJ - 1);
-            row_advance(&f, &m->arm_b_pitch, q[jp], qd[jp], qdd[jp], flags);
-            body_accumulate(S, &f, &m->arm_b_cross, flags);
-            row_advance(&f, &m->arm_b_yaw, q[jy], qd[jy], qdd[jy], flags);
-            body_accumulate(S, &f, last ? &m->arm_b_last : &m->arm_b_link, flags);
+static void uj_link(sat_uj *u, const sat_rigid *link, double yd, double ydd, int mode)
+{
+    /* link (body of the yaw row, frame {j+1}) about O_c, in frame {j}; and the whole UJ about O_j */
+    double g[3], d[3], I[9];
+    matvec(u->Ru, link->com, g);
+    for (int i = 0; i < 3; ++i) {
+        g[i] += u->pu[i];                  /* link CoM in {j} */
+        d[i] = g[i] - u->pc[i];
+        u->hl[i] = link->mass * d[i];
+    }
+    congruence(u->Ru, link->inertia, I);
+    memcpy(u->Il, I, sizeof I);
+    add_shift(u->Il, link->mass, d);
+    u->ml = link->mass;
+    u->mu = u->mc + link->mass;
+    for (int i = 0; i < 3; ++i)
+        u->hu[i] = u->hc[i] + link->mass * g[i];
+    for (int i = 0; i < 9; ++i)
+        u->Iu[i] = u->Ic[i] + I[i];
+    add_shift(u->Iu, link->mass, g);
+    if (!(mode & (DYN_ACC | DYN_VEL)))
+        return;
+
+    /* relative motion of the link in the cross */
+    double delta[3], kappa[3], t[3], e[3], Id[3];
+    for (int i = 0; i < 3; ++i) {
+        delta[i] = u->ky[i] * yd;
+        kappa[i] = u->ky[i] * ydd;
+        u->delta[i] = delta[i];
+    }
+    cross3(delta, u->hl, u->c1);                        /* delta x h_l */
+    cross3(delta, u->qc, u->v_next);                    /* delta x (O_c -> O_{j+1}) */
+    matvec(u->Il, delta, Id);
+    if (mode == DYN_VEL) {
+        cross3(u->pc, u->c1, t);
+        for (int i = 0; i < 3; ++i)
+            u->l_rel[i] = t[i] + Id[i];                 /* momentum: P_rel = c1, L_rel = p_c x c1 + I_l delta */
+        return;
+    }
+    cross3(kappa, u->hl, t);
+    cross3(delta, u->c1, e);
+    for (int i = 0; i < 3; ++i)
+        u->f_rel[i] = t[i] + e[i];
+    double Ik[3], dId[3];
+    cross3(u->pc, u->f_rel, t);
+    matvec(u->Il, kappa, Ik);
+    cross3(delta, Id, dId);
+    for (int i = 0; i < 3; ++i)
+        u->n_rel[i] = t[i] + Ik[i] + dId[i];
+    double Y[9], A[9], B[9];
+    const double half_tr = 0.5 * (u->Il[0] + u->Il[4] + u->Il[8]);
+    for (int i = 0; i < 9; ++i)
+        Y[i] = -u->Il[i];
+    Y[0] += half_tr;
+    Y[4] += half_tr;
+    Y[8] += half_tr;
+    skew_mul(delta, Y, A);
+    double S[9] = {0, -u->c1[2], u->c1[1], u->c1[2], 0, -u->c1[0], -u->c1[1], u->c1[0], 0};
+    skew_mul(u->pc, S, B);
+    for (int i = 0; i < 9; ++i)
+        u->N[i] = -2.0 * (A[i] + B[i]);
+    /* next frame origin: a_rel = kappa x q + delta x (delta x q) (+ 2 w_c x (delta x q) at run time) */
+    cross3(kappa, u->qc, t);
+    cross3(delta, u->v_next, e);
+    for (int i = 0; i < 3; ++i) {
+        u->a_next[i] = t[i] + e[i];
+        u->kappa[i] = kappa[i];
+    }
+}
+
+static void uj_segment(sat_uj *u, const sat_model *m, double cp, double sp, double cy, double sy, double yd,
+                       double ydd, int mode)
+{
+    const sat_row *p = &m->arm_b_pitch, *y = &m->arm_b_yaw;
+    double Rp[9], Ry[9], t[3], g[3];
+    row_rotation(p, cp, sp, Rp);
+    row_rotation(y, cy, sy, Ry);
+    matmul(Rp, Ry, u->Ru);
+    u->pc[0] = p->a * cp;                  /* cross origin (on the yaw axis) in {j} */
+    u->pc[1] = p->a * sp;
+    u->pc[2] = p->d;
+    const double py[3] = {y->a * cy, y->a * sy, y->d};
+    matvec(Rp, py, t);
+    for (int i = 0; i < 3; ++i) {
+        u->pu[i] = u->pc[i] + t[i];        /* origin of the next link frame {j+1} in {j} */
+        u->qc[i] = t[i];                   /* O_c -> O_{j+1} */
+        u->ky[i] = Rp[3 * i + 2];          /* yaw axis = z of the cross frame */
+    }
+    /* cross about O_j, in {j} */
+    const sat_rigid *c = &m->arm_b_cross;
+    matvec(Rp, c->com, g);
+    for (int i = 0; i < 3; ++i) {
+        g[i] += u->pc[i];
+        u->hc[i] = c->mass * g[i];
+    }
+    u->mc = c->mass;
+    congruence(Rp, c->inertia, u->Ic);
+    add_shift(u->Ic, c->mass, g);
+    uj_link(u, &m->arm_b_link, yd, ydd, mode);
+}
+
+/* --- one chain, outward then inward */
+
+typedef struct {
+    double w[3], wd[3], a[3];  /* angular velocity, acceleration, acceleration (DYN_VEL: velocity) of the origin */
+} motion;
+
+static void chain_motion_start(motion *x, const sat_base *b, const double acc[6], const double Rm[9],
+                               const double rho[3], int mode)
+{
+    double t[3], u[3], a[3];
+    mattvec(Rm, b->w, x->w);
+    cross3(b->w, rho, t);
+    if (mode == DYN_VEL) {
+        for (int i = 0; i < 3; ++i)
+            a[i] = b->v[i] + t[i];
+        mattvec(Rm, a, x->a);
+        memset(x->wd, 0, sizeof x->wd);
+        return;
+    }
+    cross3(b->w, t, u);
+    for (int i = 0; i < 3; ++i)
+        a[i] = u[i];
+    if (acc != NULL) {
+        cross3(acc + 3, rho, t);
+        for (int i = 0; i < 3; ++i)
+            a[i] += acc[i] + t[i];
+        mattvec(Rm, acc + 3, x->wd);
+    } else {
+        memset(x->wd, 0, sizeof x->wd);
+    }
+    mattvec(Rm, a, x->a);
+}
+
+static void arm_a_pass(const sat_model *m, sat_data *d, const joint_trig *tr, const motion *x0, const double qd[SAT_NQ],
+                       const double qdd[SAT_NQ], int mode, int inertia, chain_sums *out)
+{
+    motion x = *x0;
+    double (*wr)[6] = d->unit_w;
+    const int dyn = mode & (DYN_ACC | DYN_VEL);
+    /* outward, in each body's frame {i}, about O_i */
+    for (int i = 0; i < SAT_NA && dyn; ++i) {
+        const sat_row *row = &m->arm_a_row[i];
+        const double ct = tr->c[i], st = tr->s[i], ca = row->cos_alpha, sa = row->sin_alpha;
+        double w[3] = {x.w[0], x.w[1], x.w[2] + qd[i]};                /* w_i = w_{i-1} + z qd, in {i-1} */
+        double wd[3] = {0, 0, 0};
+        if (mode == DYN_ACC) {
+            wd[0] = x.wd[0] + x.w[1] * qd[i];                            /* + w_{i-1} x z qd */
+            wd[1] = x.wd[1] - x.w[0] * qd[i];
+            wd[2] = x.wd[2] + qdd[i];
         }
+        /* to {i}: Rrel^T = Rx(-alpha) Rz(-theta) */
+#define TO_CHILD(v, out_)                                                                     \
+        do {                                                                                  \
+            const double x_ = ct * (v)[0] + st * (v)[1], y_ = -st * (v)[0] + ct * (v)[1];   \
+            (out_)[0] = x_;                                                                   \
+            (out_)[1] = ca * y_ + sa * (v)[2];                                                \
+            (out_)[2] = -sa * y_ + ca * (v)[2];                                               \
+        } while (0)
+        TO_CHILD(w, x.w);
+        TO_CHILD(wd, x.wd);
+        double a[3];
+        TO_CHILD(x.a, a);
+#undef TO_CHILD
+        const double pstar[3] = {row->a, row->d * sa, row->d * ca};     /* O_{i-1} -> O_i in {i} */
+        point_motion(a, x.w, mode == DYN_ACC ? x.wd : NULL, pstar, x.a);
+        const sat_rigid *b = &m->arm_a_body[i];
+        memset(wr[i], 0, sizeof wr[i]);
+        body_wrench(mode, b->mass, b->mcom, b->inertia_origin, x.a, x.w, x.wd, wr[i]);
+    }
+    /* inward, back to the mount frame {0} */
+    memset(out, 0, sizeof *out);
+    double tail[6] = {0, 0, 0, 0, 0, 0};
+    inertia_at J = {0, {0, 0, 0}, {0, 0, 0, 0, 0, 0, 0, 0, 0}};
+    for (int i = SAT_NA - 1; i >= 0; --i) {
+        const sat_row *row = &m->arm_a_row[i];
+        const sat_rigid *b = &m->arm_a_body[i];
+        double R[9];
+        const double p[3] = {row->a * tr->c[i], row->a * tr->s[i], row->d};   /* O_i in {i-1} */
+        row_rotation(row, tr->c[i], tr->s[i], R);
+        if (dyn) {
+            for (int k = 0; k < 6; ++k)
+                tail[k] += wr[i][k];
+            double t[6] = {0, 0, 0, 0, 0, 0};
+            wrench_carry(R, p, tail, t);
+            memcpy(tail, t, sizeof t);
+        }
+        if (inertia) {
+            inertia_at c = {0, {0, 0, 0}, {0, 0, 0, 0, 0, 0, 0, 0, 0}};
+            J.m += b->mass;
+            for (int k = 0; k < 3; ++k)
+                J.h[k] += b->mcom[k];
+            for (int k = 0; k < 9; ++k)
+                J.I[k] += b->inertia_origin[k];
+            inertia_carry(R, p, &J, &c);
+            J = c;
+        }
+    }
+    memcpy(out->w, tail, sizeof tail);
+    out->J = J;
+}
+
+static void arm_b_pass(const sat_model *m, sat_data *d, const joint_trig *tr, const motion *x0, const double qd[SAT_NQ],
+                       const double qdd[SAT_NQ], int mode, int inertia, chain_sums *out)
+{
+    enum { NU = SAT_NB_SEG * SAT_NB_UJ };
+    const int acc = mode == DYN_ACC;
+    for (int s = 0; s < SAT_NB_SEG; ++s) {
+        const int j = SAT_NA + 2 * s;
+        uj_segment(&d->uj[s], m, tr->c[j], tr->s[j], tr->c[j + 1], tr->s[j + 1], mode ? qd[j + 1] : 0.0,
+                   acc ? qdd[j + 1] : 0.0, mode);
+    }
+    d->uj_last = d->uj[SAT_NB_SEG - 1];
+    uj_link(&d->uj_last, &m->arm_b_last, mode ? qd[SAT_NQ - 1] : 0.0, acc ? qdd[SAT_NQ - 1] : 0.0, mode);
+
+    double (*wr)[6] = d->unit_w;
+    motion x = *x0;
+    for (int n = 0; n < NU && mode; ++n) {
+        const int s = n / SAT_NB_UJ;
+        const sat_uj *u = (n == NU - 1) ? &d->uj_last : &d->uj[s];
+        const double pd = qd[SAT_NA + 2 * s];
+        /* cross: w_c = w + z pd, wd_c = wd + z pdd + w x z pd (all in {j}) */
+        const double wc[3] = {x.w[0], x.w[1], x.w[2] + pd};
+        double *w6 = wr[n], t[3], a[3], wl[3];
+        memset(w6, 0, 6 * sizeof(double));
+        for (int i = 0; i < 3; ++i)
+            wl[i] = wc[i] + u->delta[i];
+        if (acc) {
+            const double wdc[3] = {x.wd[0] + x.w[1] * pd, x.wd[1] - x.w[0] * pd, x.wd[2] + qdd[SAT_NA + 2 * s]};
+            double Nw[3], wdl[3];
+            body_wrench(DYN_ACC, u->mu, u->hu, u->Iu, x.a, wc, wdc, w6);   /* UJ locked, moving with the cross */
+            cross3(wc, u->c1, t);
+            matvec(u->N, wc, Nw);
+            for (int i = 0; i < 3; ++i) {
+                w6[i] += u->f_rel[i] + 2.0 * t[i];                           /* link relative to the cross */
+                w6[3 + i] += u->n_rel[i] + Nw[i];
+            }
+            cross3(wc, u->delta, t);
+            for (int i = 0; i < 3; ++i)
+                wdl[i] = wdc[i] + u->kappa[i] + t[i];                        /* wd_l = wd_c + kappa + w_c x delta */
+            point_motion(x.a, wc, wdc, u->pu, a);                            /* O_{j+1}: rigid with the cross ... */
+            cross3(wc, u->v_next, t);
+            for (int i = 0; i < 3; ++i)
+                a[i] += u->a_next[i] + 2.0 * t[i];                          /* ... + relative + Coriolis */
+            mattvec(u->Ru, wdl, x.wd);                                       /* into {j+1} */
+        } else {
+            body_wrench(DYN_VEL, u->mu, u->hu, u->Iu, x.a, wc, NULL, w6);
+            for (int i = 0; i < 3; ++i) {
+                w6[i] += u->c1[i];
+                w6[3 + i] += u->l_rel[i];
+            }
+            point_motion(x.a, wc, NULL, u->pu, a);
+            for (int i = 0; i < 3; ++i)
+                a[i] += u->v_next[i];
+        }
+        mattvec(u->Ru, wl, x.w);
+        mattvec(u->Ru, a, x.a);
+    }
+    memset(out, 0, sizeof *out);
+    double tail[6] = {0, 0, 0, 0, 0, 0};
+    inertia_at J = {0, {0, 0, 0}, {0, 0, 0, 0, 0, 0, 0, 0, 0}};
+    for (int n = NU - 1; n >= 0; --n) {
+        const sat_uj *u = (n == NU - 1) ? &d->uj_last : &d->uj[n / SAT_NB_UJ];
+        if (mode) {
+            double t[6];
+            memcpy(t, wr[n], sizeof t);
+            wrench_carry(u->Ru, u->pu, tail, t);
+            memcpy(tail, t, sizeof t);
+        }
+        if (inertia) {
+            inertia_at c = {u->mu, {u->hu[0], u->hu[1], u->hu[2]}, {0}};
+            memcpy(c.I, u->Iu, sizeof c.I);
+            if (n < NU - 1)
+                inertia_carry(u->Ru, u->pu, &J, &c);
+            J = c;
+        }
+    }
+    memcpy(out->w, tail, sizeof tail);
+    out->J = J;
+}
+
+/* Both arms: sums in inertial axes, moments and inertia about the base CoM. */
+typedef struct {
+    double w[6];          /* sum of inertial wrenches (DYN_ACC) or momentum (DYN_VEL) */
+    inertia_at J;         /* arms' mass, first moment, inertia */
+} arm_sums;
+
+static void arms(const sat_model *m, sat_data *d, const sat_base *b, const double acc[6], const double q[SAT_NQ],
+                 const double qd[SAT_NQ], const double qdd[SAT_NQ], int mode, arm_sums *out)
+{
+    joint_trig tr;
+    trig_init(&tr, m, q);
+    memset(out, 0, sizeof *out);
+    const int inertia = (mode & DYN_INERTIA) != 0;
+    const int dyn = mode & (DYN_ACC | DYN_VEL);
+    for (int arm = 0; arm < 2; ++arm) {
+        const double *mR = arm ? m->arm_b_mount_R : m->arm_a_mount_R;
+        const double *mp = arm ? m->arm_b_mount_p : m->arm_a_mount_p;
+        double Rm[9], rho[3];
+        matmul(b->R, mR, Rm);                 /* mount frame -> inertial */
+        matvec(b->R, mp, rho);                /* mount origin from the base CoM */
+        motion x0;
+        memset(&x0, 0, sizeof x0);
+        if (dyn)
+            chain_motion_start(&x0, b, acc, Rm, rho, dyn);
+        chain_sums cs;
+        if (arm)
+            arm_b_pass(m, d, &tr, &x0, qd, qdd, dyn, inertia, &cs);
+        else
+            arm_a_pass(m, d, &tr, &x0, qd, qdd, dyn, inertia, &cs);
+        if (dyn)
+            wrench_carry(Rm, rho, cs.w, out->w);
+        if (inertia)
+            inertia_carry(Rm, rho, &cs.J, &out->J);
     }
 }
 
@@ -520,11 +910,6 @@ static void spatial_from_sums(double mass, const double h[3], const double J[9],
         }
 }
 
-static void base_rot_inertia(const sat_model *m, const sat_base *b, double J[9])
-{
-    congruence(b->R, m->base.inertia, J);
-}
-
 /* ======================================================================
  * Public API
  * ====================================================================== */
@@ -533,36 +918,32 @@ SATDYN_API void sat_forward_dynamics(const sat_model *model, sat_data *data, con
                                      const double q[SAT_NQ], const double qd[SAT_NQ], const double qdd[SAT_NQ],
                                      const double wrench_ext[6], const double h_wheels[3], double acc[6])
 {
-    sums S;
-    sweep(model, base, NULL, q, qd, qdd, SWEEP_ACC | SWEEP_INERTIA, &S);
+    arm_sums S;
+    arms(model, data, base, NULL, q, qd, qdd, DYN_ACC | DYN_INERTIA, &S);
 
     /* reaction at zero base acceleration, and the arms' composite inertia */
-    for (int i = 0; i < 3; ++i) {
-        data->reaction0[i] = -S.F[i];
-        data->reaction0[3 + i] = -S.T[i];
-    }
-    spatial_from_sums(S.mass, S.first, S.J, data->H_arms);
+    for (int i = 0; i < 6; ++i)
+        data->reaction0[i] = -S.w[i];
+    spatial_from_sums(S.J.m, S.J.h, S.J.I, data->H_arms);
 
-    /* whole system: add the base (CoM at the reference point) */
+    /* whole system: add the base (its CoM is the reference point) */
     double Jb[9], Jsys[9];
-    base_rot_inertia(model, base, Jb);
+    congruence(base->R, model->base.inertia, Jb);
     for (int i = 0; i < 9; ++i)
-        Jsys[i] = S.J[i] + Jb[i];
-    const double M = S.mass + model->base.mass;
-    spatial_from_sums(M, S.first, Jsys, data->H);
+        Jsys[i] = S.J.I[i] + Jb[i];
+    const double M = S.J.m + model->base.mass;
+    spatial_from_sums(M, S.J.h, Jsys, data->H);
 
     /* bias wrench b: base balance residual at zero acceleration (plant/newton_euler.py):
-     * b = [0; w x J_b w + w x R h_w] - reaction0;   H acc = W_ext - b */
-    double Jw[3], hw[3] = {0, 0, 0}, g[3];
+     * b = [0; w x (J_b w + R h_w)] - reaction0;   H acc = W_ext - b */
+    double Jw[3], g[3];
     matvec(Jb, base->w, Jw);
     if (h_wheels != NULL) {
         double hb[3];
         matvec(base->R, h_wheels, hb);
         for (int i = 0; i < 3; ++i)
-            hw[i] = hb[i];
+            Jw[i] += hb[i];
     }
-    for (int i = 0; i < 3; ++i)
-        Jw[i] += hw[i];
     cross3(base->w, Jw, g);
     double rhs[6];
     for (int i = 0; i < 3; ++i) {
@@ -572,7 +953,7 @@ SATDYN_API void sat_forward_dynamics(const sat_model *model, sat_data *data, con
 
     /* solve [[M E, -[h]], [[h], J]] [a; alpha] = [F; T] by the Schur complement:
      * a = (F + h x alpha) / M;  (J + [h][h] / M) alpha = T - h x F / M  (J about the system CoM, SPD) */
-    const double *h = S.first;
+    const double *h = S.J.h;
     double hF[3], Jc[9], t[3];
     cross3(h, rhs, hF);
     for (int i = 0; i < 3; ++i)
@@ -614,26 +995,22 @@ SATDYN_API void sat_reaction_wrench(const sat_model *model, sat_data *data, cons
                                     const double q[SAT_NQ], const double qd[SAT_NQ], const double qdd[SAT_NQ],
                                     double wrench[6])
 {
-    sums S;
-    (void)data;
-    sweep(model, base, acc, q, qd, qdd, SWEEP_ACC, &S);
-    for (int i = 0; i < 3; ++i) {
-        wrench[i] = -S.F[i];
-        wrench[3 + i] = -S.T[i];
-    }
+    arm_sums S;
+    arms(model, data, base, acc, q, qd, qdd, DYN_ACC, &S);
+    for (int i = 0; i < 6; ++i)
+        wrench[i] = -S.w[i];
 }
 
 SATDYN_API void sat_composite_inertia(const sat_model *model, sat_data *data, const sat_base *base,
                                       const double q[SAT_NQ], double H[36])
 {
-    sums S;
+    arm_sums S;
     double Jb[9];
-    (void)data;
-    sweep(model, base, NULL, q, NULL, NULL, SWEEP_INERTIA, &S);
-    base_rot_inertia(model, base, Jb);
+    arms(model, data, base, NULL, q, NULL, NULL, DYN_INERTIA, &S);
+    congruence(base->R, model->base.inertia, Jb);
     for (int i = 0; i < 9; ++i)
-        S.J[i] += Jb[i];
-    spatial_from_sums(S.mass + model->base.mass, S.first, S.J, H);
+        S.J.I[i] += Jb[i];
+    spatial_from_sums(S.J.m + model->base.mass, S.J.h, S.J.I, H);
 }
 
 SATDYN_API const double *sat_data_reaction(const sat_data *data) { return data->reaction; }
@@ -643,15 +1020,14 @@ SATDYN_API void sat_momentum(const sat_model *model, sat_data *data, const sat_b
                              const double q[SAT_NQ], const double qd[SAT_NQ], const double h_wheels[3],
                              double P[3], double L[3])
 {
-    sums S;
+    arm_sums S;
     double Jb[9], Jw[3], u[3];
-    (void)data;
-    sweep(model, base, NULL, q, qd, NULL, SWEEP_VEL, &S);
-    base_rot_inertia(model, base, Jb);
+    arms(model, data, base, NULL, q, qd, NULL, DYN_VEL, &S);
+    congruence(base->R, model->base.inertia, Jb);
     matvec(Jb, base->w, Jw);
     for (int i = 0; i < 3; ++i) {
-        P[i] = S.P[i] + model->base.mass * base->v[i];
-        L[i] = S.L[i] + Jw[i];        /* about the base CoM so far */
+        P[i] = S.w[i] + model->base.mass * base->v[i];
+        L[i] = S.w[3 + i] + Jw[i];        /* about the base CoM so far */
     }
     if (h_wheels != NULL) {
         double hb[3];
@@ -668,28 +1044,28 @@ SATDYN_API void sat_momentum(const sat_model *model, sat_data *data, const sat_b
 SATDYN_API void sat_center_of_mass(const sat_model *model, sat_data *data, const sat_base *base,
                                    const double q[SAT_NQ], double com[3])
 {
-    sums S;
-    (void)data;
-    sweep(model, base, NULL, q, NULL, NULL, 0, &S);
-    const double M = S.mass + model->base.mass;
+    arm_sums S;
+    arms(model, data, base, NULL, q, NULL, NULL, DYN_INERTIA, &S);
+    const double M = S.J.m + model->base.mass;
     for (int i = 0; i < 3; ++i)
-        com[i] = base->r[i] + S.first[i] / M;
+        com[i] = base->r[i] + S.J.h[i] / M;
 }
 
-/* Frames of Arm-a; optional Jacobian. Returns {7}. */
 SATDYN_API void sat_arm_a_tip(const sat_model *model, sat_data *data, const sat_base *base,
                               const double q[SAT_NQ], double p[3], double R[9], double J[6 * SAT_NA])
 {
     frame f;
+    joint_trig tr;
     double ax[SAT_NA][3], org[SAT_NA][3];
     (void)data;
-    chain_start(&f, base, NULL, model->arm_a_mount_R, model->arm_a_mount_p, 0);
+    trig_init(&tr, model, q);
+    frame_start(&f, base, model->arm_a_mount_R, model->arm_a_mount_p);
     for (int i = 0; i < SAT_NA; ++i) {
         ax[i][0] = f.R[2];
         ax[i][1] = f.R[5];
         ax[i][2] = f.R[8];
         memcpy(org[i], f.s, sizeof org[i]);
-        row_advance(&f, &model->arm_a_row[i], q[i], 0.0, 0.0, 0);
+        frame_advance(&f, &model->arm_a_row[i], tr.c[i], tr.s[i]);
     }
     for (int i = 0; i < 3; ++i)
         p[i] = base->r[i] + f.s[i];
@@ -712,12 +1088,14 @@ SATDYN_API void sat_arm_b_monitoring(const sat_model *model, sat_data *data, con
                                      const double q[SAT_NQ], double p[3], double R[9], double J[6 * SAT_NB])
 {
     frame f;
+    joint_trig tr;
     /* per active column: sum of axes k and of k x s (s = row origin); J_lin = (sum k) x P - sum k x s */
     double ksum[SAT_NB][3], kxs[SAT_NB][3];
     (void)data;
+    trig_init(&tr, model, q);
     memset(ksum, 0, sizeof ksum);
     memset(kxs, 0, sizeof kxs);
-    chain_start(&f, base, NULL, model->arm_b_mount_R, model->arm_b_mount_p, 0);
+    frame_start(&f, base, model->arm_b_mount_R, model->arm_b_mount_p);
     for (int s = 0; s < SAT_NB_SEG; ++s) {
         for (int u = 0; u < SAT_NB_UJ; ++u) {
             for (int r = 0; r < 2; ++r) {
@@ -729,7 +1107,7 @@ SATDYN_API void sat_arm_b_monitoring(const sat_model *model, sat_data *data, con
                     ksum[c][i] += k[i];
                     kxs[c][i] += t[i];
                 }
-                row_advance(&f, r ? &model->arm_b_yaw : &model->arm_b_pitch, q[SAT_NA + c], 0.0, 0.0, 0);
+                frame_advance(&f, r ? &model->arm_b_yaw : &model->arm_b_pitch, tr.c[SAT_NA + c], tr.s[SAT_NA + c]);
             }
         }
     }

@@ -107,14 +107,35 @@ typedef struct {
     double a, d, cos_alpha, sin_alpha, theta_offset;
 } sat_row;
 
-/* A rigid body as the algorithms use it: mass, CoM and inertia about the CoM
- * (in the body's frame), and the first moment mass*com. */
+/* A rigid body as the algorithms use it, all in the body's frame: mass, CoM,
+ * inertia about the CoM, first moment mass*com and inertia about the frame origin. */
 typedef struct {
     double mass;
     double com[3];
     double inertia[9];
     double mcom[3];
+    double inertia_origin[9];
 } sat_rigid;
+
+/* Workspace: one Arm-b universal joint (pitch row + cross, yaw row + link) in
+ * the frame {j} of the link before it. The 6 UJs of a segment share it. */
+typedef struct {
+    double Ru[9];          /* {j+1} -> {j}: R_pitch R_yaw */
+    double pu[3];          /* origin of {j+1} in {j} */
+    double pc[3];          /* cross-frame origin O_c (on the yaw axis) in {j} */
+    double qc[3];          /* O_c -> origin of {j+1} */
+    double ky[3];          /* yaw axis */
+    double mc, hc[3], Ic[9];   /* cross: mass, first moment and inertia about O_j */
+    double ml, hl[3], Il[9];   /* link: mass, first moment and inertia about O_c */
+    double mu, hu[3], Iu[9];   /* cross + link locked, about O_j */
+    /* link motion relative to the cross (this call's yaw rate and acceleration) */
+    double delta[3], kappa[3]; /* k_y yd, k_y ydd */
+    double c1[3];              /* delta x h_l */
+    double f_rel[3], n_rel[3], N[9];   /* relative wrench: f_rel + 2 w_c x c1, n_rel + N w_c */
+    double l_rel[3];           /* relative momentum: P_rel = c1, L_rel about O_j */
+    double v_next[3];          /* delta x (O_c -> O_{j+1}) */
+    double a_next[3];          /* relative acceleration of O_{j+1} (Coriolis added at run time) */
+} sat_uj;
 
 struct sat_model {
     double total_mass;
@@ -141,6 +162,10 @@ struct sat_data {
     double reaction0[6];            /* the same at zero base acceleration */
     double H[36];                   /* composite inertia about the base CoM, inertial axes */
     double H_arms[36];              /* the arms' part of H */
+    /* workspace of the recursion */
+    sat_uj uj[SAT_NB_SEG];          /* Arm-b segments */
+    sat_uj uj_last;                 /* last UJ of the last segment (link merged with the camera) */
+    double unit_w[SAT_NB_SEG * SAT_NB_UJ][6];  /* per body (Arm-a) or UJ (Arm-b): inertial wrench or momentum */
 };
 
 typedef struct sat_model sat_model;
