@@ -201,15 +201,25 @@ static Status ensureValues(ModelInstance *comp) {
     return status;
 }
 
-Status getFloat64s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
-                   double values[]) {
-    if (checkState(comp, function, GET_STATES) > Warning) return Error;
+/* The checks every get/set call shares: the mode, the arrays, and each value reference
+ * (known, of this type, and, when setting, settable in this mode). */
+static Status checkAccess(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
+                          const void *values, VariableType type, bool setting) {
+    if (checkState(comp, function, setting ? SET_STATES : GET_STATES) > Warning) return Error;
     if (n > 0 && (!vr || !values)) {
         logError(comp, "%s: null array argument.", function);
         return Error;
     }
-    for (size_t i = 0; i < n; i++)
-        if (checkReference(comp, function, vr[i], TypeFloat64) > Warning) return Error;
+    for (size_t i = 0; i < n; i++) {
+        if (checkReference(comp, function, vr[i], type) > Warning) return Error;
+        if (setting && checkSettable(comp, function, vr[i]) > Warning) return Error;
+    }
+    return OK;
+}
+
+Status getFloat64s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
+                   double values[]) {
+    if (checkAccess(comp, function, vr, n, values, TypeFloat64, false) > Warning) return Error;
     Status status = ensureValues(comp);
     if (status > Warning) return status;
     for (size_t i = 0; i < n; i++) values[i] = vr[i] == 0 ? comp->s.time : modelGetFloat64(comp, vr[i]);
@@ -218,14 +228,8 @@ Status getFloat64s(ModelInstance *comp, const char *function, const ValueReferen
 
 Status setFloat64s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
                    const double values[]) {
-    if (checkState(comp, function, SET_STATES) > Warning) return Error;
-    if (n > 0 && (!vr || !values)) {
-        logError(comp, "%s: null array argument.", function);
-        return Error;
-    }
+    if (checkAccess(comp, function, vr, n, values, TypeFloat64, true) > Warning) return Error;
     for (size_t i = 0; i < n; i++) {
-        if (checkReference(comp, function, vr[i], TypeFloat64) > Warning) return Error;
-        if (checkSettable(comp, function, vr[i]) > Warning) return Error;
         if (!isfinite(values[i])) {
             logError(comp, "%s: %s \"%s\" = %g is not a finite number; the value was rejected.", function,
                      causalityName(MODEL_VARIABLES[vr[i]].causality), MODEL_VARIABLES[vr[i]].name, values[i]);
@@ -233,10 +237,9 @@ Status setFloat64s(ModelInstance *comp, const char *function, const ValueReferen
         }
     }
     Status status = OK;
-    for (size_t i = 0; i < n; i++) {
+    for (size_t i = 0; i < n && status <= Warning; i++) {
         Status s = modelSetFloat64(comp, vr[i], values[i]);
         if (s > status) status = s;
-        if (status > Warning) break;
     }
     comp->s.valuesValid = false;
     return status;
@@ -244,13 +247,7 @@ Status setFloat64s(ModelInstance *comp, const char *function, const ValueReferen
 
 Status getBooleans(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
                    bool values[]) {
-    if (checkState(comp, function, GET_STATES) > Warning) return Error;
-    if (n > 0 && (!vr || !values)) {
-        logError(comp, "%s: null array argument.", function);
-        return Error;
-    }
-    for (size_t i = 0; i < n; i++)
-        if (checkReference(comp, function, vr[i], TypeBoolean) > Warning) return Error;
+    if (checkAccess(comp, function, vr, n, values, TypeBoolean, false) > Warning) return Error;
     Status status = ensureValues(comp);
     if (status > Warning) return status;
     for (size_t i = 0; i < n; i++) values[i] = modelGetBoolean(comp, vr[i]);
@@ -259,20 +256,11 @@ Status getBooleans(ModelInstance *comp, const char *function, const ValueReferen
 
 Status setBooleans(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
                    const bool values[]) {
-    if (checkState(comp, function, SET_STATES) > Warning) return Error;
-    if (n > 0 && (!vr || !values)) {
-        logError(comp, "%s: null array argument.", function);
-        return Error;
-    }
-    for (size_t i = 0; i < n; i++) {
-        if (checkReference(comp, function, vr[i], TypeBoolean) > Warning) return Error;
-        if (checkSettable(comp, function, vr[i]) > Warning) return Error;
-    }
+    if (checkAccess(comp, function, vr, n, values, TypeBoolean, true) > Warning) return Error;
     Status status = OK;
-    for (size_t i = 0; i < n; i++) {
+    for (size_t i = 0; i < n && status <= Warning; i++) {
         Status s = modelSetBoolean(comp, vr[i], values[i]);
         if (s > status) status = s;
-        if (status > Warning) break;
     }
     comp->s.valuesValid = false;
     return status;

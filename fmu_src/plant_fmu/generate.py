@@ -275,6 +275,16 @@ def _description(s: Scalar) -> str:
     return s.group.description
 
 
+def _dependencies(s: Scalar, sc: list[Scalar]) -> list[Scalar] | None:
+    """The knowns an output depends on (None: not declared, i.e. possibly every one)."""
+    g = s.group
+    if g is None or g.depends is None:
+        return None
+    if g.depends == "self":
+        return [s]
+    return [x for x in sc if x.group is not None and x.group.c == g.depends]
+
+
 def model_description_fmi2(params, source_files: list[str]) -> str:
     # The independent variable is left implicit in FMI 2 (allowed, FMI 2.0.4 §2.2.7): the FMI Library
     # (libcosim's parser) reports a declared "time" without a start value as an error.
@@ -320,7 +330,10 @@ def model_description_fmi2(params, source_files: list[str]) -> str:
     initial = sorted({s.vr for s in outputs if effective_initial(s.group) in ("approx", "calculated")}
                      | {s.vr for s in states + ders if effective_initial(s.group) in ("approx", "calculated")})
     lines += ["  <ModelStructure>", "    <Outputs>"]
-    lines += [f'      <Unknown index="{index[s.vr]}"/>' for s in outputs]
+    for s in outputs:
+        deps = _dependencies(s, sc)
+        extra = "" if deps is None else f' dependencies="{" ".join(str(index[d.vr]) for d in deps)}"'
+        lines.append(f'      <Unknown index="{index[s.vr]}"{extra}/>')
     lines += ["    </Outputs>", "    <Derivatives>"]
     lines += [f'      <Unknown index="{index[d.vr]}"/>' for d in ders]
     lines += ["    </Derivatives>", "    <InitialUnknowns>"]
@@ -369,7 +382,10 @@ def model_description_fmi3(params) -> str:
     initial = sorted({s.vr for s in outputs if effective_initial(s.group) in ("approx", "calculated")}
                      | {s.vr for s in states + ders if effective_initial(s.group) in ("approx", "calculated")})
     lines.append("  <ModelStructure>")
-    lines += [f'    <Output valueReference="{s.vr}"/>' for s in outputs]
+    for s in outputs:
+        deps = _dependencies(s, sc)
+        extra = "" if deps is None else f' dependencies="{" ".join(str(d.vr) for d in deps)}"'
+        lines.append(f'    <Output valueReference="{s.vr}"{extra}/>')
     lines += [f'    <ContinuousStateDerivative valueReference="{d.vr}"/>' for d in ders]
     lines += [f'    <InitialUnknown valueReference="{vr}"/>' for vr in initial]
     lines += ["  </ModelStructure>", "</fmiModelDescription>", ""]

@@ -98,6 +98,8 @@ class Group:
         fill both symmetric entries).
     derivative_of: for a state derivative, the ``c`` of the state group (same shape).
     state: the group is part of the continuous state vector (in table order).
+    depends: for outputs without direct feedthrough, what they are a function of (declared in the
+        ModelStructure, so a master knows base pose and twist need no fresh inputs).
     """
     name: str
     c: str
@@ -114,6 +116,8 @@ class Group:
     derivative_of: str | None = None
     state: bool = False
     nominal: float | None = None
+    depends: str | None = None   # outputs: "self" (a state output), or the `c` of a state group it is computed
+                                 # from; None: may depend on every input (direct feedthrough)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -204,7 +208,7 @@ def _vec(name, c, description, unit, start, core=None, display=None, causality="
 
 def _state3(name, c, description, unit, display=None, nominal=None, causality="output") -> Group:
     return Group(name + "[{0}]", c, causality, "continuous", description, unit, display, dims=(XYZ,),
-                 initial="calculated", state=True, nominal=nominal)
+                 initial="calculated", state=True, nominal=nominal, depends="self")
 
 
 def _der(name, c, of, description, unit, n=3) -> Group:
@@ -256,14 +260,15 @@ TABLE: list[Group] = [
     _state3("base.w", "BASE_W", "base angular velocity, inertial frame (state)", "rad/s", "deg/s", nominal=0.01),
     Group("wheel.speed[{0}]", "WHEEL_SPEED", "output", "continuous",
           "spin rate of reaction wheel k relative to the base (state)", "rad/s", "rpm", dims=(IDX(4),),
-          initial="calculated", state=True, nominal=100.0),
+          initial="calculated", state=True, nominal=100.0, depends="self"),
     _der("base.r", "DER_BASE_R", "BASE_R", "base CoM velocity", "m/s"),
     _der("base.quat", "DER_BASE_QUAT", "BASE_QUAT", "quaternion rate 0.5 [0, w] (x) quat", None, n=4),
     _der("base.v", "DER_BASE_V", "BASE_V", "base CoM acceleration, inertial frame", "m/s2"),
     _der("base.w", "DER_BASE_W", "BASE_W", "base angular acceleration, inertial frame", "rad/s2"),
     _der("wheel.speed", "DER_WHEEL_SPEED", "WHEEL_SPEED", "wheel spin acceleration tau_applied / J", "rad/s2",
          n=4),
-    _out3("base.euler", "BASE_EULER", "base attitude, X-Y-Z Euler angles (R = Rx Ry Rz)", "rad", "deg"),
+    Group("base.euler[{0}]", "BASE_EULER", "output", "continuous", "base attitude, X-Y-Z Euler angles "
+          "(R = Rx Ry Rz)", "rad", "deg", dims=(XYZ,), initial="calculated", depends="BASE_QUAT"),
     _out3("target.r", "TARGET_R", "target centroid position, inertial frame", "m", "mm"),
     _out3("target.euler", "TARGET_EULER",
           "target attitude, Z-Y-X Euler angles (psi, theta, phi), R = Rz(psi) Ry(theta) Rx(phi)", "rad", "deg"),
