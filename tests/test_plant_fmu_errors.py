@@ -142,3 +142,23 @@ def test_wrong_guid_is_refused(plant_fmus):
         fmu.instantiate(callbacks=listener._callbacks)
     assert "GUID does not match" in listener.last_message
     listener.free()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_non_finite_model_exchange_state_is_rejected(plant_fmus, version):
+    p = Plant(plant_fmus[version], "ME")
+    x = p.states()
+    x[8] = math.nan
+    fails(lambda: p.set_states(x))
+    assert 'state 9 ("base.v[2]") = nan is not a finite number' in p.last_message
+    p.free()
+
+
+def test_zero_quaternion_is_rejected(plant_fmus):
+    p = Plant(plant_fmus[2], "ME")
+    x = p.states()
+    x[3:7] = 0.0
+    p.set_states(x)
+    fails(p.derivatives)
+    assert "base.quat = (0, 0, 0, 0) is not an attitude" in p.last_message
+    p.free()
