@@ -78,15 +78,10 @@ class Allocator:
 
     def allocate(self, F0: np.ndarray, T0: np.ndarray, thrust: np.ndarray, wheel_tau: np.ndarray) -> np.ndarray:
         """Fill thrust (12) and wheel_tau (4) for the body wrench (F0, T0); return tau_thr (Eq. 26)."""
-        thrust[:] = 0.0
-        for k in range(3):                                    # Eq. 23-25
-            f = F0[k]
-            if f >= 0.0:
-                thrust[self.pair_plus[k]] = f
-            else:
-                thrust[self.pair_minus[k]] = -f
+        thrust.fill(0.0)
+        thrust[self.pair_plus] = np.maximum(F0, 0.0)          # Eq. 23-25: F0_k >= 0 fires the +k thruster
+        thrust[self.pair_minus] = np.maximum(-F0, 0.0)        # ... else the -k thruster with -F0_k
         tau_thr = thrust @ self.lever                         # Eq. 26
-        tau_rw = T0 - tau_thr                                 # Eq. 27
-        wheel_tau[:] = 0.0
-        wheel_tau[self.working] = self.wheel_map @ tau_rw     # Eq. 28-29
+        wheel_tau.fill(0.0)
+        wheel_tau[self.working] = self.wheel_map @ (T0 - tau_thr)   # Eq. 27 (tau_RW), Eq. 28-29
         return tau_thr

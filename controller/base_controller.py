@@ -32,7 +32,7 @@ from .allocation import AllocationError, Allocator
 from .ik import CoreKinematics, DualArmIK
 from .internal_model import InternalModel, UncertaintyError, check_uncertainty
 from .laws import BACKSTEPPING, FF_PD, METHODS, backstepping_gains, control_wrench, pd_gains, saturate
-from .planning import Mission, Plan, PlanningError, plan_mission, target_trajectory
+from .planning import Mission, Plan, PlanningError, plan_mission, quintic
 
 
 class SettingsError(ValueError):
@@ -196,12 +196,12 @@ class ControllerOutputs:
         self.q = np.zeros(n_a + n_b)
         self.qd = np.zeros(n_a + n_b)
         self.qdd = np.zeros(n_a + n_b)
-        self.cmd_F = np.zeros(3)
-        self.cmd_T = np.zeros(3)
-        self.ff_F = np.zeros(3)
-        self.ff_T = np.zeros(3)
-        self.target_r = np.zeros(3)
-        self.target_euler = np.zeros(3)
+        self.cmd = np.zeros(6)        # [F_c; T_c], commanded, inertial
+        self.ff = np.zeros(6)         # [F_ff; T_ff] after the limiter
+        self.target = np.zeros(6)     # planned target [x, y, z, psi, theta, phi]
+        self.cmd_F, self.cmd_T = self.cmd[:3], self.cmd[3:]
+        self.ff_F, self.ff_T = self.ff[:3], self.ff[3:]
+        self.target_r, self.target_euler = self.target[:3], self.target[3:]
 
 
 class BaseController:
@@ -224,9 +224,15 @@ class BaseController:
         else:
             self.gains = pd_gains(m_b, J_b, s.kp_bar_p, s.kd_bar_p, s.kp_bar_o, s.kd_bar_o)
         self.method = int(s.method)
-        self.r_des = _vec(s.base_desired_position)
-        self.euler_des = _vec(s.base_desired_euler_xyz)
         self.mission = s.mission()
+        # preallocated work arrays of the step
+        self._G = self.gains.matrix()
+        self._pose_des = np.concatenate([_vec(s.base_desired_position), _vec(s.base_desired_euler_xyz)])
+        self._errors = np.zeros(12)
+        limits = np.r_[[float(s.ff_limit_force)] * 3, [float(s.ff_limit_torque)] * 3]
+        self._ff_lower, self._ff_upper = -limits, limits
+        self._X0 = self.mission.initial
+        self._dX = self.mission.final - self.mission.initial
         self.internal: InternalModel | None = None
         self.plan: Plan | None = None
         n_a = len(self.params.arm_a.joints)
@@ -250,18 +256,26 @@ class BaseController:
         angular velocity (inertial). Held by the caller over the control step."""
         out = self.outputs
         self.plan.joints_at(t, out.q, out.qd, out.qdd)
-        r = np.asarray(r, dtype=float)
-        euler = np.asarray(euler, dtype=float)
-        R = euler_xyz_to_matrix(euler)
+        R = rotation_xyz(euler[0], euler[1], euler[2])
+        x = self._errors                                   # [e_p; e_o; de_p = v; de_o ~ w]
+        np.concatenate((r, euler, v, w), out=x)
+        np.subtract(x[:6], self._pose_des, out=x[:6])
         if self.method == FF_PD:
             ff = self.internal.feedforward(r, R, v, w, out.q, out.qd, out.qdd)
-            out.ff_F[:] = saturate(ff[:3], self.settings.ff_limit_force)     # Eq. 30
-            out.ff_T[:] = saturate(ff[3:], self.settings.ff_limit_torque)
-        F, T = control_wrench(self.gains, r - self.r_des, v, euler - self.euler_des, w, out.ff_F, out.ff_T)
-        out.cmd_F[:] = F
-        out.cmd_T[:] = T
-        self.allocator.allocate(R.T @ F, R.T @ T, out.thrust, out.wheel_tau)
-        X = target_trajectory(self.mission, t)[0]
-        out.target_r[:] = X[:3]
-        out.target_euler[:] = X[3:]
+            saturate(ff, self._ff_lower, self._ff_upper, out.ff)               # Eq. 30
+        u = control_wrench(self._G, x, out.ff, out.cmd)                        # Eq. 21-22
+        body = u.reshape(2, 3) @ R                         # rows: R^T F_c, R^T T_c (base frame {0})
+        self.allocator.allocate(body[0], body[1], out.thrust, out.wheel_tau)
+        s = quintic(t / self.mission.tf)[0]                # the planned target (Eq. 16-17)
+        np.add(self._X0, self._dX * s, out=out.target)
         return out
+
+
+def rotation_xyz(a: float, b: float, c: float) -> np.ndarray:
+    """R = Rx(a) Ry(b) Rz(c), the base attitude convention: the closed form of
+    :func:`satfmu.plant.rotations.euler_xyz_to_matrix` (same result, a few times faster:
+    it is evaluated at every control step)."""
+    ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
+    return np.array([[cb * cc, -cb * sc, sb],
+                     [ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb],
+                     [sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb]])

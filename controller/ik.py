@@ -21,8 +21,8 @@ null-space attraction towards q(0) (§6.3's gamma taken as 1). Its fixed points
 are exactly the first-order optimality conditions (task met, q - q(0) normal to
 the constraint manifold), so the result does not depend on the iteration's
 gains. Each sample is warm-started by extrapolating the previous solutions and
-iterated until the task residual is below 1e-12 (m, rad) and the step below
-1e-11 rad.
+iterated until the task residual is below 1e-12 (Euclidean norm; m and rad) and
+the step below 1e-11 rad.
 
 The kinematics (frame poses and geometric Jacobians) come from a kinematics
 provider: the C core's binding (fast) or ``plant/kinematics.py`` (numpy); this
@@ -36,10 +36,10 @@ import numpy as np
 from scipy.linalg.lapack import dposv as _posv
 
 from ..plant.model import N_ARM_A, CombinedSystem
-from ..plant.rotations import rotation_error, skew
+from ..plant.rotations import cross, rotation_error, skew
 from .planning import PlanningError, TipOffsets, desired_tips
 
-#: convergence: task residual (m and rad) and last step (rad)
+#: convergence: Euclidean norms of the task residual (m and rad) and of the last step (rad)
 TASK_TOL = 1e-12
 STEP_TOL = 1e-11
 MAX_ITERATIONS = 100
@@ -107,10 +107,10 @@ def _min_norm_step(J: np.ndarray, e: np.ndarray, q: np.ndarray, q_rest: np.ndarr
 
 def _perpendicular_basis(x: np.ndarray) -> np.ndarray:
     """(2, 3): two orthonormal vectors perpendicular to the unit vector x."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(x[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    u1 = np.cross(x, helper)
-    u1 /= np.linalg.norm(u1)
-    return np.array([u1, np.cross(x, u1)])
+    helper = (1.0, 0.0, 0.0) if abs(x[0]) < 0.9 else (0.0, 1.0, 0.0)
+    u1 = cross(x, helper)
+    u1 /= math.sqrt(u1 @ u1)
+    return np.array([u1, cross(x, u1)])
 
 
 class DualArmIK:
@@ -133,17 +133,17 @@ class DualArmIK:
         for _ in range(MAX_ITERATIONS):
             e, J = residual(q)
             dq = _min_norm_step(J, e, q, q_rest)
-            step_norm = max(dq.max(), -dq.min())
-            if step_norm > MAX_STEP:
-                dq *= MAX_STEP / step_norm
+            step2 = dq @ dq
+            if step2 > MAX_STEP ** 2:
+                dq *= MAX_STEP / math.sqrt(step2)
             q = q + dq
             self.iterations += 1
             # converged: the task was met before this step and the step itself is negligible
             # (the residual after it is of second order in both)
-            if step_norm < STEP_TOL and max(e.max(), -e.min()) < TASK_TOL:
+            if step2 < STEP_TOL ** 2 and e @ e < TASK_TOL ** 2:
                 return q
         raise IKError(f"{what}: the inverse kinematics did not converge in {MAX_ITERATIONS} iterations "
-                      f"(task residual {np.max(np.abs(e)):.3g}): the desired pose is out of reach")
+                      f"(task residual {math.sqrt(e @ e):.3g}): the desired pose is out of reach")
 
     def solve_arm_a(self, q_guess: np.ndarray, R_d: np.ndarray, p_d: np.ndarray, what: str = "Arm-a") -> np.ndarray:
         """Arm-a's 7 joints putting frame {7} at (R_d, p_d), closest to the rest posture."""

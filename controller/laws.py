@@ -40,6 +40,12 @@ class Gains:
     Kp_o: np.ndarray
     Kd_o: np.ndarray
 
+    def matrix(self) -> np.ndarray:
+        """G (6 x 12) with [F_c; T_c] = -sat(ff) - G [e_p; e_o; de_p; de_o]."""
+        G = np.zeros((6, 12))
+        G[:3, 0:3], G[3:, 3:6], G[:3, 6:9], G[3:, 9:12] = self.Kp_p, self.Kp_o, self.Kd_p, self.Kd_o
+        return G
+
 
 def pd_gains(m_b: float, J_b: np.ndarray, kp_bar_p: float, kd_bar_p: float,
              kp_bar_o: float, kd_bar_o: float) -> Gains:
@@ -58,17 +64,17 @@ def backstepping_gains(m_b: float, J_b: np.ndarray, c1_p: float, c2_p: float,
                  (1.0 + c1_o * c2_o) * J_b, (c1_o + c2_o) * J_b)
 
 
-def saturate(v: np.ndarray, limit: float) -> np.ndarray:
-    """The feedforward limiter of Eq. 30: each component clipped to [-limit, limit]."""
-    return np.clip(v, -limit, limit)
+def saturate(v: np.ndarray, lower: np.ndarray, upper: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """The feedforward limiter of Eq. 30: each component clipped to [lower, upper] (into ``out``)."""
+    return np.minimum(np.maximum(v, lower, out=out), upper, out=out)
 
 
-def control_wrench(gains: Gains, e_p: np.ndarray, de_p: np.ndarray, e_o: np.ndarray, de_o: np.ndarray,
-                   ff_F: np.ndarray, ff_T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(F_c, T_c), inertial: -ff - K_e e - K_de de per channel (Eq. 21-22).
+def control_wrench(G: np.ndarray, errors: np.ndarray, ff_limited: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """[F_c; T_c] (inertial) = -sat(ff) - G [e_p; e_o; de_p; de_o] (Eq. 21-22; §8.5 for Backstepping).
 
-    ff_F, ff_T: the feedforward after the limiter (zero for PD and Backstepping).
+    G: :meth:`Gains.matrix`; errors (12); ff_limited (6): the feedforward after the limiter
+    (zero for PD and Backstepping). Written into ``out`` (6).
     """
-    F = -ff_F - gains.Kp_p @ e_p - gains.Kd_p @ de_p
-    T = -ff_T - gains.Kp_o @ e_o - gains.Kd_o @ de_o
-    return F, T
+    np.matmul(G, errors, out=out)
+    np.add(out, ff_limited, out=out)
+    return np.negative(out, out=out)

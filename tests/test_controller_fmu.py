@@ -13,7 +13,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
 from satfmu.controller.base_controller import BaseController, ControllerSettings
-from satfmu.fmu_src.controller_fmu.build import build_controller_fmus
+from satfmu.fmu_src.controller_fmu.build import FMU_NAMES, build, built_module_name
 
 PLANT_INPUTS = ([f"thruster.F[{i}]" for i in range(1, 13)] + [f"wheel.tau[{i}]" for i in range(1, 5)]
                 + [f"armA.{s}[{i}]" for s in ("q", "qd", "qdd") for i in range(1, 8)]
@@ -25,10 +25,22 @@ OUTPUTS = PLANT_INPUTS + EXTRA_OUTPUTS
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    out = tmp_path_factory.mktemp("fmus")
-    fmi2, fmi3 = build_controller_fmus(out)
-    return {2: fmi2, 3: fmi3}
+def build_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("build")
+    build(out)                      # the `satfmu build` entry
+    return out
+
+
+@pytest.fixture(scope="module")
+def fmus(build_dir):
+    return {v: build_dir / "fmus" / name for v, name in FMU_NAMES.items()}
+
+
+def test_build_is_idempotent(build_dir, fmus):
+    """A second `satfmu build` finds both FMUs up to date (same sources, same unique module name)."""
+    assert build(build_dir) == [(fmus[2], False), (fmus[3], False)]
+    names = {built_module_name(fmus[v]) for v in (2, 3)}
+    assert len(names) == 2 and all(n.startswith("satfmu_base_controller_fmi") for n in names)
 
 
 class Runner:

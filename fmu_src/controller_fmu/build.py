@@ -48,11 +48,35 @@ def default_out_dir() -> Path:
     return build_dir() / "fmus"
 
 
-def _copy_python_package(src: Path, dst: Path, names=None) -> None:
-    dst.mkdir(parents=True, exist_ok=True)
-    files = [src / n for n in names] if names else sorted(src.glob("*.py")) + sorted(src.glob("*.json"))
-    for f in files:
-        shutil.copy2(f, dst / f.name)
+def bundled_files() -> list[tuple[str, Path]]:
+    """(path inside the bundled package, source file) of every Python and JSON file the FMU carries."""
+    files = [(f"plant/{f.name}", f) for f in sorted((ROOT / "plant").glob("*.py"))]
+    files += [(f"plant/{f.name}", f) for f in sorted((ROOT / "plant").glob("*.json"))]
+    files += [(f"controller/{f.name}", f) for f in sorted((ROOT / "controller").glob("*.py"))]
+    files.append(("fmu_src/__init__.py", ROOT / "fmu_src" / "__init__.py"))
+    files += [(f"fmu_src/controller_fmu/{n}", HERE / n) for n in RUNTIME_FILES]
+    return files
+
+
+PACKAGE_INIT = '"""satfmu\'s base controller, bundled inside an FMU (see fmu_src/controller_fmu/build.py)."""\n'
+
+
+def module_name(fmi_version: int) -> str:
+    """The FMU's unique slave module name: ``satfmu_base_controller_fmi<N>_<hash>``, the hash
+    (8 hex digits of SHA-256) over everything bundled: the slave, the Python and JSON files,
+    the C core's sources and the pythonfmu version that wraps them."""
+    from ...plant import cdynamics
+
+    if fmi_version == 2:
+        from pythonfmu import __version__ as wrapper
+    else:
+        from pythonfmu3 import __version__ as wrapper
+    h = hashlib.sha256(f"pythonfmu {wrapper}\n{PACKAGE_INIT}".encode())
+    sources = [("slave.py", SLAVES[fmi_version]), *bundled_files(),
+               *((f"core/{f.name}", f) for f in (*cdynamics.CORE_SOURCES, *cdynamics.CORE_HEADERS))]
+    for arcname, f in sources:
+        h.update(arcname.encode() + b"\0" + f.read_bytes() + b"\0")
+    return f"satfmu_base_controller_fmi{fmi_version}_{h.hexdigest()[:8]}"
 
 
 def stage_package(pkg_dir: Path) -> None:
@@ -60,25 +84,20 @@ def stage_package(pkg_dir: Path) -> None:
     from ...plant import cdynamics
 
     pkg_dir.mkdir(parents=True)
-    (pkg_dir / "__init__.py").write_text('"""satfmu\'s base controller, bundled inside an FMU."""\n')
-    _copy_python_package(ROOT / "plant", pkg_dir / "plant")
-    _copy_python_package(ROOT / "controller", pkg_dir / "controller")
-    (pkg_dir / "fmu_src").mkdir()
-    shutil.copy2(ROOT / "fmu_src" / "__init__.py", pkg_dir / "fmu_src" / "__init__.py")
-    _copy_python_package(HERE, pkg_dir / "fmu_src" / "controller_fmu", RUNTIME_FILES)
+    (pkg_dir / "__init__.py").write_text(PACKAGE_INIT)
+    for arcname, f in bundled_files():
+        (pkg_dir / arcname).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(f, pkg_dir / arcname)
     cdynamics.build_library(pkg_dir / "lib" / cdynamics.LIBRARY_NAME, force=True)
 
 
-def content_hash(pkg_dir: Path, slave: Path) -> str:
-    """8 hex digits of the SHA-256 of the bundled sources (Python, JSON, the core's C sources)."""
-    from ...plant import cdynamics
-
-    h = hashlib.sha256()
-    files = sorted(p for p in pkg_dir.rglob("*") if p.suffix in (".py", ".json"))
-    for f in [slave, *files, *cdynamics.CORE_SOURCES, *cdynamics.CORE_HEADERS]:
-        h.update(str(f.relative_to(pkg_dir) if f.is_relative_to(pkg_dir) else f.name).encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()[:8]
+def built_module_name(fmu: Path) -> str | None:
+    """The slave module name recorded in an existing FMU (None if there is no readable FMU)."""
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            return z.read("resources/slavemodule.txt").decode().strip()
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return None
 
 
 def _indent(elem: ET.Element, level: int = 0) -> None:
@@ -163,12 +182,9 @@ def build_controller_fmu(fmi_version: int, out_dir: str | Path | None = None) ->
     with tempfile.TemporaryDirectory(prefix="satfmu_controller_") as tmp:
         tmp = Path(tmp)
         staging = tmp / "stage"
-        staging.mkdir()
-        pkg_tmp = staging / "pkg"
-        stage_package(pkg_tmp)
-        module = f"satfmu_base_controller_fmi{fmi_version}_{content_hash(pkg_tmp, SLAVES[fmi_version])}"
+        module = module_name(fmi_version)
         pkg_dir = staging / f"{module}_pkg"
-        pkg_tmp.rename(pkg_dir)
+        stage_package(pkg_dir)
         script = staging / f"{module}.py"
         shutil.copy2(SLAVES[fmi_version], script)
         if fmi_version == 2:
@@ -203,3 +219,17 @@ def build_controller_fmu(fmi_version: int, out_dir: str | Path | None = None) ->
 def build_controller_fmus(out_dir: str | Path | None = None) -> list[Path]:
     """Build ``BaseController.fmu`` (FMI 2.0 CS) and ``BaseController_fmi3.fmu`` (FMI 3.0 CS)."""
     return [build_controller_fmu(v, out_dir) for v in (2, 3)]
+
+
+def build(build_dir: str | Path = "build", force: bool = False) -> list[tuple[Path, bool]]:
+    """``satfmu build`` entry: both controller FMUs under ``build_dir/fmus``; an FMU whose bundled
+    sources have not changed (same unique module name) is left alone unless ``force``."""
+    out_dir = Path(build_dir) / "fmus"
+    results = []
+    for version, name in FMU_NAMES.items():
+        target = out_dir / name
+        if not force and built_module_name(target) == module_name(version):
+            results.append((target, False))
+        else:
+            results.append((build_controller_fmu(version, out_dir), True))
+    return results

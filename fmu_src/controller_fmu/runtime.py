@@ -187,8 +187,7 @@ class ControllerInstance:
         return True
 
     # ------------------------------------------------------------------ FMU state
-    _OUTPUT_FIELDS = ("thrust", "wheel_tau", "q", "qd", "qdd", "cmd_F", "cmd_T", "ff_F", "ff_T",
-                      "target_r", "target_euler")
+    _OUTPUT_FIELDS = ("thrust", "wheel_tau", "q", "qd", "qdd", "cmd", "ff", "target")
 
     def get_state(self) -> dict:
         """A plain-data (JSON-serialisable) copy of everything needed to resume."""

@@ -1,0 +1,167 @@
+"""Benchmark of the BaseController: planning at initialisation and the cost of one control step.
+
+Prints
+* the planning time of the 60 s mission (inverse kinematics of both arms at every
+  10 ms sample, warm-started, on the C core's kinematics; then central
+  differences), cold (plan cache emptied), best and median of --repeat runs;
+  goal: under 2 s;
+* one control step in Python (BaseController.step) for FF+PD, PD and Backstepping;
+* the controller FMU's wall time per doStep (FMI 2.0 and 3.0) with FF+PD, through
+  ctypes with prebuilt arrays, at communication points along the mission, and the
+  full importer cycle per step (12 inputs set, doStep, 79 outputs read);
+  goal: doStep under 100 microseconds, Newton-Euler feedforward included.
+
+    .venv/bin/python bench/bench_controller.py [--build-dir build] [--repeat 3] [--steps 6000]
+"""
+from __future__ import annotations
+
+import argparse
+import ctypes
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
+
+from satfmu.controller import base_controller as bc
+from satfmu.fmu_src.controller_fmu.build import FMU_NAMES, build
+from satfmu.fmu_src.controller_fmu.variables import VARIABLES
+
+H = 0.01
+INPUTS = [v.name for v in VARIABLES if v.causality == "input"]
+OUTPUTS = [v.name for v in VARIABLES if v.causality == "output"]
+
+
+def base_state(n_steps: int) -> np.ndarray:
+    """(n_steps, 12) measured base states of plausible size (sub-mm, sub-mrad), varying smoothly."""
+    t = H * np.arange(n_steps)[:, None]
+    s = np.sin(0.7 * t + np.arange(12)[None, :])
+    return s * np.r_[[1e-4] * 3, [2e-4] * 3, [1e-5] * 3, [3e-5] * 3]
+
+
+def planning_time(repeat: int) -> list[float]:
+    times = []
+    for _ in range(repeat):
+        bc._PLAN_CACHE.clear()
+        c = bc.BaseController(bc.ControllerSettings.from_parameters())
+        t0 = time.perf_counter()
+        c.initialize()
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+def python_step(method: int, states: np.ndarray) -> float:
+    c = bc.BaseController(bc.ControllerSettings.from_parameters(method=method))
+    c.initialize()
+    t0 = time.perf_counter()
+    for n, x in enumerate(states):
+        c.step(n * H, x[0:3], x[3:6], x[6:9], x[9:12])
+    return (time.perf_counter() - t0) / len(states)
+
+
+def fmu_steps(path: Path, version: int, states: np.ndarray) -> tuple[list[float], float]:
+    """Per-call wall times of doStep, and the mean time of a full set-step-get cycle."""
+    md = read_model_description(str(path))
+    fmu = (FMU2Slave if version == 2 else FMU3Slave)(guid=md.guid, unzipDirectory=extract(str(path)),
+                                                     modelIdentifier=md.coSimulation.modelIdentifier,
+                                                     instanceName="bench")
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu.instantiate()
+    if version == 2:
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+    else:
+        fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    c = fmu.component
+    n_in, n_out = len(INPUTS), len(OUTPUTS)
+    in_vr = (ctypes.c_uint32 * n_in)(*[vr[n] for n in INPUTS])
+    out_vr = (ctypes.c_uint32 * n_out)(*[vr[n] for n in OUTPUTS])
+    in_val = (ctypes.c_double * n_in)()
+    out_val = (ctypes.c_double * n_out)()
+    if version == 2:
+        do_step = fmu.dll.fmi2DoStep
+        do_step.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int]
+        do_step.restype = ctypes.c_int
+        set_, get_ = fmu.dll.fmi2SetReal, fmu.dll.fmi2GetReal
+
+        def step(t):
+            return do_step(c, t, H, 1)
+
+        def put():
+            set_(ctypes.c_void_p(c), in_vr, ctypes.c_size_t(n_in), in_val)
+
+        def take():
+            get_(ctypes.c_void_p(c), out_vr, ctypes.c_size_t(n_out), out_val)
+    else:
+        do_step = fmu.dll.fmi3DoStep
+        flags = [ctypes.c_bool() for _ in range(3)]
+        last = ctypes.c_double()
+        set_, get_ = fmu.dll.fmi3SetFloat64, fmu.dll.fmi3GetFloat64
+
+        def step(t):
+            return do_step(ctypes.c_void_p(c), ctypes.c_double(t), ctypes.c_double(H), ctypes.c_bool(True),
+                           *(ctypes.byref(f) for f in flags), ctypes.byref(last))
+
+        def put():
+            set_(ctypes.c_void_p(c), in_vr, ctypes.c_size_t(n_in), in_val, ctypes.c_size_t(n_in))
+
+        def take():
+            get_(ctypes.c_void_p(c), out_vr, ctypes.c_size_t(n_out), out_val, ctypes.c_size_t(n_out))
+    per_call = []
+    cycle_total = 0.0
+    for n, x in enumerate(states):
+        in_val[:] = x
+        c0 = time.perf_counter()
+        put()
+        t0 = time.perf_counter()
+        status = step(n * H)
+        t1 = time.perf_counter()
+        take()
+        cycle_total += time.perf_counter() - c0
+        per_call.append(t1 - t0)
+        if status != 0:
+            raise RuntimeError(f"doStep at t = {n * H:g} s returned status {status}")
+    fmu.terminate()
+    fmu.freeInstance()
+    return per_call, cycle_total / len(states)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--build-dir", type=Path, default=Path("build"))
+    ap.add_argument("--repeat", type=int, default=3, help="planning runs (best and median are printed)")
+    ap.add_argument("--steps", type=int, default=6000, help="control steps timed (default: the 60 s mission)")
+    args = ap.parse_args()
+
+    plans = planning_time(args.repeat)
+    plan = bc.BaseController(bc.ControllerSettings.from_parameters()).initialize()
+    print(f"planning of the {plan.mission.tf:g} s mission ({len(plan.t)} samples, both arms, "
+          f"{plan.ik_iterations / len(plan.t):.2f} IK iterations per sample):")
+    print(f"  best {min(plans):.3f} s, median {statistics.median(plans):.3f} s of {args.repeat} "
+          f"(goal < 2 s: {'met' if min(plans) < 2.0 else 'NOT met'})")
+
+    states = base_state(args.steps)
+    print(f"\none control step in Python (BaseController.step), mean of {args.steps}:")
+    for method, name in ((1, "FF+PD"), (2, "PD"), (3, "Backstepping")):
+        print(f"  {name:<13} {1e6 * python_step(method, states):8.1f} us")
+
+    for path, rebuilt in build(args.build_dir):
+        print(f"{'built' if rebuilt else 'up to date'}: {path}")
+    print(f"\ncontroller FMU, FF+PD, {args.steps} steps of h = {H * 1e3:g} ms:")
+    print(f"  {'FMU':<26} {'doStep mean':>12} {'median':>9} {'p99':>9} {'set+step+get':>13}   goal doStep < 100 us")
+    for version in (2, 3):
+        path = args.build_dir / "fmus" / FMU_NAMES[version]
+        per_call, cycle = fmu_steps(path, version, states)
+        us = 1e6 * np.array(per_call)
+        mean = us.mean()
+        print(f"  {path.name:<26} {mean:10.1f}us {np.median(us):7.1f}us {np.percentile(us, 99):7.1f}us "
+              f"{1e6 * cycle:11.1f}us   {'met' if mean < 100 else 'NOT met'}"
+              f" (doStep / Python step = {mean / (1e6 * python_step(1, states[:1000])):.2f})")
+
+
+if __name__ == "__main__":
+    main()
