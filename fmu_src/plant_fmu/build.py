@@ -7,6 +7,7 @@ entry of ``satfmu build`` (see :mod:`satfmu.build`).
 """
 from __future__ import annotations
 
+import hashlib
 from functools import partial
 from pathlib import Path
 
@@ -20,13 +21,26 @@ FMU_SRC = Path(__file__).resolve().parent.parent
 FMU_NAMES = {2: f"{MODEL_NAME}.fmu", 3: f"{MODEL_NAME}_fmi3.fmu"}
 
 
-def plant_sources(params, fmi_version: int) -> CSources:
+#: the C files both FMI versions share: they define the FMU state's layout
+SHARED_SOURCES = [FMU_SRC / "core" / "satdyn.c", FMU_SRC / "fmi" / "instance.c", FMU_SRC / "fmi" / "cosimulation.c",
+                  FMU_SRC / "plant_fmu" / "model.c"]
+HEADERS = [FMU_SRC / "core" / "satdyn.h", FMU_SRC / "fmi" / "model.h", FMU_SRC / "plant_fmu" / "config.h"]
+
+
+def source_salt() -> bytes:
+    """Hash of the shared C sources: part of the instantiation token (a new core is a new FMU)."""
+    h = hashlib.sha256()
+    for path in SHARED_SOURCES + HEADERS:
+        h.update(path.read_bytes())
+    return h.digest()
+
+
+def plant_sources(params, fmi_version: int, salt: bytes) -> CSources:
     """The C sources of the plant FMU: the core, the generic layer, the model file, the generated table."""
     return CSources(
-        files=[FMU_SRC / "core" / "satdyn.c", FMU_SRC / "fmi" / "instance.c", FMU_SRC / "fmi" / "cosimulation.c",
-               FMU_SRC / "plant_fmu" / "model.c", FMU_SRC / "fmi" / f"fmi{fmi_version}Functions.c"],
-        headers=[FMU_SRC / "core" / "satdyn.h", FMU_SRC / "fmi" / "model.h", FMU_SRC / "plant_fmu" / "config.h"],
-        generated={generate.HEADER_NAME: generate.c_header(params)},
+        files=[*SHARED_SOURCES, FMU_SRC / "fmi" / f"fmi{fmi_version}Functions.c"],
+        headers=list(HEADERS),
+        generated={generate.HEADER_NAME: generate.c_header(params, salt)},
         # the core's functions become static in the FMU's one translation unit
         preamble=["#define SATDYN_STATIC"],
     )
@@ -38,12 +52,13 @@ def build_plant_fmu(output: str | Path, fmi_version: int, params=None, force: bo
 
     if params is None:
         params = load_parameters()
+    salt = source_salt()
     if fmi_version == 2:
-        describe = partial(generate.model_description_fmi2, params)
+        describe = partial(generate.model_description_fmi2, params, salt=salt)
     else:
-        describe = lambda _files: generate.model_description_fmi3(params)  # noqa: E731
+        describe = lambda _files: generate.model_description_fmi3(params, salt)  # noqa: E731
     return build_c_fmu(output, model_identifier=MODEL_NAME, fmi_version=fmi_version, model_description=describe,
-                       sources=plant_sources(params, fmi_version), force=force)
+                       sources=plant_sources(params, fmi_version, salt), force=force)
 
 
 def build(build_dir: str | Path, force: bool = False, params=None) -> list[tuple[Path, bool]]:

@@ -92,9 +92,10 @@ def _states_and_derivatives(scalars_: list[Scalar]) -> tuple[list[Scalar], list[
     return states, [der_of[(s.group.c, s.index)] for s in states]
 
 
-def instantiation_token(params) -> str:
-    """A GUID derived from everything the binary and the modelDescription share."""
-    h = hashlib.sha256()
+def instantiation_token(params, salt: bytes = b"") -> str:
+    """A GUID derived from everything the binary and the modelDescription share; `salt` adds the C
+    sources, so that a changed model or core (a different FMU state layout) gets a new token."""
+    h = hashlib.sha256(salt)
     h.update(vt.MODEL_NAME.encode())
     h.update(vt.DESCRIPTION.encode())
     for s in scalars(params):
@@ -170,7 +171,7 @@ def _core_names(scalars_: list[Scalar]) -> list[tuple[str, str]]:
     return pairs
 
 
-def c_header(params) -> str:
+def c_header(params, salt: bytes = b"") -> str:
     sc = scalars(params)
     n = len(sc)
     states, ders = _states_and_derivatives(sc)
@@ -180,7 +181,7 @@ def c_header(params) -> str:
            "#ifndef PLANT_VARIABLES_H", "#define PLANT_VARIABLES_H", "",
            "#include <stdbool.h>", "#include <string.h>", "", '#include "satdyn.h"', "",
            f'#define MODEL_IDENTIFIER "{vt.MODEL_NAME}"',
-           f'#define INSTANTIATION_TOKEN "{instantiation_token(params)}"',
+           f'#define INSTANTIATION_TOKEN "{instantiation_token(params, salt)}"',
            f"#define N_VARIABLES {n}", f"#define NX {len(states)}", "", "#define VR_TIME 0"]
     for g in vt.TABLE:
         out.append(f"#define VR_{g.c} {first[g.c]}")
@@ -285,7 +286,7 @@ def _dependencies(s: Scalar, sc: list[Scalar]) -> list[Scalar] | None:
     return [x for x in sc if x.group is not None and x.group.c == g.depends]
 
 
-def model_description_fmi2(params, source_files: list[str]) -> str:
+def model_description_fmi2(params, source_files: list[str], salt: bytes = b"") -> str:
     # The independent variable is left implicit in FMI 2 (allowed, FMI 2.0.4 §2.2.7): the FMI Library
     # (libcosim's parser) reports a declared "time" without a start value as an error.
     sc = scalars(params)[1:]
@@ -298,7 +299,7 @@ def model_description_fmi2(params, source_files: list[str]) -> str:
                 canNotUseMemoryManagementFunctions=False, canBeInstantiatedOnlyOncePerProcess=False)
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
              "<fmiModelDescription " + _attrs(
-                 fmiVersion="2.0", modelName=vt.MODEL_NAME, guid=instantiation_token(params),
+                 fmiVersion="2.0", modelName=vt.MODEL_NAME, guid=instantiation_token(params, salt),
                  description=vt.DESCRIPTION, generationTool=GENERATOR, variableNamingConvention="structured",
                  numberOfEventIndicators=0) + ">",
              "  <ModelExchange " + _attrs(modelIdentifier=vt.MODEL_NAME, completedIntegratorStepNotNeeded=True,
@@ -342,7 +343,7 @@ def model_description_fmi2(params, source_files: list[str]) -> str:
     return "\n".join(lines)
 
 
-def model_description_fmi3(params) -> str:
+def model_description_fmi3(params, salt: bytes = b"") -> str:
     sc = scalars(params)
     states, ders = _states_and_derivatives(sc)
     state_vr = {(s.group.c, s.index): s.vr for s in states}
@@ -351,7 +352,7 @@ def model_description_fmi3(params) -> str:
                 providesAdjointDerivatives=False, canBeInstantiatedOnlyOncePerProcess=False)
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
              "<fmiModelDescription " + _attrs(
-                 fmiVersion="3.0", modelName=vt.MODEL_NAME, instantiationToken=instantiation_token(params),
+                 fmiVersion="3.0", modelName=vt.MODEL_NAME, instantiationToken=instantiation_token(params, salt),
                  description=vt.DESCRIPTION, generationTool=GENERATOR, variableNamingConvention="structured") + ">",
              "  <ModelExchange " + _attrs(modelIdentifier=vt.MODEL_NAME, needsCompletedIntegratorStep=False,
                                           **caps) + "/>",
