@@ -333,13 +333,8 @@ fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
 }
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx) {
-    GUARD("fmi2GetNominalsOfContinuousStates", InitializationMode | EventMode | ContinuousTimeMode | Terminated);
-    if (nx != NX || (nx > 0 && !x_nominal)) {
-        logError(COMP, "fmi2GetNominalsOfContinuousStates: %zu states requested, this model has %d.", nx, NX);
-        return fmi2Error;
-    }
-    for (size_t i = 0; i < nx; i++) x_nominal[i] = modelStateNominal(i);
-    return fmi2OK;
+    if (!c) return fmi2Error;
+    return toFmi2(getNominalsChecked(COMP, "fmi2GetNominalsOfContinuousStates", x_nominal, nx));
 }
 
 /* ------------------------------------------------------------------ */

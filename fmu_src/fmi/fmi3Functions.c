@@ -544,15 +544,8 @@ fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuous
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[], size_t nContinuousStates) {
-    GUARD("fmi3GetNominalsOfContinuousStates",
-          Instantiated | InitializationMode | EventMode | ContinuousTimeMode | Terminated);
-    if (nContinuousStates != NX || (nContinuousStates > 0 && !nominals)) {
-        logError(COMP, "fmi3GetNominalsOfContinuousStates: %zu states requested, this model has %d.",
-                 nContinuousStates, NX);
-        return fmi3Error;
-    }
-    for (size_t i = 0; i < nContinuousStates; i++) nominals[i] = modelStateNominal(i);
-    return fmi3OK;
+    if (!instance) return fmi3Error;
+    return toFmi3(getNominalsChecked(COMP, "fmi3GetNominalsOfContinuousStates", nominals, nContinuousStates));
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {

@@ -399,23 +399,27 @@ Status deserializeState(ModelInstance *comp, const unsigned char *buffer, size_t
 /* Model Exchange                                                      */
 /* ------------------------------------------------------------------ */
 
-Status getContinuousStatesChecked(ModelInstance *comp, const char *function, double x[], size_t nx) {
-    if (checkState(comp, function, InitializationMode | EventMode | ContinuousTimeMode | Terminated) > Warning)
-        return Error;
-    if (nx != NX || (nx > 0 && !x)) {
-        logError(comp, "%s: %zu states requested, this model has %d.", function, nx, NX);
+#define ME_READ_STATES (InitializationMode | EventMode | ContinuousTimeMode | Terminated)
+
+/* Mode and size check of a state-vector argument. */
+static Status checkVector(const ModelInstance *comp, const char *function, unsigned int allowed, const void *v,
+                          size_t nx, const char *what) {
+    if (checkState(comp, function, allowed) > Warning) return Error;
+    if (nx != NX || (nx > 0 && !v)) {
+        logError(comp, "%s: %zu %s, this model has %d states.", function, nx, what, NX);
         return Error;
     }
+    return OK;
+}
+
+Status getContinuousStatesChecked(ModelInstance *comp, const char *function, double x[], size_t nx) {
+    if (checkVector(comp, function, ME_READ_STATES, x, nx, "states requested") > Warning) return Error;
     modelGetContinuousStates(comp, x);
     return OK;
 }
 
 Status setContinuousStatesChecked(ModelInstance *comp, const char *function, const double x[], size_t nx) {
-    if (checkState(comp, function, ContinuousTimeMode) > Warning) return Error;
-    if (nx != NX || (nx > 0 && !x)) {
-        logError(comp, "%s: %zu states given, this model has %d.", function, nx, NX);
-        return Error;
-    }
+    if (checkVector(comp, function, ContinuousTimeMode, x, nx, "states given") > Warning) return Error;
     for (size_t i = 0; i < nx; i++) {
         if (!isfinite(x[i])) {
             logError(comp, "%s: state %zu (\"%s\") = %g is not a finite number.", function, i + 1,
@@ -429,13 +433,15 @@ Status setContinuousStatesChecked(ModelInstance *comp, const char *function, con
 }
 
 Status getDerivativesChecked(ModelInstance *comp, const char *function, double dx[], size_t nx) {
-    if (checkState(comp, function, InitializationMode | EventMode | ContinuousTimeMode | Terminated) > Warning)
-        return Error;
-    if (nx != NX || (nx > 0 && !dx)) {
-        logError(comp, "%s: %zu derivatives requested, this model has %d states.", function, nx, NX);
-        return Error;
-    }
+    if (checkVector(comp, function, ME_READ_STATES, dx, nx, "derivatives requested") > Warning) return Error;
     return modelGetDerivatives(comp, dx);
+}
+
+Status getNominalsChecked(ModelInstance *comp, const char *function, double nominals[], size_t nx) {
+    if (checkVector(comp, function, Instantiated | ME_READ_STATES, nominals, nx, "nominals requested") > Warning)
+        return Error;
+    for (size_t i = 0; i < nx; i++) nominals[i] = modelStateNominal(i);
+    return OK;
 }
 
 Status setTimeChecked(ModelInstance *comp, const char *function, double time) {

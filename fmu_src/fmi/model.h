@@ -160,6 +160,7 @@ Status deserializeState(ModelInstance *comp, const unsigned char *buffer, size_t
 Status getContinuousStatesChecked(ModelInstance *comp, const char *function, double x[], size_t nx);
 Status setContinuousStatesChecked(ModelInstance *comp, const char *function, const double x[], size_t nx);
 Status getDerivativesChecked(ModelInstance *comp, const char *function, double dx[], size_t nx);
+Status getNominalsChecked(ModelInstance *comp, const char *function, double nominals[], size_t nx);
 Status setTimeChecked(ModelInstance *comp, const char *function, double time);
 
 /* Co-Simulation (cosimulation.c): checks the step against the instance's
