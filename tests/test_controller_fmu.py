@@ -97,6 +97,25 @@ class Runner:
         self.fmu.doStep(t, h)
         return self.outputs()
 
+    def get_state(self):
+        return self.fmu.getFMUstate() if self.fmi == 2 else self.fmu.getFMUState()
+
+    def set_state(self, state):
+        (self.fmu.setFMUstate if self.fmi == 2 else self.fmu.setFMUState)(state)
+
+    def serialize(self, state):
+        return (self.fmu.serializeFMUstate if self.fmi == 2 else self.fmu.serializeFMUState)(state)
+
+    def deserialize(self, blob):
+        return (self.fmu.deSerializeFMUstate if self.fmi == 2 else self.fmu.deserializeFMUState)(blob)
+
+    def run(self, t, h, n):
+        """n steps from t; the outputs after each."""
+        out = []
+        for k in range(n):
+            out.append(self.step(t + k * h, h, base_state(t + k * h)))
+        return np.array(out)
+
     def close(self):
         self.fmu.terminate()
         self.fmu.freeInstance()
@@ -172,45 +191,29 @@ def test_fmu_runs_in_fmpy_simulate(fmus):
 @pytest.mark.parametrize("fmi_version", [2, 3])
 def test_fmu_state_round_trip(fmus, fmi_version):
     """get state, step, set state, step again: bit-identical; a serialized state restored in a
-    second instance continues identically."""
+    second instance set up differently (PD, 10 % uncertainty, another limiter) holds the
+    same outputs and continues identically: the state carries the parameters too."""
     a = Runner(fmus[fmi_version], fmi_version, "a")
     b = Runner(fmus[fmi_version], fmi_version, "b")
     try:
-        for r in (a, b):
-            r.set_int("method", 1)
-            r.init()
-        t, h = 0.0, 0.01
-        for k in range(5):
-            a.step(t, h, base_state(t))
-            t += h
-        state = a.fmu.getFMUState() if fmi_version == 3 else a.fmu.getFMUstate()
-        blob = a.fmu.serializeFMUState(state) if fmi_version == 3 else a.fmu.serializeFMUstate(state)
-        t_saved = t
-        first = []
-        for k in range(5):
-            first.append(a.step(t, h, base_state(t)))
-            t += h
-        if fmi_version == 3:
-            a.fmu.setFMUState(state)
-        else:
-            a.fmu.setFMUstate(state)
-        t = t_saved
-        again = []
-        for k in range(5):
-            again.append(a.step(t, h, base_state(t)))
-            t += h
-        np.testing.assert_array_equal(np.array(again), np.array(first))
-        restored = b.fmu.deserializeFMUState(blob) if fmi_version == 3 else b.fmu.deSerializeFMUstate(blob)
-        if fmi_version == 3:
-            b.fmu.setFMUState(restored)
-        else:
-            b.fmu.setFMUstate(restored)
-        t = t_saved
-        other = []
-        for k in range(5):
-            other.append(b.step(t, h, base_state(t)))
-            t += h
-        np.testing.assert_array_equal(np.array(other), np.array(first))
+        a.set_int("method", 1)
+        a.init()
+        b.set_int("method", 2)
+        b.set_real(["model.uncertainty", "ff.limit_T"], [0.1, 0.5])
+        b.init()
+        h = 0.01
+        a.run(0.0, h, 5)
+        held = a.outputs()
+        state = a.get_state()
+        blob = a.serialize(state)
+        first = a.run(0.05, h, 5)
+        a.set_state(state)
+        np.testing.assert_array_equal(a.outputs(), held)
+        np.testing.assert_array_equal(a.run(0.05, h, 5), first)
+        assert not np.array_equal(b.run(0.0, h, 1)[0], first[0])
+        b.set_state(b.deserialize(blob))
+        np.testing.assert_array_equal(b.outputs(), held)
+        np.testing.assert_array_equal(b.run(0.05, h, 5), first)
     finally:
         a.close()
         b.close()

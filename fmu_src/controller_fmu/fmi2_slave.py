@@ -16,11 +16,6 @@ if __package__:
 else:
     _runtime = importlib.import_module(f"{__name__}_pkg.fmu_src.controller_fmu.runtime")
 
-_CAUSALITY = {"parameter": Fmi2Causality.parameter, "input": Fmi2Causality.input,
-              "output": Fmi2Causality.output}
-_VARIABILITY = {"parameter": Fmi2Variability.fixed, "input": Fmi2Variability.continuous,
-                "output": Fmi2Variability.discrete}
-
 
 def _guarded(method):
     return _runtime.guarded(method, Fmi2Status.error)
@@ -39,9 +34,7 @@ class BaseController(Fmi2Slave):
                                                     step_size=float(s.control_period))
         for var in _runtime.VARIABLES:
             kind = Integer if var.type == "Integer" else Real
-            self.register_variable(kind(var.name, causality=_CAUSALITY[var.causality],
-                                        variability=_VARIABILITY[var.causality], description=var.description,
-                                        getter=self._instance.getter(var), setter=self._instance.setter(var)))
+            self.register_variable(kind(var.name, **self._instance.attributes(var, Fmi2Causality, Fmi2Variability)))
 
     @_guarded
     def setup_experiment(self, start_time, *args):

@@ -16,11 +16,6 @@ if __package__:
 else:
     _runtime = importlib.import_module(f"{__name__}_pkg.fmu_src.controller_fmu.runtime")
 
-_CAUSALITY = {"parameter": Fmi3Causality.parameter, "input": Fmi3Causality.input,
-              "output": Fmi3Causality.output}
-_VARIABILITY = {"parameter": Fmi3Variability.fixed, "input": Fmi3Variability.continuous,
-                "output": Fmi3Variability.discrete}
-
 
 def _guarded(method):
     return _runtime.guarded(method, Fmi3Status.error)
@@ -41,13 +36,11 @@ class BaseController(Fmi3Slave):
                                        variability=Fmi3Variability.continuous, description="simulation time",
                                        unit="s", getter=lambda: self._instance.time))
         for var in _runtime.VARIABLES:
-            common = dict(causality=_CAUSALITY[var.causality], variability=_VARIABILITY[var.causality],
-                          description=var.description, getter=self._instance.getter(var),
-                          setter=self._instance.setter(var))
+            attributes = self._instance.attributes(var, Fmi3Causality, Fmi3Variability)
             if var.type == "Integer":
-                self.register_variable(Int32(var.name, **common))
+                self.register_variable(Int32(var.name, **attributes))
             else:
-                self.register_variable(Float64(var.name, unit=var.unit or None, **common))
+                self.register_variable(Float64(var.name, unit=var.unit or None, **attributes))
 
     @_guarded
     def setup_experiment(self, start_time, *args):

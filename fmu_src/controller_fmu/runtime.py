@@ -40,6 +40,9 @@ LIBRARY = str(_BUNDLED_LIBRARY) if _BUNDLED_LIBRARY.is_file() else None
 PARAMETERS = load_parameters()
 
 INPUT_NAMES = [v.name for v in VARIABLES if v.causality == "input"]
+#: FMI variability of each causality: parameters are fixed (set before initialisation ends),
+#: inputs continuous (the plant's measured state), outputs discrete (held over a step)
+VARIABILITY = {"parameter": "fixed", "input": "continuous", "output": "discrete"}
 
 DESCRIPTION = ("Base pose controller of the dual-arm space robot transposing a captured satellite "
                "(Hu et al., Sensors 2026): quintic mission planning and inverse kinematics of both arms at "
@@ -95,6 +98,12 @@ class ControllerInstance:
         self._dirty = True
 
     # ------------------------------------------------------------------ variable access
+    def attributes(self, var: Variable, causality_enum, variability_enum) -> dict:
+        """Keyword arguments of a pythonfmu / pythonfmu3 variable for ``var`` (the enums of that FMI version)."""
+        return dict(causality=causality_enum[var.causality],
+                    variability=variability_enum[VARIABILITY[var.causality]],
+                    description=var.description, getter=self.getter(var), setter=self.setter(var))
+
     def getter(self, var: Variable):
         if var.causality == "parameter":
             if var.index is None:
