@@ -24,14 +24,7 @@ def _cmd_model(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="satfmu",
-        description="FMI co-simulation of base pose stabilisation of a dual-arm space robot "
-                    "while it transposes a captured satellite (Hu et al., Sensors 2026).")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    sub.required = True
-
+def _register_model(sub) -> None:
     p = sub.add_parser("model", help="print the reference model's summary (masses, composite inertia, reach)",
                        description="Load and validate a parameter set and print its headline numbers: masses, "
                                    "payload ratio, system centre of mass, the locked 6x6 composite inertia about "
@@ -40,6 +33,33 @@ def build_parser() -> argparse.ArgumentParser:
                    help="parameter file (JSON); default: the reference set plant/reference_model.json")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd_model)
+
+
+#: Each entry adds one sub-command: a function taking argparse's sub-parsers,
+#: or "module:function" imported lazily (so `satfmu model` never needs a compiler).
+COMMANDS: list = [
+    _register_model,
+    "satfmu.build:register",
+    "satfmu.ssp.cli:register_run",
+    "satfmu.ssp.cli:register_validate",
+    "satfmu.analysis.report:register",
+]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    import importlib
+
+    parser = argparse.ArgumentParser(
+        prog="satfmu",
+        description="FMI co-simulation of base pose stabilisation of a dual-arm space robot "
+                    "while it transposes a captured satellite (Hu et al., Sensors 2026).")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for entry in COMMANDS:
+        if isinstance(entry, str):
+            module, func = entry.split(":")
+            entry = getattr(importlib.import_module(module), func)
+        entry(sub)
     return parser
 
 
