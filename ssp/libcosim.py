@@ -30,8 +30,9 @@ class LibcosimError(RuntimeError):
 def run_libcosim(ssp: str | Path, variant: str = DEFAULT_VARIANT, step: float | None = None,
                  stop: float | None = None, record: list[str] | None = None) -> Result:
     """Run ``variant`` of ``ssp`` in libcosim; record ``record`` (``component.variable`` Real outputs,
-    default: every output connector of the SSD) at every step. ``info['wall_time_s']`` is the time
-    of the simulation itself (loading excluded, as for our master's loop)."""
+    default: every output connector of the SSD) at every step. ``info``: ``wall_time_s`` (the
+    simulation, loading excluded), ``first_step_time_s`` (initialisation and the first step) and
+    ``loop_time_s`` (the remaining ``loop_steps`` steps)."""
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
@@ -81,8 +82,16 @@ def run_libcosim(ssp: str | Path, variant: str = DEFAULT_VARIANT, step: float | 
                 raise LibcosimError(f"cannot record {name!r}: libcosim knows no variable {var!r} of {comp}")
             refs.append((index, variables[var]))
             observer.start_time_series(index, variables[var], CosimVariableType.REAL)
+        # the first step includes libcosim's initialisation (and the FMUs'); time the others apart
         run0 = _time.perf_counter()
-        ok = ex.simulate_until(round(stop * NS_PER_S))
+        ok = ex.simulate_until(round((desc.start_time + step) * NS_PER_S))
+        first = _time.perf_counter() - run0
+        if ok and n > 1:
+            loop0 = _time.perf_counter()
+            ok = ex.simulate_until(round(stop * NS_PER_S))
+            loop_s = _time.perf_counter() - loop0
+        else:
+            loop_s = 0.0
         wall = _time.perf_counter() - run0
         if not ok:
             raise LibcosimError(f"libcosim stopped before {stop} s: {get_last_error_message()}")
@@ -99,6 +108,7 @@ def run_libcosim(ssp: str | Path, variant: str = DEFAULT_VARIANT, step: float | 
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     info = {"master": "libcosim fixed-step", "step_s": step, "wall_time_s": wall, "load_time_s": load_s,
+            "first_step_time_s": first, "loop_time_s": loop_s, "loop_steps": max(n - 1, 0),
             "variant": variant, "fmi_version": 2, "completed": bool(math.isclose(times[-1], stop))}
     return Result(times, list(record), data, info)
 

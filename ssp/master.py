@@ -155,7 +155,9 @@ class _Slot:
         return len(self.out_vrs)
 
     def log_text(self, last: int = 5) -> str:
-        msgs = list(self.log)[-last:]
+        """The FMU's last messages, warnings and errors only if there are any."""
+        msgs = [m for m in self.log if m[0] >= 1] or list(self.log)
+        msgs = msgs[-last:]
         return "; ".join(f"[{_STATUS[s] if 0 <= s < len(_STATUS) else s}] {m.strip()}" for s, _, m in msgs)
 
 
