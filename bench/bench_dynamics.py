@@ -95,7 +95,7 @@ int main(int argc, char **argv)
     sat_model model;
     sat_data data;
     char msg[256];
-    memset(&data, 0, sizeof data);
+    /* data deliberately left uninitialised: memcheck flags any read of workspace not written first */
     sat_params bad = params;
     bad.arm_a_link[3].mass = -1.0;
     if (sat_model_init(&model, &bad, msg, sizeof msg) == 0) { fprintf(stderr, "bad mass accepted\n"); return 1; }
@@ -106,7 +106,7 @@ int main(int argc, char **argv)
     for (int k = 0; k < K_COUNT; ++k) {
         double best = 1e30;
         sink += run(k, &model, &data, states, n / 10 + 1);          /* warm-up */
-        for (int rep = 0; rep < 101; ++rep) {     /* many short loops: the best is free of interruptions */
+        for (int rep = 0; rep < 301; ++rep) {     /* many short loops: the best is free of interruptions */
             const double t0 = now();
             sink += run(k, &model, &data, states, n);
             const double dt = (now() - t0) / (double)n;
@@ -186,7 +186,7 @@ def valgrind(model, states) -> int:
     proc = subprocess.run(cmd, capture_output=True, text=True)
     summary = [line for line in proc.stderr.splitlines()
                if "ERROR SUMMARY" in line or "in use at exit" in line or "All heap blocks" in line]
-    print("valgrind memcheck (every core call x 20 x 102 loops, plus a rejected parameter set):")
+    print("valgrind memcheck (every core call x 20 x 302 loops, plus a rejected parameter set):")
     for line in summary:
         print("  " + line.split("== ", 1)[-1])
     print(f"  exit status {proc.returncode} ({'clean' if proc.returncode == 0 else 'ERRORS'})")
@@ -225,7 +225,7 @@ def numpy_timing(model, states, n: int = 10) -> float:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--iterations", type=int, default=5000, help="calls per timed loop in C (best of 101 loops)")
+    ap.add_argument("--iterations", type=int, default=1000, help="calls per timed loop in C (best of 301 loops)")
     ap.add_argument("--valgrind", action="store_true", help="also run the C driver under valgrind memcheck")
     args = ap.parse_args(argv)
 
@@ -234,7 +234,7 @@ def main(argv=None) -> int:
     core = CoreModel(model.params)
 
     ct = c_timings(model, states, args.iterations)
-    print(f"C core, timed in C (best of 101 loops of {args.iterations} calls over 64 random states):")
+    print(f"C core, timed in C (best of 301 loops of {args.iterations} calls over 64 random states):")
     for name, t in ct.items():
         print(f"  {name:<24s} {t * 1e6:8.3f} us")
     print("through the ctypes binding:")

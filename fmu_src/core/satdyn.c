@@ -438,6 +438,18 @@ typedef struct {
     inertia_at J;      /* DYN_INERTIA */
 } chain_sums;
 
+/* out = S v for a symmetric S (upper triangle read) */
+static inline void symvec(const double S[9], const double v[3], double out[3])
+{
+    const double s00 = S[0], s01 = S[1], s02 = S[2], s11 = S[4], s12 = S[5], s22 = S[8];
+    const double x = s00 * v[0] + s01 * v[1] + s02 * v[2];
+    const double y = s01 * v[0] + s11 * v[1] + s12 * v[2];
+    const double z = s02 * v[0] + s12 * v[1] + s22 * v[2];
+    out[0] = x;
+    out[1] = y;
+    out[2] = z;
+}
+
 /* out = R^T v */
 static inline void mattvec(const double R[9], const double v[3], double out[3])
 {
@@ -475,32 +487,33 @@ static inline void point_motion(const double aO[3], const double w[3], const dou
         out[i] = aO[i] + t[i] + u[i];
 }
 
-/* Inertial wrench of a body about a point O of it (mode DYN_ACC), or its momentum (DYN_VEL).
- * aO: acceleration (or velocity) of O; h, I: first moment and inertia about O. Adds to out[6]. */
-static inline void body_wrench(int mode, double m, const double h[3], const double I[9], const double aO[3],
-                               const double w[3], const double wd[3], double out[6])
+/* Inertial wrench of a body about a point O of it (mode DYN_ACC), or its momentum (DYN_VEL):
+ *   f = m a_O + wd x h + w x (w x h),  n = h x a_O + I wd + w x I w;   P = m v_O + w x h,  L = h x v_O + I w.
+ * aO: acceleration (or velocity) of O; h, I: first moment and inertia about O (I symmetric). Writes out[6]. */
+static inline void body_wrench(int mode, double m, const double *restrict h, const double *restrict I,
+                               const double *restrict aO, const double *restrict w, const double *restrict wd,
+                               double *restrict out)
 {
     double Iw[3], t[3], u[3];
-    matvec(I, w, Iw);
+    symvec(I, w, Iw);
     cross3(w, h, t);
+    cross3(h, aO, u);
     if (mode == DYN_VEL) {
-        cross3(h, aO, u);
         for (int i = 0; i < 3; ++i) {
-            out[i] += m * aO[i] + t[i];
-            out[3 + i] += u[i] + Iw[i];
+            out[i] = m * aO[i] + t[i];
+            out[3 + i] = u[i] + Iw[i];
         }
         return;
     }
-    double e[3], g[3], Iwd[3];
+    double e[3], g[3], Iwd[3], v[3];
     cross3(w, t, e);
-    cross3(wd, h, u);
-    for (int i = 0; i < 3; ++i)
-        out[i] += m * aO[i] + u[i] + e[i];
-    cross3(h, aO, u);
-    matvec(I, wd, Iwd);
+    cross3(wd, h, v);
+    symvec(I, wd, Iwd);
     cross3(w, Iw, g);
-    for (int i = 0; i < 3; ++i)
-        out[3 + i] += u[i] + Iwd[i] + g[i];
+    for (int i = 0; i < 3; ++i) {
+        out[i] = m * aO[i] + v[i] + e[i];
+        out[3 + i] = u[i] + Iwd[i] + g[i];
+    }
 }
 
 /* Carry a wrench (or momentum) given about O' = O + p, in a frame rotated by R, to O: out += [R f; R n + p x R f]. */
@@ -742,7 +755,6 @@ static void arm_a_pass(const sat_model *m, sat_data *d, const joint_trig *tr, co
         const double pstar[3] = {row->a, row->d * sa, row->d * ca};     /* O_{i-1} -> O_i in {i} */
         point_motion(a, x.w, mode == DYN_ACC ? x.wd : NULL, pstar, x.a);
         const sat_rigid *b = &m->arm_a_body[i];
-        memset(wr[i], 0, sizeof wr[i]);
         body_wrench(mode, b->mass, b->mcom, b->inertia_origin, x.a, x.w, x.wd, wr[i]);
     }
     /* inward, back to the mount frame {0} */
@@ -799,7 +811,6 @@ static void arm_b_pass(const sat_model *m, sat_data *d, const joint_trig *tr, co
         /* cross: w_c = w + z pd, wd_c = wd + z pdd + w x z pd (all in {j}) */
         const double wc[3] = {x.w[0], x.w[1], x.w[2] + pd};
         double *w6 = wr[n], t[3], a[3], wl[3];
-        memset(w6, 0, 6 * sizeof(double));
         for (int i = 0; i < 3; ++i)
             wl[i] = wc[i] + u->delta[i];
         if (acc) {
@@ -807,7 +818,7 @@ static void arm_b_pass(const sat_model *m, sat_data *d, const joint_trig *tr, co
             double Nw[3], wdl[3];
             body_wrench(DYN_ACC, u->mu, u->hu, u->Iu, x.a, wc, wdc, w6);   /* UJ locked, moving with the cross */
             cross3(wc, u->c1, t);
-            matvec(u->N, wc, Nw);
+            matvec(u->N, wc, Nw);                                            /* N is not symmetric */
             for (int i = 0; i < 3; ++i) {
                 w6[i] += u->f_rel[i] + 2.0 * t[i];                           /* link relative to the cross */
                 w6[3 + i] += u->n_rel[i] + Nw[i];
@@ -865,9 +876,14 @@ typedef struct {
 static void arms(const sat_model *m, sat_data *d, const sat_base *b, const double acc[6], const double q[SAT_NQ],
                  const double qd[SAT_NQ], const double qdd[SAT_NQ], int mode, arm_sums *out)
 {
+    static const double zero[SAT_NQ];       /* qd, qdd given as NULL: at rest */
     joint_trig tr;
     trig_init(&tr, m, q);
     memset(out, 0, sizeof *out);
+    if (qd == NULL)
+        qd = zero;
+    if (qdd == NULL)
+        qdd = zero;
     const int inertia = (mode & DYN_INERTIA) != 0;
     const int dyn = mode & (DYN_ACC | DYN_VEL);
     for (int arm = 0; arm < 2; ++arm) {
