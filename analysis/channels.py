@@ -171,9 +171,16 @@ def decoupling(plant: BasePlant, Kp: np.ndarray, Kd: np.ndarray) -> dict:
         "offdiag_rel_frobenius": float(np.linalg.norm(off) / np.linalg.norm(np.diag(N))),
         "max_abs_offdiag": {k: float(np.max(np.abs(v))) for k, v in blocks.items()},
         "normalised_inverse_inertia": N.tolist(),
+        "com_offset_m": _com_offset(plant.inertia).tolist(),
         "stiffness_rel": float(np.linalg.norm(A21, 2) / np.linalg.norm(Minv @ Kp, 2)),
         "damping_rel": float(np.linalg.norm(A22, 2) / np.linalg.norm(Minv @ Kd, 2)),
     }
+
+
+def _com_offset(H: np.ndarray) -> np.ndarray:
+    """System CoM relative to the base CoM from the spatial inertia: H[3:, :3] = M skew(c)."""
+    S = H[3:, :3] / H[0, 0]
+    return 0.5 * np.array([S[2, 1] - S[1, 2], S[0, 2] - S[2, 0], S[1, 0] - S[0, 1]])
 
 
 # --------------------------------------------------------------------------

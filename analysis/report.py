@@ -259,8 +259,8 @@ def to_json(res: dict) -> dict:
                           "e_o = X-Y-Z Euler angles, de_o = base angular velocity (small angles)",
             "channel_model": "top level: loop-at-a-time margins of the linear plant (loop i broken at its actuator "
                              "input, the other five closed); zeta and wn: decoupled channel H_ii e'' + Kd_ii e' + "
-                             "Kp_ii e = 0 (Eq. 36-37) with H_ii the plant's locked inertia, and its dominant pole pair "
-                             "with lag and delay",
+                             "Kp_ii e = 0 (Eq. 36-37) with H_ii the plant's locked inertia, and its slowest second-order "
+                             "mode with lag and delay (where there is one)",
         },
         "linearization": res["linearization"],
         "decoupling": res["decoupling"],
@@ -512,7 +512,8 @@ def write_html(doc: dict, figures: dict, path: Path) -> None:
                       + (f", Pade order {a['delay']['pade_order']}" if a['delay']['pade_order'] else "")],
             ["operating point", html.escape(a["operating_point"]["source"]) + "; base at its desired pose, at rest; "
                                 "built-in disturbance off; thrusters at a bias of "
-                                f"{a['operating_point']['thrust_bias_N'][0]} N each (zero net wrench)"],
+                                f"{a['operating_point']['thrust_bias_N'][0]} N each (net wrench "
+                                f"{_fmt(float(np.linalg.norm(a['operating_point']['thrust_bias_net_wrench'])))})"],
             ["plant", html.escape(a["plant"])], ["actuators", html.escape(a["actuators"])],
             ["controller", html.escape(a["controller"])], ["channel model", html.escape(a["channel_model"])]]),
         "<h2>Linearisation</h2>",
@@ -528,8 +529,9 @@ def write_html(doc: dict, figures: dict, path: Path) -> None:
         f"{_fmt(dec['max_abs_offdiag']['attitude_attitude'])}, position-attitude "
         f"{_fmt(dec['max_abs_offdiag']['position_attitude'])}); stiffness and damping terms "
         f"{_fmt(dec['stiffness_rel'])}, {_fmt(dec['damping_rel'])} relative to the PD law's. The arms and the target put the system "
-        "CoM 0.8 m ahead of the base CoM, which couples the y/z forces with yaw/pitch; this is why the margins below "
-        "are computed loop-at-a-time on the full plant.</p>",
+        f"CoM at [{', '.join(_fmt(x, 3) for x in dec['com_offset_m'])}] m from the base CoM (base axes), which couples "
+        "the forces with the attitude; this is why the margins below are computed loop-at-a-time on the full "
+        "plant.</p>",
         "<h2>Channels (loop-at-a-time on the linear plant, lags and delay)</h2>",
         _table(["channel"] + keys + ["zeta / wn with lag+delay", "H_ii", "1/(H^-1)_ii"], chan_rows),
         "<p>Gain margin and phase crossover after the paper's Eq. 47-49: arg L(j w_pc) = -180 deg, GM = 1/|L(j w_pc)|. "
@@ -584,10 +586,11 @@ def write_html(doc: dict, figures: dict, path: Path) -> None:
         for r in doc["mission"]["rows"]:
             rows.append([_fmt(r["time_s"])] + [f"{_fmt(r['channels'][n]['gain_margin_db'])} / "
                                                f"{_fmt(r['channels'][n]['phase_margin_deg'])}" for n in CHANNELS]
-                        + [_fmt(r["closed_loop_stable"])])
+                        + [_fmt(r["stiffness_rel"]), _fmt(r["damping_rel"]), _fmt(r["closed_loop_stable"])])
         parts += ["<h2>Margins along the mission</h2>",
-                  f"<p>{html.escape(doc['mission']['note'])}. GM (dB) / PM (deg), loop-at-a-time.</p>",
-                  _table(["t (s)"] + list(CHANNELS) + ["stable"], rows)]
+                  f"<p>{html.escape(doc['mission']['note'])}. GM (dB) / PM (deg), loop-at-a-time; the plant's own "
+                  "stiffness and damping (from the joint motion) relative to the PD law's.</p>",
+                  _table(["t (s)"] + list(CHANNELS) + ["stiffness", "damping", "stable"], rows)]
     parts += ["<h2>Checks against the reference model (§8.2, §9.5)</h2>",
               _table(["check", "expected", "got", "tolerance", "unit", "ok", "assumptions"], ref_rows),
               "</body></html>"]
