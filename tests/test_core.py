@@ -220,3 +220,38 @@ def test_param_fields_cover_the_struct_and_the_shape_is_checked():
     d["mission"]["arm_b_initial_deg"] = d["mission"]["arm_b_initial_deg"][:8]
     with pytest.raises(ParameterError, match="5 segments x 6"):
         CoreModel(load_parameters(d))
+
+
+# ---------------------------------------------------------------- the compiler helper
+
+def test_compiler_helper_reports_errors_clearly(tmp_path, monkeypatch):
+    from satfmu.fmu_src import cc
+
+    bad = tmp_path / "bad.c"
+    bad.write_text("int f(void) { return undeclared; }\n")
+    with pytest.raises(cc.CompilerError, match="undeclared"):
+        cc.compile_shared([bad], tmp_path / "libbad.so")
+    assert not (tmp_path / "libbad.so").exists()
+    unused = tmp_path / "warn.c"        # a warning is an error under -Werror
+    unused.write_text("int f(void) { int x; return 0; }\n")
+    with pytest.raises(cc.CompilerError, match="unused"):
+        cc.compile_shared([unused], tmp_path / "libwarn.so")
+    monkeypatch.setenv("CC", "/nonexistent/cc")
+    with pytest.raises(cc.CompilerError, match="not an executable"):
+        cc.find_compiler()
+
+
+def test_needs_rebuild_follows_modification_times(tmp_path):
+    import os
+
+    from satfmu.fmu_src.cc import needs_rebuild
+
+    src, out = tmp_path / "a.c", tmp_path / "liba.so"
+    src.write_text("")
+    assert needs_rebuild(out, [src])
+    out.write_text("")
+    os.utime(src, ns=(1_000_000_000, 1_000_000_000))
+    os.utime(out, ns=(2_000_000_000, 2_000_000_000))
+    assert not needs_rebuild(out, [src])
+    os.utime(src, ns=(3_000_000_000, 3_000_000_000))
+    assert needs_rebuild(out, [src])

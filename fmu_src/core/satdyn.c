@@ -815,21 +815,36 @@ static void arm_b_pass(const sat_model *m, sat_data *d, const joint_trig *tr, co
             wl[i] = wc[i] + u->delta[i];
         if (acc) {
             const double wdc[3] = {x.wd[0] + x.w[1] * pd, x.wd[1] - x.w[0] * pd, x.wd[2] + qdd[SAT_NA + 2 * s]};
-            double Nw[3], wdl[3];
-            body_wrench(DYN_ACC, u->mu, u->hu, u->Iu, x.a, wc, wdc, w6);   /* UJ locked, moving with the cross */
-            cross3(wc, u->c1, t);
-            matvec(u->N, wc, Nw);                                            /* N is not symmetric */
-            for (int i = 0; i < 3; ++i) {
-                w6[i] += u->f_rel[i] + 2.0 * t[i];                           /* link relative to the cross */
-                w6[3 + i] += u->n_rel[i] + Nw[i];
-            }
+            double wh[3], e[3], g[3], Iw[3], Iwd[3], wdl[3];
+            /* UJ locked, moving with the cross (body_wrench), plus the link's motion relative to the cross:
+             * f = m a + wd_c x h + w_c x (w_c x h + 2 c1) + f_rel
+             * n = h x a + I wd_c + w_c x I w_c + N w_c + n_rel */
+            cross3(wc, u->hu, wh);
+            for (int i = 0; i < 3; ++i)
+                wh[i] += 2.0 * u->c1[i];
+            cross3(wc, wh, e);
+            cross3(wdc, u->hu, g);
+            for (int i = 0; i < 3; ++i)
+                w6[i] = u->mu * x.a[i] + g[i] + e[i] + u->f_rel[i];
+            symvec(u->Iu, wc, Iw);
+            symvec(u->Iu, wdc, Iwd);
+            cross3(wc, Iw, e);
+            cross3(u->hu, x.a, g);
+            matvec(u->N, wc, t);                                             /* N is not symmetric */
+            for (int i = 0; i < 3; ++i)
+                w6[3 + i] = g[i] + Iwd[i] + e[i] + t[i] + u->n_rel[i];
+            /* the link: wd_l = wd_c + kappa + w_c x delta */
             cross3(wc, u->delta, t);
             for (int i = 0; i < 3; ++i)
-                wdl[i] = wdc[i] + u->kappa[i] + t[i];                        /* wd_l = wd_c + kappa + w_c x delta */
-            point_motion(x.a, wc, wdc, u->pu, a);                            /* O_{j+1}: rigid with the cross ... */
-            cross3(wc, u->v_next, t);
+                wdl[i] = wdc[i] + u->kappa[i] + t[i];
+            /* O_{j+1}: a + wd_c x p_u + w_c x (w_c x p_u + 2 delta x q) + a_rel */
+            cross3(wc, u->pu, wh);
             for (int i = 0; i < 3; ++i)
-                a[i] += u->a_next[i] + 2.0 * t[i];                          /* ... + relative + Coriolis */
+                wh[i] += 2.0 * u->v_next[i];
+            cross3(wc, wh, e);
+            cross3(wdc, u->pu, g);
+            for (int i = 0; i < 3; ++i)
+                a[i] = x.a[i] + g[i] + e[i] + u->a_next[i];
             mattvec(u->Ru, wdl, x.wd);                                       /* into {j+1} */
         } else {
             body_wrench(DYN_VEL, u->mu, u->hu, u->Iu, x.a, wc, NULL, w6);
