@@ -9,10 +9,12 @@ Prints, per call:
   call overhead;
 * the numpy reference's base forward dynamics, and the ratio numpy / C.
 
-    .venv/bin/python bench/bench_dynamics.py [--iterations N] [--valgrind]
+    .venv/bin/python bench/bench_dynamics.py [--iterations N] [--valgrind] [--compare REV]
 
 --valgrind also runs the driver under valgrind memcheck (a short loop of every
 call plus a rejected parameter set) and reports leaks and invalid accesses.
+--compare REV times the core as committed at REV with the same driver (e.g.
+bb04569, the first, row-by-row version) to measure an optimisation.
 """
 from __future__ import annotations
 
@@ -22,6 +24,7 @@ import subprocess
 import sys
 import time
 import timeit
+from pathlib import Path
 
 import numpy as np
 
@@ -146,20 +149,38 @@ def _states_blob(states) -> bytes:
     return bytes(blob)
 
 
-def build_driver(debug: bool = False):
+def core_at_revision(rev: str) -> Path:
+    """satdyn.c/.h as committed at git revision ``rev``, copied under build/bench/<rev>/."""
+    folder = build_dir() / "bench" / rev
+    folder.mkdir(parents=True, exist_ok=True)
+    for name in ("satdyn.c", "satdyn.h"):
+        text = subprocess.run(["git", "show", f"{rev}:fmu_src/core/{name}"], cwd=CORE_DIR, capture_output=True,
+                              text=True, check=True).stdout
+        target = folder / name
+        if not target.exists() or target.read_text() != text:
+            target.write_text(text)
+    return folder
+
+
+def build_driver(debug: bool = False, core_dir: Path | None = None):
     folder = build_dir() / "bench"
     folder.mkdir(parents=True, exist_ok=True)
     src = folder / "bench_core.c"
     if not src.exists() or src.read_text() != DRIVER:
         src.write_text(DRIVER)
-    exe = folder / ("bench_core_g" if debug else "bench_core")
-    if needs_rebuild(exe, (src, *CORE_SOURCES, *CORE_HEADERS)):
-        compile_program([src, *CORE_SOURCES], exe, include_dirs=[CORE_DIR], extra_flags=["-g"] if debug else [])
+    if core_dir is None:
+        core_dir, sources, headers = CORE_DIR, CORE_SOURCES, CORE_HEADERS
+        exe = folder / ("bench_core_g" if debug else "bench_core")
+    else:
+        sources, headers = (core_dir / "satdyn.c",), (core_dir / "satdyn.h",)
+        exe = core_dir / "bench_core"
+    if needs_rebuild(exe, (src, *sources, *headers)):
+        compile_program([src, *sources], exe, include_dirs=[core_dir], extra_flags=["-g"] if debug else [])
     return exe
 
 
-def c_timings(model, states, iterations: int) -> dict[str, float]:
-    exe = build_driver()
+def c_timings(model, states, iterations: int, core_dir: Path | None = None) -> dict[str, float]:
+    exe = build_driver(core_dir=core_dir)
     folder = exe.parent
     (folder / "params.bin").write_bytes(bytes(to_sat_params(model.params)))
     (folder / "states.bin").write_bytes(_states_blob(states))
@@ -227,6 +248,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--iterations", type=int, default=1000, help="calls per timed loop in C (best of 301 loops)")
     ap.add_argument("--valgrind", action="store_true", help="also run the C driver under valgrind memcheck")
+    ap.add_argument("--compare", metavar="REV", action="append", default=[],
+                    help="also time the core as committed at git revision REV (e.g. bb04569, the row-by-row "
+                         "baseline) and print current / REV speed-ups; repeatable")
     args = ap.parse_args(argv)
 
     model = build_model()
@@ -237,6 +261,11 @@ def main(argv=None) -> int:
     print(f"C core, timed in C (best of 301 loops of {args.iterations} calls over 64 random states):")
     for name, t in ct.items():
         print(f"  {name:<24s} {t * 1e6:8.3f} us")
+    for rev in args.compare:
+        old = c_timings(model, states, args.iterations, core_at_revision(rev))
+        print(f"C core at {rev} (same driver, flags and states), and the speed-up of the current core:")
+        for name, t in old.items():
+            print(f"  {name:<24s} {t * 1e6:8.3f} us   x{t / ct[name]:5.2f}")
     print("through the ctypes binding:")
     for name, t in python_timings(core, model, states).items():
         print(f"  {name:<46s} {t * 1e6:8.3f} us")

@@ -190,7 +190,8 @@ SATDYN_API double sat_model_total_mass(const sat_model *model);
  * acc[6] = [a_b; alpha_b] (inertial) such that H acc = wrench_ext - bias.
  * Also leaves in data: the reaction wrench of the arms on the base at that
  * acceleration (sat_data_reaction) and the composite inertia (sat_data_H).
- * wrench_ext and h_wheels may be NULL (zero). */
+ * wrench_ext and h_wheels may be NULL (zero). In every function of this
+ * header, a NULL qd or qdd means joints at rest (zero rates/accelerations). */
 SATDYN_API void sat_forward_dynamics(const sat_model *model, sat_data *data, const sat_base *base,
                                      const double q[SAT_NQ], const double qd[SAT_NQ], const double qdd[SAT_NQ],
                                      const double wrench_ext[6], const double h_wheels[3], double acc[6]);
