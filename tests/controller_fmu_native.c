@@ -1,0 +1,92 @@
+/*
+ * A minimal native (non-Python) FMI 2.0 importer of the BaseController FMU:
+ * dlopens the binary, instantiates, initialises, runs N communication steps
+ * of 10 ms with the base at rest and prints, after the last step, the values
+ * of the requested output value references, one per line ("%.17g").
+ *
+ * The pythonfmu binary is not linked against libpython: run it with
+ * LD_PRELOAD=<libpython3.x.so> (and PYTHONPATH pointing at numpy and scipy).
+ *
+ * usage: controller_fmu_native BINARY RESOURCES_URI GUID STEPS VR...
+ * exit status 0 when every call returned fmi2OK, 3 when the binary does not load.
+ */
+#include <dlfcn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
+                   fmi2String message, ...) {
+    (void)env;
+    (void)category;
+    fprintf(stderr, "[%s status %d] %s\n", name, (int)status, message);
+}
+
+#define LOAD(T, name)                                                   \
+    T *name;                                                            \
+    {                                                                   \
+        void *s_ = dlsym(lib, #name);                                   \
+        if (!s_) {                                                      \
+            fprintf(stderr, "missing symbol %s\n", #name);             \
+            return 2;                                                   \
+        }                                                               \
+        memcpy(&name, &s_, sizeof(name));                               \
+    }
+#define CHECK(call)                                                     \
+    do {                                                                \
+        if ((call) != fmi2OK) {                                         \
+            fprintf(stderr, "failed: %s\n", #call);                     \
+            return 1;                                                   \
+        }                                                               \
+    } while (0)
+
+int main(int argc, char **argv) {
+    if (argc < 6) {
+        fprintf(stderr, "usage: %s BINARY RESOURCES_URI GUID STEPS VR...\n", argv[0]);
+        return 2;
+    }
+    void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+        fprintf(stderr, "dlopen failed: %s\n", dlerror());
+        return 3;
+    }
+    LOAD(fmi2InstantiateTYPE, fmi2Instantiate)
+    LOAD(fmi2SetupExperimentTYPE, fmi2SetupExperiment)
+    LOAD(fmi2EnterInitializationModeTYPE, fmi2EnterInitializationMode)
+    LOAD(fmi2ExitInitializationModeTYPE, fmi2ExitInitializationMode)
+    LOAD(fmi2DoStepTYPE, fmi2DoStep)
+    LOAD(fmi2GetRealTYPE, fmi2GetReal)
+    LOAD(fmi2TerminateTYPE, fmi2Terminate)
+    LOAD(fmi2FreeInstanceTYPE, fmi2FreeInstance)
+
+    fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
+    fmi2Component c = fmi2Instantiate("native", fmi2CoSimulation, argv[3], argv[2], &cb, fmi2False, fmi2True);
+    if (!c) {
+        fprintf(stderr, "fmi2Instantiate failed\n");
+        return 1;
+    }
+    const int steps = atoi(argv[4]);
+    const int n = argc - 5;
+    fmi2ValueReference *vr = calloc((size_t)n, sizeof *vr);
+    fmi2Real *value = calloc((size_t)n, sizeof *value);
+    for (int i = 0; i < n; i++) vr[i] = (fmi2ValueReference)atoi(argv[5 + i]);
+
+    CHECK(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+    CHECK(fmi2EnterInitializationMode(c));
+    CHECK(fmi2ExitInitializationMode(c));
+    for (int k = 0; k < steps; k++) CHECK(fmi2DoStep(c, 0.01 * k, 0.01, fmi2True));
+    CHECK(fmi2GetReal(c, vr, (size_t)n, value));
+    for (int i = 0; i < n; i++) printf("%.17g\n", value[i]);
+    CHECK(fmi2Terminate(c));
+    fmi2FreeInstance(c);
+    free(vr);
+    free(value);
+    /* End without running the static destructors: pythonfmu 0.7.0 releases its interpreter
+     * state from a library destructor after the C++ runtime has already destroyed it (a
+     * use-after-free in finalizePythonInterpreter, shown by valgrind), which can abort a
+     * native host at exit ("free(): corrupted unsorted chunks"), after all the work. */
+    fflush(stdout);
+    _Exit(0);
+}
