@@ -17,10 +17,6 @@ else:
     _runtime = importlib.import_module(f"{__name__}_pkg.fmu_src.controller_fmu.runtime")
 
 
-def _guarded(method):
-    return _runtime.guarded(method, Fmi3Status.error)
-
-
 class BaseController(Fmi3Slave):
 
     def __init__(self, **kwargs):
@@ -42,47 +38,10 @@ class BaseController(Fmi3Slave):
             else:
                 self.register_variable(Float64(var.name, unit=var.unit or None, **attributes))
 
-    @_guarded
-    def setup_experiment(self, start_time, *args):
-        self._instance.setup_experiment(start_time)
-
-    @_guarded
-    def enter_initialization_mode(self):
-        self._instance.enter_initialization_mode()
-
-    @_guarded
-    def exit_initialization_mode(self):
-        self._instance.exit_initialization_mode()
-
-    @_guarded
     def do_step(self, current_time, step_size):
         self._instance.do_step(current_time, step_size)
         return Fmi3StepResult()
 
-    @_guarded
-    def get_float64(self, vrs):
-        return super().get_float64(vrs)
 
-    @_guarded
-    def get_int32(self, vrs):
-        return super().get_int32(vrs)
-
-    @_guarded
-    def set_float64(self, vrs, values):
-        super().set_float64(vrs, values)
-
-    @_guarded
-    def set_int32(self, vrs, values):
-        super().set_int32(vrs, values)
-
-    @_guarded
-    def _get_fmu_state(self):
-        return self._instance.get_state()
-
-    @_guarded
-    def _set_fmu_state(self, state):
-        self._instance.set_state(state)
-
-    @staticmethod
-    def _fmu_state_from_bytes(state):
-        return _runtime.state_from_bytes(state)
+_runtime.install_entry_points(BaseController, Fmi3Status.error,
+                              ("get_float64", "get_int32", "set_float64", "set_int32"))

@@ -77,6 +77,39 @@ def guarded(method, error_status):
     return call
 
 
+def install_entry_points(cls, error_status, accessors: tuple[str, ...]) -> None:
+    """Give a pythonfmu / pythonfmu3 slave class (with ``self._instance``, a :class:`ControllerInstance`)
+    the entry points pythonfmu calls, each forwarding to the instance and :func:`guarded`:
+    setup and initialisation, FMU state, and the value accessors named in ``accessors``
+    (pythonfmu's own implementations, guarded). ``do_step`` stays in the class body
+    (pythonfmu's classes declare it abstract)."""
+    def setup_experiment(self, start_time, *args):
+        self._instance.setup_experiment(start_time)
+
+    def enter_initialization_mode(self):
+        self._instance.enter_initialization_mode()
+
+    def exit_initialization_mode(self):
+        self._instance.exit_initialization_mode()
+
+    def _get_fmu_state(self):
+        return self._instance.get_state()
+
+    def _set_fmu_state(self, state):
+        self._instance.set_state(state)
+
+    methods = [setup_experiment, enter_initialization_mode, exit_initialization_mode, _get_fmu_state, _set_fmu_state]
+    for name in accessors:
+        def accessor(self, *args, _base=getattr(cls.__mro__[1], name)):
+            return _base(self, *args)
+        accessor.__name__ = name
+        methods.append(accessor)
+    for method in methods:
+        setattr(cls, method.__name__, guarded(method, error_status))
+    cls.do_step = guarded(cls.do_step, error_status)
+    cls._fmu_state_from_bytes = staticmethod(state_from_bytes)
+
+
 class ControllerInstance:
     """Parameters, inputs and held outputs of one controller FMU instance."""
 
