@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..plant.model import CombinedSystem
-from ..plant.rotations import euler_xyz_to_matrix, euler_zyx_to_matrix
+from ..plant.rotations import euler_zyx_to_matrix
 
 
 class PlanningError(ValueError):
@@ -116,11 +116,6 @@ def desired_tips(offsets: TipOffsets, X: np.ndarray):
     R_It, p_It = target_frame(X)
     return ((R_It @ offsets.R_t7, p_It + R_It @ offsets.p_t7),
             (R_It @ offsets.R_tm, p_It + R_It @ offsets.p_tm))
-
-
-def base_pose_matrix(position, euler_xyz) -> tuple[np.ndarray, np.ndarray]:
-    """(r, R) of the base from its position and X-Y-Z Euler angles."""
-    return np.asarray(position, dtype=float), euler_xyz_to_matrix(euler_xyz)
 
 
 def sample_times(tf: float, dt: float) -> np.ndarray:

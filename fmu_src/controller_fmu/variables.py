@@ -8,40 +8,39 @@ inputs with the same names. Value references are the positions in this list
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
-#: (name prefix, ControllerSettings field, count, unit, description)
-_VECTOR_PARAMETERS = (
-    ("mission.target0.r", "target_initial_position", "m", "initial target centroid position (inertial)"),
-    ("mission.target0.euler", "target_initial_euler_zyx", "rad",
-     "initial target attitude, Z-Y-X Euler angles (psi, theta, phi)"),
-    ("mission.targetf.r", "target_final_position", "m", "final target centroid position (inertial)"),
-    ("mission.targetf.euler", "target_final_euler_zyx", "rad",
-     "final target attitude, Z-Y-X Euler angles (psi, theta, phi)"),
-    ("base_des.r", "base_desired_position", "m", "desired base CoM position (the pose at grasp)"),
-    ("base_des.euler", "base_desired_euler_xyz", "rad", "desired base attitude, X-Y-Z Euler angles"),
-)
+import numpy as np
 
-_SCALAR_PARAMETERS = (
-    ("method", "method", "Integer", "",
+from ...controller.base_controller import ControllerSettings
+
+#: parameters: (ControllerSettings field, type, unit, description); the FMU names are
+#: ControllerSettings.FMU_NAMES (vector fields get [1..3])
+_PARAMETERS = (
+    ("method", "Integer", "",
      "control law: 1 = FF+PD (Newton-Euler feedforward + PD, Eq. 20-22), 2 = PD, 3 = Backstepping"),
-    ("gain.pos.kp_bar", "kp_bar_p", "Real", "1/s2", "normalised position stiffness: Kp = m_b * kp_bar"),
-    ("gain.pos.kd_bar", "kd_bar_p", "Real", "1/s", "normalised position damping: Kd = m_b * kd_bar"),
-    ("gain.att.kp_bar", "kp_bar_o", "Real", "1/s2", "normalised attitude stiffness: Kp = kp_bar * J_b"),
-    ("gain.att.kd_bar", "kd_bar_o", "Real", "1/s", "normalised attitude damping: Kd = kd_bar * J_b"),
-    ("backstepping.c1_p", "c1_p", "Real", "1/s", "Backstepping virtual-control gain, position"),
-    ("backstepping.c2_p", "c2_p", "Real", "1/s", "Backstepping error gain, position"),
-    ("backstepping.c1_o", "c1_o", "Real", "1/s", "Backstepping virtual-control gain, attitude"),
-    ("backstepping.c2_o", "c2_o", "Real", "1/s", "Backstepping error gain, attitude"),
-    ("model.uncertainty", "uncertainty", "Real", "1",
+    ("kp_bar_p", "Real", "1/s2", "normalised position stiffness: Kp = m_b * kp_bar"),
+    ("kd_bar_p", "Real", "1/s", "normalised position damping: Kd = m_b * kd_bar"),
+    ("kp_bar_o", "Real", "1/s2", "normalised attitude stiffness: Kp = kp_bar * J_b"),
+    ("kd_bar_o", "Real", "1/s", "normalised attitude damping: Kd = kd_bar * J_b"),
+    ("c1_p", "Real", "1/s", "Backstepping virtual-control gain, position"),
+    ("c2_p", "Real", "1/s", "Backstepping error gain, position"),
+    ("c1_o", "Real", "1/s", "Backstepping virtual-control gain, attitude"),
+    ("c2_o", "Real", "1/s", "Backstepping error gain, attitude"),
+    ("uncertainty", "Real", "1",
      "the controller's internal model overestimates every mass and inertia by this fraction (0.05 = 5 %)"),
-    ("wheel.failed", "wheel_failed", "Integer", "",
+    ("wheel_failed", "Integer", "",
      "failed reaction wheel: 0 = none, 1..3 = that wheel (the oblique wheel 4 takes over its axis)"),
-    ("ff.limit_F", "ff_limit_force", "Real", "N", "feedforward limiter, force per axis (Eq. 30)"),
-    ("ff.limit_T", "ff_limit_torque", "Real", "N.m", "feedforward limiter, torque per axis (Eq. 30)"),
-    ("plan.dt", "control_period", "Real", "s",
-     "sample period of the planned joint trajectories (the control period)"),
-    ("mission.tf", "tf", "Real", "s", "duration of the target transposition"),
+    ("ff_limit_force", "Real", "N", "feedforward limiter, force per axis (Eq. 30)"),
+    ("ff_limit_torque", "Real", "N.m", "feedforward limiter, torque per axis (Eq. 30)"),
+    ("control_period", "Real", "s", "sample period of the planned joint trajectories (the control period)"),
+    ("tf", "Real", "s", "duration of the target transposition"),
+    ("target_initial_position", "Real", "m", "initial target centroid position (inertial)"),
+    ("target_initial_euler_zyx", "Real", "rad", "initial target attitude, Z-Y-X Euler angles (psi, theta, phi)"),
+    ("target_final_position", "Real", "m", "final target centroid position (inertial)"),
+    ("target_final_euler_zyx", "Real", "rad", "final target attitude, Z-Y-X Euler angles (psi, theta, phi)"),
+    ("base_desired_position", "Real", "m", "desired base CoM position (the pose at grasp)"),
+    ("base_desired_euler_xyz", "Real", "rad", "desired base attitude, X-Y-Z Euler angles"),
 )
 
 #: inputs: (prefix, count, unit, description)
@@ -91,11 +90,14 @@ class Variable:
 
 def _build() -> tuple[Variable, ...]:
     out = []
-    for name, fld, typ, unit, desc in _SCALAR_PARAMETERS:
-        out.append(Variable(name, "parameter", typ, unit, desc, fld, None))
-    for prefix, fld, unit, desc in _VECTOR_PARAMETERS:
-        for i in range(3):
-            out.append(Variable(f"{prefix}[{i + 1}]", "parameter", "Real", unit, desc, fld, i))
+    defaults = ControllerSettings()
+    for fld, typ, unit, desc in _PARAMETERS:
+        name = ControllerSettings.FMU_NAMES[fld]
+        if isinstance(getattr(defaults, fld), np.ndarray):
+            for i in range(3):
+                out.append(Variable(f"{name}[{i + 1}]", "parameter", typ, unit, desc, fld, i))
+        else:
+            out.append(Variable(name, "parameter", typ, unit, desc, fld, None))
     for k, (prefix, n, unit, desc) in enumerate(_INPUTS):
         for i in range(n):
             out.append(Variable(f"{prefix}[{i + 1}]", "input", "Real", unit, desc, "inputs", 3 * k + i))
@@ -107,3 +109,5 @@ def _build() -> tuple[Variable, ...]:
 
 VARIABLES: tuple[Variable, ...] = _build()
 N_INPUTS = sum(n for _, n, _, _ in _INPUTS)
+if {f.name for f in fields(ControllerSettings)} != {p[0] for p in _PARAMETERS}:
+    raise RuntimeError("the FMU's parameter table and ControllerSettings differ: every setting must be a parameter")
