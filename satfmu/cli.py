@@ -43,6 +43,7 @@ COMMANDS: list = [
     "satfmu.ssp.cli:register_run",
     "satfmu.ssp.cli:register_validate",
     "satfmu.analysis.report:register",
+    "satfmu.analysis.paper:register",
 ]
 
 

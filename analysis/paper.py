@@ -1,0 +1,234 @@
+"""``satfmu paper``: the paper's simulation study, end to end.
+
+1. builds the FMUs and the .ssp if needed (``satfmu build`` is idempotent);
+2. runs the three controllers on the nominal model and FF+PD with model
+   uncertainty 2, 5, 10, 15 % (the study cases of :mod:`satfmu.ssp.cases`);
+3. runs the communication-step study (FF+PD and PD at h = 40, 20, 10, 5, 2 ms);
+4. writes ``metrics.json`` (object ``cases`` keyed by case name), ``table4.md``,
+   ``table5.md``, ``step_study.md``, the figures of the paper (Figs. 13-23), and
+   the linear-analysis report (``analysis/analysis.html``), all indexed in
+   ``index.md``.
+
+Every number in the tables is computed from the runs of this invocation; the
+paper's values and the reference model's linearised predictions
+(``paper_reference.json``) are printed beside them for comparison only.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from satfmu.ssp.cases import METHOD_LABELS, STUDY_CASES, UNCERTAINTIES, Case
+
+REFERENCE_FILE = Path(__file__).with_name("paper_reference.json")
+STEP_STUDY_STEPS = (0.04, 0.02, 0.01, 0.005, 0.002)
+STEP_STUDY_METHODS = ("ffpd", "pd")
+QUANTITIES = (("base_pos_max_mm", "base position (mm)"), ("base_att_max_deg", "base attitude (deg)"),
+              ("target_pos_max_mm", "target position error (mm)"), ("target_att_max_deg", "target attitude error (deg)"))
+PAPER_KEYS = {"base_pos_max_mm": "base_pos_mm", "base_att_max_deg": "base_att_deg",
+              "target_pos_max_mm": "target_pos_mm", "target_att_max_deg": "target_att_deg"}
+
+
+def reference_values() -> dict:
+    return json.loads(REFERENCE_FILE.read_text())
+
+
+def improvement_pct(ours: list, other: list) -> list:
+    """Per axis, 100 (|other| - |ours|) / |other|: how much smaller `ours` is (the paper's definition)."""
+    return [100.0 * (abs(b) - abs(a)) / abs(b) if b else float("nan") for a, b in zip(ours, other)]
+
+
+def _fmt(values, digits=4) -> str:
+    if values is None:
+        return "-"
+    return ", ".join(f"{v:.{digits}g}" if v is not None else "-" for v in values)
+
+
+def table4(metrics: dict, ref: dict) -> str:
+    paper, pred = ref["paper"]["table4"], ref["prediction"]["table4"]
+    lines = ["# Table 4: maximum base deviations and target tracking errors (x, y, z)", "",
+             "Signed extremes over the 60 s mission. *ours*: this co-simulation; *prediction*: the reference "
+             "model's linearised simulation (reference-model.md §9.5); *paper*: Hu et al., Table 4. "
+             "Compare magnitudes: signs follow the disturbance's sign, which the paper does not give.", ""]
+    lines += ["| method | quantity | ours | prediction | paper |", "|---|---|---|---|---|"]
+    for method in ("ffpd", "pd", "backstepping"):
+        m = metrics[method]
+        for key, label in QUANTITIES:
+            p = pred[method].get(PAPER_KEYS[key])
+            lines.append(f"| {METHOD_LABELS[method]} | {label} | {_fmt(m.get(key))} | {_fmt(p)} | "
+                         f"{_fmt(paper[method][PAPER_KEYS[key]])} |")
+    lines += ["", "## Improvement of FF+PD (%, per axis: (|other| - |FF+PD|) / |other|)", "",
+              "| vs | quantity | ours | paper |", "|---|---|---|---|"]
+    paper_key = {"base_pos_max_mm": "base_pos", "base_att_max_deg": "base_att",
+                 "target_pos_max_mm": "target_pos", "target_att_max_deg": "target_att"}
+    for other, pkey in (("pd", "improvement_vs_pd_pct"), ("backstepping", "improvement_vs_backstepping_pct")):
+        for key, label in QUANTITIES:
+            ours = improvement_pct(metrics["ffpd"][key], metrics[other][key])
+            lines.append(f"| {METHOD_LABELS[other]} | {label} | {_fmt(ours, 3)} | "
+                         f"{_fmt(ref['paper'][pkey][paper_key[key]], 4)} |")
+    lines += ["", "Target tracking error: the plant's target centroid against the planned trajectory, with the "
+              "joints following the plan made for the desired (initial) base pose. The base's small rotation "
+              "then moves the target through a ~4.6 m lever arm, so our target errors are mm-sized, larger than "
+              "the paper's; reference-model.md §11.1 explains why the paper's figure cannot be this quantity. "
+              "The base columns are the reproducible ones.", ""]
+    return "\n".join(lines)
+
+
+def table5(metrics: dict, ref: dict) -> str:
+    pred = ref["prediction"]["table5"]
+    bounds = ref["paper"]["uncertainty_15pct_upper_bounds"]
+    lines = ["# Table 5: FF+PD with model uncertainty of the controller's internal model", "",
+             "Masses and inertias of the controller's model scaled by (1 + u); the plant keeps the true values. "
+             "*prediction*: reference-model.md §9.5 (all parameters off by ±u, worst sign).", "",
+             "| u | base position (mm) | prediction | base attitude (deg) | prediction | target position (mm) | "
+             "target attitude (deg) |", "|---|---|---|---|---|---|---|"]
+    for u in (0.0,) + tuple(UNCERTAINTIES):
+        name = Case("ffpd", u).name
+        m = metrics[name]
+        p = pred.get(f"{u:.2f}", {})
+        lines.append(f"| {u * 100:g} % | {_fmt(m['base_pos_max_mm'])} | {_fmt(p.get('base_pos_mm'))} | "
+                     f"{_fmt(m['base_att_max_deg'])} | {_fmt(p.get('base_att_deg'))} | "
+                     f"{_fmt(m['target_pos_max_mm'])} | {_fmt(m['target_att_max_deg'])} |")
+    m15 = metrics[Case("ffpd", 0.15).name]
+    lines += ["", f"Paper, at 15 %: base position < {bounds['base_pos_mm_lt']} mm (ours: "
+              f"{max(abs(v) for v in m15['base_pos_max_mm']):.4g}), base attitude < {bounds['base_att_deg_lt']} deg "
+              f"(ours: {max(abs(v) for v in m15['base_att_max_deg']):.4g}).", ""]
+    return "\n".join(lines)
+
+
+def step_table(study: dict) -> str:
+    lines = ["# Communication-step study", "",
+             "Largest base deviation over the mission (vector of per-axis extremes) for each communication "
+             "step h; the change from the next larger step shows convergence.", "",
+             "| method | h (ms) | base position (mm) | base attitude (deg) | change pos (mm) | change att (deg) | "
+             "wall (s) |", "|---|---|---|---|---|---|---|"]
+    for method, rows in study.items():
+        prev = None
+        for h, m in rows:
+            pos, att = np.array(m["base_pos_max_mm"]), np.array(m["base_att_max_deg"])
+            dpos = "-" if prev is None else f"{np.max(np.abs(pos - prev[0])):.3g}"
+            datt = "-" if prev is None else f"{np.max(np.abs(att - prev[1])):.3g}"
+            lines.append(f"| {METHOD_LABELS[method]} | {h * 1e3:g} | {_fmt(pos)} | {_fmt(att)} | {dpos} | {datt} | "
+                         f"{m['wall_time_s']:.2f} |")
+            prev = (pos, att)
+    return "\n".join(lines) + "\n"
+
+
+def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.01, stop: float | None = None,
+              step_study: bool = True, analysis: bool = True, build_dir: Path | None = None,
+              progress: bool = True, log=print) -> dict:
+    from tqdm import tqdm
+
+    from satfmu.build import build_all
+    from satfmu.ssp.run import default_build_dir, run_case
+
+    from . import paper_figures as figs
+    from .snapshots import snapshot_figure
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    build_dir = Path(build_dir) if build_dir else default_build_dir()
+    build_all(build_dir, report=lambda s: None)
+    ssp = build_dir / "ssp" / "Transposition.ssp"
+    t0 = time.perf_counter()
+
+    jobs = [(c, step) for c in STUDY_CASES]
+    if step_study:
+        jobs += [(Case(m), h) for m in STEP_STUDY_METHODS for h in STEP_STUDY_STEPS if h != step]
+    results, metrics, study = {}, {}, {m: [] for m in STEP_STUDY_METHODS}
+    bar = tqdm(jobs, desc="paper study", unit="run", disable=not progress)
+    for case, h in bar:
+        bar.set_postfix_str(f"{case.name}, h = {h * 1e3:g} ms")
+        stem = case.name if h == step else f"{case.name}_h{h * 1e3:g}ms"
+        res = run_case(case, fmi=fmi, master=master, step=h, stop=stop, ssp=ssp, out=out / "runs", stem=stem,
+                       progress=False)
+        m = res.metrics()
+        if h == step:
+            results[case.name], metrics[case.name] = res, m
+        if case.method in study and case.uncertainty == 0.0:
+            study[case.method].append((h, m))
+    for rows in study.values():
+        rows.sort(key=lambda r: -r[0])
+
+    ref = reference_values()
+    files = {"metrics": out / "metrics.json", "table4": out / "table4.md", "table5": out / "table5.md"}
+    files["metrics"].write_text(json.dumps({"cases": metrics, "fmi_version": fmi, "master": master, "step_s": step,
+                                            "step_study": {k: [{"step_s": h, **m} for h, m in v]
+                                                           for k, v in study.items()}}, indent=2) + "\n")
+    files["table4"].write_text(table4(metrics, ref))
+    files["table5"].write_text(table5(metrics, ref))
+    if step_study:
+        files["step_study"] = out / "step_study.md"
+        files["step_study"].write_text(step_table(study))
+
+    fig = out / "figures"
+    nominal = {m: results[m] for m in ("ffpd", "pd", "backstepping")}
+    labels = {m: METHOD_LABELS[m] for m in nominal}
+    files["fig13"] = figs.fig_target_trajectory(results["ffpd"], fig / "fig13_target_trajectory.png")
+    files["fig14_15"] = figs.fig_joint_angles(results["ffpd"], fig / "fig14_15_joint_angles.png")
+    files["fig16_20_22"] = figs.fig_base_deviation(nominal, labels, fig / "fig16_20_22_base_deviation.png")
+    files["fig17_21_23"] = figs.fig_target_error(nominal, labels, fig / "fig17_21_23_target_error.png")
+    files["fig18"] = figs.fig_control(results["ffpd"], fig / "fig18_control.png")
+    sweep = {Case("ffpd", u).name: results[Case("ffpd", u).name] for u in (0.0,) + tuple(UNCERTAINTIES)}
+    sweep_labels = {Case("ffpd", u).name: f"FF+PD, u = {u * 100:g} %" for u in (0.0,) + tuple(UNCERTAINTIES)}
+    files["table5_fig"] = figs.fig_base_deviation(sweep, sweep_labels, fig / "table5_uncertainty_base_deviation.png")
+    from satfmu.plant import build_model
+    files["fig19"] = snapshot_figure(build_model(), figs.snapshot_samples(results["ffpd"]),
+                                     fig / "fig19_snapshots.png", title="FF+PD: the combined system at 0-60 s")
+    if analysis:
+        from .report import write_report
+        files["analysis"] = write_report(out / "analysis")
+    files["index"] = out / "index.md"
+    files["index"].write_text(_index(out, files, metrics, time.perf_counter() - t0))
+    return {"metrics": metrics, "files": files}
+
+
+def _index(out: Path, files: dict, metrics: dict, wall: float) -> str:
+    rel = {k: Path(v).relative_to(out).as_posix() for k, v in files.items() if k != "index"}
+    lines = ["# satfmu: the paper's study", "",
+             f"Co-simulation of the transposition with the CombinedSystem (C) and BaseController (Python) FMUs "
+             f"through the SSP package; {len(metrics)} study cases, {wall:.0f} s wall time.", "",
+             "| FF+PD vs PD | base position max (mm) | base attitude max (deg) |", "|---|---|---|"]
+    for m in ("ffpd", "pd", "backstepping"):
+        lines.append(f"| {METHOD_LABELS[m]} | {_fmt(metrics[m]['base_pos_max_mm'])} | "
+                     f"{_fmt(metrics[m]['base_att_max_deg'])} |")
+    lines += ["", "Files:", ""] + [f"- [{k}]({v})" for k, v in rel.items()]
+    return "\n".join(lines) + "\n"
+
+
+def register(sub) -> None:
+    p = sub.add_parser("paper", help="run the paper's study: three controllers, uncertainty sweep, tables, figures",
+                       description="Build the FMUs and the .ssp if needed, run FF+PD, PD and Backstepping on the "
+                                   "nominal model and FF+PD with 2/5/10/15 %% model uncertainty, then the "
+                                   "communication-step study; write metrics.json, table4.md, table5.md, "
+                                   "step_study.md, the paper's figures and the linear-analysis report.")
+    p.add_argument("--out", type=Path, default=Path("build/paper"), help="output folder (default build/paper)")
+    p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the FMUs (default 2)")
+    p.add_argument("--master", choices=("jacobi", "gauss-seidel"), default="jacobi", help="coupling (default jacobi)")
+    p.add_argument("--step", type=float, default=0.01, help="communication step in s (default 0.01)")
+    p.add_argument("--stop", type=float, default=None, help="stop time in s (default: the SSP's 60 s)")
+    p.add_argument("--no-step-study", action="store_true", help="skip the communication-step study")
+    p.add_argument("--no-analysis", action="store_true", help="skip the linear-analysis report")
+    p.set_defaults(func=_cmd_paper)
+
+
+def _cmd_paper(args: argparse.Namespace) -> int:
+    from satfmu.ssp.master import MasterError
+
+    if args.step <= 0 or (args.stop is not None and args.stop <= 0):
+        print("satfmu paper: --step and --stop must be positive", file=sys.stderr)
+        return 2
+    try:
+        res = run_paper(args.out, fmi=args.fmi, master=args.master, step=args.step, stop=args.stop,
+                        step_study=not args.no_step_study, analysis=not args.no_analysis)
+    except MasterError as exc:
+        print(f"satfmu paper: a run stopped: {exc}", file=sys.stderr)
+        return 1
+    print((args.out / "table4.md").read_text())
+    print(f"written: {res['files']['index']}")
+    return 0

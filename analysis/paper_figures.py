@@ -1,0 +1,159 @@
+"""Figures of the paper's study (Figs. 13-23), drawn from co-simulation results.
+
+Every function takes :class:`satfmu.ssp.Result` objects (arrays by ``component.variable``)
+and writes one PNG; nothing here runs a simulation.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from satfmu.plant.rotations import euler_xyz_to_matrix
+from satfmu.ssp.results import CONTROLLER_OUTPUT_LAG, wrap_angle
+
+AXES = ("x", "y", "z")
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _save(fig, path: Path) -> Path:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    _plt().close(fig)
+    return path
+
+
+def base_deviation(result) -> tuple[np.ndarray, np.ndarray]:
+    """Base position deviation (mm) and X-Y-Z Euler deviation (deg) from the initial pose."""
+    r = result.vector("plant.base.r")
+    e = result.vector("plant.base.euler")
+    return (r - r[0]) * 1e3, np.degrees(wrap_angle(e - e[0]))
+
+
+def target_error(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Time, target centroid position error (mm) and Z-Y-X Euler error (deg) against the plan."""
+    lag = CONTROLLER_OUTPUT_LAG
+    n = len(result) - lag
+    dp = result.vector("plant.target.r")[:n] - result.vector("controller.target_des.r")[lag:]
+    de = result.vector("plant.target.euler")[:n] - result.vector("controller.target_des.euler")[lag:]
+    return result.time[:n], dp * 1e3, np.degrees(wrap_angle(de))
+
+
+def fig_target_trajectory(result, path) -> Path:
+    """Fig. 13: the target centroid's planned and simulated pose."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    t = result.time
+    lag = CONTROLLER_OUTPUT_LAG
+    des_r, des_e = result.vector("controller.target_des.r"), result.vector("controller.target_des.euler")
+    for i, name in enumerate(AXES):
+        axes[0].plot(t, result.vector("plant.target.r")[:, i], label=f"{name} (FMU)")
+        axes[0].plot(t[:len(t) - lag], des_r[lag:, i], "k:", lw=1)
+    for i, name in enumerate(("psi (z)", "theta (y)", "phi (x)")):
+        axes[1].plot(t, np.degrees(result.vector("plant.target.euler")[:, i]), label=name)
+        axes[1].plot(t[:len(t) - lag], np.degrees(des_e[lag:, i]), "k:", lw=1)
+    axes[0].set(xlabel="t (s)", ylabel="position (m)", title="target centroid position (dotted: plan)")
+    axes[1].set(xlabel="t (s)", ylabel="Z-Y-X Euler (deg)", title="target attitude (dotted: plan)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def fig_joint_angles(result, path) -> Path:
+    """Figs. 14-15: planned joint angles of Arm-a (7) and Arm-b (10 active)."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    t = result.time
+    for i in range(7):
+        axes[0].plot(t, np.degrees(result[f"controller.armA.q[{i + 1}]"]), label=f"q{i + 1}")
+    for i in range(10):
+        seg, kind = divmod(i, 2)
+        axes[1].plot(t, np.degrees(result[f"controller.armB.q[{i + 1}]"]), label=f"{'py'[kind]}{seg + 1}")
+    axes[0].set(xlabel="t (s)", ylabel="deg", title="Arm-a joint angles")
+    axes[1].set(xlabel="t (s)", ylabel="deg", title="Arm-b active joint angles (pitch p, yaw y)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, ncol=2)
+    return _save(fig, path)
+
+
+def fig_base_deviation(results: dict, labels: dict, path) -> Path:
+    """Figs. 16, 20, 22: base position and attitude deviations, one line style per controller."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 3, figsize=(12, 5.6), sharex=True)
+    for name, res in results.items():
+        dp, de = base_deviation(res)
+        for i in range(3):
+            axes[0, i].plot(res.time, dp[:, i], label=labels[name])
+            axes[1, i].plot(res.time, de[:, i], label=labels[name])
+    for i, a in enumerate(AXES):
+        axes[0, i].set(title=f"base position, {a}_I", ylabel="mm")
+        axes[1, i].set(title=f"base attitude about {a} (X-Y-Z Euler)", ylabel="deg", xlabel="t (s)")
+    for ax in axes.flat:
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    return _save(fig, path)
+
+
+def fig_target_error(results: dict, labels: dict, path) -> Path:
+    """Figs. 17, 21, 23: target centroid tracking errors against the plan (joints follow the plan)."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 3, figsize=(12, 5.6), sharex=True)
+    for name, res in results.items():
+        t, dp, de = target_error(res)
+        for i in range(3):
+            axes[0, i].plot(t, dp[:, i], label=labels[name])
+            axes[1, i].plot(t, de[:, i], label=labels[name])
+    for i, (a, e) in enumerate(zip(AXES, ("psi (z)", "theta (y)", "phi (x)"))):
+        axes[0, i].set(title=f"target position error, {a}_I", ylabel="mm")
+        axes[1, i].set(title=f"target attitude error, {e}", ylabel="deg", xlabel="t (s)")
+    for ax in axes.flat:
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=8)
+    return _save(fig, path)
+
+
+def fig_control(result, path) -> Path:
+    """Fig. 18: commanded force and torque, the feedforward part, and the wheels' torques."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    t = result.time
+    for i, a in enumerate(AXES):
+        axes[0].plot(t, result[f"controller.cmd.F[{i + 1}]"], label=f"F_{a}")
+        axes[0].plot(t, -result[f"controller.ff.F[{i + 1}]"], ":", color=f"C{i}", lw=1)
+        axes[1].plot(t, result[f"controller.cmd.T[{i + 1}]"], label=f"T_{a}")
+        axes[1].plot(t, -result[f"controller.ff.T[{i + 1}]"], ":", color=f"C{i}", lw=1)
+    for k in range(4):
+        axes[2].plot(t, result[f"controller.wheel.tau[{k + 1}]"], label=f"wheel {k + 1}")
+    axes[0].set(xlabel="t (s)", ylabel="N", title="control force (dotted: -feedforward)")
+    axes[1].set(xlabel="t (s)", ylabel="N m", title="control torque (dotted: -feedforward)")
+    axes[2].set(xlabel="t (s)", ylabel="N m", title="reaction-wheel motor torques")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def snapshot_samples(result, times=(0, 12, 24, 36, 48, 60)):
+    """(t, r_base, R_base, q) at the given times from a result (base from the plant, joints from the plan)."""
+    out = []
+    for t in times:
+        k = int(np.argmin(np.abs(result.time - t)))
+        if abs(result.time[k] - t) > 0.5 * (result.time[1] - result.time[0]) + 1e-9:
+            continue
+        lag = min(k + CONTROLLER_OUTPUT_LAG, len(result) - 1)  # the plan's joints at t are recorded one row later
+        q = np.concatenate([[result[f"controller.armA.q[{i}]"][lag] for i in range(1, 8)],
+                            [result[f"controller.armB.q[{i}]"][lag] for i in range(1, 11)]])
+        r = result.vector("plant.base.r")[k]
+        R = euler_xyz_to_matrix(result.vector("plant.base.euler")[k])
+        out.append((float(t), r, R, q))
+    return out
