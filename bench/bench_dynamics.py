@@ -109,7 +109,7 @@ int main(int argc, char **argv)
     for (int k = 0; k < K_COUNT; ++k) {
         double best = 1e30;
         sink += run(k, &model, &data, states, n / 10 + 1);          /* warm-up */
-        for (int rep = 0; rep < 301; ++rep) {     /* many short loops: the best is free of interruptions */
+        for (int rep = 0; rep < 2001; ++rep) {    /* many short loops: the best is free of interruptions */
             const double t0 = now();
             sink += run(k, &model, &data, states, n);
             const double dt = (now() - t0) / (double)n;
@@ -203,11 +203,11 @@ def valgrind(model, states) -> int:
     (folder / "params.bin").write_bytes(bytes(to_sat_params(model.params)))
     (folder / "states.bin").write_bytes(_states_blob(states))
     cmd = ["valgrind", "--tool=memcheck", "--leak-check=full", "--show-leak-kinds=all", "--track-origins=yes",
-           "--error-exitcode=3", str(exe), str(folder / "params.bin"), str(folder / "states.bin"), "20"]
+           "--error-exitcode=3", str(exe), str(folder / "params.bin"), str(folder / "states.bin"), "2"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     summary = [line for line in proc.stderr.splitlines()
                if "ERROR SUMMARY" in line or "in use at exit" in line or "All heap blocks" in line]
-    print("valgrind memcheck (every core call x 20 x 302 loops, plus a rejected parameter set):")
+    print("valgrind memcheck (every core call x 2 x 2002 loops, plus a rejected parameter set):")
     for line in summary:
         print("  " + line.split("== ", 1)[-1])
     print(f"  exit status {proc.returncode} ({'clean' if proc.returncode == 0 else 'ERRORS'})")
@@ -246,7 +246,7 @@ def numpy_timing(model, states, n: int = 10) -> float:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--iterations", type=int, default=1000, help="calls per timed loop in C (best of 301 loops)")
+    ap.add_argument("--iterations", type=int, default=100, help="calls per timed loop in C (best of 2001 loops)")
     ap.add_argument("--valgrind", action="store_true", help="also run the C driver under valgrind memcheck")
     ap.add_argument("--compare", metavar="REV", action="append", default=[],
                     help="also time the core as committed at git revision REV (e.g. bb04569, the row-by-row "
@@ -258,7 +258,7 @@ def main(argv=None) -> int:
     core = CoreModel(model.params)
 
     ct = c_timings(model, states, args.iterations)
-    print(f"C core, timed in C (best of 301 loops of {args.iterations} calls over 64 random states):")
+    print(f"C core, timed in C (best of 2001 loops of {args.iterations} calls over 64 random states):")
     for name, t in ct.items():
         print(f"  {name:<24s} {t * 1e6:8.3f} us")
     for rev in args.compare:

@@ -359,13 +359,17 @@ typedef struct {
     double c[SAT_NQ], s[SAT_NQ];
 } joint_trig;
 
-static void trig_init(joint_trig *t, const sat_model *m, const double q[SAT_NQ])
+static void trig_arm_a(joint_trig *t, const sat_model *m, const double q[SAT_NQ])
 {
     for (int i = 0; i < SAT_NA; ++i) {
         const double th = q[i] + m->arm_a_row[i].theta_offset;
         t->c[i] = cos(th);
         t->s[i] = sin(th);
     }
+}
+
+static void trig_arm_b(joint_trig *t, const sat_model *m, const double q[SAT_NQ])
+{
     for (int i = SAT_NA; i < SAT_NQ; i += 2) {
         const double tp = q[i] + m->arm_b_pitch.theta_offset, ty = q[i + 1] + m->arm_b_yaw.theta_offset;
         t->c[i] = cos(tp);
@@ -373,6 +377,12 @@ static void trig_init(joint_trig *t, const sat_model *m, const double q[SAT_NQ])
         t->c[i + 1] = cos(ty);
         t->s[i + 1] = sin(ty);
     }
+}
+
+static void trig_init(joint_trig *t, const sat_model *m, const double q[SAT_NQ])
+{
+    trig_arm_a(t, m, q);
+    trig_arm_b(t, m, q);
 }
 
 typedef struct {
@@ -1089,7 +1099,7 @@ SATDYN_API void sat_arm_a_tip(const sat_model *model, sat_data *data, const sat_
     joint_trig tr;
     double ax[SAT_NA][3], org[SAT_NA][3];
     (void)data;
-    trig_init(&tr, model, q);
+    trig_arm_a(&tr, model, q);
     frame_start(&f, base, model->arm_a_mount_R, model->arm_a_mount_p);
     for (int i = 0; i < SAT_NA; ++i) {
         ax[i][0] = f.R[2];
@@ -1123,7 +1133,7 @@ SATDYN_API void sat_arm_b_monitoring(const sat_model *model, sat_data *data, con
     /* per active column: sum of axes k and of k x s (s = row origin); J_lin = (sum k) x P - sum k x s */
     double ksum[SAT_NB][3], kxs[SAT_NB][3];
     (void)data;
-    trig_init(&tr, model, q);
+    trig_arm_b(&tr, model, q);
     memset(ksum, 0, sizeof ksum);
     memset(kxs, 0, sizeof kxs);
     frame_start(&f, base, model->arm_b_mount_R, model->arm_b_mount_p);
