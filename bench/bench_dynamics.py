@@ -56,6 +56,17 @@ static double now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
+static int read_file(const char *path, void *buf, size_t size)
+{
+    FILE *f = fopen(path, "rb");
+    const int ok = f != NULL && fread(buf, size, 1, f) == 1;
+    if (f != NULL)
+        fclose(f);
+    if (!ok)
+        fprintf(stderr, "cannot read %zu bytes from %s\n", size, path);
+    return ok;
+}
+
 enum { K_FD, K_RW, K_H, K_MOM, K_IKA, K_IKB, K_COUNT };
 static const char *names[K_COUNT] = {"forward_dynamics", "reaction_wrench", "composite_inertia", "momentum",
                                      "arm_a_tip+J", "arm_b_monitoring+J"};
@@ -80,20 +91,18 @@ static double run(int k, const sat_model *m, sat_data *d, const state *s, long n
 
 int main(int argc, char **argv)
 {
-    if (argc != 4) {
-        fprintf(stderr, "usage: %s params.bin states.bin iterations\n", argv[0]);
+    if (argc != 4 && argc != 5) {
+        fprintf(stderr, "usage: %s params.bin states.bin iterations [loops]\n", argv[0]);
         return 2;
     }
     sat_params params;
     state states[NS];
-    FILE *f = fopen(argv[1], "rb");
-    if (!f || fread(&params, sizeof params, 1, f) != 1) { fprintf(stderr, "cannot read %s\n", argv[1]); return 2; }
-    fclose(f);
-    f = fopen(argv[2], "rb");
-    if (!f || fread(states, sizeof states, 1, f) != 1) { fprintf(stderr, "cannot read %s\n", argv[2]); return 2; }
-    fclose(f);
+    if (!read_file(argv[1], &params, sizeof params) || !read_file(argv[2], states, sizeof states))
+        return 2;
     long n = 0;
     if (sscanf(argv[3], "%ld", &n) != 1 || n < 1) { fprintf(stderr, "bad iteration count\n"); return 2; }
+    int loops = 2001;
+    if (argc == 5 && (sscanf(argv[4], "%d", &loops) != 1 || loops < 1)) { fprintf(stderr, "bad loop count\n"); return 2; }
 
     sat_model model;
     sat_data data;
@@ -109,7 +118,7 @@ int main(int argc, char **argv)
     for (int k = 0; k < K_COUNT; ++k) {
         double best = 1e30;
         sink += run(k, &model, &data, states, n / 10 + 1);          /* warm-up */
-        for (int rep = 0; rep < 2001; ++rep) {    /* many short loops: the best is free of interruptions */
+        for (int rep = 0; rep < loops; ++rep) {   /* many short loops: the best is free of interruptions */
             const double t0 = now();
             sink += run(k, &model, &data, states, n);
             const double dt = (now() - t0) / (double)n;
@@ -194,24 +203,34 @@ def c_timings(model, states, iterations: int, core_dir: Path | None = None) -> d
     return times
 
 
-def valgrind(model, states) -> int:
-    if shutil.which("valgrind") is None:
-        print("valgrind: not installed (apt-get install valgrind)")
-        return 1
+def memcheck(model, states, calls: int = 2, loops: int = 2001) -> tuple[int, list[str]]:
+    """Run the driver under valgrind memcheck: (exit status, summary lines); status 0 = no error, no leak.
+
+    The driver leaves sat_data uninitialised, so any read of workspace not written first is reported.
+    """
     exe = build_driver(debug=True)
     folder = exe.parent
     (folder / "params.bin").write_bytes(bytes(to_sat_params(model.params)))
     (folder / "states.bin").write_bytes(_states_blob(states))
     cmd = ["valgrind", "--tool=memcheck", "--leak-check=full", "--show-leak-kinds=all", "--track-origins=yes",
-           "--error-exitcode=3", str(exe), str(folder / "params.bin"), str(folder / "states.bin"), "2"]
+           "--errors-for-leak-kinds=all", "--error-exitcode=3", str(exe), str(folder / "params.bin"),
+           str(folder / "states.bin"), str(calls), str(loops)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
-    summary = [line for line in proc.stderr.splitlines()
+    summary = [line.split("== ", 1)[-1] for line in proc.stderr.splitlines()
                if "ERROR SUMMARY" in line or "in use at exit" in line or "All heap blocks" in line]
+    return proc.returncode, summary
+
+
+def valgrind(model, states) -> int:
+    if shutil.which("valgrind") is None:
+        print("valgrind: not installed (apt-get install valgrind)")
+        return 1
+    status, summary = memcheck(model, states)
     print("valgrind memcheck (every core call x 2 x 2002 loops, plus a rejected parameter set):")
     for line in summary:
-        print("  " + line.split("== ", 1)[-1])
-    print(f"  exit status {proc.returncode} ({'clean' if proc.returncode == 0 else 'ERRORS'})")
-    return proc.returncode
+        print("  " + line)
+    print(f"  exit status {status} ({'clean' if status == 0 else 'ERRORS'})")
+    return status
 
 
 def python_timings(core: CoreModel, model, states) -> dict[str, float]:

@@ -9,6 +9,9 @@ five orders of magnitude for round-off while any modelling slip (a missing
 term, a wrong frame, a wrong body) is orders of magnitude larger.
 """
 import ctypes
+import importlib.util
+import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -255,3 +258,19 @@ def test_needs_rebuild_follows_modification_times(tmp_path):
     assert not needs_rebuild(out, [src])
     os.utime(src, ns=(3_000_000_000, 3_000_000_000))
     assert needs_rebuild(out, [src])
+
+
+# ---------------------------------------------------------------- memory safety
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind not installed")
+def test_core_is_clean_under_valgrind_memcheck():
+    """Every core function on random states with an uninitialised sat_data, plus a rejected parameter set:
+    no invalid access, no read of uninitialised memory, no leak (the benchmark's C driver)."""
+    spec = importlib.util.spec_from_file_location(
+        "bench_dynamics", Path(__file__).resolve().parents[1] / "bench" / "bench_dynamics.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    model = build_model()
+    status, summary = bench.memcheck(model, bench.random_states(model, np.random.default_rng(8)), calls=8, loops=2)
+    assert status == 0, "\n".join(summary)
+    assert any("ERROR SUMMARY: 0 errors" in line for line in summary)
