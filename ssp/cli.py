@@ -47,10 +47,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         result = run_case(case, fmi=args.fmi, master=args.master, step=args.step, stop=args.stop, ssp=args.ssp,
                           out=out, stem=stem, progress=not args.no_progress)
     except MasterError as err:
+        if err.result is None:           # refused before it started: bad step, stop time, parameter
+            print(f"satfmu run: {err}", file=sys.stderr)
+            return 2
         print(f"satfmu run: the co-simulation stopped: {err}", file=sys.stderr)
-        if err.result is not None:
-            print(f"satfmu run: partial results ({len(err.result)} rows) written to {out / (stem + '.csv')} "
-                  f"and {out / (stem + '_metrics.json')}", file=sys.stderr)
+        print(f"satfmu run: partial results ({len(err.result)} rows) written to {out / (stem + '.csv')} "
+              f"and {out / (stem + '_metrics.json')}", file=sys.stderr)
         return 1
     except (FileNotFoundError, SSPError, ValueError) as exc:
         print(f"satfmu run: {exc}", file=sys.stderr)
