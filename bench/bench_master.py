@@ -68,9 +68,10 @@ def main() -> int:
         return 2
     n = round(args.stop / args.step)
     print(f"FF+PD mission, 0 to {args.stop:g} s at h = {args.step * 1e3:g} ms ({n} steps), {args.ssp}")
-    best = {}
+    best, first = {}, {}
     for algorithm in ("jacobi", "gauss-seidel"):
         runs = ours(args.ssp, args.stop, args.step, args.repeat, algorithm)
+        first[algorithm] = runs[0]
         walls = [r["wall_time_s"] for r in runs]
         loops = [r["loop_time_s"] for r in runs]
         b = min(runs, key=lambda r: r["loop_time_s"])
@@ -102,8 +103,10 @@ def main() -> int:
     print(f"  stepping loop     {lc['loop_time_s']:7.3f} s   = {per_step * 1e6:7.1f} us/step")
     j = best["jacobi"]
     ours_per_step = j["loop_time_s"] / n
+    # whole run: both in a fresh process-like state (our first Jacobi run also plans the mission,
+    # unless the Gauss-Seidel runs came first: they do not, Jacobi runs first above)
     print(f"\nratio ours (Jacobi) / libcosim: stepping loop {ours_per_step / per_step:.2f}, "
-          f"whole run {j['wall_time_s'] / lc['wall_time_s']:.2f}")
+          f"whole run with initialisation {first['jacobi']['wall_time_s'] / lc['wall_time_s']:.2f}")
     return 0
 
 
