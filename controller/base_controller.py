@@ -256,7 +256,7 @@ class BaseController:
         angular velocity (inertial). Held by the caller over the control step."""
         out = self.outputs
         self.plan.joints_at(t, out.q, out.qd, out.qdd)
-        R = rotation_xyz(euler[0], euler[1], euler[2])
+        R = euler_xyz_to_matrix(euler)
         x = self._errors                                   # [e_p; e_o; de_p = v; de_o ~ w]
         np.concatenate((r, euler, v, w), out=x)
         np.subtract(x[:6], self._pose_des, out=x[:6])
@@ -269,13 +269,3 @@ class BaseController:
         s = quintic(t / self.mission.tf)[0]                # the planned target (Eq. 16-17)
         np.add(self._X0, self._dX * s, out=out.target)
         return out
-
-
-def rotation_xyz(a: float, b: float, c: float) -> np.ndarray:
-    """R = Rx(a) Ry(b) Rz(c), the base attitude convention: the closed form of
-    :func:`satfmu.plant.rotations.euler_xyz_to_matrix` (same result, a few times faster:
-    it is evaluated at every control step)."""
-    ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
-    return np.array([[cb * cc, -cb * sc, sb],
-                     [ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb],
-                     [sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb]])

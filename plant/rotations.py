@@ -38,9 +38,12 @@ def skew(v: np.ndarray) -> np.ndarray:
 
 
 def euler_xyz_to_matrix(angles) -> np.ndarray:
-    """R = Rx(a) Ry(b) Rz(c) (intrinsic x, then y', then z'')."""
+    """R = Rx(a) Ry(b) Rz(c) (intrinsic x, then y', then z''), in closed form (evaluated every control step)."""
     a, b, c = angles
-    return rot_x(a) @ rot_y(b) @ rot_z(c)
+    ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
+    return np.array([[cb * cc, -cb * sc, sb],
+                     [ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb],
+                     [sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb]])
 
 
 def matrix_to_euler_xyz(R: np.ndarray) -> np.ndarray:

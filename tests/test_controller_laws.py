@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from satfmu.controller.base_controller import BaseController, ControllerSettings, SettingsError, rotation_xyz
+from satfmu.controller.base_controller import BaseController, ControllerSettings, SettingsError
 from satfmu.controller.internal_model import InternalModel, UncertaintyError, scaled_parameters
 from satfmu.controller.laws import BACKSTEPPING, PD, backstepping_gains, pd_gains, saturate
 from satfmu.plant import build_model, load_parameters
@@ -60,12 +60,6 @@ def test_limiter_clips_each_axis():
     out = np.empty(3)
     saturate(np.array([5.0, -0.5, -9.0]), np.full(3, -4.0), np.full(3, 4.0), out)
     np.testing.assert_array_equal(out, [4.0, -0.5, -4.0])
-
-
-def test_closed_form_base_rotation():
-    rng = np.random.default_rng(3)
-    for a, b, c in rng.uniform(-3.0, 3.0, (20, 3)):
-        np.testing.assert_allclose(rotation_xyz(a, b, c), euler_xyz_to_matrix([a, b, c]), rtol=0, atol=2e-16)
 
 
 def test_feedforward_is_the_numpy_reaction_wrench(params, motion):

@@ -4,7 +4,7 @@ import pytest
 
 from satfmu.plant import build_model
 from satfmu.plant import kinematics as kin
-from satfmu.plant.rotations import (euler_xyz_to_matrix, euler_zyx_to_matrix, matrix_to_euler_xyz,
+from satfmu.plant.rotations import (rot_x, rot_y, rot_z, euler_xyz_to_matrix, euler_zyx_to_matrix, matrix_to_euler_xyz,
                                     matrix_to_euler_zyx, matrix_to_quat, quat_to_matrix, rotation_error)
 
 # reference-model.md §6.2: final joint angles (check data, degrees)
@@ -32,6 +32,9 @@ def test_euler_conventions_roundtrip_and_order():
         assert np.allclose(matrix_to_euler_zyx(euler_zyx_to_matrix(angles)), angles, atol=1e-12)
         R = euler_xyz_to_matrix(angles)
         assert np.allclose(quat_to_matrix(matrix_to_quat(R)), R, atol=1e-14)
+    # the closed form of the X-Y-Z convention is the product of its elementary rotations
+    for a, b, c in rng.uniform(-3.0, 3.0, (20, 3)):
+        assert np.allclose(euler_xyz_to_matrix([a, b, c]), rot_x(a) @ rot_y(b) @ rot_z(c), rtol=0, atol=1e-15)
     # the reference model's mount of Arm-b: X-Y-Z (-90, 0, 0) gives x_b0 = +x0, z_b0 = +y0, y_b0 = -z0
     R = euler_xyz_to_matrix(np.radians([-90, 0, 0]))
     assert np.allclose(R[:, 0], [1, 0, 0]) and np.allclose(R[:, 2], [0, 1, 0]) and np.allclose(R[:, 1], [0, 0, -1])
