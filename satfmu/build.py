@@ -50,11 +50,13 @@ def build_all(build_dir: str | Path = "build", force: bool = False, only: list[s
 
 def _cmd_build(args: argparse.Namespace) -> int:
     from satfmu.fmu_src.cc import CompilerError
+    from satfmu.fmu_src.controller_fmu.build import ControllerBuildError
     from satfmu.plant import ParameterError
+    from satfmu.ssp.author import AuthoringError
 
     try:
         build_all(args.out, force=args.force, only=args.only)
-    except (CompilerError, ParameterError) as exc:
+    except (CompilerError, ParameterError, ControllerBuildError, AuthoringError) as exc:
         print(f"satfmu build: {exc}", file=sys.stderr)
         return 1
     return 0
