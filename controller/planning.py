@@ -44,7 +44,7 @@ class Mission:
             raise PlanningError(f"mission.tf = {self.tf!r}: the transposition time must be finite and > 0 s")
         for name in ("target_initial_position", "target_initial_euler_zyx",
                      "target_final_position", "target_final_euler_zyx"):
-            v = np.asarray(getattr(self, name), dtype=float)
+            v = np.array(getattr(self, name), dtype=float)  # a copy: freezing it must not freeze the caller's array
             if v.shape != (3,) or not np.all(np.isfinite(v)):
                 raise PlanningError(f"mission.{name} = {getattr(self, name)!r}: expected 3 finite numbers")
             v.setflags(write=False)
