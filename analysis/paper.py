@@ -90,7 +90,7 @@ def table5(metrics: dict, ref: dict) -> str:
     for u in (0.0,) + tuple(UNCERTAINTIES):
         name = Case("ffpd", u).name
         m = metrics[name]
-        p = pred.get(f"{u:.2f}", {})
+        p = pred.get(f"{u:.2f}", ref["prediction"]["table4"]["ffpd"] if u == 0.0 else {})
         lines.append(f"| {u * 100:g} % | {_fmt(m['base_pos_max_mm'])} | {_fmt(p.get('base_pos_mm'))} | "
                      f"{_fmt(m['base_att_max_deg'])} | {_fmt(p.get('base_att_deg'))} | "
                      f"{_fmt(m['target_pos_max_mm'])} | {_fmt(m['target_att_max_deg'])} |")
@@ -121,7 +121,7 @@ def step_table(study: dict) -> str:
 
 def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.01, stop: float | None = None,
               step_study: bool = True, analysis: bool = True, build_dir: Path | None = None,
-              progress: bool = True, log=print) -> dict:
+              progress: bool = True, study_steps=STEP_STUDY_STEPS, study_methods=STEP_STUDY_METHODS) -> dict:
     from tqdm import tqdm
 
     from satfmu.build import build_all
@@ -139,8 +139,8 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
 
     jobs = [(c, step) for c in STUDY_CASES]
     if step_study:
-        jobs += [(Case(m), h) for m in STEP_STUDY_METHODS for h in STEP_STUDY_STEPS if h != step]
-    results, metrics, study = {}, {}, {m: [] for m in STEP_STUDY_METHODS}
+        jobs += [(Case(m), h) for m in study_methods for h in study_steps if h != step]
+    results, metrics, study = {}, {}, {m: [] for m in study_methods}
     bar = tqdm(jobs, desc="paper study", unit="run", disable=not progress)
     for case, h in bar:
         bar.set_postfix_str(f"{case.name}, h = {h * 1e3:g} ms")
@@ -150,7 +150,7 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
         m = res.metrics()
         if h == step:
             results[case.name], metrics[case.name] = res, m
-        if case.method in study and case.uncertainty == 0.0:
+        if step_study and case.method in study and case.uncertainty == 0.0 and (h in study_steps or h == step):
             study[case.method].append((h, m))
     for rows in study.values():
         rows.sort(key=lambda r: -r[0])
