@@ -9,3 +9,20 @@ def plant_fmus(tmp_path_factory):
     out = tmp_path_factory.mktemp("build")
     build(out)
     return {v: out / "fmus" / name for v, name in FMU_NAMES.items()}
+
+
+@pytest.fixture(scope="session")
+def model():
+    """The reference model's kinematic tree (plant.model.build_model on the reference parameter set)."""
+    from satfmu.plant import build_model
+
+    return build_model()
+
+
+@pytest.fixture(scope="session")
+def q0(model):
+    """The initial active joint angles of the mission (17, rad)."""
+    import numpy as np
+
+    m = model.params.mission
+    return np.concatenate([m.arm_a_initial, m.arm_b_initial])

@@ -8,7 +8,6 @@ from satfmu.controller.base_controller import BaseController, ControllerSettings
 from satfmu.controller.ik import DualArmIK, IKError, NumpyKinematics
 from satfmu.controller.planning import (Mission, PlanningError, TipOffsets, central_differences, desired_tips,
                                         quintic, target_trajectory)
-from satfmu.plant import build_model
 from satfmu.plant import kinematics as kin
 from satfmu.plant.rotations import rotation_error
 
@@ -25,15 +24,7 @@ ARM_B_SAMPLES = {
     30: [2.1163, 6.2051, -7.2275, 1.7812, -9.7181, -5.7742, -2.3640, -7.6548, 7.9255, -3.5426],
     48: [1.8115, 3.3416, -6.4425, 1.2230, -7.9924, -5.7016, -0.0982, -6.3866, 10.4389, -0.4519],
 }
-# final angles of §6.3 (printed to 1e-6 degree)
-ARM_A_FINAL = [4.696349, 26.814936, -13.370807, -79.956598, 15.307610, 46.448951, 1.924217]
-ARM_B_FINAL = [1.712376, 2.940671, -6.212564, 1.110250, -7.686711, -5.601651, 0.114218, -6.107027,
-               10.605791, 0.190045]
-
-
-@pytest.fixture(scope="module")
-def model():
-    return build_model()
+from reference_data import ARM_A_FINAL_DEG as ARM_A_FINAL, ARM_B_FINAL_DEG as ARM_B_FINAL
 
 
 @pytest.fixture(scope="module")

@@ -2,26 +2,11 @@
 import numpy as np
 import pytest
 
-from satfmu.plant import build_model
 from satfmu.plant import kinematics as kin
 from satfmu.plant.rotations import (rot_x, rot_y, rot_z, euler_xyz_to_matrix, euler_zyx_to_matrix, matrix_to_euler_xyz,
                                     matrix_to_euler_zyx, matrix_to_quat, quat_to_matrix, rotation_error)
 
-# reference-model.md §6.2: final joint angles (check data, degrees)
-ARM_A_FINAL_DEG = [4.696349, 26.814936, -13.370807, -79.956598, 15.307610, 46.448951, 1.924217]
-ARM_B_FINAL_DEG = [1.712376, 2.940671, -6.212564, 1.110250, -7.686711, -5.601651, 0.114218, -6.107027,
-                   10.605791, 0.190045]
-
-
-@pytest.fixture(scope="module")
-def model():
-    return build_model()
-
-
-@pytest.fixture(scope="module")
-def q0(model):
-    m = model.params.mission
-    return np.concatenate([m.arm_a_initial, m.arm_b_initial])
+from reference_data import ARM_A_FINAL_DEG, ARM_B_FINAL_DEG
 
 
 def test_euler_conventions_roundtrip_and_order():

@@ -5,7 +5,6 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from satfmu.plant import build_model
 from satfmu.plant import newton_euler as ne
 from satfmu.plant.model import Chain, Row, merge_bodies, spatial_inertia_about
 from satfmu.plant.parameters import Body, DHRow
@@ -20,17 +19,6 @@ H_REFERENCE = np.array([
     [226.29, 0.0, -2111.58, 626.77, 10070.67, 52.71],
     [170.52, 2111.58, 0.0, -975.79, 52.71, 9856.29],
 ])
-
-
-@pytest.fixture(scope="module")
-def model():
-    return build_model()
-
-
-@pytest.fixture(scope="module")
-def q0(model):
-    m = model.params.mission
-    return np.concatenate([m.arm_a_initial, m.arm_b_initial])
 
 
 def _random_state(rng, q0):
@@ -77,9 +65,8 @@ def test_two_link_planar_chain_matches_the_textbook_torques():
     assert tau == pytest.approx([tau1, tau2], rel=1e-13)
 
 
-def test_merge_bodies_is_the_parallel_axis_sum():
+def test_merge_bodies_is_the_parallel_axis_sum(model):
     """Eq. 18-19 on the reference model: link 7 + target (reference-model.md §5)."""
-    model = build_model()
     merged = model.arm_a.rows[6].body
     assert merged.mass == pytest.approx(420.0, abs=1e-12)
     assert np.allclose(merged.com, [0, 0, 0.849524], atol=5e-7)
