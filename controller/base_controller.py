@@ -9,6 +9,8 @@ are thin wrappers around it, and tests close the loop on it directly.
 
 One step at time t (architecture.md, data flow step 2):
 1. the planned joint motion q, qd, qdd at t (linear between plan samples);
+   the measured base state: the plant's outputs, or, with sensor noise, bias or
+   delay set, what :class:`~.sensor.Sensor` makes of them;
 2. the errors e_p = r - r_d, e_o = euler - euler_d and their rates v, w;
 3. method 1 (FF+PD): feedforward = the arms' wrench on the base from the
    internal model's Newton-Euler recursion (Eq. 20), limited (Eq. 30);
@@ -30,9 +32,11 @@ from ..plant.parameters import Parameters, load_parameters
 from ..plant.rotations import euler_xyz_to_matrix
 from .allocation import AllocationError, Allocator
 from .ik import CoreKinematics, DualArmIK
-from .internal_model import InternalModel, UncertaintyError, check_uncertainty
+from .internal_model import InternalModel, ModelError, UncertaintyError, check_uncertainty
 from .laws import BACKSTEPPING, FF_PD, METHODS, backstepping_gains, control_wrench, pd_gains, saturate
 from .planning import Mission, Plan, PlanningError, plan_mission, quintic
+from .sensor import QUANTITIES as SENSOR_QUANTITIES
+from .sensor import Sensor, sensor_for
 
 
 class SettingsError(ValueError):
@@ -41,6 +45,25 @@ class SettingsError(ValueError):
 
 def _vec(x) -> np.ndarray:
     return np.array(x, dtype=float)
+
+
+def _zeros(n: int):
+    return field(default_factory=lambda: np.zeros(n))
+
+
+#: model-error settings: field -> (body name of internal_model.body_names, or "armA" for the 7 links; kind)
+MODEL_ERROR_FIELDS = {
+    "base_mass_error": ("base", "mass"), "base_inertia_error": ("base", "inertia"),
+    "arm_a_mass_error": ("armA", "mass"), "arm_a_inertia_error": ("armA", "inertia"),
+    "target_mass_error": ("target", "mass"), "target_inertia_error": ("target", "inertia"),
+    "arm_b_cross_mass_error": ("armB.cross", "mass"), "arm_b_cross_inertia_error": ("armB.cross", "inertia"),
+    "arm_b_link_mass_error": ("armB.link", "mass"), "arm_b_link_inertia_error": ("armB.link", "inertia"),
+    "arm_b_camera_mass_error": ("armB.camera", "mass"), "arm_b_camera_inertia_error": ("armB.camera", "inertia"),
+}
+#: sensor settings: (std field, bias field) per measured quantity r, euler, v, w
+SENSOR_FIELDS = tuple((f"sensor_{q}_std", f"sensor_{q}_bias") for q in SENSOR_QUANTITIES)
+#: the largest sensor delay accepted, in control periods
+MAX_SENSOR_DELAY = 1000
 
 
 @dataclass
@@ -67,6 +90,31 @@ class ControllerSettings:
     target_final_euler_zyx: np.ndarray = field(default_factory=lambda: np.zeros(3))
     base_desired_position: np.ndarray = field(default_factory=lambda: np.zeros(3))
     base_desired_euler_xyz: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    # per-body model error of the internal model (internal_model.ModelError); 0 = none
+    base_mass_error: float = 0.0
+    base_inertia_error: float = 0.0
+    arm_a_mass_error: np.ndarray = _zeros(7)
+    arm_a_inertia_error: np.ndarray = _zeros(7)
+    target_mass_error: float = 0.0
+    target_inertia_error: float = 0.0
+    arm_b_cross_mass_error: float = 0.0
+    arm_b_cross_inertia_error: float = 0.0
+    arm_b_link_mass_error: float = 0.0
+    arm_b_link_inertia_error: float = 0.0
+    arm_b_camera_mass_error: float = 0.0
+    arm_b_camera_inertia_error: float = 0.0
+    # measurement of the base state (sensor.Sensor): white-noise std and bias per component, delay
+    # in control periods, seed of the noise stream; all zero = the plant's outputs used exactly
+    sensor_r_std: np.ndarray = _zeros(3)
+    sensor_euler_std: np.ndarray = _zeros(3)
+    sensor_v_std: np.ndarray = _zeros(3)
+    sensor_w_std: np.ndarray = _zeros(3)
+    sensor_r_bias: np.ndarray = _zeros(3)
+    sensor_euler_bias: np.ndarray = _zeros(3)
+    sensor_v_bias: np.ndarray = _zeros(3)
+    sensor_w_bias: np.ndarray = _zeros(3)
+    sensor_delay: int = 0
+    sensor_seed: int = 0
 
     #: FMU variable name of each setting (for messages and for the FMU's variable table)
     FMU_NAMES = {
@@ -81,6 +129,9 @@ class ControllerSettings:
         "target_initial_position": "mission.target0.r", "target_initial_euler_zyx": "mission.target0.euler",
         "target_final_position": "mission.targetf.r", "target_final_euler_zyx": "mission.targetf.euler",
         "base_desired_position": "base_des.r", "base_desired_euler_xyz": "base_des.euler",
+        **{f: f"model.{body}.{kind}_error" for f, (body, kind) in MODEL_ERROR_FIELDS.items()},
+        **{f: f"sensor.{f[len('sensor_'):]}" for pair in SENSOR_FIELDS for f in pair},
+        "sensor_delay": "sensor.delay", "sensor_seed": "sensor.seed",
     }
 
     @classmethod
@@ -103,6 +154,7 @@ class ControllerSettings:
             target_final_euler_zyx=_vec(m.target_final_euler_zyx),
             base_desired_position=_vec(base.initial_position),
             base_desired_euler_xyz=_vec(base.initial_euler_xyz),
+            arm_a_mass_error=np.zeros(len(p.arm_a.links)), arm_a_inertia_error=np.zeros(len(p.arm_a.links)),
         )
         return replace(s, **overrides)
 
@@ -134,6 +186,47 @@ class ControllerSettings:
         if self.control_period > self.tf:
             raise SettingsError(f"{n['control_period']} = {self.control_period!r}: longer than "
                                 f"{n['tf']} = {self.tf!r}")
+        for name in MODEL_ERROR_FIELDS:
+            e = np.atleast_1d(np.asarray(getattr(self, name), dtype=float))
+            if name.startswith("arm_a_") and e.shape != (7,):
+                raise SettingsError(f"{n[name]} = {getattr(self, name)!r}: expected one error per Arm-a link (7)")
+            bad = np.flatnonzero(~(np.isfinite(e) & (e > -1.0)))
+            if bad.size:
+                where = f"[{bad[0] + 1}]" if name.startswith("arm_a_") else ""
+                raise SettingsError(f"{n[name]}{where} = {float(e[bad[0]])!r}: must be a finite relative error > -1 "
+                                    f"(the internal model's value is (1 + {n['uncertainty']})(1 + error) times "
+                                    f"the true one)")
+        for std_name, bias_name in SENSOR_FIELDS:
+            for name, lower in ((std_name, 0.0), (bias_name, -math.inf)):
+                v = np.asarray(getattr(self, name), dtype=float)
+                if v.shape != (3,) or not np.all(np.isfinite(v)) or np.any(v < lower):
+                    need = "3 finite numbers >= 0 (standard deviations)" if lower == 0.0 else "3 finite numbers"
+                    raise SettingsError(f"{n[name]} = {getattr(self, name)!r}: expected {need}")
+        k = self.sensor_delay
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= int(k) <= MAX_SENSOR_DELAY:
+            raise SettingsError(f"{n['sensor_delay']} = {k!r}: must be a whole number of control periods in "
+                                f"0..{MAX_SENSOR_DELAY}")
+        seed = self.sensor_seed
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) <= 2**31 - 1:
+            raise SettingsError(f"{n['sensor_seed']} = {seed!r}: must be an integer in 0..2147483647")
+
+    def model_error(self) -> ModelError:
+        """The per-body errors of the internal model (names of internal_model.body_names)."""
+        mass, inertia = {}, {}
+        for name, (body, kind) in MODEL_ERROR_FIELDS.items():
+            target = mass if kind == "mass" else inertia
+            if body == "armA":
+                for i, e in enumerate(np.asarray(getattr(self, name), dtype=float)):
+                    target[f"armA.link[{i + 1}]"] = float(e)
+            else:
+                target[body] = float(getattr(self, name))
+        return ModelError(mass, inertia)
+
+    def sensor(self) -> Sensor | None:
+        """The base-state sensor of these settings (None: measurement = the plant's outputs)."""
+        std = np.concatenate([getattr(self, s) for s, _ in SENSOR_FIELDS])
+        bias = np.concatenate([getattr(self, b) for _, b in SENSOR_FIELDS])
+        return sensor_for(std, bias, int(self.sensor_delay), int(self.sensor_seed))
 
     def mission(self) -> Mission:
         return Mission(float(self.tf), self.target_initial_position, self.target_initial_euler_zyx,
@@ -235,6 +328,9 @@ class BaseController:
         self._dX = self.mission.final - self.mission.initial
         self.internal: InternalModel | None = None
         self.plan: Plan | None = None
+        #: the base-state measurement (None: the plant's outputs are used as they are)
+        self.sensor: Sensor | None = s.sensor()
+        self._measured = np.zeros(12)
         n_a = len(self.params.arm_a.joints)
         self.outputs = ControllerOutputs(len(self.params.thrusters), len(self.params.wheels),
                                          n_a, self.params.arm_b.n_active)
@@ -246,15 +342,24 @@ class BaseController:
     def initialize(self) -> Plan:
         """Build the internal model (C core) and plan the mission; raises PlanningError if infeasible."""
         if self.internal is None:
-            self.internal = InternalModel(self.params, self.settings.uncertainty, self.library)
+            self.internal = InternalModel(self.params, self.settings.uncertainty, self.library,
+                                          self.settings.model_error())
         if self.plan is None:
             self.plan = planned_mission(self.settings, self.model, self.internal.core)
         return self.plan
 
-    def step(self, t: float, r, euler, v, w) -> ControllerOutputs:
-        """Outputs for time t from the measured base position, X-Y-Z Euler angles, velocity and
-        angular velocity (inertial). Held by the caller over the control step."""
+    def step(self, t: float, r, euler, v, w, commit: bool = True) -> ControllerOutputs:
+        """Outputs for time t from the base position, X-Y-Z Euler angles, velocity and angular
+        velocity (inertial) that the plant outputs. Held by the caller over the control step.
+
+        With a sensor (noise, bias, delay) the law sees its measurement; each call is one control
+        period of the sensor unless ``commit`` is False (same outputs, sensor not advanced)."""
         out = self.outputs
+        if self.sensor is not None:
+            m = self._measured
+            np.concatenate((r, euler, v, w), out=m)
+            m = self.sensor.measure(m, commit)
+            r, euler, v, w = m[0:3], m[3:6], m[6:9], m[9:12]
         self.plan.joints_at(t, out.q, out.qd, out.qdd)
         R = euler_xyz_to_matrix(euler)
         x = self._errors                                   # [e_p; e_o; de_p = v; de_o ~ w]

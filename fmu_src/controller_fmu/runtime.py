@@ -13,9 +13,13 @@ outputs of one FMU instance and drives a :class:`BaseController`:
   inputs at t (the planned joint motion at t, the control wrench and its
   allocation) and holds them: in a Gauss-Seidel master (controller first) the
   plant applies them over the same step, in a Jacobi master one step later;
+* the measurement (``sensor.*``: noise, bias, delay) starts afresh from its seed
+  when initialisation begins and ends; the outputs shown during initialisation
+  are those of the first step (the sensor is not advanced by them);
 * ``get_state`` / ``set_state`` round-trip everything needed to resume: the
-  parameters, inputs, held outputs, time and phase (the plan is rebuilt from
-  the parameters, or taken from the per-process cache).
+  parameters, inputs, held outputs, time and phase, and the sensor's noise
+  stream and delay line (the plan is rebuilt from the parameters, or taken
+  from the per-process cache).
 """
 from __future__ import annotations
 
@@ -28,6 +32,7 @@ import numpy as np
 
 from ...controller.base_controller import BaseController, ControllerOutputs, ControllerSettings, SettingsError
 from ...controller.planning import PlanningError
+from ...controller.sensor import SensorError
 from ...plant.parameters import load_parameters
 from .variables import N_INPUTS, UNITS, VARIABLES, Variable
 
@@ -181,10 +186,18 @@ class ControllerInstance:
 
     def enter_initialization_mode(self) -> None:
         self.phase = "initialization"
+        self._restart_sensor()
 
     def exit_initialization_mode(self) -> None:
+        self._build()
+        self._restart_sensor()
         self.refresh()
         self.phase = "stepping"
+
+    def _restart_sensor(self) -> None:
+        if self.controller is not None and self.controller.sensor is not None:
+            self.controller.sensor.reset()
+            self._dirty = True
 
     def _check_inputs(self, t: float) -> None:
         if not np.all(np.isfinite(self.inputs)):
@@ -212,7 +225,7 @@ class ControllerInstance:
         self._build()
         self._check_inputs(self.time)
         x = self.inputs
-        self.controller.step(self.time, x[0:3], x[3:6], x[6:9], x[9:12])
+        self.controller.step(self.time, x[0:3], x[3:6], x[6:9], x[9:12], commit=False)
         self._dirty = False
 
     def do_step(self, t: float, h: float) -> bool:
@@ -241,6 +254,8 @@ class ControllerInstance:
             "start_time": self.start_time,
             "phase": self.phase,
             "dirty": self._dirty,
+            "sensor": (self.controller.sensor.get_state()
+                       if self.controller is not None and self.controller.sensor is not None else None),
         }
 
     def set_state(self, state: dict) -> None:
@@ -253,6 +268,7 @@ class ControllerInstance:
             inputs = np.array(state["inputs"], dtype=float)
             outputs = state["outputs"]
             time, start, phase, dirty = state["time"], state["start_time"], state["phase"], state["dirty"]
+            sensor = state["sensor"]
         except (KeyError, TypeError) as exc:
             raise FmuError(f"not a BaseController FMU state ({exc!r})") from None
         if inputs.shape != self.inputs.shape:
@@ -264,6 +280,13 @@ class ControllerInstance:
             self._build()
             for f in self._OUTPUT_FIELDS:
                 getattr(self.held, f)[:] = outputs[f]
+            if (sensor is None) != (self.controller.sensor is None):
+                raise FmuError("FMU state: its sensor state does not match its sensor.* parameters")
+            if sensor is not None:
+                try:
+                    self.controller.sensor.set_state(sensor)
+                except (SensorError, KeyError, TypeError, ValueError) as exc:
+                    raise FmuError(f"FMU state: {exc}") from None
         else:
             self.controller, self._built_for, self.held = None, None, self._zero
 

@@ -12,10 +12,14 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ...controller.base_controller import ControllerSettings
+from ...controller.base_controller import MODEL_ERROR_FIELDS, ControllerSettings
+
+#: the measured quantities: (sensor field infix, unit, description)
+_MEASURED = (("r", "m", "base position"), ("euler", "rad", "base attitude (X-Y-Z Euler angles)"),
+             ("v", "m/s", "base velocity"), ("w", "rad/s", "base angular velocity"))
 
 #: parameters: (ControllerSettings field, type, unit, description); the FMU names are
-#: ControllerSettings.FMU_NAMES (vector fields get [1..3])
+#: ControllerSettings.FMU_NAMES (vector fields get [1..n])
 _PARAMETERS = (
     ("method", "Integer", "",
      "control law: 1 = FF+PD (Newton-Euler feedforward + PD, Eq. 20-22), 2 = PD, 3 = Backstepping"),
@@ -41,6 +45,18 @@ _PARAMETERS = (
     ("target_final_euler_zyx", "Real", "rad", "final target attitude, Z-Y-X Euler angles (psi, theta, phi)"),
     ("base_desired_position", "Real", "m", "desired base CoM position (the pose at grasp)"),
     ("base_desired_euler_xyz", "Real", "rad", "desired base attitude, X-Y-Z Euler angles"),
+    # per-body model error of the internal model (controller/internal_model.py)
+    *((f, "Real", "1", f"relative error of the internal model's {kind} of "
+       f"{'Arm-a link i' if body == 'armA' else body}: (1 + model.uncertainty)(1 + error) times the true "
+       f"{kind} (0 = none)")
+      for f, (body, kind) in MODEL_ERROR_FIELDS.items()),
+    # measurement of the base state (controller/sensor.py)
+    *((f"sensor_{q}_std", "Real", unit, f"white-noise standard deviation of the measured {what}, per component, "
+       f"drawn every control period (0 = none)") for q, unit, what in _MEASURED),
+    *((f"sensor_{q}_bias", "Real", unit, f"bias of the measured {what}, per component") for q, unit, what in _MEASURED),
+    ("sensor_delay", "Integer", "", "measurement delay in control periods: the controller uses the measurement "
+     "of k periods ago (0 = none)"),
+    ("sensor_seed", "Integer", "", "seed of the measurement noise stream (the same seed gives the same noise)"),
 )
 
 #: inputs: (prefix, count, unit, description)
@@ -94,7 +110,7 @@ def _build() -> tuple[Variable, ...]:
     for fld, typ, unit, desc in _PARAMETERS:
         name = ControllerSettings.FMU_NAMES[fld]
         if isinstance(getattr(defaults, fld), np.ndarray):
-            for i in range(3):
+            for i in range(len(getattr(defaults, fld))):
                 out.append(Variable(f"{name}[{i + 1}]", "parameter", typ, unit, desc, fld, i))
         else:
             out.append(Variable(name, "parameter", typ, unit, desc, fld, None))
