@@ -44,6 +44,7 @@ COMMANDS: list = [
     "satfmu.ssp.cli:register_validate",
     "satfmu.analysis.report:register",
     "satfmu.analysis.paper:register",
+    "satfmu.analysis.montecarlo:register",
 ]
 
 

@@ -1,0 +1,223 @@
+"""Statistics, figures and the Markdown summary of a Monte Carlo campaign (analysis/montecarlo.py).
+
+Everything is computed from ``runs.csv`` alone, so a resumed or extended campaign is summarised
+over all its rows (those with an index below the campaign's ``runs``):
+
+* ``summary.json``: per method and metric the mean, standard deviation (ddof 1), 95th and 99th
+  percentiles (linear interpolation), maximum, the number of runs with a value and the failures
+  (runs of that method without a finite value: failed runs, or a metric the run did not reach);
+  Spearman rank correlations of the base errors with every drawn parameter;
+* ``figures/``: histograms and empirical CDFs of the maximum base position and attitude errors per
+  method, and a scatter of each of these errors against every drawn parameter;
+* ``summary.md``: the campaign, the statistics table, the drawn parameters, the strongest
+  correlations, the failures and the figures.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from satfmu.ssp.cases import METHOD_LABELS
+
+from .montecarlo import SENSOR_SEED, Prepared, read_runs
+from .paper_figures import _plt, _save
+
+#: the metrics summarised (scalars of runs.csv) with their labels
+SUMMARY_METRICS = {
+    "base_pos_err_mm": "max base position error (mm)",
+    "base_att_err_deg": "max base attitude error (deg)",
+    "target_pos_err_mm": "max target position error (mm)",
+    "target_att_err_deg": "max target attitude error (deg)",
+    "peak_thrust_N": "peak thrust (N)",
+    "peak_wheel_torque_Nm": "peak wheel torque (N m)",
+    "thruster_impulse_Ns": "thruster impulse (N s)",
+}
+#: the errors the figures show
+FIGURE_METRICS = ("base_pos_err_mm", "base_att_err_deg")
+
+
+def _float(text: str) -> float:
+    try:
+        return float(text) if text != "" else math.nan
+    except ValueError:
+        return math.nan
+
+
+def statistics(values: np.ndarray) -> dict:
+    """mean, std (ddof 1), p95, p99, max and n of the finite values (None when there are none)."""
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    if not x.size:
+        return {"n": 0, "mean": None, "std": None, "p95": None, "p99": None, "max": None}
+    return {"n": int(x.size), "mean": float(x.mean()), "std": float(x.std(ddof=1)) if x.size > 1 else 0.0,
+            "p95": float(np.percentile(x, 95)), "p99": float(np.percentile(x, 99)), "max": float(x.max())}
+
+
+def _rank_correlation(x: np.ndarray, y: np.ndarray) -> float | None:
+    from scipy.stats import spearmanr
+
+    ok = np.isfinite(x) & np.isfinite(y)
+    if ok.sum() < 3 or np.ptp(x[ok]) == 0 or np.ptp(y[ok]) == 0:
+        return None
+    rho = spearmanr(x[ok], y[ok]).statistic
+    return float(rho) if math.isfinite(rho) else None
+
+
+def summarize(rows: list[dict], methods, drawn: list[str]) -> dict:
+    """The content of summary.json from the rows of runs.csv."""
+    out: dict = {"methods": {}, "correlations": {}}
+    params = [p for p in drawn if p != SENSOR_SEED]
+    for method in methods:
+        mine = [r for r in rows if r["method"] == method]
+        ok = [r for r in mine if r["status"] == "ok"]
+        entry = {"runs": len(mine), "ok": len(ok), "failures": len(mine) - len(ok), "metrics": {}}
+        for metric in SUMMARY_METRICS:
+            values = np.array([_float(r[metric]) for r in ok])
+            s = statistics(values)
+            s["failures"] = len(mine) - s["n"]
+            entry["metrics"][metric] = s
+        out["methods"][method] = entry
+        corr = {}
+        for metric in FIGURE_METRICS:
+            y = np.array([_float(r[metric]) for r in ok])
+            corr[metric] = {p: _rank_correlation(np.array([_float(r[p]) for r in ok]), y) for p in params}
+        out["correlations"][method] = corr
+    return out
+
+
+def _values(rows, method, column):
+    return np.array([_float(r[column]) for r in rows if r["method"] == method and r["status"] == "ok"])
+
+
+def figures(rows: list[dict], methods, drawn: list[str], fig_dir: Path) -> dict[str, Path]:
+    plt = _plt()
+    files = {}
+    labels = {m: METHOD_LABELS.get(m, m) for m in methods}
+    fig, axes = plt.subplots(1, len(FIGURE_METRICS), figsize=(11, 4))
+    for ax, metric in zip(axes, FIGURE_METRICS):
+        data = {m: _values(rows, m, metric) for m in methods}
+        allv = np.concatenate([v[np.isfinite(v)] for v in data.values()] + [np.zeros(0)])
+        bins = np.linspace(allv.min(), allv.max(), 31) if allv.size and np.ptp(allv) > 0 else 10
+        for m, v in data.items():
+            v = v[np.isfinite(v)]
+            if v.size:
+                ax.hist(v, bins=bins, histtype="step", linewidth=1.5, label=f"{labels[m]} (n = {v.size})")
+        ax.set_xlabel(SUMMARY_METRICS[metric])
+        ax.set_ylabel("runs")
+        ax.legend(fontsize=8)
+    fig.suptitle("Monte Carlo: distribution of the maximum base errors")
+    files["histograms"] = _save(fig, fig_dir / "errors_histogram.png")
+
+    fig, axes = plt.subplots(1, len(FIGURE_METRICS), figsize=(11, 4))
+    for ax, metric in zip(axes, FIGURE_METRICS):
+        for m in methods:
+            v = np.sort(_values(rows, m, metric))
+            v = v[np.isfinite(v)]
+            if v.size:
+                ax.step(v, np.arange(1, v.size + 1) / v.size, where="post", label=labels[m])
+        ax.set_xlabel(SUMMARY_METRICS[metric])
+        ax.set_ylabel("fraction of runs <= x")
+        ax.set_ylim(0, 1.02)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Monte Carlo: empirical CDF of the maximum base errors")
+    files["ecdf"] = _save(fig, fig_dir / "errors_ecdf.png")
+
+    params = [p for p in drawn if p != SENSOR_SEED]
+    if params:
+        ncol = min(6, len(params))
+        nrow = math.ceil(len(params) / ncol)
+        for metric in FIGURE_METRICS:
+            fig, axes = plt.subplots(nrow, ncol, figsize=(2.6 * ncol, 2.2 * nrow), squeeze=False)
+            for ax, p in zip(axes.flat, params):
+                for m in methods:
+                    ok = [r for r in rows if r["method"] == m and r["status"] == "ok"]
+                    ax.scatter([_float(r[p]) for r in ok], [_float(r[metric]) for r in ok], s=6, alpha=0.6,
+                               label=labels[m])
+                ax.set_title(p.replace("controller.", "").replace("plant.", "plant "), fontsize=7)
+                ax.tick_params(labelsize=6)
+                ax.locator_params(nbins=3)
+            for ax in list(axes.flat)[len(params):]:
+                ax.axis("off")
+            axes.flat[0].legend(fontsize=6)
+            fig.suptitle(f"{SUMMARY_METRICS[metric]} against each drawn parameter")
+            # many panels: a fixed layout (tight_layout costs seconds per figure here)
+            fig.subplots_adjust(left=0.05, right=0.98, bottom=0.04, top=1 - 0.5 / (2.2 * nrow + 0.5),
+                                hspace=0.55, wspace=0.35)
+            path = fig_dir / f"scatter_{metric}.png"
+            fig.savefig(path, dpi=80)
+            plt.close(fig)
+            files[f"scatter_{metric}"] = path
+    return files
+
+
+def _fmt(x) -> str:
+    return "-" if x is None else f"{x:.4g}"
+
+
+def statistics_table(summary: dict) -> str:
+    lines = ["| method | metric | n | mean | std | p95 | p99 | max | failures |", "|---|---|---|---|---|---|---|---|---|"]
+    for method, entry in summary["methods"].items():
+        for metric, s in entry["metrics"].items():
+            lines.append(f"| {METHOD_LABELS.get(method, method)} | {SUMMARY_METRICS[metric]} | {s['n']} | "
+                         f"{_fmt(s['mean'])} | {_fmt(s['std'])} | {_fmt(s['p95'])} | {_fmt(s['p99'])} | "
+                         f"{_fmt(s['max'])} | {s['failures']} |")
+    return "\n".join(lines)
+
+
+def markdown(prepared: Prepared, summary: dict, rows: list[dict], files: dict, out: Path) -> str:
+    c = prepared.campaign
+    n_ok = sum(r["status"] == "ok" for r in rows)
+    lines = ["# Monte Carlo campaign", "",
+             f"{c.runs} draws x {len(c.methods)} controller(s) ({', '.join(METHOD_LABELS.get(m, m) for m in c.methods)}), "
+             f"seed {c.seed}; runs to {c.stop if c.stop is not None else 'the mission end (package default)'} s, "
+             f"step {c.step if c.step is not None else 'the package default'}, {c.master} master, FMI {c.fmi}; "
+             f"package `{prepared.ssp.name}` (SHA-256 {prepared.sha[:12]}). "
+             f"{len(rows)} runs in runs.csv: {n_ok} ok, {len(rows) - n_ok} failed.", "",
+             "## Statistics", "",
+             "Over the runs that completed; errors are the largest magnitude over the three axes of the "
+             "signed per-axis extremes of `satfmu run` (base: deviation from the initial pose; target: plant "
+             "minus plan).", "", statistics_table(summary), "",
+             "## Parameters", "", "| parameter | value |", "|---|---|"]
+    lines += [f"| `{v.name}` | {v.spec.describe()} |" for v in prepared.variables]
+    params = [p for p in prepared.drawn if p != SENSOR_SEED]
+    if params:
+        lines += ["", "## Strongest rank correlations (Spearman) with the base errors", "",
+                  "| method | error | parameter | rho |", "|---|---|---|---|"]
+        for method, corr in summary["correlations"].items():
+            for metric, by_param in corr.items():
+                ranked = sorted(((abs(r), p, r) for p, r in by_param.items() if r is not None), reverse=True)[:5]
+                lines += [f"| {METHOD_LABELS.get(method, method)} | {metric} | `{p}` | {r:+.3f} |"
+                          for _, p, r in ranked]
+    failed = [r for r in rows if r["status"] != "ok"]
+    if failed:
+        lines += ["", f"## Failures ({len(failed)})", "", "| index | method | error |", "|---|---|---|"]
+        for r in failed[:20]:
+            err = r["error"].replace("|", "/")
+            lines.append(f"| {r['index']} | {r['method']} | {err[:300]}{'...' if len(err) > 300 else ''} |")
+        if len(failed) > 20:
+            lines.append(f"| ... | | {len(failed) - 20} more in runs.csv |")
+    lines += ["", "## Figures", ""]
+    lines += [f"![{k}]({Path(p).relative_to(out).as_posix()})" for k, p in files.items()]
+    lines += ["", "## Replay", "", "Any run replays alone, bit for bit: `satfmu montecarlo <the same options> "
+              "--replay INDEX --methods METHOD` prints its row and compares it with runs.csv."]
+    return "\n".join(lines) + "\n"
+
+
+def write_report(out: str | Path, prepared: Prepared) -> dict:
+    """summary.json, summary.md and figures/ from out/runs.csv; returns the summary."""
+    out = Path(out)
+    c = prepared.campaign
+    rows = [r for r in read_runs(out / "runs.csv") if int(r["index"]) < c.runs and r["method"] in c.methods]
+    rows.sort(key=lambda r: (int(r["index"]), c.methods.index(r["method"])))
+    summary = summarize(rows, c.methods, prepared.drawn)
+    summary["campaign"] = c.to_dict()
+    summary["ssp_sha256"] = prepared.sha
+    files = figures(rows, c.methods, prepared.drawn, out / "figures")
+    summary["figures"] = {k: Path(p).relative_to(out).as_posix() for k, p in files.items()}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
+    (out / "summary.md").write_text(markdown(prepared, summary, rows, files, out))
+    return summary
