@@ -23,7 +23,7 @@ Everything a run changes is a parameter of an FMU: the controller FMU's per-body
 unless the campaign sets it.
 
 **Reproducibility**: run ``index`` draws each variable from its own stream,
-``numpy.random.SeedSequence(seed, spawn_key=(index, crc32(name)))`` (a ``same`` pattern: the
+``numpy.random.SeedSequence(seed, spawn_key=(index, h(name)))`` with h a 64-bit hash (a ``same`` pattern: the
 pattern's name), so any run can be replayed alone (:func:`replay`, ``--replay INDEX``) and adding
 a distribution to a campaign leaves the other draws unchanged. Every index runs under every
 method with the same draws (paired comparison).
@@ -60,7 +60,6 @@ import sys
 import tempfile
 import threading
 import time
-import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable
@@ -385,6 +384,12 @@ def resolve(campaign: Campaign, catalogue: dict) -> list[Variable]:
                 raise CampaignError(f"{where}: 'relative' needs a Real parameter, {name} is {kind}")
             if spec.dist == "choice" or (spec.dist is None and not isinstance(spec.value, (int, float))):
                 raise CampaignError(f"{where}: a relative value must be a number or a numeric distribution")
+            if not isinstance(nominal, (int, float)) or not math.isfinite(nominal):
+                raise CampaignError(f"{where}: 'relative' needs a nominal value; {name} has {nominal!r}")
+        if kind == "Real":
+            values = spec.args["values"] if spec.dist == "choice" else [spec.value] if spec.dist is None else []
+            if any(isinstance(x, (bool, str)) for x in values):
+                raise CampaignError(f"{where}: {name} is Real; {values!r} are not all numbers")
         if kind in ("Integer", "Enumeration") and not spec.integral:
             raise CampaignError(f"{where}: {name} is {kind}; give an integer, an integers distribution or a "
                                 f"choice of integers")
@@ -395,7 +400,8 @@ def resolve(campaign: Campaign, catalogue: dict) -> list[Variable]:
 
 
 def stream_key(name: str) -> int:
-    return zlib.crc32(name.encode("utf-8"))
+    """A stable 64-bit number for a variable's (or a `same` pattern's) name."""
+    return int.from_bytes(hashlib.blake2b(name.encode("utf-8"), digest_size=8).digest(), "little")
 
 
 def draw_parameters(variables: Iterable[Variable], seed: int, index: int) -> dict:

@@ -6,7 +6,7 @@ over all its rows (those with an index below the campaign's ``runs``):
 * ``summary.json``: per method and metric the mean, standard deviation (ddof 1), 95th and 99th
   percentiles (linear interpolation), maximum, the number of runs with a value and the failures
   (runs of that method without a finite value: failed runs, or a metric the run did not reach);
-  Spearman rank correlations of the base errors with every drawn parameter;
+  Spearman rank correlations (rho, p) of the base errors with every drawn parameter;
 * ``figures/``: histograms and empirical CDFs of the maximum base position and attitude errors per
   method, and a scatter of each of these errors against every drawn parameter;
 * ``summary.md``: the campaign, the statistics table, the drawn parameters, the strongest
@@ -56,14 +56,17 @@ def statistics(values: np.ndarray) -> dict:
             "p95": float(np.percentile(x, 95)), "p99": float(np.percentile(x, 99)), "max": float(x.max())}
 
 
-def _rank_correlation(x: np.ndarray, y: np.ndarray) -> float | None:
+def _rank_correlation(x: np.ndarray, y: np.ndarray) -> dict | None:
+    """Spearman's rho and its two-sided p-value (None with fewer than 3 pairs or a constant side)."""
     from scipy.stats import spearmanr
 
     ok = np.isfinite(x) & np.isfinite(y)
     if ok.sum() < 3 or np.ptp(x[ok]) == 0 or np.ptp(y[ok]) == 0:
         return None
-    rho = spearmanr(x[ok], y[ok]).statistic
-    return float(rho) if math.isfinite(rho) else None
+    res = spearmanr(x[ok], y[ok])
+    if not math.isfinite(res.statistic):
+        return None
+    return {"rho": float(res.statistic), "p": float(res.pvalue)}
 
 
 def summarize(rows: list[dict], methods, drawn: list[str]) -> dict:
@@ -131,7 +134,8 @@ def figures(rows: list[dict], methods, drawn: list[str], fig_dir: Path) -> dict[
         ncol = min(6, len(params))
         nrow = math.ceil(len(params) / ncol)
         for metric in FIGURE_METRICS:
-            fig, axes = plt.subplots(nrow, ncol, figsize=(2.6 * ncol, 2.2 * nrow), squeeze=False)
+            height = 2.2 * nrow + 0.8
+            fig, axes = plt.subplots(nrow, ncol, figsize=(2.6 * ncol, height), squeeze=False)
             for ax, p in zip(axes.flat, params):
                 for m in methods:
                     ok = [r for r in rows if r["method"] == m and r["status"] == "ok"]
@@ -145,7 +149,7 @@ def figures(rows: list[dict], methods, drawn: list[str], fig_dir: Path) -> dict[
             axes.flat[0].legend(fontsize=6)
             fig.suptitle(f"{SUMMARY_METRICS[metric]} against each drawn parameter")
             # many panels: a fixed layout (tight_layout costs seconds per figure here)
-            fig.subplots_adjust(left=0.05, right=0.98, bottom=0.04, top=1 - 0.5 / (2.2 * nrow + 0.5),
+            fig.subplots_adjust(left=0.05, right=0.98, bottom=0.3 / height, top=1 - 0.8 / height,
                                 hspace=0.55, wspace=0.35)
             path = fig_dir / f"scatter_{metric}.png"
             fig.savefig(path, dpi=80)
@@ -185,13 +189,18 @@ def markdown(prepared: Prepared, summary: dict, rows: list[dict], files: dict, o
     lines += [f"| `{v.name}` | {v.spec.describe()} |" for v in prepared.variables]
     params = [p for p in prepared.drawn if p != SENSOR_SEED]
     if params:
+        level = 0.01 / len(params)
         lines += ["", "## Strongest rank correlations (Spearman) with the base errors", "",
-                  "| method | error | parameter | rho |", "|---|---|---|---|"]
+                  f"With {len(params)} parameters some correlations are large by chance: **significant** marks "
+                  f"p < 0.01 / {len(params)} (Bonferroni). PD and Backstepping do not use the internal model, "
+                  f"so its errors cannot matter to them.", "",
+                  "| method | error | parameter | rho | p |", "|---|---|---|---|---|"]
         for method, corr in summary["correlations"].items():
             for metric, by_param in corr.items():
-                ranked = sorted(((abs(r), p, r) for p, r in by_param.items() if r is not None), reverse=True)[:5]
-                lines += [f"| {METHOD_LABELS.get(method, method)} | {metric} | `{p}` | {r:+.3f} |"
-                          for _, p, r in ranked]
+                ranked = sorted(((abs(c["rho"]), p, c) for p, c in by_param.items() if c is not None),
+                                reverse=True)[:5]
+                lines += [f"| {METHOD_LABELS.get(method, method)} | {metric} | `{p}` | {c['rho']:+.3f} | "
+                          f"{c['p']:.2g}{' **significant**' if c['p'] < level else ''} |" for _, p, c in ranked]
     failed = [r for r in rows if r["status"] != "ok"]
     if failed:
         lines += ["", f"## Failures ({len(failed)})", "", "| index | method | error |", "|---|---|---|"]

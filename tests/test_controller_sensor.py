@@ -12,7 +12,7 @@ from fmpy.fmi3 import FMU3Slave
 
 from satfmu.controller.base_controller import BaseController, ControllerSettings, SettingsError
 from satfmu.controller.internal_model import InternalModel, ModelError, scaled_parameters
-from satfmu.controller.laws import PD
+from satfmu.controller.laws import BACKSTEPPING, PD
 from satfmu.controller.sensor import Sensor
 from satfmu.plant import build_model, load_parameters
 from satfmu.plant import newton_euler as ne
@@ -153,6 +153,17 @@ def test_per_body_model_error_is_the_feedforward_of_that_model(params):
     nominal = InternalModel(params, 0.02).feedforward(r, R, v, w, q, qd, qdd)
     assert np.max(np.abs(ff - nominal)) > 1e-3 * np.max(np.abs(nominal))
     assert scaled_parameters(params, 1.0, ModelError()).base.mass == params.base.mass
+
+
+@pytest.mark.parametrize("method", [PD, BACKSTEPPING])
+def test_model_error_does_not_reach_the_laws_without_feedforward(params, method):
+    """PD and Backstepping use the nominal m_b, J_b for their gains and no internal model: large
+    per-body errors leave their outputs bit-identical (a Monte Carlo campaign's correlations of their
+    errors with model errors are chance)."""
+    x = states(20)
+    wrong = dict(base_mass_error=0.5, base_inertia_error=-0.5, target_mass_error=0.3, arm_a_mass_error=np.full(7, 0.2))
+    np.testing.assert_array_equal(run_controller(ControllerSettings.from_parameters(params, method=method), x),
+                                  run_controller(ControllerSettings.from_parameters(params, method=method, **wrong), x))
 
 
 @pytest.mark.parametrize("field, value, message", [

@@ -21,9 +21,10 @@ from satfmu.analysis.montecarlo import Campaign, CampaignError, read_runs, run_c
 
 from ssp_helpers import transposition_package
 
-#: 6 draws x 2 controllers; index 1 draws model.uncertainty = -0.5 (impossible: the FMU refuses it)
+#: 6 draws x 2 controllers; with this seed index 1 (only) draws model.uncertainty = -0.5, which the
+#: controller FMU refuses (impossible: the fraction must be >= 0), and index 4 a delay of 2 periods
 CAMPAIGN = {
-    "runs": 6, "seed": 0, "methods": ["ffpd", "pd"], "stop": 2.0,
+    "runs": 6, "seed": 3, "methods": ["ffpd", "pd"], "stop": 2.0,
     "parameters": {
         "controller.model.uncertainty": {"dist": "choice", "values": [0.0, 0.02, 0.05, -0.5]},
         "controller.model.armA.mass_error[*]": {"dist": "normal", "std": 0.05},
@@ -94,7 +95,8 @@ def test_extending_a_campaign_runs_only_the_new_draws(one_worker):
 def test_a_run_with_an_impossible_parameter_fails_alone(two_workers):
     rows = two_workers["rows"]
     failed = [r for r in rows if r["status"] == "failed"]
-    assert {(r["index"], r["method"]) for r in failed} == {("1", "ffpd"), ("1", "pd")}
+    impossible = {(r["index"], r["method"]) for r in rows if float(r["controller.model.uncertainty"]) < 0}
+    assert {(r["index"], r["method"]) for r in failed} == impossible == {("1", "ffpd"), ("1", "pd")}
     for r in failed:
         assert float(r["controller.model.uncertainty"]) == -0.5
         assert "model.uncertainty = -0.5: must be >= 0" in r["error"]
