@@ -159,7 +159,7 @@ def test_killed_campaign_resumes_without_redoing_finished_runs(ssp, two_workers,
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
-    done = len(read_runs(runs))
+    done = runs.read_bytes().count(b"\n") - 1       # complete rows (a row cut by the kill runs again)
     assert 3 <= done < 12, "the campaign was not interrupted part-way"
     res = run_campaign(campaign(), out, ssp=ssp, workers=0, progress=False, report=False)
     assert (res["executed"], res["skipped"]) == (12 - done, done)
@@ -259,3 +259,21 @@ def test_cli_reads_toml_and_reports_bad_files(tmp_path, capsys):
     spec.write_text("runs = ")
     assert main(["montecarlo", "--campaign", str(spec)]) == 2
     assert "not valid TOML" in capsys.readouterr().err
+
+
+def test_runs_file_drops_a_row_cut_short_and_refuses_other_columns(tmp_path):
+    path = tmp_path / "runs.csv"
+    cols = ["index", "method", "x"]
+    f = mc.RunsFile(path, cols)
+    f.append({"index": 0, "method": "pd", "x": 0.1})
+    f.append({"index": 1, "method": "pd", "x": 1e-300})
+    f.close()
+    with path.open("a") as raw:
+        raw.write("2,pd,0.12")                  # killed mid-row: no newline
+    f = mc.RunsFile(path, cols)
+    assert f.done == {(0, "pd"), (1, "pd")}
+    f.close()
+    assert path.read_text() == "index,method,x\n0,pd,0.1\n1,pd,1e-300\n"
+    assert [float(r["x"]) for r in read_runs(path)] == [0.1, 1e-300]
+    with pytest.raises(CampaignError, match="its columns are not this campaign's"):
+        mc.RunsFile(path, ["index", "method", "y"])
