@@ -219,6 +219,10 @@ class ArmA:
     joints: tuple[ArmAJoint, ...] = _param([ArmAJoint, 7])
     links: tuple[Body, ...] = _param([Body, 7])
 
+    @property
+    def mass(self) -> float:
+        return sum(link.mass for link in self.links)
+
 
 @dataclass(frozen=True)
 class ArmB:
@@ -242,6 +246,11 @@ class ArmB:
     @property
     def n_rows(self) -> int:
         return 2 * self.segments * self.joints_per_segment
+
+    @property
+    def mass(self) -> float:
+        """Crosses and links of every universal joint, plus the camera."""
+        return self.segments * self.joints_per_segment * (self.cross.mass + self.link.mass) + self.camera.mass
 
 
 @dataclass(frozen=True)
@@ -356,10 +365,7 @@ class Parameters:
 
     @property
     def total_mass(self) -> float:
-        arm_a = sum(link.mass for link in self.arm_a.links)
-        b = self.arm_b
-        arm_b = b.segments * b.joints_per_segment * (b.cross.mass + b.link.mass) + b.camera.mass
-        return self.base.mass + arm_a + arm_b + self.target.mass
+        return self.base.mass + self.arm_a.mass + self.arm_b.mass + self.target.mass
 
 
 def _check_cross_references(p: Parameters) -> None:

@@ -36,9 +36,7 @@ def summary(model: CombinedSystem) -> dict:
     p = model.params
     q0 = initial_joints(model)
     zero3, eye3 = np.zeros(3), np.eye(3)
-    arm_a_mass = sum(link.mass for link in p.arm_a.links)
-    arm_b_mass = p.arm_b.segments * p.arm_b.joints_per_segment * (p.arm_b.cross.mass + p.arm_b.link.mass) \
-        + p.arm_b.camera.mass
+    arm_a_mass, arm_b_mass = p.arm_a.mass, p.arm_b.mass
     H = ne.composite_inertia(model, eye3, q0)
     com = ne.center_of_mass(model, zero3, eye3, q0)
     M = model.total_mass
