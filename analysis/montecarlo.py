@@ -162,6 +162,8 @@ class Spec:
             if not isinstance(values, list) or not values:
                 raise CampaignError(f"{where}: \"values\" = {values!r}: expected a non-empty list")
             for v in values:
+                if isinstance(v, dict):
+                    raise CampaignError(f"{where}.values: {v!r}: a choice is among fixed values, not distributions")
                 Spec.parse(v, f"{where}.values")
         elif dist == "integers":
             lo, hi = args["low"], args["high"]

@@ -227,6 +227,8 @@ def test_distributions_have_their_moments():
     ({"parameters": {"plant.dist.period": {"dist": "uniform", "low": 3, "high": 1}}}, "low = 3.0 must be < high = 1.0"),
     ({"parameters": {"plant.dist.period": {"dist": "normal"}}}, "a normal distribution needs std"),
     ({"parameters": {"plant.dist.period": {"dist": "normal", "std": 1, "scale": 2}}}, r"unknown key\(s\) \['scale'\]"),
+    ({"parameters": {"plant.dist.period": {"dist": "choice", "values": [{"dist": "normal", "std": 1}, 30.0]}}},
+     "a choice is among fixed values, not distributions"),
 ])
 def test_bad_campaigns_are_rejected_with_the_key(table, message):
     with pytest.raises(CampaignError, match=message):
