@@ -270,10 +270,18 @@ def _default_experiment(params) -> str:
                      stepSize=repr(float(params.controller.control_period))) + "/>")
 
 
-def _description(s: Scalar) -> str:
-    if s.group is None:
-        return "simulation time"
-    return s.group.description
+def _units_used(sc: list[Scalar]) -> set[str]:
+    """The units the variables declare, and seconds (time)."""
+    return {s.group.unit for s in sc if s.group is not None and s.group.unit} | {"s"}
+
+
+def _outputs_and_initial_unknowns(sc: list[Scalar], states: list[Scalar],
+                                  ders: list[Scalar]) -> tuple[list[Scalar], list[int]]:
+    """The outputs, and the sorted value references of the initial unknowns: outputs, states and
+    derivatives whose (effective) initial is approx or calculated."""
+    outputs = [s for s in sc if s.group is not None and s.group.causality == "output"]
+    initial = sorted({s.vr for s in outputs + states + ders if effective_initial(s.group) in ("approx", "calculated")})
+    return outputs, initial
 
 
 def _dependencies(s: Scalar, sc: list[Scalar]) -> list[Scalar] | None:
@@ -293,7 +301,7 @@ def model_description_fmi2(params, source_files: list[str], salt: bytes = b"") -
     states, ders = _states_and_derivatives(sc)
     index = {s.vr: i + 1 for i, s in enumerate(sc)}                  # FMI 2 refers by 1-based position
     state_index = {(s.group.c, s.index): index[s.vr] for s in states}
-    used = {s.group.unit for s in sc if s.group is not None and s.group.unit} | {"s"}
+    used = _units_used(sc)
     files = "".join(f"<File name={quoteattr(f)}/>" for f in source_files)
     caps = dict(canGetAndSetFMUstate=True, canSerializeFMUstate=True, providesDirectionalDerivative=False,
                 canNotUseMemoryManagementFunctions=False, canBeInstantiatedOnlyOncePerProcess=False)
@@ -327,9 +335,7 @@ def model_description_fmi2(params, source_files: list[str], salt: bytes = b"") -
                                     derivative=deriv) + "/>"
         lines.append(f"    <ScalarVariable {head}>{typ}</ScalarVariable>")
     lines.append("  </ModelVariables>")
-    outputs = [s for s in sc if s.group is not None and s.group.causality == "output"]
-    initial = sorted({s.vr for s in outputs if effective_initial(s.group) in ("approx", "calculated")}
-                     | {s.vr for s in states + ders if effective_initial(s.group) in ("approx", "calculated")})
+    outputs, initial = _outputs_and_initial_unknowns(sc, states, ders)
     lines += ["  <ModelStructure>", "    <Outputs>"]
     for s in outputs:
         deps = _dependencies(s, sc)
@@ -347,7 +353,7 @@ def model_description_fmi3(params, salt: bytes = b"") -> str:
     sc = scalars(params)
     states, ders = _states_and_derivatives(sc)
     state_vr = {(s.group.c, s.index): s.vr for s in states}
-    used = {s.group.unit for s in sc if s.group is not None and s.group.unit} | {"s"}
+    used = _units_used(sc)
     caps = dict(canGetAndSetFMUState=True, canSerializeFMUState=True, providesDirectionalDerivatives=False,
                 providesAdjointDerivatives=False, canBeInstantiatedOnlyOncePerProcess=False)
     lines = ['<?xml version="1.0" encoding="UTF-8"?>',
@@ -379,9 +385,7 @@ def model_description_fmi3(params, salt: bytes = b"") -> str:
                            start=None if s.start is None else _format_real(s.start), derivative=deriv)
             lines.append(f"    <Float64 {head}{' ' + extra if extra else ''}/>")
     lines.append("  </ModelVariables>")
-    outputs = [s for s in sc if s.group is not None and s.group.causality == "output"]
-    initial = sorted({s.vr for s in outputs if effective_initial(s.group) in ("approx", "calculated")}
-                     | {s.vr for s in states + ders if effective_initial(s.group) in ("approx", "calculated")})
+    outputs, initial = _outputs_and_initial_unknowns(sc, states, ders)
     lines.append("  <ModelStructure>")
     for s in outputs:
         deps = _dependencies(s, sc)
