@@ -20,6 +20,8 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Model, FMU2Slave
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
+from satfmu.ssp.fmi import accessor
+
 _ELEMENT = re.compile(r"^(.*)\[(\d+(?:,\d+)*)\]$")
 _REALS = ("Real", "Float64")
 
@@ -186,21 +188,11 @@ class Instance:
 
     # ------------------------------------------------------------------ values
     def _get_raw(self, vr: int, typ: str, n: int):
-        if self.version == 2:
-            if typ == "Real":
-                return self.fmu.getReal([vr])
-            if typ == "Boolean":
-                return self.fmu.getBoolean([vr])
-            return self.fmu.getInteger([vr])
-        getter = {"Float64": self.fmu.getFloat64, "Boolean": self.fmu.getBoolean}.get(typ, self.fmu.getInt32)
-        return getter([vr], nValues=n)
+        getter = accessor(self.fmu, self.version, typ, "get")
+        return getter([vr]) if self.version == 2 else getter([vr], nValues=n)
 
     def _set_raw(self, vr: int, typ: str, values: list):
-        if self.version == 2:
-            setter = {"Real": self.fmu.setReal, "Boolean": self.fmu.setBoolean}.get(typ, self.fmu.setInteger)
-        else:
-            setter = {"Float64": self.fmu.setFloat64, "Boolean": self.fmu.setBoolean}.get(typ, self.fmu.setInt32)
-        setter([vr], values)
+        accessor(self.fmu, self.version, typ, "set")([vr], values)
 
     def set(self, values: dict):
         """Set variables by name: {name: value} (Boolean and Integer variables take bool/int)."""

@@ -35,6 +35,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
+from .fmi import accessor
 from .results import Result
 from .system import SystemDescription
 
@@ -417,7 +418,7 @@ class Master:
                 raise MasterError(f"{s.name}.{name} is {var.type}; {p.value!r} ({origin}) is not a valid value",
                                   component=s.name, variable=name) from None
             try:
-                _setter(s, var)([var.valueReference], [value])
+                accessor(s.fmu, s.fmi, var.type, "set")([var.valueReference], [value])
             except Exception as exc:
                 raise MasterError(
                     f"{s.name}.{name} = {value!r} ({origin}) was rejected: {exc}; "
@@ -718,16 +719,6 @@ def _variable(slot: "_Slot", name: str):
     if slot.variables is None:
         slot.variables = {v.name: v for v in slot.md.modelVariables}
     return slot.variables.get(name)
-
-
-def _setter(s: _Slot, var) -> Callable:
-    t = var.type
-    if s.fmi == 2:
-        return {"Real": s.fmu.setReal, "Integer": s.fmu.setInteger, "Enumeration": s.fmu.setInteger,
-                "Boolean": s.fmu.setBoolean, "String": s.fmu.setString}[t]
-    if t == "Enumeration":
-        return s.fmu.setInt64
-    return getattr(s.fmu, f"set{t}")
 
 
 def _convert(var, value):

@@ -127,3 +127,20 @@ def test_overrides_do_not_leak_into_the_next_run(master):
     master.run(stop_time=1.0, parameters={"spring.k": 3.0}, progress=False)
     _, again = _error(master, "jacobi", 0.01)
     assert np.array_equal(plain.data, again.data)
+
+
+def test_fmi_accessors_follow_each_versions_type_names():
+    from satfmu.ssp.fmi import accessor
+
+    class Fake:
+        def __getattr__(self, name):
+            return name
+
+    fmu = Fake()
+    assert accessor(fmu, 2, "Real", "set") == "setReal"
+    assert accessor(fmu, 2, "Enumeration", "get") == "getInteger"
+    assert accessor(fmu, 3, "Enumeration", "set") == "setInt64"
+    assert accessor(fmu, 3, "Float32", "get") == "getFloat32"
+    assert accessor(fmu, 3, "UInt64", "set") == "setUInt64"
+    with pytest.raises(KeyError):
+        accessor(fmu, 2, "Float64", "get")

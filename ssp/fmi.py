@@ -1,0 +1,20 @@
+"""FMI 2 / FMI 3 plumbing on fmpy shared by the co-simulation master and :mod:`satfmu.analysis.fmu_io`."""
+from __future__ import annotations
+
+from typing import Callable
+
+# fmpy's FMI 2 classes name their accessors by the FMI 2 base types; Enumeration is an Integer
+_FMI2_ACCESSOR = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer", "Boolean": "Boolean",
+                  "String": "String"}
+
+
+def accessor(fmu, fmi: int, type_: str, direction: str) -> Callable:
+    """fmpy's get or set method (``direction`` "get" or "set") for variables of the FMI ``type_``.
+
+    FMI 2: getReal/getInteger/getBoolean/getString (Enumeration through Integer); FMI 3: the method
+    named by the type (getFloat64, getInt32, ...), Enumeration through Int64. A type the FMI
+    version does not have raises KeyError (FMI 2) or AttributeError (FMI 3).
+    """
+    if fmi == 2:
+        return getattr(fmu, direction + _FMI2_ACCESSOR[type_])
+    return getattr(fmu, direction + ("Int64" if type_ == "Enumeration" else type_))
