@@ -773,15 +773,18 @@ def run_campaign(campaign: Campaign, out: str | Path, *, ssp: str | Path | None 
             "out": out}
 
 
-def replay(campaign: Campaign, index: int, method: str, ssp: str | Path | None = None) -> dict:
-    """Run ``index`` of the campaign alone, in this process: the row it has in runs.csv."""
+def replay(campaign: Campaign, index: int, method: str, ssp: str | Path | None = None,
+           prepared: Prepared | None = None) -> dict:
+    """Run ``index`` of the campaign alone, in this process: the row it has in runs.csv.
+    ``prepared``: the campaign already resolved against ``ssp`` (else it is resolved here)."""
     from satfmu.ssp.run import default_ssp
 
     if method not in campaign.methods:
         raise CampaignError(f"method {method!r} is not one of the campaign's ({', '.join(campaign.methods)})")
     if not 0 <= index:
         raise CampaignError(f"run index {index}: must be >= 0")
-    prepared = prepare(campaign, ssp if ssp is not None else default_ssp())
+    if prepared is None:
+        prepared = prepare(campaign, ssp if ssp is not None else default_ssp())
     return run_task(prepared.sha, str(prepared.ssp), prepared.task(index, method))
 
 
@@ -810,7 +813,7 @@ def campaign_from_args(args: argparse.Namespace) -> Campaign:
 
 
 def _cmd_montecarlo(args: argparse.Namespace) -> int:
-    from satfmu.ssp.run import default_build_dir
+    from satfmu.ssp.run import default_build_dir, default_ssp
 
     try:
         campaign = campaign_from_args(args)
@@ -828,7 +831,7 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
     if ssp is None:
         from satfmu.build import build_all
         build_all(default_build_dir(), report=lambda s: None)
-        ssp = default_build_dir() / "ssp" / "Transposition.ssp"
+        ssp = default_ssp()
     out = args.out
     try:
         if args.replay is not None:
@@ -861,16 +864,17 @@ def _replay_cli(campaign: Campaign, index: int, methods: list[str], ssp, out: Pa
     if (out / "runs.csv").exists():
         recorded = {(int(r["index"]), r["method"]): r for r in read_runs(out / "runs.csv")}
     prepared = prepare(campaign, ssp)
+    columns = [c for c in prepared.columns if c not in TAIL]
     same = True
     for method in methods:
-        row = replay(campaign, index, method, ssp)
+        row = replay(campaign, index, method, prepared=prepared)
         cells = row_cells(row, prepared.columns)
         print(f"run {index}, {method}: {row['status']}" + (f" ({row['error']})" if row["error"] else ""))
-        for c, v in zip([c for c in prepared.columns if c not in TAIL], cells):
+        for c, v in zip(columns, cells):
             print(f"  {c:40s} {v}")
         if (index, method) in recorded:
             old = recorded[(index, method)]
-            match = [old[c] for c in prepared.columns if c not in TAIL] == cells
+            match = [old[c] for c in columns] == cells
             same &= match
             print(f"  matches its row in {out / 'runs.csv'}: {'yes' if match else 'NO'}")
     return 0 if same else 1
