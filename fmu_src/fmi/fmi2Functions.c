@@ -43,17 +43,7 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[]) {
     GUARD("fmi2SetDebugLogging", ANY_STATE);
-    bool debug = loggingOn != fmi2False && nCategories == 0;
-    for (size_t i = 0; i < nCategories; i++) {
-        const char *cat = categories ? categories[i] : NULL;
-        if (!cat || (strcmp(cat, "logDebug") && strcmp(cat, "logStatusError") && strcmp(cat, "logStatusWarning"))) {
-            logError(COMP, "fmi2SetDebugLogging: unknown log category \"%s\".", cat ? cat : "(null)");
-            return fmi2Error;
-        }
-        if (!strcmp(cat, "logDebug") && loggingOn) debug = true;
-    }
-    COMP->loggingOn = debug;
-    return fmi2OK;
+    return toFmi2(setDebugLogging(COMP, "fmi2SetDebugLogging", loggingOn != fmi2False, nCategories, categories));
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,

@@ -51,17 +51,7 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[]) {
     GUARD("fmi3SetDebugLogging", ANY_STATE);
-    bool debug = loggingOn && nCategories == 0;
-    for (size_t i = 0; i < nCategories; i++) {
-        const char *cat = categories ? categories[i] : NULL;
-        if (!cat || (strcmp(cat, "logDebug") && strcmp(cat, "logStatusError") && strcmp(cat, "logStatusWarning"))) {
-            logError(COMP, "fmi3SetDebugLogging: unknown log category \"%s\".", cat ? cat : "(null)");
-            return fmi3Error;
-        }
-        if (!strcmp(cat, "logDebug") && loggingOn) debug = true;
-    }
-    COMP->loggingOn = debug;
-    return fmi3OK;
+    return toFmi3(setDebugLogging(COMP, "fmi3SetDebugLogging", loggingOn, nCategories, categories));
 }
 
 static fmi3Instance instantiate(fmi3String instanceName, InterfaceType type, fmi3String instantiationToken,

@@ -92,6 +92,21 @@ void logDebug(const ModelInstance *comp, const char *fmt, ...) {
     va_end(args);
 }
 
+Status setDebugLogging(ModelInstance *comp, const char *function, bool loggingOn, size_t nCategories,
+                       const char *const categories[]) {
+    bool debug = loggingOn && nCategories == 0;
+    for (size_t i = 0; i < nCategories; i++) {
+        const char *cat = categories ? categories[i] : NULL;
+        if (!cat || (strcmp(cat, "logDebug") && strcmp(cat, "logStatusError") && strcmp(cat, "logStatusWarning"))) {
+            logError(comp, "%s: unknown log category \"%s\".", function, cat ? cat : "(null)");
+            return Error;
+        }
+        if (!strcmp(cat, "logDebug") && loggingOn) debug = true;
+    }
+    comp->loggingOn = debug;
+    return OK;
+}
+
 const char *stateName(ModelState state) {
     switch (state) {
         case StartAndEnd: return "StartAndEnd";

@@ -126,6 +126,10 @@ void resetModelInstance(ModelInstance *comp);
 void logError(const ModelInstance *comp, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 void logWarning(const ModelInstance *comp, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 void logDebug(const ModelInstance *comp, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+/* fmi2SetDebugLogging / fmi3SetDebugLogging: debug messages are on if loggingOn and either no
+ * category or "logDebug" is given; an unknown category is an error (loggingOn left as it was). */
+Status setDebugLogging(ModelInstance *comp, const char *function, bool loggingOn, size_t nCategories,
+                       const char *const categories[]);
 
 /* Mode check of an FMI function: OK if comp->s.state is in the mask, else logs and returns Error. */
 Status checkState(const ModelInstance *comp, const char *function, unsigned int allowedStates);
