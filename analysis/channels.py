@@ -91,11 +91,16 @@ class LoopAssumptions:
         return d
 
 
-def gain_matrices(params: Parameters) -> tuple[np.ndarray, np.ndarray]:
-    """6x6 Kp and Kd of the PD law on e = [e_p; e_o] (reference model §8.2, the controller's rule)."""
+def pd_gain_matrix(params: Parameters) -> np.ndarray:
+    """6x12 G of the PD law, [F; T] = -G [e_p; e_o; de_p; de_o] (reference model §8.2, the controller's rule)."""
     c = params.controller
-    G = pd_gains(params.base.mass, params.base.inertia, c.position.kp_bar, c.position.kd_bar,
-                 c.attitude.kp_bar, c.attitude.kd_bar).matrix()      # [F; T] = -G [e_p; e_o; de_p; de_o]
+    return pd_gains(params.base.mass, params.base.inertia, c.position.kp_bar, c.position.kd_bar,
+                    c.attitude.kp_bar, c.attitude.kd_bar).matrix()
+
+
+def gain_matrices(params: Parameters) -> tuple[np.ndarray, np.ndarray]:
+    """6x6 Kp and Kd of the PD law on e = [e_p; e_o] (:func:`pd_gain_matrix` split)."""
+    G = pd_gain_matrix(params)
     return G[:, :6].copy(), G[:, 6:].copy()
 
 
@@ -566,6 +571,6 @@ def _pole_list(poles) -> list:
 
 
 __all__ = ["CHANNELS", "POSITION", "ATTITUDE", "AnalysisError", "LoopAssumptions", "BasePlant", "MimoLoop",
-           "gain_matrices", "decoupling", "decoupled_loop", "mimo_loops", "loop_margins", "pair_zeta_wn",
-           "dominant_mode", "modes", "closed_loop_poles", "decoupled_channel", "analyse_channels", "LoopResponse",
-           "as_response"]
+           "gain_matrices", "pd_gain_matrix", "decoupling", "decoupled_loop", "mimo_loops", "loop_margins",
+           "pair_zeta_wn", "dominant_mode", "modes", "closed_loop_poles", "decoupled_channel", "analyse_channels",
+           "LoopResponse", "as_response"]

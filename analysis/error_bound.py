@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .channels import AnalysisError, gain_matrices
+from .channels import AnalysisError, gain_matrices, pd_gain_matrix
 from .plant_fmu import POSE_OUTPUTS, RATE_OUTPUTS, WRENCH_INPUTS, initial_operating_point, simulate, \
     thrust_inputs, wheel_inputs
 from satfmu.controller.allocation import Allocator
-from satfmu.controller.laws import control_wrench, pd_gains
+from satfmu.controller.laws import control_wrench
 from satfmu.plant.parameters import Parameters
 from satfmu.plant.rotations import euler_xyz_to_matrix
 
@@ -55,9 +55,7 @@ def settle(params: Parameters, path: str | Path, d: np.ndarray, duration: float 
            step: float | None = None):
     """Closed loop of the PD law on the plant FMU under the constant disturbance d; returns the run."""
     step = params.controller.control_period if step is None else step
-    c = params.controller
-    G = pd_gains(params.base.mass, params.base.inertia, c.position.kp_bar, c.position.kd_bar,
-                 c.attitude.kp_bar, c.attitude.kd_bar).matrix()
+    G = pd_gain_matrix(params)
     alloc = Allocator(params)
     desired = np.concatenate([params.base.initial_position, params.base.initial_euler_xyz, np.zeros(6)])
     thrust, wheel = np.zeros(len(params.thrusters)), np.zeros(len(params.wheels))
