@@ -537,10 +537,14 @@ def run_task(sha: str, data: bytes | str, task: dict) -> dict:
                 metrics = err.result.metrics()
     except Exception as exc:                  # anything else is recorded too: the campaign goes on
         status, error = "failed", f"{type(exc).__name__}: {exc}"
-    row = {"index": task["index"], "method": task["method"], "seed": task["seed"], "status": status,
-           "error": error, **task["parameters"], **flatten_metrics(metrics),
-           "wall_time_s": time.perf_counter() - t0, "worker": f"{socket.gethostname()}:{os.getpid()}"}
-    return row
+    return _row(task, status, error, metrics, time.perf_counter() - t0, f"{socket.gethostname()}:{os.getpid()}")
+
+
+def _row(task: dict, status: str, error: str, metrics: dict, wall_time_s, worker) -> dict:
+    """The row of runs.csv of a task (HEAD, the drawn values, the flattened metrics, TAIL)."""
+    return {"index": task["index"], "method": task["method"], "seed": task["seed"], "status": status,
+            "error": error, **task["parameters"], **flatten_metrics(metrics), "wall_time_s": wall_time_s,
+            "worker": worker}
 
 
 # --------------------------------------------------------------------------
@@ -598,7 +602,11 @@ class Prepared:
     ssp: Path
     sha: str
     variables: list[Variable]
-    columns: list[str]
+
+    @property
+    def columns(self) -> list[str]:
+        """The columns of runs.csv."""
+        return list(HEAD) + self.drawn + metric_columns() + list(TAIL)
 
     def task(self, index: int, method: str) -> dict:
         c = self.campaign
@@ -625,9 +633,7 @@ def prepare(campaign: Campaign, ssp: str | Path) -> Prepared:
         raise FileNotFoundError(f"{ssp}: no SSP package (run `satfmu build` first)")
     sha = hashlib.sha256(ssp.read_bytes()).hexdigest()
     system = load_case("ffpd", fmi=campaign.fmi, ssp=ssp)
-    variables = resolve(campaign, parameter_catalogue(system))
-    drawn = [v.name for v in variables if v.spec.dist is not None]
-    return Prepared(campaign, ssp, sha, variables, list(HEAD) + drawn + metric_columns() + list(TAIL))
+    return Prepared(campaign, ssp, sha, resolve(campaign, parameter_catalogue(system)))
 
 
 def _check_folder(out: Path, prepared: Prepared, fresh: bool) -> None:
@@ -659,9 +665,7 @@ def _run_local(prepared: Prepared, tasks: list[dict], on_row: Callable) -> None:
 
 
 def _failed_row(task: dict, exc: BaseException) -> dict:
-    return {"index": task["index"], "method": task["method"], "seed": task["seed"], "status": "failed",
-            "error": f"{type(exc).__name__}: {exc}", **task["parameters"], **flatten_metrics({}),
-            "wall_time_s": None, "worker": None}
+    return _row(task, "failed", f"{type(exc).__name__}: {exc}", {}, None, None)
 
 
 def _run_dask(prepared: Prepared, tasks: list[dict], on_row: Callable, client) -> None:
