@@ -46,6 +46,11 @@ def _float(text: str) -> float:
         return math.nan
 
 
+def _shown(drawn: list[str]) -> list[str]:
+    """The drawn parameters correlated and plotted against the errors (not the noise seed: not a quantity)."""
+    return [p for p in drawn if p != SENSOR_SEED]
+
+
 def statistics(values: np.ndarray) -> dict:
     """mean, std (ddof 1), p95, p99, max and n of the finite values (None when there are none)."""
     x = np.asarray(values, dtype=float)
@@ -72,7 +77,7 @@ def _rank_correlation(x: np.ndarray, y: np.ndarray) -> dict | None:
 def summarize(rows: list[dict], methods, drawn: list[str]) -> dict:
     """The content of summary.json from the rows of runs.csv."""
     out: dict = {"methods": {}, "correlations": {}}
-    params = [p for p in drawn if p != SENSOR_SEED]
+    params = _shown(drawn)
     for method in methods:
         mine = [r for r in rows if r["method"] == method]
         ok = [r for r in mine if r["status"] == "ok"]
@@ -129,7 +134,7 @@ def figures(rows: list[dict], methods, drawn: list[str], fig_dir: Path) -> dict[
     fig.suptitle("Monte Carlo: empirical CDF of the maximum base errors")
     files["ecdf"] = _save(fig, fig_dir / "errors_ecdf.png")
 
-    params = [p for p in drawn if p != SENSOR_SEED]
+    params = _shown(drawn)
     if params:
         ncol = min(6, len(params))
         nrow = math.ceil(len(params) / ncol)
@@ -138,9 +143,7 @@ def figures(rows: list[dict], methods, drawn: list[str], fig_dir: Path) -> dict[
             fig, axes = plt.subplots(nrow, ncol, figsize=(2.6 * ncol, height), squeeze=False)
             for ax, p in zip(axes.flat, params):
                 for m in methods:
-                    ok = [r for r in rows if r["method"] == m and r["status"] == "ok"]
-                    ax.scatter([_float(r[p]) for r in ok], [_float(r[metric]) for r in ok], s=6, alpha=0.6,
-                               label=labels[m])
+                    ax.scatter(_values(rows, m, p), _values(rows, m, metric), s=6, alpha=0.6, label=labels[m])
                 ax.set_title(p.replace("controller.", "").replace("plant.", "plant "), fontsize=7)
                 ax.tick_params(labelsize=6)
                 ax.locator_params(nbins=3)
@@ -187,7 +190,7 @@ def markdown(prepared: Prepared, summary: dict, rows: list[dict], files: dict, o
              "minus plan).", "", statistics_table(summary), "",
              "## Parameters", "", "| parameter | value |", "|---|---|"]
     lines += [f"| `{v.name}` | {v.spec.describe()} |" for v in prepared.variables]
-    params = [p for p in prepared.drawn if p != SENSOR_SEED]
+    params = _shown(prepared.drawn)
     if params:
         level = 0.01 / len(params)
         lines += ["", "## Strongest rank correlations (Spearman) with the base errors", "",
