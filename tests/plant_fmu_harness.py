@@ -44,13 +44,12 @@ class Plant:
         self.me = interface == "ME"
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.log: list[tuple[int, str]] = []
-        kw = dict(guid=self.md.guid, unzipDirectory=unzipdir, instanceName=name)
+        kw = dict(guid=self.md.guid, unzipDirectory=unzipdir, instanceName=name,
+                  modelIdentifier=(self.md.modelExchange if self.me else self.md.coSimulation).modelIdentifier)
         if self.fmi3:
-            kw["modelIdentifier"] = (self.md.modelExchange if self.me else self.md.coSimulation).modelIdentifier
             self.fmu = (FMU3Model if self.me else FMU3Slave)(**kw)
             self.fmu.instantiate(logMessage=self._log3)
         else:
-            kw["modelIdentifier"] = (self.md.modelExchange if self.me else self.md.coSimulation).modelIdentifier
             self.fmu = (FMU2Model if self.me else FMU2Slave)(**kw)
             cb = fmi2CallbackFunctions()
             cb.logger = fmi2CallbackLoggerTYPE(self._log2)
