@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from satfmu.ssp.cases import METHOD_LABELS, STUDY_CASES, UNCERTAINTIES, Case
+from satfmu.ssp.master import ALGORITHMS, MasterError
 
 REFERENCE_FILE = Path(__file__).with_name("paper_reference.json")
 STEP_STUDY_STEPS = (0.04, 0.02, 0.01, 0.005, 0.002)
@@ -125,7 +126,7 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
     from tqdm import tqdm
 
     from satfmu.build import build_all
-    from satfmu.ssp.run import default_build_dir, run_case
+    from satfmu.ssp.run import default_build_dir, default_ssp, run_case
 
     from . import paper_figures as figs
     from .snapshots import snapshot_figure
@@ -134,7 +135,7 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
     out.mkdir(parents=True, exist_ok=True)
     build_dir = Path(build_dir) if build_dir else default_build_dir()
     build_all(build_dir, report=lambda s: None)
-    ssp = build_dir / "ssp" / "Transposition.ssp"
+    ssp = default_ssp(build_dir)
     t0 = time.perf_counter()
 
     jobs = [(c, step) for c in STUDY_CASES]
@@ -209,7 +210,7 @@ def register(sub) -> None:
                                    "step_study.md, the paper's figures and the linear-analysis report.")
     p.add_argument("--out", type=Path, default=Path("build/paper"), help="output folder (default build/paper)")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the FMUs (default 2)")
-    p.add_argument("--master", choices=("jacobi", "gauss-seidel"), default="jacobi", help="coupling (default jacobi)")
+    p.add_argument("--master", choices=list(ALGORITHMS), default="jacobi", help="coupling (default jacobi)")
     p.add_argument("--step", type=float, default=0.01, help="communication step in s (default 0.01)")
     p.add_argument("--stop", type=float, default=None, help="stop time in s (default: the SSP's 60 s)")
     p.add_argument("--no-step-study", action="store_true", help="skip the communication-step study")
@@ -218,8 +219,6 @@ def register(sub) -> None:
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
-    from satfmu.ssp.master import MasterError
-
     if args.step <= 0 or (args.stop is not None and args.stop <= 0):
         print("satfmu paper: --step and --stop must be positive", file=sys.stderr)
         return 2

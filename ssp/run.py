@@ -27,8 +27,9 @@ def default_build_dir() -> Path:
     return Path(os.environ.get("SATFMU_BUILD_DIR", "build"))
 
 
-def default_ssp() -> Path:
-    return default_build_dir() / "ssp" / PACKAGE_NAME
+def default_ssp(build_dir: str | Path | None = None) -> Path:
+    """The study's package in ``build_dir`` (default :func:`default_build_dir`)."""
+    return Path(build_dir if build_dir is not None else default_build_dir()) / "ssp" / PACKAGE_NAME
 
 
 def as_case(case: Case | str, uncertainty: float | None = None) -> Case:
