@@ -158,6 +158,14 @@ def _states_blob(states) -> bytes:
     return bytes(blob)
 
 
+def _driver_inputs(folder: Path, model, states) -> list[str]:
+    """Write the driver's input files (the C parameters, the states) into ``folder``; return their paths."""
+    params, blob = folder / "params.bin", folder / "states.bin"
+    params.write_bytes(bytes(to_sat_params(model.params)))
+    blob.write_bytes(_states_blob(states))
+    return [str(params), str(blob)]
+
+
 def core_at_revision(rev: str) -> Path:
     """satdyn.c/.h as committed at git revision ``rev``, copied under build/bench/<rev>/."""
     folder = build_dir() / "bench" / rev
@@ -190,10 +198,7 @@ def build_driver(debug: bool = False, core_dir: Path | None = None):
 
 def c_timings(model, states, iterations: int, core_dir: Path | None = None) -> dict[str, float]:
     exe = build_driver(core_dir=core_dir)
-    folder = exe.parent
-    (folder / "params.bin").write_bytes(bytes(to_sat_params(model.params)))
-    (folder / "states.bin").write_bytes(_states_blob(states))
-    out = subprocess.run([str(exe), str(folder / "params.bin"), str(folder / "states.bin"), str(iterations)],
+    out = subprocess.run([str(exe), *_driver_inputs(exe.parent, model, states), str(iterations)],
                          capture_output=True, text=True, check=True).stdout
     times = {}
     for line in out.splitlines():
@@ -209,12 +214,9 @@ def memcheck(model, states, calls: int = 2, loops: int = 2001) -> tuple[int, lis
     The driver leaves sat_data uninitialised, so any read of workspace not written first is reported.
     """
     exe = build_driver(debug=True)
-    folder = exe.parent
-    (folder / "params.bin").write_bytes(bytes(to_sat_params(model.params)))
-    (folder / "states.bin").write_bytes(_states_blob(states))
     cmd = ["valgrind", "--tool=memcheck", "--leak-check=full", "--show-leak-kinds=all", "--track-origins=yes",
-           "--errors-for-leak-kinds=all", "--error-exitcode=3", str(exe), str(folder / "params.bin"),
-           str(folder / "states.bin"), str(calls), str(loops)]
+           "--errors-for-leak-kinds=all", "--error-exitcode=3", str(exe), *_driver_inputs(exe.parent, model, states),
+           str(calls), str(loops)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     summary = [line.split("== ", 1)[-1] for line in proc.stderr.splitlines()
                if "ERROR SUMMARY" in line or "in use at exit" in line or "All heap blocks" in line]
