@@ -193,9 +193,9 @@ def _mission_margins(params, path, asm, times) -> dict:
         op = plan_operating_point(plan, t)
         plant = base_plant(linearize_plant(params, op, path))
         mimo = ch.mimo_loops(plant, Kp, Kd, asm)
+        dec = ch.decoupling(plant, Kp, Kd)
         row = {"time_s": t, "inertia_diagonal": np.diag(plant.inertia).tolist(),
-               "stiffness_rel": ch.decoupling(plant, Kp, Kd)["stiffness_rel"],
-               "damping_rel": ch.decoupling(plant, Kp, Kd)["damping_rel"],
+               "stiffness_rel": dec["stiffness_rel"], "damping_rel": dec["damping_rel"],
                "closed_loop_stable": bool(np.all(mimo.closed_loop_poles.real < 0.0)), "channels": {}}
         for i, name in enumerate(CHANNELS):
             m = ch.loop_margins(mimo.loops[i])
