@@ -84,16 +84,25 @@ class SatBase(ctypes.Structure):
 # Parameters -> sat_params
 # --------------------------------------------------------------------------
 
-def param_fields(params: Parameters) -> dict[str, float]:
-    """Every scalar of ``sat_params`` by its C path (``"arm_a_link[6].inertia[8]"``), in struct order.
-
-    The one mapping from the parameter set to the C core; angles in radians,
-    matrices row-major. Arm-b must have the core's fixed shape (5 segments x 6 UJs).
-    """
+def check_core_shape(params: Parameters) -> None:
+    """Reject a parameter set whose structure the C core cannot represent (its arrays have fixed sizes:
+    7 Arm-a joints, Arm-b of 5 segments x 6 universal joints)."""
     b = params.arm_b
     if (b.segments, b.joints_per_segment) != (NB_SEG, NB_UJ):
         raise ParameterError(f"arm_b: the C core is built for {NB_SEG} segments x {NB_UJ} universal joints, "
                              f"got {b.segments} x {b.joints_per_segment}")
+    if len(params.arm_a.joints) != NA:
+        raise ParameterError(f"arm_a.joints: the C core is built for {NA} joints, got {len(params.arm_a.joints)}")
+
+
+def param_fields(params: Parameters) -> dict[str, float]:
+    """Every scalar of ``sat_params`` by its C path (``"arm_a_link[6].inertia[8]"``), in struct order.
+
+    The one mapping from the parameter set to the C core; angles in radians,
+    matrices row-major. The arms must have the core's fixed shape (:func:`check_core_shape`).
+    """
+    check_core_shape(params)
+    b = params.arm_b
     out: dict[str, float] = {}
 
     def put(path: str, value) -> None:

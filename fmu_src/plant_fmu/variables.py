@@ -385,14 +385,10 @@ DESCRIPTION = (
 
 
 def check_parameters(params) -> None:
-    """Reject a parameter set whose structure the C core cannot represent."""
+    """Reject a parameter set whose structure the C core or this FMU's variable table cannot represent."""
     from satfmu.plant import ParameterError
+    from satfmu.plant.cdynamics import check_core_shape
 
-    b = params.arm_b
-    if (b.segments, b.joints_per_segment) != (5, 6):
-        raise ParameterError(f"arm_b: the plant FMU is built for 5 segments x 6 universal joints, got "
-                             f"{b.segments} x {b.joints_per_segment}")
-    if len(params.arm_a.joints) != 7:
-        raise ParameterError(f"arm_a.joints: the plant FMU is built for 7 joints, got {len(params.arm_a.joints)}")
+    check_core_shape(params)
     if len(params.thrusters) != 12:
         raise ParameterError(f"thrusters: the plant FMU is built for 12 thrusters, got {len(params.thrusters)}")
