@@ -72,12 +72,12 @@ def run_libcosim(ssp: str | Path, variant: str = DEFAULT_VARIANT, step: float | 
         ex.add_observer(observer)
         refs = []
         for name in record:
-            comp = max((c.name for c in desc.components if name.startswith(c.name + ".")), key=len, default=None)
-            if comp is None:
+            split = desc.split_name(name)
+            if split is None:
                 raise LibcosimError(f"cannot record {name!r}: no component of that name")
+            comp, var = split
             index = ex.slave_index_from_instance_name(comp)
             variables = {v.name.decode(): v.reference for v in ex.slave_variables(index)}
-            var = name[len(comp) + 1:]
             if var not in variables:
                 raise LibcosimError(f"cannot record {name!r}: libcosim knows no variable {var!r} of {comp}")
             refs.append((index, variables[var]))

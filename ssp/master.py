@@ -659,14 +659,14 @@ class Master:
     def _overrides(self, parameters: dict) -> dict:
         from .system import Parameter
 
-        names = {s.name for s in self._slots}
         out: dict[str, dict] = {}
         for key, value in parameters.items():
-            comp = max((n for n in names if key.startswith(n + ".")), key=len, default=None)
-            if comp is None:
+            split = self.system.split_name(key)
+            if split is None:
                 raise MasterError(f"parameter override {key!r}: expected 'component.variable' with a component "
-                                  f"of {sorted(names)}")
-            out.setdefault(comp, {})[key[len(comp) + 1:]] = Parameter(key[len(comp) + 1:], "", value, "override")
+                                  f"of {sorted(s.name for s in self._slots)}")
+            comp, var = split
+            out.setdefault(comp, {})[var] = Parameter(var, "", value, "override")
         return out
 
     def _timing(self, wall0: float, loop_s: float | None, n: int) -> dict:

@@ -92,6 +92,12 @@ class SystemDescription:
         raise SystemDescriptionError(f"system {self.name!r} has no component {name!r} "
                            f"(components: {', '.join(c.name for c in self.components)})")
 
+    def split_name(self, name: str) -> tuple[str, str] | None:
+        """``component.variable`` -> (component, variable), by the longest component name that prefixes
+        it (a flattened sub-system's ``sub.plant`` before ``sub``); None if no component does."""
+        comp = max((c.name for c in self.components if name.startswith(c.name + ".")), key=len, default=None)
+        return None if comp is None else (comp, name[len(comp) + 1:])
+
     def set_parameter(self, component: str, name: str, value: Any, type: str | None = None,
                       origin: str = "override") -> None:
         """Override (or add) one parameter value of a component, e.g. from the command line."""
