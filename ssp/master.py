@@ -43,9 +43,12 @@ ALGORITHMS = ("jacobi", "gauss-seidel")
 _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
 
+def _status_label(status: int) -> str:
+    return _STATUS[status] if 0 <= status < len(_STATUS) else f"status {status}"
+
+
 def status_name(fmi: int, status: int) -> str:
-    label = _STATUS[status] if 0 <= status < len(_STATUS) else f"status {status}"
-    return f"fmi{fmi}{label}"
+    return f"fmi{fmi}{_status_label(status)}"
 
 
 class MasterError(RuntimeError):
@@ -159,7 +162,7 @@ class _Slot:
         """The FMU's last messages, warnings and errors only if there are any."""
         msgs = [m for m in self.log if m[0] >= 1] or list(self.log)
         msgs = msgs[-last:]
-        return "; ".join(f"[{_STATUS[s] if 0 <= s < len(_STATUS) else s}] {m.strip()}" for s, _, m in msgs)
+        return "; ".join(f"[{_status_label(s)}] {m.strip()}" for s, _, m in msgs)
 
 
 class Master:
