@@ -82,6 +82,25 @@ def test_step_before_initialization_is_out_of_order(plant_fmus, version):
 
 
 @pytest.mark.parametrize("version", [2, 3])
+def test_debug_logging_categories(plant_fmus, version):
+    """logDebug turns the per-call debug messages on; an unknown category is an error that leaves them on."""
+    p = Plant(plant_fmus[version])
+    p.fmu.setDebugLogging(True, ["logDebug"])
+    p.step(0.01)
+    assert (0, f"fmi{version}DoStep") in p.log                # status OK: a debug message
+    fails(lambda: p.fmu.setDebugLogging(True, ["logEverything"]))
+    assert f'fmi{version}SetDebugLogging: unknown log category "logEverything".' in p.last_message
+    n = len(p.log)
+    p.step(0.01)
+    assert (0, f"fmi{version}DoStep") in p.log[n:]
+    p.fmu.setDebugLogging(False, [])
+    n = len(p.log)
+    p.step(0.01)
+    assert p.log[n:] == []
+    p.free()
+
+
+@pytest.mark.parametrize("version", [2, 3])
 def test_second_exit_initialization_is_out_of_order(plant_fmus, version):
     p = Plant(plant_fmus[version])
     fails(p.fmu.exitInitializationMode)
