@@ -116,9 +116,9 @@ class Instance:
         cls = {(2, "ME"): FMU2Model, (2, "CS"): FMU2Slave, (3, "ME"): FMU3Model, (3, "CS"): FMU3Slave}
         kw = dict(guid=self.md.guid, unzipDirectory=self._unzipdir, modelIdentifier=iface.modelIdentifier,
                   instanceName=instance_name)
-        self.fmu = cls[(self.version, interface)](**kw)
         self._alive = False
         try:
+            self.fmu = cls[(self.version, interface)](**kw)     # loads the binary: may fail too
             self.fmu.instantiate()
             self._alive = True
             if self.version == 2:

@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from satfmu.analysis.channels import AnalysisError
-from satfmu.analysis.fmu_io import FMUError
+from satfmu.analysis.fmu_io import FMUError, Instance
 from satfmu.analysis.linearize import LinearModel, linearize, reduce_states
 from satfmu.analysis.plant_fmu import (POSE_OUTPUTS, QUATERNION, WRENCH_INPUTS, base_plant, initial_operating_point,
                                        linearize_plant, names)
@@ -118,3 +118,21 @@ def test_quaternion_reduction_is_the_tangent_map(plant_fmus, params, closed_form
     np.testing.assert_allclose(red.A[np.ix_(th, w)], np.eye(3), atol=1e-9)
     eul = [red.outputs.index(n) for n in names("base.euler", 3)]
     np.testing.assert_allclose(red.C[np.ix_(eul, th)], np.eye(3), atol=1e-9)
+
+
+def test_an_fmu_that_cannot_be_loaded_leaves_no_extracted_files(plant_fmus, tmp_path, monkeypatch):
+    """The plant FMU without its binaries: loading fails, and the folder it was extracted to is removed."""
+    import tempfile
+    import zipfile
+
+    bad = tmp_path / "no_binaries.fmu"
+    with zipfile.ZipFile(plant_fmus[2]) as zin, zipfile.ZipFile(bad, "w") as zout:
+        for item in zin.infolist():
+            if not item.filename.startswith("binaries/"):
+                zout.writestr(item, zin.read(item))
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))      # where fmpy extracts the FMU
+    with pytest.raises(Exception, match="shared library"):
+        Instance(bad, "ME")
+    assert list(scratch.iterdir()) == []
