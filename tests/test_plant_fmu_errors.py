@@ -149,6 +149,20 @@ def test_unknown_value_reference_is_rejected(plant_fmus):
     p.free()
 
 
+@pytest.mark.parametrize("version", [2, 3])
+def test_boolean_array_with_a_bad_reference_sets_nothing(plant_fmus, version):
+    """A Boolean set is checked as a whole, as a Real set: one bad value reference, nothing is set."""
+    p = Plant(plant_fmus[version], initialize=False)
+    builtin = p.vr(["dist.builtin"])[0]
+    fails(lambda: p.fmu.setBoolean([builtin, 100000], [False, False]))
+    assert "unknown value reference 100000" in p.last_message
+    p.initialize()
+    assert list(p.fmu.getBoolean([builtin, builtin])) == [True, True]   # the start value, twice
+    fails(lambda: p.fmu.getBoolean([builtin, p.vr(["base.mass"])[0]]))
+    assert '(base.mass) is not of type Boolean' in p.last_message
+    p.free()
+
+
 def test_wrong_guid_is_refused(plant_fmus):
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave

@@ -130,36 +130,36 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     return toFmi2(setFloat64s(COMP, "fmi2SetReal", vr, nvr, value));
 }
 
+/* fmi2Boolean is an int: the array goes through one bool copy, so that it is checked and set as a whole
+ * (as fmi2GetReal / fmi2SetReal), never element by element. */
+static bool *boolBuffer(ModelInstance *comp, const char *function, size_t nvr, const void *value) {
+    if (nvr > 0 && !value) {
+        logError(comp, "%s: null value array.", function);
+        return NULL;
+    }
+    bool *b = (bool *)comp->allocate(nvr > 0 ? nvr : 1, sizeof(bool));
+    if (!b) logError(comp, "%s: out of memory (%zu values).", function, nvr);
+    return b;
+}
+
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
     if (!c) return fmi2Error;
-    if (nvr > 0 && !value) {
-        logError(COMP, "fmi2GetBoolean: null value array.");
-        return fmi2Error;
-    }
-    Status status = OK;
-    for (size_t i = 0; i < nvr; i++) {
-        bool b = false;
-        Status s = getBooleans(COMP, "fmi2GetBoolean", vr ? &vr[i] : NULL, 1, &b);
-        if (s > status) status = s;
-        if (status > Warning) break;
-        value[i] = b ? fmi2True : fmi2False;
-    }
+    bool *b = boolBuffer(COMP, "fmi2GetBoolean", nvr, value);
+    if (!b) return fmi2Error;
+    Status status = getBooleans(COMP, "fmi2GetBoolean", vr, nvr, b);
+    if (status <= Warning)
+        for (size_t i = 0; i < nvr; i++) value[i] = b[i] ? fmi2True : fmi2False;
+    COMP->release(b);
     return toFmi2(status);
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
     if (!c) return fmi2Error;
-    if (nvr > 0 && !value) {
-        logError(COMP, "fmi2SetBoolean: null value array.");
-        return fmi2Error;
-    }
-    Status status = OK;
-    for (size_t i = 0; i < nvr; i++) {
-        bool b = value[i] != fmi2False;
-        Status s = setBooleans(COMP, "fmi2SetBoolean", vr ? &vr[i] : NULL, 1, &b);
-        if (s > status) status = s;
-        if (status > Warning) break;
-    }
+    bool *b = boolBuffer(COMP, "fmi2SetBoolean", nvr, value);
+    if (!b) return fmi2Error;
+    for (size_t i = 0; i < nvr; i++) b[i] = value[i] != fmi2False;
+    Status status = setBooleans(COMP, "fmi2SetBoolean", vr, nvr, b);
+    COMP->release(b);
     return toFmi2(status);
 }
 
