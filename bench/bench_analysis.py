@@ -45,13 +45,15 @@ def main() -> None:
     params = load_parameters()
     op = initial_operating_point(params)
     asm = ch.LoopAssumptions.from_parameters(params)
+    lins = {}
     for v in (2, 3):
         path = fmu_path(v, args.fmu_dir)
         lin, best, med = timed(lambda: linearize_plant(params, op, path), args.repeat)
+        lins[v] = lin
         n_eval = 1 + 2 * (len(lin.states) + len(lin.inputs))
         print(f"linearisation FMI {v}: best {best * 1e3:.1f} ms, median {med * 1e3:.1f} ms "
               f"({n_eval} evaluations, {n_eval / best:.0f} per s)")
-    plant = base_plant(linearize_plant(params, op, fmu_path(2, args.fmu_dir)))
+    plant = base_plant(lins[2])
     Kp, Kd = ch.gain_matrices(params)
     mimo = ch.mimo_loops(plant, Kp, Kd, asm)
     _, fast, _ = timed(lambda: [ch.loop_margins(mimo.loop(i)) for i in range(6)], args.repeat)
@@ -65,8 +67,7 @@ def main() -> None:
     duration = 30.0
     _, best, _ = timed(lambda: settle(params, fmu_path(2, args.fmu_dir), constant_disturbance(params), duration), 1)
     print(f"PD closed loop on the FMU: {duration:g} s simulated in {best:.2f} s ({duration / best:.1f} x real time)")
-    lin = linearize_plant(params, op, fmu_path(2, args.fmu_dir))
-    _, best, _ = timed(lambda: pulse_check(params, fmu_path(2, args.fmu_dir), lin), 1)
+    _, best, _ = timed(lambda: pulse_check(params, fmu_path(2, args.fmu_dir), lins[2]), 1)
     print(f"thrust-pulse check (20 s open loop + linear run): {best:.2f} s")
     with tempfile.TemporaryDirectory() as tmp:
         _, best, _ = timed(lambda: write_report(tmp, fmu_dir=args.fmu_dir), 1)
