@@ -20,7 +20,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Model, FMU2Slave
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
-from satfmu.ssp.fmi import accessor
+from satfmu.ssp.fmi import accessor, fmi_major
 
 _ELEMENT = re.compile(r"^(.*)\[(\d+(?:,\d+)*)\]$")
 _REALS = ("Real", "Float64")
@@ -100,7 +100,7 @@ class Instance:
         if interface not in ("ME", "CS"):
             raise FMUError(f"interface: 'ME' or 'CS', got {interface!r}")
         self.md = read_model_description(str(path))
-        self.version = int(self.md.fmiVersion.split(".")[0])
+        self.version = fmi_major(self.md)
         if self.version not in (2, 3):
             raise FMUError(f"{path}: FMI {self.md.fmiVersion} is not supported (FMI 2.0 or 3.0)")
         iface = self.md.modelExchange if interface == "ME" else self.md.coSimulation

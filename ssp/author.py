@@ -28,6 +28,7 @@ from pathlib import Path
 from lxml import etree
 
 from .cases import CONTROLLER, NOMINAL, PLANT, STUDY_CASES, Case
+from .fmi import fmi_major
 from .reader import OSP_ANNOTATION, OSP_NS
 from .schema import NS, validate_tree
 
@@ -55,7 +56,7 @@ class _FmuInfo:
 
     @property
     def fmi(self) -> int:
-        return int(self.md.fmiVersion.split(".")[0])
+        return fmi_major(self.md)
 
     def variables(self, causality: str) -> list:
         return [v for v in self.md.modelVariables if v.causality == causality]

@@ -8,6 +8,11 @@ _FMI2_ACCESSOR = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer"
                   "String": "String"}
 
 
+def fmi_major(md) -> int:
+    """The FMI major version of an fmpy model description: 2 for "2.0", 3 for "3.0"."""
+    return int(md.fmiVersion.split(".")[0])
+
+
 def accessor(fmu, fmi: int, type_: str, direction: str) -> Callable:
     """fmpy's get or set method (``direction`` "get" or "set") for variables of the FMI ``type_``.
 

@@ -35,7 +35,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from .fmi import accessor
+from .fmi import accessor, fmi_major
 from .results import Result
 from .system import SystemDescription
 
@@ -198,7 +198,7 @@ class Master:
                 raise MasterError(f"component {name!r}: cannot read {comp.path} ({exc})") from None
             if md.coSimulation is None:
                 raise MasterError(f"component {name!r}: {comp.path.name} has no Co-Simulation interface")
-            fmi = int(md.fmiVersion.split(".")[0])
+            fmi = fmi_major(md)
             if fmi not in (2, 3):
                 raise MasterError(f"component {name!r}: FMI {md.fmiVersion} is not supported (FMI 2 and 3 only)")
             unzipdir = self._tmp / _safe(name)
