@@ -192,9 +192,14 @@ def _com_offset(H: np.ndarray) -> np.ndarray:
 # loops
 # --------------------------------------------------------------------------
 
+def _lag_tf(tau: float) -> ct.TransferFunction:
+    """First-order actuator lag 1 / (tau s + 1) (1 for tau = 0)."""
+    return ct.tf([1.0], [tau, 1.0]) if tau > 0.0 else ct.tf([1.0], [1.0])
+
+
 def _lag_delay_tf(tau: float, asm: LoopAssumptions) -> ct.TransferFunction:
     """Actuator lag times the Pade delay (continuous models only)."""
-    lag = ct.tf([1.0], [tau, 1.0]) if tau > 0.0 else ct.tf([1.0], [1.0])
+    lag = _lag_tf(tau)
     if asm.delay_s > 0.0:
         lag = lag * ct.tf(*ct.pade(asm.delay_s, asm.pade_order))
     return lag
@@ -226,10 +231,7 @@ def _actuators(taus, asm: LoopAssumptions | None) -> ct.StateSpace:
     """Diagonal actuator block: each channel's lag, and (continuous models) the Pade delay."""
     blocks = []
     for tau in taus:
-        if asm is None or asm.discrete:
-            sys = ct.tf([1.0], [tau, 1.0]) if tau > 0.0 else ct.tf([1.0], [1.0])
-        else:
-            sys = _lag_delay_tf(tau, asm)
+        sys = _lag_tf(tau) if asm is None or asm.discrete else _lag_delay_tf(tau, asm)
         blocks.append(ct.ss(sys))
     return ct.append(*blocks)
 
