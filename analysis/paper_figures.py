@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from satfmu.plant.rotations import euler_xyz_to_matrix
-from satfmu.ssp.results import CONTROLLER_OUTPUT_LAG, wrap_angle
+from satfmu.ssp.results import CONTROLLER_OUTPUT_LAG, tracking_error, wrap_angle
 
 AXES = ("x", "y", "z")
 
@@ -40,11 +40,9 @@ def base_deviation(result) -> tuple[np.ndarray, np.ndarray]:
 
 def target_error(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Time, target centroid position error (mm) and Z-Y-X Euler error (deg) against the plan."""
-    lag = CONTROLLER_OUTPUT_LAG
-    n = len(result) - lag
-    dp = result.vector("plant.target.r")[:n] - result.vector("controller.target_des.r")[lag:]
-    de = result.vector("plant.target.euler")[:n] - result.vector("controller.target_des.euler")[lag:]
-    return result.time[:n], dp * 1e3, np.degrees(wrap_angle(de))
+    dp = tracking_error(result, "plant.target.r", "controller.target_des.r")
+    de = tracking_error(result, "plant.target.euler", "controller.target_des.euler")
+    return result.time[:len(dp)], dp * 1e3, np.degrees(wrap_angle(de))
 
 
 def fig_target_trajectory(result, path) -> Path:

@@ -119,6 +119,14 @@ def wrap_angle(a: np.ndarray) -> np.ndarray:
     return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def tracking_error(result: Result, actual: str, planned: str, n: int = 3) -> np.ndarray:
+    """``actual`` minus the controller's ``planned`` vector at the same instants t_0 .. t_(N-1-lag): the
+    planned value of t_k is recorded in row k + :data:`CONTROLLER_OUTPUT_LAG` (see module docstring)."""
+    lag = CONTROLLER_OUTPUT_LAG
+    rows = max(len(result) - lag, 0)
+    return result.vector(actual, n)[:rows] - result.vector(planned, n)[lag:]
+
+
 def compute_metrics(result: Result, plant: str = PLANT, controller: str = CONTROLLER) -> dict:
     """The case metrics: base deviation from its initial pose, target tracking error, actuator use.
 
@@ -142,10 +150,9 @@ def compute_metrics(result: Result, plant: str = PLANT, controller: str = CONTRO
         m["base_att_max_deg"] = signed_max(np.degrees(wrap_angle(e - e[0])))
     lag = CONTROLLER_OUTPUT_LAG
     if n > lag and result.has_vector(p + "target.r") and result.has_vector(c + "target_des.r"):
-        err = result.vector(p + "target.r")[:n - lag] - result.vector(c + "target_des.r")[lag:]
-        m["target_pos_max_mm"] = signed_max(err * 1e3)
+        m["target_pos_max_mm"] = signed_max(tracking_error(result, p + "target.r", c + "target_des.r") * 1e3)
     if n > lag and result.has_vector(p + "target.euler") and result.has_vector(c + "target_des.euler"):
-        err = result.vector(p + "target.euler")[:n - lag] - result.vector(c + "target_des.euler")[lag:]
+        err = tracking_error(result, p + "target.euler", c + "target_des.euler")
         m["target_att_max_deg"] = signed_max(np.degrees(wrap_angle(err)))
     thrust = [name for name in result.columns if name.startswith(c + "thruster.F[")]
     if n and thrust:
