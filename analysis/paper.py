@@ -151,7 +151,7 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
         m = res.metrics()
         if h == step:
             results[case.name], metrics[case.name] = res, m
-        if step_study and case.method in study and case.uncertainty == 0.0 and (h in study_steps or h == step):
+        if step_study and case.method in study and case.uncertainty == 0.0:
             study[case.method].append((h, m))
     for rows in study.values():
         rows.sort(key=lambda r: -r[0])

@@ -49,7 +49,7 @@ COMMANDS: list = [
 
 
 def build_parser() -> argparse.ArgumentParser:
-    import importlib
+    from satfmu.build import resolve
 
     parser = argparse.ArgumentParser(
         prog="satfmu",
@@ -58,10 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for entry in COMMANDS:
-        if isinstance(entry, str):
-            module, func = entry.split(":")
-            entry = getattr(importlib.import_module(module), func)
-        entry(sub)
+        (resolve(entry) if isinstance(entry, str) else entry)(sub)
     return parser
 
 
