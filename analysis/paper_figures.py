@@ -23,6 +23,9 @@ def _plt():
 
 
 def _save(fig, path: Path) -> Path:
+    """Grid every panel, lay out, write the PNG and close the figure."""
+    for ax in fig.axes:
+        ax.grid(alpha=0.3)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
@@ -61,7 +64,6 @@ def fig_target_trajectory(result, path) -> Path:
     axes[0].set(xlabel="t (s)", ylabel="position (m)", title="target centroid position (dotted: plan)")
     axes[1].set(xlabel="t (s)", ylabel="Z-Y-X Euler (deg)", title="target attitude (dotted: plan)")
     for ax in axes:
-        ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     return _save(fig, path)
 
@@ -79,45 +81,39 @@ def fig_joint_angles(result, path) -> Path:
     axes[0].set(xlabel="t (s)", ylabel="deg", title="Arm-a joint angles")
     axes[1].set(xlabel="t (s)", ylabel="deg", title="Arm-b active joint angles (pitch p, yaw y)")
     for ax in axes:
-        ax.grid(alpha=0.3)
         ax.legend(fontsize=7, ncol=2)
+    return _save(fig, path)
+
+
+def _pose_grid(results: dict, labels: dict, series, titles, path) -> Path:
+    """2 x 3 panels, position (mm) on top and attitude (deg) below, one line per result.
+
+    series(result) -> (t, position (n, 3), attitude (n, 3)); titles: three (top, bottom) title pairs."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, 3, figsize=(12, 5.6), sharex=True)
+    for name, res in results.items():
+        t, dp, de = series(res)
+        for i in range(3):
+            axes[0, i].plot(t, dp[:, i], label=labels[name])
+            axes[1, i].plot(t, de[:, i], label=labels[name])
+    for i, (top, bottom) in enumerate(titles):
+        axes[0, i].set(title=top, ylabel="mm")
+        axes[1, i].set(title=bottom, ylabel="deg", xlabel="t (s)")
+    axes[0, 0].legend(fontsize=8)
     return _save(fig, path)
 
 
 def fig_base_deviation(results: dict, labels: dict, path) -> Path:
     """Figs. 16, 20, 22: base position and attitude deviations, one line style per controller."""
-    plt = _plt()
-    fig, axes = plt.subplots(2, 3, figsize=(12, 5.6), sharex=True)
-    for name, res in results.items():
-        dp, de = base_deviation(res)
-        for i in range(3):
-            axes[0, i].plot(res.time, dp[:, i], label=labels[name])
-            axes[1, i].plot(res.time, de[:, i], label=labels[name])
-    for i, a in enumerate(AXES):
-        axes[0, i].set(title=f"base position, {a}_I", ylabel="mm")
-        axes[1, i].set(title=f"base attitude about {a} (X-Y-Z Euler)", ylabel="deg", xlabel="t (s)")
-    for ax in axes.flat:
-        ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=8)
-    return _save(fig, path)
+    return _pose_grid(results, labels, lambda res: (res.time, *base_deviation(res)),
+                      [(f"base position, {a}_I", f"base attitude about {a} (X-Y-Z Euler)") for a in AXES], path)
 
 
 def fig_target_error(results: dict, labels: dict, path) -> Path:
     """Figs. 17, 21, 23: target centroid tracking errors against the plan (joints follow the plan)."""
-    plt = _plt()
-    fig, axes = plt.subplots(2, 3, figsize=(12, 5.6), sharex=True)
-    for name, res in results.items():
-        t, dp, de = target_error(res)
-        for i in range(3):
-            axes[0, i].plot(t, dp[:, i], label=labels[name])
-            axes[1, i].plot(t, de[:, i], label=labels[name])
-    for i, (a, e) in enumerate(zip(AXES, ("psi (z)", "theta (y)", "phi (x)"))):
-        axes[0, i].set(title=f"target position error, {a}_I", ylabel="mm")
-        axes[1, i].set(title=f"target attitude error, {e}", ylabel="deg", xlabel="t (s)")
-    for ax in axes.flat:
-        ax.grid(alpha=0.3)
-    axes[0, 0].legend(fontsize=8)
-    return _save(fig, path)
+    return _pose_grid(results, labels, target_error,
+                      [(f"target position error, {a}_I", f"target attitude error, {e}")
+                       for a, e in zip(AXES, ("psi (z)", "theta (y)", "phi (x)"))], path)
 
 
 def fig_control(result, path) -> Path:
@@ -136,7 +132,6 @@ def fig_control(result, path) -> Path:
     axes[1].set(xlabel="t (s)", ylabel="N m", title="control torque (dotted: -feedforward)")
     axes[2].set(xlabel="t (s)", ylabel="N m", title="reaction-wheel motor torques")
     for ax in axes:
-        ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     return _save(fig, path)
 
