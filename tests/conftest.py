@@ -12,11 +12,19 @@ def plant_fmus(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def model():
+def params():
+    """The reference parameter set (plant/reference_model.json), loaded once."""
+    from satfmu.plant import load_parameters
+
+    return load_parameters()
+
+
+@pytest.fixture(scope="session")
+def model(params):
     """The reference model's kinematic tree (plant.model.build_model on the reference parameter set)."""
     from satfmu.plant import build_model
 
-    return build_model()
+    return build_model(params)
 
 
 @pytest.fixture(scope="session")

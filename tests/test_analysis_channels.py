@@ -7,13 +7,8 @@ import pytest
 
 from satfmu.analysis import channels as ch
 from satfmu.analysis.sensitivity import PAPER_SENSITIVITY, analyse_sensitivity, normalised_sensitivity, sweep
-from satfmu.plant import build_model, load_parameters
+from satfmu.plant import build_model
 from satfmu.plant import newton_euler as ne
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_parameters()
 
 
 @pytest.fixture(scope="module")

@@ -7,14 +7,9 @@ from satfmu.analysis.fmu_io import FMUError, Instance
 from satfmu.analysis.linearize import LinearModel, linearize, reduce_states
 from satfmu.analysis.plant_fmu import (POSE_OUTPUTS, QUATERNION, WRENCH_INPUTS, base_plant, initial_operating_point,
                                        linearize_plant, names)
-from satfmu.plant import build_model, load_parameters
+from satfmu.plant import build_model
 from satfmu.plant import newton_euler as ne
 from satfmu.plant.rotations import euler_xyz_to_matrix
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_parameters()
 
 
 @pytest.fixture(scope="module")

@@ -5,12 +5,6 @@ import numpy as np
 import pytest
 
 from satfmu.controller.allocation import AllocationError, Allocator
-from satfmu.plant import load_parameters
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_parameters()
 
 
 def actuator_wrench(params, thrust, wheel_tau):

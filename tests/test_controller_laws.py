@@ -11,11 +11,6 @@ from satfmu.plant.rotations import euler_xyz_to_matrix
 
 
 @pytest.fixture(scope="module")
-def params():
-    return load_parameters()
-
-
-@pytest.fixture(scope="module")
 def motion():
     """A base state and joint motion of moderate size (not at rest, not aligned)."""
     rng = np.random.default_rng(7)

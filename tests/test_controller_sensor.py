@@ -14,7 +14,7 @@ from satfmu.controller.base_controller import BaseController, ControllerSettings
 from satfmu.controller.internal_model import InternalModel, ModelError, scaled_parameters
 from satfmu.controller.laws import BACKSTEPPING, PD
 from satfmu.controller.sensor import Sensor
-from satfmu.plant import build_model, load_parameters
+from satfmu.plant import build_model
 from satfmu.plant import newton_euler as ne
 from satfmu.plant.rotations import euler_xyz_to_matrix
 from satfmu.ssp import Master, load_case
@@ -22,11 +22,6 @@ from satfmu.ssp import Master, load_case
 from ssp_helpers import transposition_package
 
 INPUTS = [f"base.{s}[{i}]" for s in ("r", "euler", "v", "w") for i in (1, 2, 3)]
-
-
-@pytest.fixture(scope="module")
-def params():
-    return load_parameters()
 
 
 def states(n, seed=5):
