@@ -12,7 +12,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ...controller.base_controller import MODEL_ERROR_FIELDS, ControllerSettings
+from ...controller.settings import MODEL_ERROR_FIELDS, ControllerSettings
 
 #: the measured quantities: (sensor field infix, unit, description)
 _MEASURED = (("r", "m", "base position"), ("euler", "rad", "base attitude (X-Y-Z Euler angles)"),
