@@ -36,8 +36,9 @@ NB_SEG, NB_UJ = 5, 6
 
 _PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 CORE_DIR = _PACKAGE_ROOT / "fmu_src" / "core"
-CORE_SOURCES = (CORE_DIR / "satdyn.c",)
-CORE_HEADERS = (CORE_DIR / "satdyn.h",)
+#: the dynamics core and the controller numerics on it (satctl), one shared library
+CORE_SOURCES = (CORE_DIR / "satdyn.c", CORE_DIR / "satctl.c")
+CORE_HEADERS = (CORE_DIR / "satdyn.h", CORE_DIR / "satctl.h")
 LIBRARY_NAME = "libsatdyn.so"
 
 
@@ -192,7 +193,8 @@ def build_library(output: str | Path | None = None, force: bool = False) -> Path
 
     output = Path(output) if output is not None else library_path()
     if force or needs_rebuild(output, (*CORE_SOURCES, *CORE_HEADERS)):
-        compile_shared(CORE_SOURCES, output, include_dirs=[CORE_DIR], defines={"SATDYN_BUILD_SHARED": None},
+        compile_shared(CORE_SOURCES, output, include_dirs=[CORE_DIR],
+                       defines={"SATDYN_BUILD_SHARED": None, "SATCTL_BUILD_SHARED": None},
                        extra_flags=["-fvisibility=hidden"])
     return output
 

@@ -1,0 +1,1137 @@
+/*
+ * satctl: numerics of the base controller. See satctl.h for what it computes;
+ * the Python references are controller/{planning,ik,laws,allocation,
+ * internal_model,sensor,base_controller,settings}.py, and every function here
+ * follows its reference's order of operations so that both agree to round-off.
+ *
+ * Pure C11 + libm. No allocation, no global or static mutable state. Uses
+ * satdyn only through satdyn.h. Every private helper is prefixed ctl_, so this
+ * file can share a translation unit with satdyn.c (unity build).
+ */
+#include "satctl.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* inverse kinematics (controller/ik.py): convergence on the task residual (m, rad) and the
+ * step (rad), iteration limit, largest joint step of one iteration */
+#define CTL_TASK_TOL 1e-12
+#define CTL_STEP_TOL 1e-11
+#define CTL_MAX_ITERATIONS 100
+#define CTL_MAX_STEP 0.2
+#define CTL_SNAP 1e-9                     /* planning.py Plan.joints_at: snapping to a sample instant */
+#define CTL_PI 3.141592653589793
+#define CTL_TWO_PI 6.283185307179586      /* 2.0 * math.pi (exact double doubling) */
+#define CTL_RAD_TO_DEG (180.0 / CTL_PI)   /* math.degrees */
+
+/* ======================================================================
+ * Messages
+ * ====================================================================== */
+
+typedef struct {
+    char *msg;
+    size_t len;
+} ctl_msgbuf;
+
+#if defined(__GNUC__)
+__attribute__((format(printf, 2, 3)))
+#endif
+static int ctl_fail(ctl_msgbuf *mb, const char *fmt, ...)
+{
+    if (mb->msg != NULL && mb->len > 0) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(mb->msg, mb->len, fmt, ap);
+        va_end(ap);
+    }
+    return 1;
+}
+
+/* A double as Python's repr prints it: the shortest digits that read back to
+ * the same double, "1e-05" / "1e+16" outside [1e-4, 1e16), else fixed with
+ * at least one decimal ("60.0"). */
+typedef struct {
+    char s[40];
+} ctl_num;
+
+static ctl_num ctl_repr(double x)
+{
+    ctl_num out;
+    if (isnan(x)) {
+        strcpy(out.s, "nan");
+        return out;
+    }
+    if (isinf(x)) {
+        strcpy(out.s, x < 0 ? "-inf" : "inf");
+        return out;
+    }
+    if (x == 0.0) {
+        strcpy(out.s, signbit(x) ? "-0.0" : "0.0");
+        return out;
+    }
+    char e[40];
+    for (int p = 1; p <= 17; ++p) {
+        snprintf(e, sizeof e, "%.*e", p - 1, x);
+        if (strtod(e, NULL) == x)
+            break;
+    }
+    /* e = [-]d[.ddd]e(+|-)XX */
+    const char *c = e;
+    char digits[24];
+    int nd = 0;
+    const int neg = *c == '-';
+    if (neg)
+        ++c;
+    for (; *c != '\0' && *c != 'e'; ++c)
+        if (*c != '.' && nd < 20)
+            digits[nd++] = *c;
+    const int exp10 = *c == 'e' ? atoi(c + 1) : 0;
+    while (nd > 1 && digits[nd - 1] == '0')
+        --nd;
+    char *o = out.s;
+    if (neg)
+        *o++ = '-';
+    if (exp10 < -4 || exp10 >= 16) {
+        *o++ = digits[0];
+        if (nd > 1) {
+            *o++ = '.';
+            for (int i = 1; i < nd; ++i)
+                *o++ = digits[i];
+        }
+        snprintf(o, sizeof out.s - (size_t)(o - out.s), "e%c%02d", exp10 < 0 ? '-' : '+', abs(exp10));
+        return out;
+    }
+    if (exp10 >= 0) {
+        for (int i = 0; i <= exp10; ++i)
+            *o++ = i < nd ? digits[i] : '0';
+        *o++ = '.';
+        if (nd > exp10 + 1)
+            for (int i = exp10 + 1; i < nd; ++i)
+                *o++ = digits[i];
+        else
+            *o++ = '0';
+    } else {
+        *o++ = '0';
+        *o++ = '.';
+        for (int i = 0; i < -exp10 - 1; ++i)
+            *o++ = '0';
+        for (int i = 0; i < nd; ++i)
+            *o++ = digits[i];
+    }
+    *o = '\0';
+    return out;
+}
+
+/* three doubles as Python prints a list of floats: "[0.0, 1.5, nan]" */
+typedef struct {
+    char s[128];
+} ctl_vec;
+
+static ctl_vec ctl_repr3(const double v[3])
+{
+    ctl_vec out;
+    snprintf(out.s, sizeof out.s, "[%s, %s, %s]", ctl_repr(v[0]).s, ctl_repr(v[1]).s, ctl_repr(v[2]).s);
+    return out;
+}
+
+/* ======================================================================
+ * Small algebra, in the order of operations of the numpy references
+ * ====================================================================== */
+
+/* out = A B (3x3, row-major) */
+static void ctl_matmul(const double A[9], const double B[9], double out[9])
+{
+    double t[9];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            t[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
+    memcpy(out, t, sizeof t);
+}
+
+/* out = A B^T */
+static void ctl_matmul_bt(const double A[9], const double B[9], double out[9])
+{
+    double t[9];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            t[3 * i + j] = A[3 * i] * B[3 * j] + A[3 * i + 1] * B[3 * j + 1] + A[3 * i + 2] * B[3 * j + 2];
+    memcpy(out, t, sizeof t);
+}
+
+static void ctl_matvec(const double M[9], const double v[3], double out[3])
+{
+    double t[3];
+    for (int i = 0; i < 3; ++i)
+        t[i] = M[3 * i] * v[0] + M[3 * i + 1] * v[1] + M[3 * i + 2] * v[2];
+    memcpy(out, t, sizeof t);
+}
+
+static void ctl_cross(const double a[3], const double b[3], double out[3])
+{
+    const double x = a[1] * b[2] - a[2] * b[1];
+    const double y = a[2] * b[0] - a[0] * b[2];
+    const double z = a[0] * b[1] - a[1] * b[0];
+    out[0] = x;
+    out[1] = y;
+    out[2] = z;
+}
+
+static double ctl_dot(const double *a, const double *b, int n)
+{
+    double s = 0.0;
+    for (int i = 0; i < n; ++i)
+        s += a[i] * b[i];
+    return s;
+}
+
+/* R = Rx(a) Ry(b) Rz(c), closed form of plant/rotations.py euler_xyz_to_matrix */
+static void ctl_euler_xyz(const double e[3], double R[9])
+{
+    const double ca = cos(e[0]), sa = sin(e[0]), cb = cos(e[1]), sb = sin(e[1]), cc = cos(e[2]), sc = sin(e[2]);
+    R[0] = cb * cc;
+    R[1] = -cb * sc;
+    R[2] = sb;
+    R[3] = ca * sc + sa * sb * cc;
+    R[4] = ca * cc - sa * sb * sc;
+    R[5] = -sa * cb;
+    R[6] = sa * sc - ca * sb * cc;
+    R[7] = sa * cc + ca * sb * sc;
+    R[8] = ca * cb;
+}
+
+/* R = Rz(psi) Ry(theta) Rx(phi), angles (psi, theta, phi): rotations.py euler_zyx_to_matrix */
+static void ctl_euler_zyx(const double e[3], double R[9])
+{
+    const double cz = cos(e[0]), sz = sin(e[0]), cy = cos(e[1]), sy = sin(e[1]), cx = cos(e[2]), sx = sin(e[2]);
+    const double Rz[9] = {cz, -sz, 0.0, sz, cz, 0.0, 0.0, 0.0, 1.0};
+    const double Ry[9] = {cy, 0.0, sy, 0.0, 1.0, 0.0, -sy, 0.0, cy};
+    const double Rx[9] = {1.0, 0.0, 0.0, 0.0, cx, -sx, 0.0, sx, cx};
+    double T[9];
+    ctl_matmul(Rz, Ry, T);
+    ctl_matmul(T, Rx, R);
+}
+
+/* Rotation vector (axis * angle) taking R_desired to R_actual: rotations.py rotation_error */
+static void ctl_rotation_error(const double Ra[9], const double Rd[9], double out[3])
+{
+    double E[9];
+    ctl_matmul_bt(Ra, Rd, E);
+    double c = 0.5 * (E[0] + E[4] + E[8] - 1.0);
+    c = c < -1.0 ? -1.0 : (c > 1.0 ? 1.0 : c);
+    const double angle = acos(c);
+    const double v[3] = {0.5 * (E[7] - E[5]), 0.5 * (E[2] - E[6]), 0.5 * (E[3] - E[1])};
+    const double s = sin(angle);
+    const double f = s < 1e-12 ? 1.0 : angle / s;   /* small-angle limit: angle ~ sin(angle) */
+    for (int i = 0; i < 3; ++i)
+        out[i] = s < 1e-12 ? v[i] : v[i] * f;
+}
+
+/* ======================================================================
+ * Quintic (Eq. 16-17)
+ * ====================================================================== */
+
+SATCTL_API void satctl_quintic(double tau, double s[3])
+{
+    if (tau <= 0.0) {
+        s[0] = s[1] = s[2] = 0.0;
+        return;
+    }
+    if (tau >= 1.0) {
+        s[0] = 1.0;
+        s[1] = s[2] = 0.0;
+        return;
+    }
+    /* (1 - tau)^2 by pow, as Python's `** 2` (glibc's pow is not always x * x, and the compiler
+     * would turn pow(x, 2.0) with a literal 2.0 into x * x) */
+    volatile double two = 2.0;
+    const double t2 = tau * tau;
+    s[0] = t2 * tau * (10.0 + tau * (-15.0 + 6.0 * tau));   /* Eq. 16 */
+    s[1] = 30.0 * t2 * pow(1.0 - tau, two);                /* Eq. 17 */
+    s[2] = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau);
+}
+
+/* ======================================================================
+ * Settings and model
+ * ====================================================================== */
+
+SATCTL_API size_t satctl_model_size(void) { return sizeof(satctl_model); }
+SATCTL_API size_t satctl_data_size(void) { return sizeof(satctl_data); }
+SATCTL_API size_t satctl_sensor_size(void) { return sizeof(satctl_sensor); }
+SATCTL_API size_t satctl_robot_size(void) { return sizeof(satctl_robot); }
+SATCTL_API size_t satctl_settings_size(void) { return sizeof(satctl_settings); }
+
+static int ctl_finite3(const double v[3])
+{
+    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
+}
+
+/* controller/settings.py ControllerSettings.validate, message for message (FMU names) */
+static int ctl_validate_settings(ctl_msgbuf *mb, const satctl_settings *s)
+{
+    if (s->method != SATCTL_FF_PD && s->method != SATCTL_PD && s->method != SATCTL_BACKSTEPPING)
+        return ctl_fail(mb, "method = %d: unknown control law; choose 1 (FF+PD), 2 (PD), 3 (Backstepping)",
+                        (int)s->method);
+    const struct {
+        const char *name;
+        double x;
+    } positive[] = {
+        {"gain.pos.kp_bar", s->kp_bar_p}, {"gain.pos.kd_bar", s->kd_bar_p},
+        {"gain.att.kp_bar", s->kp_bar_o}, {"gain.att.kd_bar", s->kd_bar_o},
+        {"backstepping.c1_p", s->c1_p}, {"backstepping.c2_p", s->c2_p},
+        {"backstepping.c1_o", s->c1_o}, {"backstepping.c2_o", s->c2_o},
+        {"ff.limit_F", s->ff_limit_F}, {"ff.limit_T", s->ff_limit_T},
+        {"plan.dt", s->plan_dt}, {"mission.tf", s->tf},
+    };
+    for (size_t i = 0; i < sizeof positive / sizeof positive[0]; ++i)
+        if (!(isfinite(positive[i].x) && positive[i].x > 0.0))
+            return ctl_fail(mb, "%s = %s: must be finite and > 0", positive[i].name, ctl_repr(positive[i].x).s);
+    /* internal_model.py check_uncertainty */
+    const double u = s->uncertainty;
+    if (!isfinite(u))
+        return ctl_fail(mb, "model.uncertainty = %s: must be a finite number", ctl_repr(u).s);
+    if (u < 0.0)
+        return ctl_fail(mb, "model.uncertainty = %s: must be >= 0 (the fraction by which the controller "
+                            "overestimates every mass and inertia, e.g. 0.05)", ctl_repr(u).s);
+    if (u >= 1.0)
+        return ctl_fail(mb, "model.uncertainty = %s: must be < 1 (a fraction, e.g. 0.05 for 5 %%)", ctl_repr(u).s);
+    if (s->wheel_failed < 0 || s->wheel_failed > 3)
+        return ctl_fail(mb, "wheel.failed = %d: must be 0 (no failure) or the failed wheel 1, 2 or 3 "
+                            "(wheel 4 then takes over its axis)", (int)s->wheel_failed);
+    const struct {
+        const char *name;
+        const double *v;
+    } vectors[] = {
+        {"mission.target0.r", s->target0_r}, {"mission.target0.euler", s->target0_euler},
+        {"mission.targetf.r", s->targetf_r}, {"mission.targetf.euler", s->targetf_euler},
+        {"base_des.r", s->base_des_r}, {"base_des.euler", s->base_des_euler},
+    };
+    for (size_t i = 0; i < sizeof vectors / sizeof vectors[0]; ++i)
+        if (!ctl_finite3(vectors[i].v))
+            return ctl_fail(mb, "%s = %s: expected 3 finite numbers", vectors[i].name, ctl_repr3(vectors[i].v).s);
+    if (s->plan_dt > s->tf)
+        return ctl_fail(mb, "plan.dt = %s: longer than mission.tf = %s", ctl_repr(s->plan_dt).s, ctl_repr(s->tf).s);
+    /* the plan's size (satctl.h SATCTL_MAX_SAMPLES) */
+    const double k_end = ceil(s->tf / s->plan_dt - 1e-9);
+    if (!(k_end + 1.0 <= (double)SATCTL_MAX_SAMPLES))
+        return ctl_fail(mb, "plan.dt = %s: mission.tf = %s would need %.17g plan samples, more than %d "
+                            "(mission.tf / plan.dt must be <= %d)", ctl_repr(s->plan_dt).s, ctl_repr(s->tf).s,
+                        k_end + 1.0, SATCTL_MAX_SAMPLES, SATCTL_MAX_SAMPLES - 1);
+    const struct {
+        const char *name;
+        const double *e;
+        int n;
+    } errors[] = {
+        {"model.base.mass_error", &s->base_mass_error, 1}, {"model.base.inertia_error", &s->base_inertia_error, 1},
+        {"model.armA.mass_error", s->arm_a_mass_error, SAT_NA},
+        {"model.armA.inertia_error", s->arm_a_inertia_error, SAT_NA},
+        {"model.target.mass_error", &s->target_mass_error, 1},
+        {"model.target.inertia_error", &s->target_inertia_error, 1},
+        {"model.armB.cross.mass_error", &s->arm_b_cross_mass_error, 1},
+        {"model.armB.cross.inertia_error", &s->arm_b_cross_inertia_error, 1},
+        {"model.armB.link.mass_error", &s->arm_b_link_mass_error, 1},
+        {"model.armB.link.inertia_error", &s->arm_b_link_inertia_error, 1},
+        {"model.armB.camera.mass_error", &s->arm_b_camera_mass_error, 1},
+        {"model.armB.camera.inertia_error", &s->arm_b_camera_inertia_error, 1},
+    };
+    for (size_t i = 0; i < sizeof errors / sizeof errors[0]; ++i)
+        for (int j = 0; j < errors[i].n; ++j) {
+            const double e = errors[i].e[j];
+            if (isfinite(e) && e > -1.0)
+                continue;
+            char where[16] = "";
+            if (errors[i].n > 1)
+                snprintf(where, sizeof where, "[%d]", j + 1);
+            return ctl_fail(mb, "%s%s = %s: must be a finite relative error > -1 (the internal model's value is "
+                                "(1 + model.uncertainty)(1 + error) times the true one)",
+                            errors[i].name, where, ctl_repr(e).s);
+        }
+    static const char *const quantity[4] = {"r", "euler", "v", "w"};
+    for (int qi = 0; qi < 4; ++qi) {
+        const double *std = s->sensor_std + 3 * qi, *bias = s->sensor_bias + 3 * qi;
+        if (!ctl_finite3(std) || std[0] < 0.0 || std[1] < 0.0 || std[2] < 0.0)
+            return ctl_fail(mb, "sensor.%s_std = %s: expected 3 finite numbers >= 0 (standard deviations)",
+                            quantity[qi], ctl_repr3(std).s);
+        if (!ctl_finite3(bias))
+            return ctl_fail(mb, "sensor.%s_bias = %s: expected 3 finite numbers", quantity[qi], ctl_repr3(bias).s);
+    }
+    if (s->sensor_delay < 0 || s->sensor_delay > SATCTL_MAX_DELAY)
+        return ctl_fail(mb, "sensor.delay = %d: must be a whole number of control periods in 0..%d",
+                        (int)s->sensor_delay, SATCTL_MAX_DELAY);
+    if (s->sensor_seed < 0)
+        return ctl_fail(mb, "sensor.seed = %d: must be an integer in 0..2147483647", (int)s->sensor_seed);
+    return 0;
+}
+
+/* The robot data the controller relies on beyond sat_params (satdyn checks those). */
+static int ctl_validate_robot(ctl_msgbuf *mb, const satctl_robot *r)
+{
+    for (int i = 0; i < SATCTL_NTHR; ++i)
+        if (!ctl_finite3(r->thruster_position[i]) || !ctl_finite3(r->thruster_direction[i]))
+            return ctl_fail(mb, "thrusters[%d]: position and direction must be finite", i);
+    for (int i = 0; i < SATCTL_NWHEEL; ++i)
+        if (!ctl_finite3(r->wheel_axis[i]))
+            return ctl_fail(mb, "wheels[%d].axis = %s: expected 3 finite numbers", i, ctl_repr3(r->wheel_axis[i]).s);
+    for (int j = 0; j < SAT_NQ; ++j) {
+        if (!isfinite(r->q_initial[j]))
+            return ctl_fail(mb, "q_initial[%d] = %s: must be finite", j, ctl_repr(r->q_initial[j]).s);
+        if (!(isfinite(r->joint_limit[j]) && r->joint_limit[j] > 0.0))
+            return ctl_fail(mb, "joint_limit[%d] = %s: must be finite and > 0", j, ctl_repr(r->joint_limit[j]).s);
+    }
+    if (!ctl_finite3(r->monitoring_frame_position) || !ctl_finite3(r->monitoring_frame_euler_zyx))
+        return ctl_fail(mb, "target.monitoring_frame: position and euler angles must be finite");
+    return 0;
+}
+
+/* |a - b| <= atol + rtol |b| per component: numpy.allclose(a, b, atol=1e-12) (rtol 1e-5) */
+static int ctl_allclose3(const double a[3], const double b[3])
+{
+    for (int i = 0; i < 3; ++i)
+        if (!(fabs(a[i] - b[i]) <= 1e-12 + 1e-5 * fabs(b[i])))
+            return 0;
+    return 1;
+}
+
+static double ctl_sign(double x)
+{
+    return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : x);
+}
+
+static double ctl_det3(const double A[9])
+{
+    return A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6])
+         + A[2] * (A[3] * A[7] - A[4] * A[6]);
+}
+
+/* controller/allocation.py Allocator.__init__: firing pairs, levers (Eq. 26), wheel map (Eq. 28-29) */
+static int ctl_init_allocation(ctl_msgbuf *mb, satctl_model *m, const satctl_robot *r, int failed)
+{
+    static const char axis_name[3] = {'x', 'y', 'z'};
+    for (int i = 0; i < SATCTL_NTHR; ++i)
+        ctl_cross(r->thruster_position[i], r->thruster_direction[i], m->lever[i]);
+    for (int k = 0; k < 3; ++k) {
+        for (int j = 0; j < 2; ++j) {
+            const int32_t id = r->thruster_pair[k][j];
+            if (id < 1 || id > SATCTL_NTHR)   /* plant/parameters.py _check_cross_references */
+                return ctl_fail(mb, "thruster_pairs.%c: thruster id %d is not in 1..%d", axis_name[k], (int)id,
+                                SATCTL_NTHR);
+        }
+        const int a = r->thruster_pair[k][0] - 1, b = r->thruster_pair[k][1] - 1;
+        const double *ua = r->thruster_direction[a], *ub = r->thruster_direction[b];
+        const double da = ua[k], db = ub[k];
+        double ea[3] = {0.0, 0.0, 0.0}, eb[3] = {0.0, 0.0, 0.0};
+        ea[k] = ctl_sign(da);
+        eb[k] = ctl_sign(db);
+        if (!(ctl_allclose3(ua, ea) && ctl_allclose3(ub, eb) && da * db < 0.0))
+            return ctl_fail(mb, "thruster_pairs.%c = (%d, %d): the pair must push along +%c0 and -%c0, "
+                                "got directions %s and %s", axis_name[k], a + 1, b + 1, axis_name[k], axis_name[k],
+                            ctl_repr3(ua).s, ctl_repr3(ub).s);
+        m->pair_plus[k] = da > 0.0 ? a : b;
+        m->pair_minus[k] = da > 0.0 ? b : a;
+    }
+    if (failed < 0 || failed > 3)
+        return ctl_fail(mb, "wheel.failed = %d: must be 0 (none) or the failed wheel 1, 2 or 3", failed);
+    m->n_working = 3;
+    if (failed == 0) {
+        for (int k = 0; k < 3; ++k)
+            m->working[k] = k;
+    } else {
+        int n = 0;
+        for (int k = 0; k < 3; ++k)
+            if (k != failed - 1)
+                m->working[n++] = k;
+        m->working[n] = 3;
+    }
+    double A[9];   /* columns: axes of the working wheels */
+    for (int i = 0; i < 3; ++i)
+        for (int c = 0; c < 3; ++c)
+            A[3 * i + c] = r->wheel_axis[m->working[c]][i];
+    const double det = ctl_det3(A);
+    if (!(fabs(det) >= 1e-6))
+        return ctl_fail(mb, "wheel.failed = %d: the working wheels' axes do not span 3-D", failed);
+    /* wheel.tau(working) = -A^-1 tau_RW (Eq. 28-29): the adjugate over the determinant */
+    const double adj[9] = {
+        A[4] * A[8] - A[5] * A[7], A[2] * A[7] - A[1] * A[8], A[1] * A[5] - A[2] * A[4],
+        A[5] * A[6] - A[3] * A[8], A[0] * A[8] - A[2] * A[6], A[2] * A[3] - A[0] * A[5],
+        A[3] * A[7] - A[4] * A[6], A[1] * A[6] - A[0] * A[7], A[0] * A[4] - A[1] * A[3],
+    };
+    for (int i = 0; i < 9; ++i)
+        m->wheel_map[i] = -(adj[i] / det);
+    return 0;
+}
+
+/* controller/internal_model.py scaled_parameters: mass x (1+u)(1+e_m), inertia x (1+u)(1+e_J) */
+static void ctl_scale_body(sat_body *b, double factor, double e_mass, double e_inertia)
+{
+    const double fm = factor * (1.0 + e_mass), fj = factor * (1.0 + e_inertia);
+    b->mass = b->mass * fm;
+    for (int i = 0; i < 9; ++i)
+        b->inertia[i] = b->inertia[i] * fj;
+}
+
+SATCTL_API int satctl_init(satctl_model *model, const satctl_robot *robot, const satctl_settings *settings,
+                           char *msg, size_t msg_len)
+{
+    ctl_msgbuf mb = {msg, msg_len};
+    if (msg != NULL && msg_len > 0)
+        msg[0] = '\0';
+    if (model == NULL || robot == NULL || settings == NULL)
+        return ctl_fail(&mb, "satctl_init: model, robot and settings must not be NULL");
+    if (ctl_validate_settings(&mb, settings) || ctl_validate_robot(&mb, robot))
+        return 1;
+    const satctl_settings *s = settings;
+    memset(model, 0, sizeof *model);
+    model->settings = *s;
+    if (ctl_init_allocation(&mb, model, robot, (int)s->wheel_failed))
+        return 1;
+
+    /* the internal model: masses and inertias scaled, geometry exact */
+    sat_params p = robot->model;
+    const double factor = 1.0 + s->uncertainty;
+    ctl_scale_body(&p.base, factor, s->base_mass_error, s->base_inertia_error);
+    for (int i = 0; i < SAT_NA; ++i)
+        ctl_scale_body(&p.arm_a_link[i], factor, s->arm_a_mass_error[i], s->arm_a_inertia_error[i]);
+    ctl_scale_body(&p.arm_b_cross, factor, s->arm_b_cross_mass_error, s->arm_b_cross_inertia_error);
+    ctl_scale_body(&p.arm_b_link, factor, s->arm_b_link_mass_error, s->arm_b_link_inertia_error);
+    ctl_scale_body(&p.arm_b_camera, factor, s->arm_b_camera_mass_error, s->arm_b_camera_inertia_error);
+    ctl_scale_body(&p.target, factor, s->target_mass_error, s->target_inertia_error);
+    if (sat_model_init(&model->internal, &p, msg, msg_len) != 0)
+        return 1;
+
+    /* gains (laws.py pd_gains / backstepping_gains) on the nominal base mass and inertia */
+    const double m_b = robot->model.base.mass;
+    const double *J_b = robot->model.base.inertia;
+    double kp_p, kd_p, kp_o, kd_o;
+    if (s->method == SATCTL_BACKSTEPPING) {
+        kp_p = m_b * (1.0 + s->c1_p * s->c2_p);
+        kd_p = m_b * (s->c1_p + s->c2_p);
+        kp_o = 1.0 + s->c1_o * s->c2_o;
+        kd_o = s->c1_o + s->c2_o;
+    } else {
+        kp_p = m_b * s->kp_bar_p;
+        kd_p = m_b * s->kd_bar_p;
+        kp_o = s->kp_bar_o;
+        kd_o = s->kd_bar_o;
+    }
+    for (int i = 0; i < 3; ++i) {
+        model->gain_e[i][i] = kp_p * 1.0;
+        model->gain_de[i][i] = kd_p * 1.0;
+        for (int j = 0; j < 3; ++j) {
+            model->gain_e[3 + i][3 + j] = kp_o * J_b[3 * i + j];
+            model->gain_de[3 + i][3 + j] = kd_o * J_b[3 * i + j];
+        }
+    }
+
+    /* mission */
+    for (int i = 0; i < 3; ++i) {
+        model->pose_des[i] = s->base_des_r[i];
+        model->pose_des[3 + i] = s->base_des_euler[i];
+        model->X0[i] = s->target0_r[i];
+        model->X0[3 + i] = s->target0_euler[i];
+        model->dX[i] = s->targetf_r[i] - s->target0_r[i];
+        model->dX[3 + i] = s->targetf_euler[i] - s->target0_euler[i];
+        model->ff_limit[i] = s->ff_limit_F;
+        model->ff_limit[3 + i] = s->ff_limit_T;
+    }
+    ctl_euler_xyz(s->base_des_euler, model->base_des_R);
+    model->n_samples = (size_t)ceil(s->tf / s->plan_dt - 1e-9) + 1;
+
+    /* planning.py TipOffsets: frame {7} and the monitoring frame in the target frame */
+    double R_7t[9];
+    ctl_euler_xyz(robot->model.target_euler_xyz_in_frame7, R_7t);
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            model->R_t7[3 * i + j] = R_7t[3 * j + i];
+    for (int i = 0; i < 3; ++i)
+        model->p_t7[i] = -model->R_t7[3 * i] * robot->model.target_centroid_in_frame7[0]
+                       + -model->R_t7[3 * i + 1] * robot->model.target_centroid_in_frame7[1]
+                       + -model->R_t7[3 * i + 2] * robot->model.target_centroid_in_frame7[2];
+    ctl_euler_zyx(robot->monitoring_frame_euler_zyx, model->R_tm);
+    memcpy(model->p_tm, robot->monitoring_frame_position, sizeof model->p_tm);
+    memcpy(model->q_rest, robot->q_initial, sizeof model->q_rest);
+    memcpy(model->joint_limit, robot->joint_limit, sizeof model->joint_limit);
+
+    /* sensor.py sensor_for: a sensor only with noise, bias or delay */
+    int noisy = 0, biased = 0;
+    for (int i = 0; i < SATCTL_NMEAS; ++i) {
+        noisy |= s->sensor_std[i] != 0.0;
+        biased |= s->sensor_bias[i] != 0.0;
+    }
+    model->noisy = noisy;
+    model->sensor_on = noisy || biased || s->sensor_delay > 0;
+    return 0;
+}
+
+SATCTL_API size_t satctl_plan_samples(const satctl_model *model) { return model->n_samples; }
+
+/* ======================================================================
+ * Inverse kinematics (controller/ik.py, reference model §6.3)
+ * ====================================================================== */
+
+/* Solves A y = b for the s.p.d. A (n x n, row-major) by Cholesky A = U^T U; A is overwritten.
+ * Returns non-zero if A is not positive definite (a pivot <= 0 or NaN, as LAPACK dpotrf). */
+static int ctl_cholesky_solve(double *A, int n, double *b)
+{
+    for (int j = 0; j < n; ++j) {
+        double ajj = A[n * j + j];
+        for (int k = 0; k < j; ++k)
+            ajj -= A[n * k + j] * A[n * k + j];
+        if (!(ajj > 0.0))
+            return 1;
+        ajj = sqrt(ajj);
+        A[n * j + j] = ajj;
+        for (int i = j + 1; i < n; ++i) {
+            double a = A[n * j + i];
+            for (int k = 0; k < j; ++k)
+                a -= A[n * k + j] * A[n * k + i];
+            A[n * j + i] = a / ajj;
+        }
+    }
+    for (int i = 0; i < n; ++i) {          /* U^T z = b */
+        double z = b[i];
+        for (int k = 0; k < i; ++k)
+            z -= A[n * k + i] * b[k];
+        b[i] = z / A[n * i + i];
+    }
+    for (int i = n - 1; i >= 0; --i) {     /* U y = z */
+        double y = b[i];
+        for (int k = i + 1; k < n; ++k)
+            y -= A[n * i + k] * b[k];
+        b[i] = y / A[n * i + i];
+    }
+    return 0;
+}
+
+#define CTL_MAXN SAT_NB    /* joints of the larger arm */
+
+/* One arm's IK problem at one pose. */
+typedef struct {
+    const satctl_model *model;
+    satctl_data *data;
+    sat_base base;           /* the base at its desired pose */
+    int arm;                 /* 0: Arm-a (6-DoF task, 7 joints), 1: Arm-b (5-DoF, 10) */
+    int n, m, offset;        /* joints, task rows, first joint in q17 */
+    double Rd[9], pd[3];
+    double U[6];             /* Arm-b: two unit vectors perpendicular to the desired optical axis */
+    double q17[SAT_NQ];
+} ctl_ik;
+
+/* e = task_d - task(q), J = d task / dq (m x n). Returns non-zero (message written) on a failure. */
+static int ctl_residual(ctl_ik *ik, const double *q, double *e, double *J, const char *what, ctl_msgbuf *mb)
+{
+    double R[9], p[3];
+    memcpy(ik->q17 + ik->offset, q, (size_t)ik->n * sizeof(double));
+    if (ik->arm == 0) {
+        sat_arm_a_tip(&ik->model->internal, &ik->data->dyn, &ik->base, ik->q17, p, R, J);
+        for (int i = 0; i < 3; ++i)
+            e[i] = ik->pd[i] - p[i];
+        ctl_rotation_error(ik->Rd, R, e + 3);
+        return 0;
+    }
+    double Jb[6 * SAT_NB];
+    sat_arm_b_monitoring(&ik->model->internal, &ik->data->dyn, &ik->base, ik->q17, p, R, Jb);
+    const double x[3] = {R[0], R[3], R[6]};
+    const double xd[3] = {ik->Rd[0], ik->Rd[3], ik->Rd[6]};
+    if (ctl_dot(x, xd, 3) <= 0.0)
+        return ctl_fail(mb, "%s: the optical axis turned away from the desired direction", what);
+    for (int i = 0; i < 3; ++i)
+        e[i] = ik->pd[i] - p[i];
+    for (int i = 0; i < 2; ++i)
+        e[3 + i] = -ctl_dot(ik->U + 3 * i, x, 3);
+    memcpy(J, Jb, 3 * SAT_NB * sizeof(double));
+    /* d(u . x)/dq = (x cross u) . J_w: rows -(U skew(x)) J_w */
+    const double S[9] = {0.0, -x[2], x[1], x[2], 0.0, -x[0], -x[1], x[0], 0.0};
+    for (int i = 0; i < 2; ++i) {
+        const double *u = ik->U + 3 * i;
+        double w[3];
+        for (int j = 0; j < 3; ++j)
+            w[j] = -(u[0] * S[j] + u[1] * S[3 + j] + u[2] * S[6 + j]);
+        for (int c = 0; c < SAT_NB; ++c)
+            J[SAT_NB * (3 + i) + c] = w[0] * Jb[SAT_NB * 3 + c] + w[1] * Jb[SAT_NB * 4 + c] + w[2] * Jb[SAT_NB * 5 + c];
+    }
+    return 0;
+}
+
+/* ik.py _iterate with _min_norm_step: q+ = q_rest + J^T (J J^T)^-1 (e + J (q - q_rest)) */
+static int ctl_iterate(ctl_ik *ik, double *q, long *iterations, const char *what, ctl_msgbuf *mb)
+{
+    const int n = ik->n, m = ik->m;
+    const double *q_rest = ik->model->q_rest + ik->offset;
+    double e[6], J[6 * CTL_MAXN], A[36], y[6], d[CTL_MAXN], dq[CTL_MAXN];
+    for (int it = 0; it < CTL_MAX_ITERATIONS; ++it) {
+        if (ctl_residual(ik, q, e, J, what, mb))
+            return 1;
+        for (int k = 0; k < n; ++k)
+            d[k] = q[k] - q_rest[k];
+        for (int i = 0; i < m; ++i) {
+            for (int j = 0; j < m; ++j)
+                A[m * i + j] = ctl_dot(J + n * i, J + n * j, n);
+            y[i] = e[i] + ctl_dot(J + n * i, d, n);
+        }
+        if (ctl_cholesky_solve(A, m, y))   /* J J^T is s.p.d. away from singularities */
+            return ctl_fail(mb, "the task Jacobian lost rank: the arm is at a singular configuration");
+        double step2 = 0.0;
+        for (int k = 0; k < n; ++k) {
+            double s = 0.0;
+            for (int i = 0; i < m; ++i)
+                s += J[n * i + k] * y[i];
+            dq[k] = s - d[k];
+            step2 += dq[k] * dq[k];
+        }
+        if (step2 > CTL_MAX_STEP * CTL_MAX_STEP) {
+            const double f = CTL_MAX_STEP / sqrt(step2);
+            for (int k = 0; k < n; ++k)
+                dq[k] *= f;
+        }
+        for (int k = 0; k < n; ++k)
+            q[k] = q[k] + dq[k];
+        ++*iterations;
+        /* converged: the task was met before this step and the step itself is negligible */
+        const double e2 = ctl_dot(e, e, m);
+        if (step2 < CTL_STEP_TOL * CTL_STEP_TOL && e2 < CTL_TASK_TOL * CTL_TASK_TOL)
+            return 0;
+        if (it == CTL_MAX_ITERATIONS - 1)
+            return ctl_fail(mb, "%s: the inverse kinematics did not converge in %d iterations (task residual "
+                                "%.3g): the desired pose is out of reach", what, CTL_MAX_ITERATIONS, sqrt(e2));
+    }
+    return 1;
+}
+
+/* ik.py _perpendicular_basis: two orthonormal vectors perpendicular to the unit vector x */
+static void ctl_perpendicular_basis(const double x[3], double U[6])
+{
+    const double helper_x[3] = {1.0, 0.0, 0.0}, helper_y[3] = {0.0, 1.0, 0.0};
+    double u1[3];
+    ctl_cross(x, fabs(x[0]) < 0.9 ? helper_x : helper_y, u1);
+    const double norm = sqrt(ctl_dot(u1, u1, 3));
+    for (int i = 0; i < 3; ++i)
+        u1[i] = u1[i] / norm;
+    memcpy(U, u1, sizeof u1);
+    ctl_cross(x, u1, U + 3);
+}
+
+static void ctl_ik_setup(ctl_ik *ik, const satctl_model *model, satctl_data *data, int arm)
+{
+    ik->model = model;
+    ik->data = data;
+    memcpy(ik->base.r, model->settings.base_des_r, sizeof ik->base.r);
+    memcpy(ik->base.R, model->base_des_R, sizeof ik->base.R);
+    memset(ik->base.v, 0, sizeof ik->base.v);
+    memset(ik->base.w, 0, sizeof ik->base.w);
+    ik->arm = arm;
+    ik->n = arm ? SAT_NB : SAT_NA;
+    ik->m = arm ? 5 : 6;
+    ik->offset = arm ? SAT_NA : 0;
+    memcpy(ik->q17, model->q_rest, sizeof ik->q17);
+}
+
+/* ik.py DualArmIK.solve_pose with planning.py desired_tips (§6.1) */
+static int ctl_solve_pose(const satctl_model *model, satctl_data *data, const double X[6], const double guess[SAT_NQ],
+                          double q[SAT_NQ], long *iterations, const char *what, ctl_msgbuf *mb)
+{
+    double R_It[9];
+    ctl_euler_zyx(X + 3, R_It);
+    char name[80];
+    for (int arm = 0; arm < 2; ++arm) {
+        ctl_ik ik;
+        ctl_ik_setup(&ik, model, data, arm);
+        double t[3];
+        ctl_matmul(R_It, arm ? model->R_tm : model->R_t7, ik.Rd);   /* T_I7,d = T_It T_t7, T_Im,d = T_It T_tm */
+        ctl_matvec(R_It, arm ? model->p_tm : model->p_t7, t);
+        for (int i = 0; i < 3; ++i)
+            ik.pd[i] = X[i] + t[i];
+        if (arm) {
+            const double xd[3] = {ik.Rd[0], ik.Rd[3], ik.Rd[6]};
+            ctl_perpendicular_basis(xd, ik.U);   /* the axis task: u_i . x = 0 with x . x_d > 0 */
+        }
+        double qa[CTL_MAXN];
+        memcpy(qa, guess + ik.offset, (size_t)ik.n * sizeof(double));
+        snprintf(name, sizeof name, "%s%s", arm ? "Arm-b" : "Arm-a", what);
+        if (ctl_iterate(&ik, qa, iterations, name, mb))
+            return 1;
+        memcpy(q + ik.offset, qa, (size_t)ik.n * sizeof(double));
+    }
+    return 0;
+}
+
+SATCTL_API int satctl_solve_pose(const satctl_model *model, satctl_data *data, const double X[6],
+                                 const double guess[SAT_NQ], double q[SAT_NQ], long *iterations,
+                                 char *msg, size_t msg_len)
+{
+    ctl_msgbuf mb = {msg, msg_len};
+    long it = 0;
+    if (msg != NULL && msg_len > 0)
+        msg[0] = '\0';
+    const int rc = ctl_solve_pose(model, data, X, guess, q, &it, "", &mb);
+    if (iterations != NULL)
+        *iterations = it;
+    return rc;
+}
+
+/* planning.py target_trajectory: X(t) = X0 + (Xf - X0) s(t / tf) (Eq. 16) */
+static void ctl_target_at(const satctl_model *model, double t, double X[6])
+{
+    double s[3];
+    satctl_quintic(t / model->settings.tf, s);
+    for (int i = 0; i < 6; ++i)
+        X[i] = model->X0[i] + model->dX[i] * s[0];
+}
+
+static void ctl_joint_name(int j, char out[24])
+{
+    if (j < SAT_NA)
+        snprintf(out, 24, "armA.q[%d]", j + 1);
+    else
+        snprintf(out, 24, "armB.q[%d]", j - SAT_NA + 1);
+}
+
+SATCTL_API int satctl_plan(const satctl_model *model, satctl_data *data, double *q_plan, size_t n,
+                           long *iterations, char *msg, size_t msg_len)
+{
+    ctl_msgbuf mb = {msg, msg_len};
+    long it = 0;
+    int rc = 0;
+    if (msg != NULL && msg_len > 0)
+        msg[0] = '\0';
+    if (n != model->n_samples) {
+        rc = ctl_fail(&mb, "satctl_plan: the plan has %zu rows, expected satctl_plan_samples() = %zu", n,
+                      model->n_samples);
+        goto done;
+    }
+    const double dt = model->settings.plan_dt;
+    /* ik.py solve_path: each sample warm-started from the previous solutions */
+    for (size_t k = 0; k < n; ++k) {
+        double X[6], guess[SAT_NQ];
+        ctl_target_at(model, dt * (double)k, X);
+        double *qk = q_plan + SAT_NQ * k;
+        if (k >= 3) {   /* quadratic extrapolation of the last three solutions */
+            for (int j = 0; j < SAT_NQ; ++j)
+                guess[j] = 3.0 * (qk[j - SAT_NQ] - qk[j - 2 * SAT_NQ]) + qk[j - 3 * SAT_NQ];
+        } else if (k >= 1) {
+            memcpy(guess, qk - SAT_NQ, sizeof guess);
+        } else {
+            memcpy(guess, model->q_rest, sizeof guess);
+        }
+        char what[48];
+        snprintf(what, sizeof what, " (sample %zu of the path)", k);
+        if ((rc = ctl_solve_pose(model, data, X, guess, qk, &it, what, &mb)) != 0)
+            goto done;
+    }
+    /* joint limits over the whole path */
+    double worst[SAT_NQ], peak[SAT_NQ];
+    for (int j = 0; j < SAT_NQ; ++j)
+        worst[j] = peak[j] = 0.0;
+    for (size_t k = 0; k < n; ++k)
+        for (int j = 0; j < SAT_NQ; ++j) {
+            const double a = fabs(q_plan[SAT_NQ * k + j]);
+            const double r = a / model->joint_limit[j];
+            if (r > worst[j])
+                worst[j] = r;
+            if (a > peak[j])
+                peak[j] = a;
+        }
+    int jw = 0;
+    for (int j = 1; j < SAT_NQ; ++j)
+        if (worst[j] > worst[jw])
+            jw = j;
+    if (worst[jw] > 1.0) {
+        char name[24];
+        ctl_joint_name(jw, name);
+        rc = ctl_fail(&mb, "joint %s reaches %.2f deg, beyond its limit of %.1f deg: the mission is not feasible",
+                      name, CTL_RAD_TO_DEG * peak[jw], CTL_RAD_TO_DEG * model->joint_limit[jw]);
+    }
+done:
+    if (iterations != NULL)
+        *iterations = it;
+    return rc;
+}
+
+/* ======================================================================
+ * The planned joint motion at t (planning.py Plan.joints_at, central_differences)
+ * ====================================================================== */
+
+/* rates and accelerations at sample k by central differences, the arms at rest outside the plan */
+static void ctl_sample_rates(const double *q_plan, size_t last, size_t k, double dt, double qd[SAT_NQ],
+                             double qdd[SAT_NQ])
+{
+    const double *qm = q_plan + SAT_NQ * (k > 0 ? k - 1 : 0);
+    const double *q0 = q_plan + SAT_NQ * k;
+    const double *qp = q_plan + SAT_NQ * (k < last ? k + 1 : last);
+    for (int j = 0; j < SAT_NQ; ++j) {
+        qd[j] = (qp[j] - qm[j]) / (2.0 * dt);
+        qdd[j] = (qp[j] - 2.0 * q0[j] + qm[j]) / (dt * dt);
+    }
+}
+
+SATCTL_API void satctl_joints_at(const satctl_model *model, const double *q_plan, double t,
+                                 double q[SAT_NQ], double qd[SAT_NQ], double qdd[SAT_NQ])
+{
+    const double dt = model->settings.plan_dt;
+    const size_t last = model->n_samples - 1;
+    const double x = t / dt;
+    if (isnan(x)) {
+        for (int j = 0; j < SAT_NQ; ++j)
+            q[j] = qd[j] = qdd[j] = x;
+        return;
+    }
+    double k = floor(x);
+    double frac = x - k;
+    if (frac > 1.0 - CTL_SNAP) {      /* a time a rounding error below a sample instant is that instant */
+        k = k + 1.0;
+        frac = 0.0;
+    } else if (frac < CTL_SNAP) {
+        frac = 0.0;
+    }
+    if (k < 0.0 || k >= (double)last) {
+        memcpy(q, q_plan + (k < 0.0 ? 0 : SAT_NQ * last), SAT_NQ * sizeof(double));
+        for (int j = 0; j < SAT_NQ; ++j)
+            qd[j] = qdd[j] = 0.0;
+        return;
+    }
+    const size_t i = (size_t)k;
+    if (frac == 0.0) {
+        memcpy(q, q_plan + SAT_NQ * i, SAT_NQ * sizeof(double));
+        ctl_sample_rates(q_plan, last, i, dt, qd, qdd);
+        return;
+    }
+    double qd0[SAT_NQ], qdd0[SAT_NQ], qd1[SAT_NQ], qdd1[SAT_NQ];
+    ctl_sample_rates(q_plan, last, i, dt, qd0, qdd0);
+    ctl_sample_rates(q_plan, last, i + 1, dt, qd1, qdd1);
+    const double a = 1.0 - frac;
+    const double *q0 = q_plan + SAT_NQ * i, *q1 = q0 + SAT_NQ;
+    for (int j = 0; j < SAT_NQ; ++j) {
+        q[j] = a * q0[j] + frac * q1[j];
+        qd[j] = a * qd0[j] + frac * qd1[j];
+        qdd[j] = a * qdd0[j] + frac * qdd1[j];
+    }
+}
+
+/* ======================================================================
+ * Feedforward (Eq. 20), law (Eq. 21-22, §8.5), allocation (Eq. 23-29)
+ * ====================================================================== */
+
+SATCTL_API void satctl_feedforward(const satctl_model *model, satctl_data *data, const sat_base *base,
+                                   const double q[SAT_NQ], const double qd[SAT_NQ], const double qdd[SAT_NQ],
+                                   double ff[6])
+{
+    /* the arms' wrench on the base at the desired (zero) base acceleration */
+    sat_reaction_wrench(&model->internal, &data->dyn, base, NULL, q, qd, qdd, ff);
+}
+
+SATCTL_API void satctl_law(const satctl_model *model, const double errors[12], const double ff_limited[6],
+                           double u[6])
+{
+    /* u = -(G [e_p; e_o; de_p; de_o] + sat(ff)), laws.py control_wrench */
+    for (int i = 0; i < 6; ++i) {
+        double s = 0.0;
+        for (int j = 0; j < 6; ++j)
+            s += model->gain_e[i][j] * errors[j];
+        for (int j = 0; j < 6; ++j)
+            s += model->gain_de[i][j] * errors[6 + j];
+        u[i] = -(s + ff_limited[i]);
+    }
+}
+
+SATCTL_API void satctl_allocate(const satctl_model *model, const double F0[3], const double T0[3],
+                                double thrust[SATCTL_NTHR], double wheel_tau[SATCTL_NWHEEL], double tau_thr[3])
+{
+    for (int i = 0; i < SATCTL_NTHR; ++i)
+        thrust[i] = 0.0;
+    for (int k = 0; k < 3; ++k) {   /* Eq. 23-25: F0_k >= 0 fires the +k thruster with F0_k, else the -k one */
+        const double f = F0[k], g = -F0[k];
+        thrust[model->pair_plus[k]] = f < 0.0 ? 0.0 : f;
+        thrust[model->pair_minus[k]] = g < 0.0 ? 0.0 : g;
+    }
+    double tau[3], rw[3];
+    for (int j = 0; j < 3; ++j) {   /* Eq. 26: tau_thr = sum r_i x f_i u_i */
+        double s = 0.0;
+        for (int i = 0; i < SATCTL_NTHR; ++i)
+            s += thrust[i] * model->lever[i][j];
+        tau[j] = s;
+    }
+    for (int j = 0; j < 3; ++j)
+        rw[j] = T0[j] - tau[j];      /* Eq. 27: tau_RW */
+    for (int k = 0; k < SATCTL_NWHEEL; ++k)
+        wheel_tau[k] = 0.0;
+    for (int r = 0; r < 3; ++r)      /* Eq. 28-29: wheel.tau(working) = -A^-1 tau_RW */
+        wheel_tau[model->working[r]] = model->wheel_map[3 * r] * rw[0] + model->wheel_map[3 * r + 1] * rw[1]
+                                     + model->wheel_map[3 * r + 2] * rw[2];
+    if (tau_thr != NULL)
+        memcpy(tau_thr, tau, sizeof tau);
+}
+
+/* ======================================================================
+ * Random numbers: xoshiro256++ seeded by splitmix64, normals by Box-Muller
+ * ====================================================================== */
+
+static uint64_t ctl_splitmix64(uint64_t *x)
+{
+    uint64_t z = (*x += UINT64_C(0x9e3779b97f4a7c15));
+    z = (z ^ (z >> 30)) * UINT64_C(0xbf58476d1ce4e5b9);
+    z = (z ^ (z >> 27)) * UINT64_C(0x94d049bb133111eb);
+    return z ^ (z >> 31);
+}
+
+static uint64_t ctl_rotl(uint64_t x, int k)
+{
+    return (x << k) | (x >> (64 - k));
+}
+
+SATCTL_API void satctl_rng_seed(satctl_rng *rng, uint64_t seed)
+{
+    uint64_t x = seed;
+    for (int i = 0; i < 4; ++i)
+        rng->s[i] = ctl_splitmix64(&x);
+}
+
+SATCTL_API uint64_t satctl_rng_next(satctl_rng *rng)
+{
+    uint64_t *s = rng->s;
+    const uint64_t result = ctl_rotl(s[0] + s[3], 23) + s[0];
+    const uint64_t t = s[1] << 17;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = ctl_rotl(s[3], 45);
+    return result;
+}
+
+/* n standard normals in pairs; an odd n drops the last pair's second value */
+SATCTL_API void satctl_rng_normals(satctl_rng *rng, double *z, size_t n)
+{
+    const double scale = 1.0 / 9007199254740992.0;   /* 2^-53 */
+    for (size_t i = 0; i < n; i += 2) {
+        const double u1 = (double)((satctl_rng_next(rng) >> 11) + 1) * scale;   /* (0, 1] */
+        const double u2 = (double)(satctl_rng_next(rng) >> 11) * scale;         /* [0, 1) */
+        const double r = sqrt(-2.0 * log(u1));
+        const double a = CTL_TWO_PI * u2;
+        z[i] = r * cos(a);
+        if (i + 1 < n)
+            z[i + 1] = r * sin(a);
+    }
+}
+
+/* ======================================================================
+ * The sensor (controller/sensor.py): m = x + b + s n, delay line of whole periods
+ * ====================================================================== */
+
+static void ctl_draw_noise(const satctl_model *model, satctl_sensor *sensor)
+{
+    if (model->noisy)
+        satctl_rng_normals(&sensor->rng, sensor->noise, SATCTL_NMEAS);
+    else
+        for (int i = 0; i < SATCTL_NMEAS; ++i)
+            sensor->noise[i] = 0.0;
+}
+
+SATCTL_API void satctl_sensor_reset(const satctl_model *model, satctl_sensor *sensor)
+{
+    satctl_rng_seed(&sensor->rng, (uint64_t)model->settings.sensor_seed);
+    ctl_draw_noise(model, sensor);
+    sensor->head = 0;
+    sensor->count = 0;
+    sensor->samples = 0;
+}
+
+SATCTL_API void satctl_sensor_measure(const satctl_model *model, satctl_sensor *sensor, const double x[SATCTL_NMEAS],
+                                      int commit, double used[SATCTL_NMEAS])
+{
+    if (!model->sensor_on) {
+        if (used != x)
+            memcpy(used, x, SATCTL_NMEAS * sizeof(double));
+        return;
+    }
+    const satctl_settings *s = &model->settings;
+    double m[SATCTL_NMEAS];
+    for (int i = 0; i < SATCTL_NMEAS; ++i)
+        m[i] = x[i] + s->sensor_bias[i] + s->sensor_std[i] * sensor->noise[i];
+    const int delay = (int)s->sensor_delay;
+    const double *src = sensor->count > 0 ? sensor->history[sensor->head] : m;   /* the oldest, else m */
+    double out[SATCTL_NMEAS];
+    memcpy(out, src, sizeof out);
+    if (commit) {
+        if (delay > 0) {
+            if (sensor->count < delay) {
+                memcpy(sensor->history[(sensor->head + sensor->count) % delay], m, sizeof m);
+                sensor->count++;
+            } else {   /* full: the oldest is dropped */
+                memcpy(sensor->history[sensor->head], m, sizeof m);
+                sensor->head = (sensor->head + 1) % delay;
+            }
+        }
+        ctl_draw_noise(model, sensor);
+        sensor->samples++;
+    }
+    memcpy(used, out, sizeof out);
+}
+
+SATCTL_API int satctl_sensor_active(const satctl_model *model) { return model->sensor_on; }
+
+SATCTL_API int satctl_sensor_check(const satctl_model *model, const satctl_sensor *sensor, char *msg, size_t msg_len)
+{
+    ctl_msgbuf mb = {msg, msg_len};
+    if (msg != NULL && msg_len > 0)
+        msg[0] = '\0';
+    const int delay = (int)model->settings.sensor_delay;
+    if (sensor->count < 0 || sensor->count > delay || sensor->head < 0 || (delay > 0 && sensor->head >= delay)
+        || (delay == 0 && sensor->head != 0))
+        return ctl_fail(&mb, "sensor state does not fit this sensor (delay %d): %d delayed samples from index %d",
+                        delay, (int)sensor->count, (int)sensor->head);
+    for (int i = 0; i < SATCTL_NMEAS; ++i)
+        if (!isfinite(sensor->noise[i]))
+            return ctl_fail(&mb, "sensor state: noise[%d] = %s is not finite", i, ctl_repr(sensor->noise[i]).s);
+    if ((sensor->rng.s[0] | sensor->rng.s[1] | sensor->rng.s[2] | sensor->rng.s[3]) == 0)
+        return ctl_fail(&mb, "sensor state: the random generator's state is all zero");
+    if (sensor->samples < 0)
+        return ctl_fail(&mb, "sensor state: %lld samples", (long long)sensor->samples);
+    return 0;
+}
+
+/* ======================================================================
+ * One control step (controller/base_controller.py BaseController.step)
+ * ====================================================================== */
+
+SATCTL_API void satctl_step(const satctl_model *model, satctl_data *data, const double *q_plan,
+                            satctl_sensor *sensor, double t, const double x[SATCTL_NMEAS], int commit,
+                            satctl_outputs *out)
+{
+    double y[SATCTL_NMEAS];
+    satctl_sensor_measure(model, sensor, x, commit, y);
+    satctl_joints_at(model, q_plan, t, out->q, out->qd, out->qdd);
+    sat_base b;
+    memcpy(b.r, y, sizeof b.r);
+    ctl_euler_xyz(y + 3, b.R);
+    memcpy(b.v, y + 6, sizeof b.v);
+    memcpy(b.w, y + 9, sizeof b.w);
+    double e[12];                   /* [e_p; e_o; de_p = v; de_o ~ w] */
+    for (int i = 0; i < 6; ++i)
+        e[i] = y[i] - model->pose_des[i];
+    memcpy(e + 6, y + 6, 6 * sizeof(double));
+    if (model->settings.method == SATCTL_FF_PD) {
+        double ff[6];
+        satctl_feedforward(model, data, &b, out->q, out->qd, out->qdd, ff);
+        for (int i = 0; i < 6; ++i) {   /* Eq. 30: each component clipped (NaN passes, as numpy) */
+            const double lo = -model->ff_limit[i], hi = model->ff_limit[i];
+            const double v = ff[i] < lo ? lo : ff[i];
+            out->ff[i] = v > hi ? hi : v;
+        }
+    } else {
+        for (int i = 0; i < 6; ++i)
+            out->ff[i] = 0.0;
+    }
+    satctl_law(model, e, out->ff, out->cmd);                  /* Eq. 21-22 */
+    double F0[3], T0[3];            /* base frame {0}: R^T F_c, R^T T_c */
+    for (int j = 0; j < 3; ++j) {
+        F0[j] = out->cmd[0] * b.R[j] + out->cmd[1] * b.R[3 + j] + out->cmd[2] * b.R[6 + j];
+        T0[j] = out->cmd[3] * b.R[j] + out->cmd[4] * b.R[3 + j] + out->cmd[5] * b.R[6 + j];
+    }
+    satctl_allocate(model, F0, T0, out->thrust, out->wheel_tau, NULL);
+    double s[3];                    /* the planned target (Eq. 16-17) */
+    satctl_quintic(t / model->settings.tf, s);
+    for (int i = 0; i < 6; ++i)
+        out->target[i] = model->X0[i] + model->dX[i] * s[0];
+}
