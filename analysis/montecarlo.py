@@ -5,7 +5,8 @@ measurement noise and disturbances are its future work. A campaign runs the SSP 
 times with parameters drawn at random, under one or more controllers, and reports statistics.
 
 **Campaign** (:class:`Campaign`; a JSON or TOML file and/or command-line options): ``runs``,
-``seed``, ``methods``, ``stop``, ``step``, ``master``, ``fmi`` and a ``parameters`` table from FMU
+``seed``, ``methods``, ``stop``, ``step``, ``master``, ``fmi``, ``controller`` (``c`` the native controller
+FMU, ``python`` the pythonfmu one) and a ``parameters`` table from FMU
 parameter names (``component.variable``; ``*`` matches any characters, e.g.
 ``controller.model.*_error*`` or ``plant.dist.F0[*]``) to a fixed value or a distribution::
 
@@ -66,7 +67,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from satfmu.ssp.cases import CONTROLLER, METHODS
+from satfmu.ssp.cases import CONTROLLER, CONTROLLERS, DEFAULT_CONTROLLER, METHODS
 
 # --------------------------------------------------------------------------
 # the campaign
@@ -98,6 +99,7 @@ DEFAULT_CAMPAIGN: dict = {
     "step": None,
     "master": "jacobi",
     "fmi": 2,
+    "controller": DEFAULT_CONTROLLER,
     "parameters": {
         "controller.model.*_error*": {"dist": "normal", "mean": 0.0, "std": 0.05},
         "controller.sensor.r_std[*]": 2e-5,
@@ -227,7 +229,7 @@ class Spec:
         return out
 
 
-_CAMPAIGN_KEYS = ("runs", "seed", "methods", "stop", "step", "master", "fmi", "parameters")
+_CAMPAIGN_KEYS = ("runs", "seed", "methods", "stop", "step", "master", "fmi", "controller", "parameters")
 
 
 @dataclass
@@ -239,6 +241,7 @@ class Campaign:
     step: float | None = None
     master: str = "jacobi"
     fmi: int = 2
+    controller: str = DEFAULT_CONTROLLER
     parameters: dict = field(default_factory=dict)     # key (pattern) -> Spec
 
     @classmethod
@@ -267,6 +270,8 @@ class Campaign:
             raise CampaignError(f"{where}: master = {full['master']!r}: choose jacobi or gauss-seidel")
         if full["fmi"] not in (2, 3):
             raise CampaignError(f"{where}: fmi = {full['fmi']!r}: choose 2 or 3")
+        if full["controller"] not in CONTROLLERS:
+            raise CampaignError(f"{where}: controller = {full['controller']!r}: choose {' or '.join(CONTROLLERS)}")
         table = full["parameters"]
         if not isinstance(table, dict):
             raise CampaignError(f"{where}: parameters: expected a table of parameter name -> value or distribution")
@@ -277,7 +282,8 @@ class Campaign:
                                     f"(e.g. controller.sensor.delay)")
             specs[key] = Spec.parse(raw, f"{where}: parameters[{key!r}]")
         return cls(int(runs), int(seed), tuple(methods), None if full["stop"] is None else float(full["stop"]),
-                   None if full["step"] is None else float(full["step"]), full["master"], int(full["fmi"]), specs)
+                   None if full["step"] is None else float(full["step"]), full["master"], int(full["fmi"]),
+                   full["controller"], specs)
 
     @classmethod
     def from_file(cls, path: str | Path) -> "Campaign":
@@ -298,7 +304,7 @@ class Campaign:
 
     def to_dict(self) -> dict:
         return {"runs": self.runs, "seed": self.seed, "methods": list(self.methods), "stop": self.stop,
-                "step": self.step, "master": self.master, "fmi": self.fmi,
+                "step": self.step, "master": self.master, "fmi": self.fmi, "controller": self.controller,
                 "parameters": {k: s.to_json() for k, s in self.parameters.items()}}
 
     def identity(self) -> dict:
@@ -481,7 +487,7 @@ def _cell(x) -> str:
 
 _WORKER_LOCK = threading.Lock()
 _PACKAGES: dict[str, Path] = {}                   # sha256 -> the .ssp on this machine
-_MASTERS: dict[tuple, Any] = {}                   # (sha256, fmi, thread) -> Master
+_MASTERS: dict[tuple, Any] = {}                   # (sha256, fmi, controller, thread) -> Master
 
 
 def _package(sha: str, data: bytes | str) -> Path:
@@ -505,15 +511,15 @@ def _package(sha: str, data: bytes | str) -> Path:
         return path
 
 
-def worker_master(sha: str, data: bytes | str, fmi: int):
+def worker_master(sha: str, data: bytes | str, fmi: int, controller: str):
     """This process's (and thread's) Master of the package, created once: its FMUs are unpacked once and
     their instances reused with reset by every run."""
     from satfmu.ssp import Master, load_case
 
-    key = (sha, fmi, threading.get_ident())
+    key = (sha, fmi, controller, threading.get_ident())
     master = _MASTERS.get(key)
     if master is None:
-        master = Master(load_case("ffpd", fmi=fmi, ssp=_package(sha, data)))
+        master = Master(load_case("ffpd", fmi=fmi, ssp=_package(sha, data), controller=controller))
         _MASTERS[key] = master
     return master
 
@@ -525,7 +531,7 @@ def run_task(sha: str, data: bytes | str, task: dict) -> dict:
     t0 = time.perf_counter()
     metrics, status, error = {}, "ok", ""
     try:
-        master = worker_master(sha, data, task["fmi"])
+        master = worker_master(sha, data, task["fmi"], task["controller"])
         parameters = {f"{CONTROLLER}.method": METHODS[task["method"]], **task["parameters"]}
         try:
             result = master.run(stop_time=task["stop"], step=task["step"], algorithm=task["master"],
@@ -612,7 +618,7 @@ class Prepared:
         c = self.campaign
         drawn = draw_parameters(self.variables, c.seed, index)
         return {"index": index, "method": method, "seed": c.seed, "stop": c.stop, "step": c.step,
-                "master": c.master, "fmi": c.fmi, "parameters": drawn}
+                "master": c.master, "fmi": c.fmi, "controller": c.controller, "parameters": drawn}
 
     @property
     def drawn(self) -> list[str]:
@@ -632,7 +638,7 @@ def prepare(campaign: Campaign, ssp: str | Path) -> Prepared:
     if not ssp.is_file():
         raise FileNotFoundError(f"{ssp}: no SSP package (run `satfmu build` first)")
     sha = hashlib.sha256(ssp.read_bytes()).hexdigest()
-    system = load_case("ffpd", fmi=campaign.fmi, ssp=ssp)
+    system = load_case("ffpd", fmi=campaign.fmi, ssp=ssp, controller=campaign.controller)
     return Prepared(campaign, ssp, sha, resolve(campaign, parameter_catalogue(system)))
 
 
@@ -807,7 +813,7 @@ def campaign_from_args(args: argparse.Namespace) -> Campaign:
         base = Campaign.from_file(args.campaign).to_dict()
     else:
         base = copy.deepcopy(DEFAULT_CAMPAIGN)
-    for key in ("runs", "seed", "stop", "step", "master", "fmi"):
+    for key in ("runs", "seed", "stop", "step", "master", "fmi", "controller"):
         value = getattr(args, key)
         if value is not None:
             d[key] = value
@@ -885,6 +891,8 @@ def _replay_cli(campaign: Campaign, index: int, methods: list[str], ssp, out: Pa
 
 
 def register(sub) -> None:
+    from satfmu.ssp.cli import add_controller_option
+
     p = sub.add_parser(
         "montecarlo", help="Monte Carlo campaign on Dask: random model error, sensor noise, delay, disturbances",
         description="Run the transposition co-simulation many times with parameters drawn per run from a seed "
@@ -904,6 +912,7 @@ def register(sub) -> None:
     p.add_argument("--step", type=float, default=None, metavar="H", help="communication step in s (default 0.01)")
     p.add_argument("--master", choices=("jacobi", "gauss-seidel"), default=None, help="coupling (default jacobi)")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=None, help="FMI version of the FMUs (default 2)")
+    add_controller_option(p, default=None)
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="address of an existing Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a LocalCluster)")
     p.add_argument("--workers", type=int, default=None, metavar="N",

@@ -4,7 +4,9 @@
 2. runs the three controllers on the nominal model and FF+PD with model
    uncertainty 2, 5, 10, 15 % (the study cases of :mod:`satfmu.ssp.cases`);
 3. runs the communication-step study (FF+PD and PD at h = 40, 20, 10, 5, 2 ms);
-4. writes ``metrics.json`` (object ``cases`` keyed by case name), ``table4.md``,
+4. runs Table 4's three cases again with the other controller FMU (native C / Python) and
+   compares the tables digit for digit (``controller_check.json``);
+5. writes ``metrics.json`` (object ``cases`` keyed by case name), ``table4.md``,
    ``table5.md``, ``step_study.md``, the figures of the paper (Figs. 13-23), and
    the linear-analysis report (``analysis/analysis.html``), all indexed in
    ``index.md``.
@@ -23,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from satfmu.ssp.cases import METHOD_LABELS, STUDY_CASES, UNCERTAINTIES, Case
+from satfmu.ssp.cases import CONTROLLER_LABELS, CONTROLLERS, DEFAULT_CONTROLLER, METHOD_LABELS, STUDY_CASES, \
+    UNCERTAINTIES, Case
 from satfmu.ssp.master import ALGORITHMS, MasterError
 
 REFERENCE_FILE = Path(__file__).with_name("paper_reference.json")
@@ -120,9 +123,29 @@ def step_table(study: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+TABLE4_CASES = ("ffpd", "pd", "backstepping")
+
+
+def controller_check(metrics: dict, other: dict, controller: str, other_controller: str) -> dict:
+    """Table 4 of two controller FMUs side by side: per case and quantity the largest difference of the
+    per-axis maxima, and whether every value prints the same (the tables' 4 significant digits)."""
+    cases = {}
+    for name in TABLE4_CASES:
+        rows = {}
+        for key, _ in QUANTITIES:
+            a, b = np.asarray(metrics[name][key], dtype=float), np.asarray(other[name][key], dtype=float)
+            rows[key] = {"max_abs_difference": float(np.max(np.abs(a - b))), "same_printed": _fmt(a) == _fmt(b)}
+        cases[name] = rows
+    same = all(r["same_printed"] for rows in cases.values() for r in rows.values())
+    worst = max(r["max_abs_difference"] for rows in cases.values() for r in rows.values())
+    return {"controller": controller, "other_controller": other_controller, "same_table4": same,
+            "max_abs_difference": worst, "cases": cases}
+
+
 def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.01, stop: float | None = None,
               step_study: bool = True, analysis: bool = True, build_dir: Path | None = None,
-              progress: bool = True, study_steps=STEP_STUDY_STEPS, study_methods=STEP_STUDY_METHODS) -> dict:
+              progress: bool = True, study_steps=STEP_STUDY_STEPS, study_methods=STEP_STUDY_METHODS,
+              controller: str = DEFAULT_CONTROLLER, check_controllers: bool = True) -> dict:
     from tqdm import tqdm
 
     from satfmu.build import build_all
@@ -138,17 +161,25 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
     ssp = default_ssp(build_dir)
     t0 = time.perf_counter()
 
-    jobs = [(c, step) for c in STUDY_CASES]
+    other_controller = next(c for c in CONTROLLERS if c != controller)
+    jobs = [(c, step, controller) for c in STUDY_CASES]
     if step_study:
-        jobs += [(Case(m), h) for m in study_methods for h in study_steps if h != step]
-    results, metrics, study = {}, {}, {m: [] for m in study_methods}
+        jobs += [(Case(m), h, controller) for m in study_methods for h in study_steps if h != step]
+    if check_controllers:
+        jobs += [(Case(m), step, other_controller) for m in TABLE4_CASES]
+    results, metrics, study, other = {}, {}, {m: [] for m in study_methods}, {}
     bar = tqdm(jobs, desc="paper study", unit="run", disable=not progress)
-    for case, h in bar:
-        bar.set_postfix_str(f"{case.name}, h = {h * 1e3:g} ms")
+    for case, h, impl in bar:
+        bar.set_postfix_str(f"{case.name}, h = {h * 1e3:g} ms, {impl} controller")
         stem = case.name if h == step else f"{case.name}_h{h * 1e3:g}ms"
-        res = run_case(case, fmi=fmi, master=master, step=h, stop=stop, ssp=ssp, out=out / "runs", stem=stem,
-                       progress=False)
+        if impl != controller:
+            stem += f"_{impl}"
+        res = run_case(case, fmi=fmi, controller=impl, master=master, step=h, stop=stop, ssp=ssp,
+                       out=out / "runs", stem=stem, progress=False)
         m = res.metrics()
+        if impl != controller:
+            other[case.name] = m
+            continue
         if h == step:
             results[case.name], metrics[case.name] = res, m
         if step_study and case.method in study and case.uncertainty == 0.0:
@@ -158,7 +189,12 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
 
     ref = reference_values()
     files = {"metrics": out / "metrics.json", "table4": out / "table4.md", "table5": out / "table5.md"}
+    check = controller_check(metrics, other, controller, other_controller) if check_controllers else None
+    if check is not None:
+        files["controller_check"] = out / "controller_check.json"
+        files["controller_check"].write_text(json.dumps(check, indent=2) + "\n")
     files["metrics"].write_text(json.dumps({"cases": metrics, "fmi_version": fmi, "master": master, "step_s": step,
+                                            "controller": controller,
                                             "step_study": {k: [{"step_s": h, **m} for h, m in v]
                                                            for k, v in study.items()}}, indent=2) + "\n")
     files["table4"].write_text(table4(metrics, ref))
@@ -185,34 +221,50 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
         from .report import write_report
         files["analysis"] = write_report(out / "analysis")
     files["index"] = out / "index.md"
-    files["index"].write_text(_index(out, files, metrics, time.perf_counter() - t0))
-    return {"metrics": metrics, "files": files}
+    files["index"].write_text(_index(out, files, metrics, time.perf_counter() - t0, controller, check))
+    return {"metrics": metrics, "files": files, "controller_check": check}
 
 
-def _index(out: Path, files: dict, metrics: dict, wall: float) -> str:
+def _index(out: Path, files: dict, metrics: dict, wall: float, controller: str, check: dict | None) -> str:
     rel = {k: Path(v).relative_to(out).as_posix() for k, v in files.items() if k != "index"}
     lines = ["# satfmu: the paper's study", "",
-             f"Co-simulation of the transposition with the CombinedSystem (C) and BaseController (Python) FMUs "
-             f"through the SSP package; {len(metrics)} study cases, {wall:.0f} s wall time.", "",
+             f"Co-simulation of the transposition with the CombinedSystem plant FMU (C) and the "
+             f"{CONTROLLER_LABELS[controller]} through the SSP package; {len(metrics)} study cases, "
+             f"{wall:.0f} s wall time.", "",
              "| FF+PD vs PD | base position max (mm) | base attitude max (deg) |", "|---|---|---|"]
-    for m in ("ffpd", "pd", "backstepping"):
+    for m in TABLE4_CASES:
         lines.append(f"| {METHOD_LABELS[m]} | {_fmt(metrics[m]['base_pos_max_mm'])} | "
                      f"{_fmt(metrics[m]['base_att_max_deg'])} |")
+    if check is not None:
+        other = CONTROLLER_LABELS[check["other_controller"]]
+        if check["same_table4"]:
+            verdict = (f"Both controller FMUs gave the same Table 4: the {other} reproduces every value to the "
+                       f"printed digits")
+        else:
+            verdict = (f"**The controller FMUs disagree**: the {other} changes Table 4 (see controller_check.json)")
+        lines += ["", f"{verdict} (largest difference of a maximum: {check['max_abs_difference']:.3g} in the "
+                      f"table's units)."]
     lines += ["", "Files:", ""] + [f"- [{k}]({v})" for k, v in rel.items()]
     return "\n".join(lines) + "\n"
 
 
 def register(sub) -> None:
+    from satfmu.ssp.cli import add_controller_option
+
     p = sub.add_parser("paper", help="run the paper's study: three controllers, uncertainty sweep, tables, figures",
                        description="Build the FMUs and the .ssp if needed, run FF+PD, PD and Backstepping on the "
                                    "nominal model and FF+PD with 2/5/10/15 %% model uncertainty, then the "
-                                   "communication-step study; write metrics.json, table4.md, table5.md, "
-                                   "step_study.md, the paper's figures and the linear-analysis report.")
+                                   "communication-step study and Table 4 again with the other controller FMU; "
+                                   "write metrics.json, table4.md, table5.md, step_study.md, "
+                                   "controller_check.json, the paper's figures and the linear-analysis report.")
     p.add_argument("--out", type=Path, default=Path("build/paper"), help="output folder (default build/paper)")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the FMUs (default 2)")
     p.add_argument("--master", choices=list(ALGORITHMS), default="jacobi", help="coupling (default jacobi)")
     p.add_argument("--step", type=float, default=0.01, help="communication step in s (default 0.01)")
     p.add_argument("--stop", type=float, default=None, help="stop time in s (default: the SSP's 60 s)")
+    add_controller_option(p)
+    p.add_argument("--no-controller-check", action="store_true",
+                   help="skip the re-run of Table 4 with the other controller FMU")
     p.add_argument("--no-step-study", action="store_true", help="skip the communication-step study")
     p.add_argument("--no-analysis", action="store_true", help="skip the linear-analysis report")
     p.set_defaults(func=_cmd_paper)
@@ -224,7 +276,8 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         return 2
     try:
         res = run_paper(args.out, fmi=args.fmi, master=args.master, step=args.step, stop=args.stop,
-                        step_study=not args.no_step_study, analysis=not args.no_analysis)
+                        step_study=not args.no_step_study, analysis=not args.no_analysis,
+                        controller=args.controller, check_controllers=not args.no_controller_check)
     except MasterError as exc:
         print(f"satfmu paper: a run stopped: {exc}", file=sys.stderr)
         return 1

@@ -3,7 +3,7 @@
 Written for the weakest importer (libcosim, fmpy.ssp, OMSimulator), see architecture.md:
 
 * a flat top-level system with two components, ``plant`` (CombinedSystem) and ``controller``
-  (BaseController); connectors generated from the FMUs' modelDescription.xml, every one typed
+  (BaseControllerC, the native C FMU, or BaseController, the pythonfmu FMU); connectors generated from the FMUs' modelDescription.xml, every one typed
   (``ssc:Real`` with its unit, ``ssc:Integer`` ...), no hyphens in any name; only the inputs that
   are connected are declared (fmpy.ssp mis-wires a declared but unconnected input);
 * connections by name: every controller output that is a plant input, every plant output that is
@@ -11,8 +11,10 @@ Written for the weakest importer (libcosim, fmpy.ssp, OMSimulator), see architec
 * exactly one parameter binding per component, on the component (libcosim applies only the first
   binding of a component and ignores system-level bindings), from an ``.ssv`` file under
   ``resources/``: ``plant_nominal.ssv`` (the reference parameter set) and ``controller_<case>.ssv``;
-* every study case its own variant: ``<case>.ssd`` (FMI 2 FMUs) and ``<case>_fmi3.ssd`` (FMI 3 FMUs)
-  at the root of the package, ``SystemStructure.ssd`` being the nominal FF+PD case with FMI 2;
+* every study case its own variant per controller FMU and FMI version (:mod:`.cases`):
+  ``<case>_c.ssd`` / ``<case>_c_fmi3.ssd`` (native controller), ``<case>.ssd`` / ``<case>_fmi3.ssd``
+  (Python controller) at the root of the package, ``SystemStructure.ssd`` being the nominal FF+PD
+  case with the default controller and FMI 2; both controllers share the parameter sets;
 * a default experiment from 0 to the mission time with the control period as fixed master step
   (OSP annotation, placed last), the FMUs under ``resources/``; Integer rather than Enumeration.
 
@@ -27,14 +29,13 @@ from pathlib import Path
 
 from lxml import etree
 
-from .cases import CONTROLLER, NOMINAL, PLANT, STUDY_CASES, Case
+from .cases import CONTROLLER, CONTROLLER_FMUS, CONTROLLERS, DEFAULT_CONTROLLER, NOMINAL, PLANT, STUDY_CASES, Case
 from .fmi import fmi_major
 from .reader import OSP_ANNOTATION, OSP_NS
 from .schema import NS, validate_tree
 
 PACKAGE_NAME = "Transposition.ssp"
 PLANT_FMUS = {2: "CombinedSystem.fmu", 3: "CombinedSystem_fmi3.fmu"}
-CONTROLLER_FMUS = {2: "BaseController.fmu", 3: "BaseController_fmi3.fmu"}
 
 _SSP_TYPE = {
     "Real": "Real", "Float64": "Real", "Float32": "Real",
@@ -201,13 +202,14 @@ def _component(elements, name: str, fmu: str, info: _FmuInfo, inputs: list[str],
     _el(bindings, "ssd", "ParameterBinding", type="application/x-ssp-parameter-set", source=f"resources/{ssv}")
 
 
-def _ssd(case: Case, fmi: int, plant: _FmuInfo, controller: _FmuInfo, wiring: _Wiring, plant_ssv: str,
-         stop_time: float, step: float) -> etree._Element:
-    name = f"Transposition_{case.name}" + ("_fmi3" if fmi == 3 else "")
+def _ssd(case: Case, fmi: int, impl: str, plant: _FmuInfo, controller: _FmuInfo, wiring: _Wiring,
+         plant_ssv: str, stop_time: float, step: float) -> etree._Element:
+    name = "Transposition_" + case.variant(fmi, impl).removesuffix(".ssd")
     root = etree.Element(f"{{{NS['ssd']}}}SystemStructureDescription",
                          {"version": "1.0", "name": name,
                           "description": f"Transposition of a captured target satellite by a dual-arm space "
-                                         f"robot; base controller {case.label}; FMI {fmi}.0 FMUs",
+                                         f"robot; base controller {case.label} ({controller.path.name}); "
+                                         f"FMI {fmi}.0 FMUs",
                           "generationTool": "satfmu"},
                          nsmap={"ssd": NS["ssd"], "ssc": NS["ssc"], "ssv": NS["ssv"], "osp": OSP_NS})
     system = _el(root, "ssd", "System", name="Transposition",
@@ -215,7 +217,7 @@ def _ssd(case: Case, fmi: int, plant: _FmuInfo, controller: _FmuInfo, wiring: _W
                              "plant FMU (free-floating base, Arm-a with the target, Arm-b)")
     elements = _el(system, "ssd", "Elements")
     units = _units([plant, controller])
-    _component(elements, CONTROLLER, CONTROLLER_FMUS[fmi], controller, wiring.to_controller,
+    _component(elements, CONTROLLER, CONTROLLER_FMUS[impl, fmi], controller, wiring.to_controller,
                f"{case.parameter_set}.ssv", units)
     _component(elements, PLANT, PLANT_FMUS[fmi], plant, wiring.to_plant, plant_ssv, units)
     connections = _el(system, "ssd", "Connections")
@@ -263,8 +265,8 @@ def build_ssp(build_dir: str | Path = "build", fmu_dir: str | Path | None = None
     """Write ``<build_dir>/ssp/Transposition.ssp`` from the FMUs in ``<build_dir>/fmus``.
 
     Returns (path, rebuilt): the archive is deterministic, and an identical existing file is left
-    alone (``force`` rewrites it). FMI 3 variants are written when both FMI 3 FMUs exist; the FMI 2
-    FMUs are required.
+    alone (``force`` rewrites it). The FMI 2 plant and both FMI 2 controller FMUs are required; the
+    FMI 3 variants of a controller are written when the FMI 3 plant and that FMI 3 controller exist.
     """
     from satfmu.plant import load_parameters
 
@@ -274,20 +276,29 @@ def build_ssp(build_dir: str | Path = "build", fmu_dir: str | Path | None = None
     params = load_parameters()
     stop_time, step = params.mission.tf, params.controller.control_period
 
-    pairs: dict[int, tuple[_FmuInfo, _FmuInfo]] = {}
+    def read(path: Path, fmi: int) -> _FmuInfo:
+        info = _read(path)
+        if info.fmi != fmi:
+            raise AuthoringError(f"{path}: expected an FMI {fmi} FMU, it is FMI {info.md.fmiVersion}")
+        return info
+
+    plants: dict[int, _FmuInfo] = {}
+    pairs: dict[tuple[str, int], _FmuInfo] = {}
     for fmi in (2, 3):
-        p, c = fmu_dir / PLANT_FMUS[fmi], fmu_dir / CONTROLLER_FMUS[fmi]
-        if fmi == 3 and not (p.is_file() and c.is_file()):
-            continue
-        pair = (_read(p), _read(c))
-        for info in pair:
-            if info.fmi != fmi:
-                raise AuthoringError(f"{info.path}: expected an FMI {fmi} FMU, it is FMI {info.md.fmiVersion}")
-        pairs[fmi] = pair
+        plant = fmu_dir / PLANT_FMUS[fmi]
+        for impl in CONTROLLERS:
+            controller = fmu_dir / CONTROLLER_FMUS[impl, fmi]
+            if fmi == 3 and not (plant.is_file() and controller.is_file()):
+                continue
+            if fmi not in plants:
+                plants[fmi] = read(plant, fmi)
+            pairs[impl, fmi] = read(controller, fmi)
 
     files: dict[str, bytes] = {}
     plant_sets: dict[tuple, str] = {}
-    for fmi, (plant, controller) in pairs.items():
+    controller_set = None          # (FMU name, its parameter values): every controller FMU must agree
+    for (impl, fmi), controller in pairs.items():
+        plant = plants[fmi]
         wiring = _wiring(plant, controller)
         plant_values = fmu_parameter_values(plant)
         key = tuple(sorted(plant_values.items()))
@@ -298,25 +309,28 @@ def build_ssp(build_dir: str | Path = "build", fmu_dir: str | Path | None = None
                 _ssv(name, plant_values, "the reference parameter set (plant/reference_model.json)"), name)
         plant_ssv = plant_sets[key]
         nominal_controller = fmu_parameter_values(controller)
+        if controller_set is None:
+            controller_set = (controller.path.name, nominal_controller)
+        else:
+            _check_same_parameters(controller.path.name, nominal_controller, *controller_set)
         for case in STUDY_CASES:
-            values = dict(nominal_controller)
-            for pname, (kind, value) in case.controller_values().items():
-                if pname not in values:
-                    raise AuthoringError(f"{controller.path.name}: no parameter {pname!r} to select the case "
-                                         f"{case.name}")
-                values[pname] = (kind, value)
             ssv_name = f"resources/{case.parameter_set}.ssv"
-            data = _bytes(_ssv(case.parameter_set, values, f"controller of case {case.name}: {case.label}"),
-                          ssv_name)
-            if files.setdefault(ssv_name, data) != data:
-                raise AuthoringError(f"the FMI 2 and FMI 3 controllers have different parameters; "
-                                     f"{ssv_name} cannot serve both")
-            ssd = _bytes(_ssd(case, fmi, plant, controller, wiring, plant_ssv, stop_time, step), case.variant(fmi))
-            files[case.variant(fmi)] = ssd
-            if fmi == 2 and case == NOMINAL:
+            if ssv_name not in files:     # written once, from the first controller FMU's start values
+                values = dict(controller_set[1])
+                for pname, (kind, value) in case.controller_values().items():
+                    if pname not in values:
+                        raise AuthoringError(f"{controller_set[0]}: no parameter {pname!r} to select the case "
+                                             f"{case.name}")
+                    values[pname] = (kind, value)
+                files[ssv_name] = _bytes(_ssv(case.parameter_set, values,
+                                              f"controller of case {case.name}: {case.label}"), ssv_name)
+            variant = case.variant(fmi, impl)
+            ssd = _bytes(_ssd(case, fmi, impl, plant, controller, wiring, plant_ssv, stop_time, step), variant)
+            files[variant] = ssd
+            if fmi == 2 and impl == DEFAULT_CONTROLLER and case == NOMINAL:
                 files["SystemStructure.ssd"] = ssd
         files[f"resources/{PLANT_FMUS[fmi]}"] = plant.path.read_bytes()
-        files[f"resources/{CONTROLLER_FMUS[fmi]}"] = controller.path.read_bytes()
+        files[f"resources/{CONTROLLER_FMUS[impl, fmi]}"] = controller.path.read_bytes()
 
     data = _archive(files)
     if not force and out.is_file() and out.read_bytes() == data:
@@ -326,6 +340,27 @@ def build_ssp(build_dir: str | Path = "build", fmu_dir: str | Path | None = None
     tmp.write_bytes(data)
     tmp.replace(out)
     return out, True
+
+
+#: start values of the same parameter in two controller FMUs may differ by the last digit: pythonfmu
+#: writes 16 significant digits, the native FMU's generator 17 (the shortest exact repr)
+_START_RTOL = 4e-16
+
+
+def _check_same_parameters(name: str, values: dict, first_name: str, first: dict) -> None:
+    """Every controller FMU shares the parameter sets: the same parameters, types and start values."""
+    if list(values) != list(first):
+        missing, extra = sorted(set(first) - set(values)), sorted(set(values) - set(first))
+        raise AuthoringError(f"{name} and {first_name} have different parameters (missing {missing[:5]}, extra "
+                             f"{extra[:5]}{', or another order' if not missing and not extra else ''}); one "
+                             f"parameter set cannot serve both")
+    for pname, (kind, value) in values.items():
+        kind0, value0 = first[pname]
+        same = (kind == kind0 and (value == value0 or kind == "Real"
+                                   and abs(value - value0) <= _START_RTOL * max(abs(value), abs(value0))))
+        if not same:
+            raise AuthoringError(f"parameter {pname}: {name} starts at {kind} {value!r}, {first_name} at {kind0} "
+                                 f"{value0!r}; one parameter set cannot serve both")
 
 
 def _archive(files: dict[str, bytes]) -> bytes:

@@ -2,10 +2,17 @@
 
 A case is one controller (``method`` of the BaseController FMU: 1 FF+PD, 2 PD, 3 Backstepping)
 with one model uncertainty of the controller's internal model (``model.uncertainty``, a fraction;
-the plant always keeps the true values). Each case is its own variant of the SSP package
-(``<case>.ssd`` for the FMI 2 FMUs, ``<case>_fmi3.ssd`` for the FMI 3 FMUs), with its own
-controller parameter set ``controller_<case>.ssv``; ``SystemStructure.ssd`` is the nominal case
-``ffpd`` with the FMI 2 FMUs.
+the plant always keeps the true values). Each case is its own variant of the SSP package, per
+controller FMU and FMI version:
+
+| controller FMU | FMI 2.0 | FMI 3.0 |
+| --- | --- | --- |
+| native C (``BaseControllerC*.fmu``) | ``<case>_c.ssd`` | ``<case>_c_fmi3.ssd`` |
+| Python (``BaseController*.fmu``, pythonfmu) | ``<case>.ssd`` | ``<case>_fmi3.ssd`` |
+
+with its own controller parameter set ``controller_<case>.ssv`` (the same for both controllers:
+they have the same parameters); ``SystemStructure.ssd`` is the nominal case ``ffpd`` with the
+default controller (:data:`DEFAULT_CONTROLLER`) and the FMI 2 FMUs.
 """
 from __future__ import annotations
 
@@ -21,6 +28,17 @@ UNCERTAINTIES = (0.02, 0.05, 0.10, 0.15)
 PLANT = "plant"
 CONTROLLER = "controller"
 FMI_VERSIONS = (2, 3)
+
+#: the controller FMUs: "c" = the native C FMUs (libc and libm only, run in any FMI importer),
+#: "python" = the pythonfmu FMUs (need a Python with this project in the host process). Both run
+#: the same C numerics and give the same results; the native one is the default: it needs no
+#: Python in the host and steps several times faster.
+CONTROLLERS = ("c", "python")
+DEFAULT_CONTROLLER = "c"
+CONTROLLER_LABELS = {"c": "native C controller FMU", "python": "Python controller FMU (pythonfmu)"}
+#: file names of the controller FMUs by (controller, FMI version)
+CONTROLLER_FMUS = {("python", 2): "BaseController.fmu", ("python", 3): "BaseController_fmi3.fmu",
+                   ("c", 2): "BaseControllerC.fmu", ("c", 3): "BaseControllerC_fmi3.fmu"}
 
 
 @dataclass(frozen=True)
@@ -52,10 +70,11 @@ class Case:
             text += f", model uncertainty {self.uncertainty * 100:g} %"
         return text
 
-    def variant(self, fmi: int = 2) -> str:
-        """The .ssd file of this case in the package."""
+    def variant(self, fmi: int = 2, controller: str = DEFAULT_CONTROLLER) -> str:
+        """The .ssd file of this case in the package for that FMI version and controller FMU."""
         check_fmi(fmi)
-        return f"{self.name}.ssd" if fmi == 2 else f"{self.name}_fmi3.ssd"
+        stem = self.name + ("_c" if check_controller(controller) == "c" else "")
+        return f"{stem}.ssd" if fmi == 2 else f"{stem}_fmi3.ssd"
 
     @property
     def parameter_set(self) -> str:
@@ -70,6 +89,13 @@ def check_fmi(fmi: int) -> int:
     if fmi not in FMI_VERSIONS:
         raise ValueError(f"FMI version must be 2 or 3, got {fmi!r}")
     return fmi
+
+
+def check_controller(controller: str) -> str:
+    if controller not in CONTROLLERS:
+        raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)} (c = the native C FMU, "
+                         f"python = the pythonfmu FMU), got {controller!r}")
+    return controller
 
 
 #: the paper's study, in the order of its tables: nominal controllers, then the uncertainty sweep

@@ -26,6 +26,16 @@ def _fraction(text: str) -> float:
     return x
 
 
+def add_controller_option(p: argparse.ArgumentParser, default: str | None = "") -> None:
+    """``--controller c|python``: which controller FMU runs (the commands that co-simulate share it).
+    ``default``: "" = the project's default controller; None = unset (a campaign file decides)."""
+    from .cases import CONTROLLER_LABELS, CONTROLLERS, DEFAULT_CONTROLLER
+
+    p.add_argument("--controller", choices=list(CONTROLLERS), default=DEFAULT_CONTROLLER if default == "" else default,
+                   help="controller FMU: " + "; ".join(f"{k} = {v}" for k, v in CONTROLLER_LABELS.items())
+                        + f". Both compute the same numbers (default {DEFAULT_CONTROLLER})")
+
+
 def _fmt(v) -> str:
     if isinstance(v, list):
         return "[" + ", ".join(_fmt(x) for x in v) + "]"
@@ -42,10 +52,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     case = Case(args.method, args.uncertainty)
     out = args.out if args.out is not None else default_build_dir() / "runs"
-    stem = args.name or f"{case.name}_{args.master.replace('-', '_')}_fmi{args.fmi}"
+    stem = args.name or f"{case.name}_{args.controller}_{args.master.replace('-', '_')}_fmi{args.fmi}"
     try:
-        result = run_case(case, fmi=args.fmi, master=args.master, step=args.step, stop=args.stop, ssp=args.ssp,
-                          out=out, stem=stem, progress=not args.no_progress)
+        result = run_case(case, fmi=args.fmi, controller=args.controller, master=args.master, step=args.step,
+                          stop=args.stop, ssp=args.ssp, out=out, stem=stem, progress=not args.no_progress)
     except MasterError as err:
         if err.result is None:           # refused before it started: bad step, stop time, parameter
             print(f"satfmu run: {err}", file=sys.stderr)
@@ -58,7 +68,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"satfmu run: {exc}", file=sys.stderr)
         return 2
     m = result.metrics()
-    print(f"{case.label}: {m['master']} master, h = {m['step_s']:g} s, FMI {m['fmi_version']}, "
+    print(f"{case.label}: {args.controller} controller, {m['master']} master, h = {m['step_s']:g} s, "
+          f"FMI {m['fmi_version']}, "
           f"0 to {m['end_time_s']:g} s in {m['wall_time_s']:.2f} s wall")
     for key in ("base_pos_max_mm", "base_att_max_deg", "target_pos_max_mm", "target_att_max_deg",
                 "peak_thrust_N", "peak_wheel_torque_Nm", "thruster_impulse_Ns"):
@@ -92,8 +103,9 @@ def register_run(sub) -> None:
     p.add_argument("--stop", type=_positive, default=None, metavar="T",
                    help="stop time in s (default: the package's default experiment, 60)")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the FMUs (default 2)")
+    add_controller_option(p)
     p.add_argument("--out", type=Path, default=None, metavar="DIR", help="output directory (default build/runs)")
-    p.add_argument("--name", default=None, help="file name stem (default <case>_<master>_fmi<N>)")
+    p.add_argument("--name", default=None, help="file name stem (default <case>_<controller>_<master>_fmi<N>)")
     p.add_argument("--ssp", type=Path, default=None,
                    help="the SSP package (default build/ssp/Transposition.ssp)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -1,11 +1,12 @@
 """Run one study case of the transposition SSP in one call: what ``satfmu run`` and ``satfmu paper`` use.
 
 >>> from satfmu.ssp import run_case
->>> result = run_case("pd", stop=60.0)              # Jacobi, h = 10 ms, FMI 2 FMUs
+>>> result = run_case("pd", stop=60.0)              # Jacobi, h = 10 ms, FMI 2, native controller
 >>> result.metrics()["base_pos_max_mm"]             # [x, y, z], signed extremes
 >>> result["plant.base.r[1]"], result.time          # arrays
+>>> run_case("pd", controller="python", fmi=3)      # the pythonfmu controller, FMI 3 FMUs
 
-The case's variant of the package is used (``pd.ssd``, ``ffpd_u05_fmi3.ssd``, ...); a model
+The case's variant of the package is used (``pd_c.ssd``, ``ffpd_u05_fmi3.ssd``, ...); a model
 uncertainty that has no variant of its own runs the method's nominal variant with the controller
 parameter ``model.uncertainty`` overridden.
 """
@@ -15,7 +16,7 @@ import os
 from pathlib import Path
 
 from .author import PACKAGE_NAME
-from .cases import CONTROLLER, Case, case_by_name, check_fmi
+from .cases import CONTROLLER, DEFAULT_CONTROLLER, Case, case_by_name, check_controller, check_fmi
 from .master import Master, MasterError
 from .reader import list_variants, read_ssp
 from .results import Result
@@ -46,20 +47,24 @@ def as_case(case: Case | str, uncertainty: float | None = None) -> Case:
 
 
 def load_case(case: Case | str, fmi: int = 2, ssp: str | Path | None = None,
-              uncertainty: float | None = None) -> SystemDescription:
-    """The system description of a case (its variant, or the method's variant plus an override)."""
+              uncertainty: float | None = None, controller: str = DEFAULT_CONTROLLER) -> SystemDescription:
+    """The system description of a case (its variant, or the method's variant plus an override)
+    with the controller FMU ``controller`` ("c" native, "python" pythonfmu)."""
     c = as_case(case, uncertainty)
     check_fmi(fmi)
+    check_controller(controller)
     ssp = Path(ssp) if ssp is not None else default_ssp()
     if not ssp.exists():
         raise FileNotFoundError(f"{ssp}: no SSP package (run `satfmu build` first)")
     variants = list_variants(ssp)
-    if c.variant(fmi) in variants:
-        return read_ssp(ssp, c.variant(fmi))
-    nominal = Case(c.method).variant(fmi)
+    wanted = c.variant(fmi, controller)
+    if wanted in variants:
+        return read_ssp(ssp, wanted)
+    nominal = Case(c.method).variant(fmi, controller)
     if nominal not in variants:
-        raise FileNotFoundError(f"{ssp}: no variant {c.variant(fmi)} nor {nominal} "
-                                f"(variants: {', '.join(variants)})")
+        raise FileNotFoundError(f"{ssp}: no variant {wanted} nor {nominal} "
+                                f"(variants: {', '.join(variants)}); a package from before the native controller "
+                                f"FMU? run `satfmu build`")
     system = read_ssp(ssp, nominal)
     for name, (kind, value) in c.controller_values().items():
         system.set_parameter(CONTROLLER, name, value, kind, origin=f"case {c.name}")
@@ -68,7 +73,7 @@ def load_case(case: Case | str, fmi: int = 2, ssp: str | Path | None = None,
 
 
 def run_case(case: Case | str = "ffpd", *, uncertainty: float | None = None, fmi: int = 2,
-             master: str = "jacobi", step: float | None = None, stop: float | None = None,
+             controller: str = DEFAULT_CONTROLLER, master: str = "jacobi", step: float | None = None, stop: float | None = None,
              ssp: str | Path | None = None, out: str | Path | None = None, stem: str | None = None,
              parameters: dict | None = None, progress: bool | None = None) -> Result:
     """Run one case and return its Result (arrays + ``metrics()``); with ``out``, also write
@@ -78,12 +83,12 @@ def run_case(case: Case | str = "ffpd", *, uncertainty: float | None = None, fmi
     :class:`MasterError` is raised with it (``err.result``).
     """
     c = as_case(case, uncertainty)
-    system = load_case(c, fmi, ssp)
-    info = {"case": c.name, "method": c.method, "uncertainty": c.uncertainty,
+    system = load_case(c, fmi, ssp, controller=controller)
+    info = {"case": c.name, "method": c.method, "uncertainty": c.uncertainty, "controller": controller,
             "variant": system.variant, "ssp": str(system.source)}
     return run_system(system, master=master, step=step, stop=stop, out=out, stem=stem or c.name,
                       parameters=parameters, progress=progress, info=info,
-                      description=f"{c.name} ({master}, FMI {fmi})")
+                      description=f"{c.name} ({master}, FMI {fmi}, {controller} controller)")
 
 
 def run_system(system: SystemDescription, *, master: str = "jacobi", step: float | None = None,

@@ -11,6 +11,7 @@ from lxml import etree
 
 from satfmu.plant import load_parameters
 from satfmu.ssp import STUDY_CASES, list_variants, read_ssp
+from satfmu.ssp.cases import CONTROLLER_FMUS, CONTROLLERS, DEFAULT_CONTROLLER
 from satfmu.ssp.author import build_ssp
 from satfmu.ssp.reader import NS
 from satfmu.ssp.schema import validate_ssp
@@ -35,19 +36,28 @@ def _xml(archive, name):
 
 def test_every_file_validates_against_the_ssp_1_0_schemas(ssp, archive):
     assert validate_ssp(ssp) == []
-    assert sum(n.endswith(".ssd") for n in archive) == 1 + 2 * len(STUDY_CASES)
+    # SystemStructure.ssd + one variant per case, FMI version and controller FMU
+    assert sum(n.endswith(".ssd") for n in archive) == 1 + 2 * len(CONTROLLERS) * len(STUDY_CASES)
     assert sum(n.endswith(".ssv") for n in archive) == 1 + len(STUDY_CASES)
 
 
-def test_one_variant_per_case_and_fmi_version(ssp, archive):
-    expected = {"SystemStructure.ssd"} | {c.variant(v) for c in STUDY_CASES for v in (2, 3)}
+def test_one_variant_per_case_fmi_version_and_controller(ssp, archive):
+    expected = {"SystemStructure.ssd"} | {c.variant(v, impl) for c in STUDY_CASES for v in (2, 3)
+                                          for impl in CONTROLLERS}
     assert set(list_variants(ssp)) == expected
-    assert archive["SystemStructure.ssd"] == archive["ffpd.ssd"]
-    for name in ("CombinedSystem.fmu", "CombinedSystem_fmi3.fmu", "BaseController.fmu", "BaseController_fmi3.fmu"):
+    assert {"ffpd.ssd", "ffpd_c.ssd", "pd_c_fmi3.ssd", "ffpd_u15_fmi3.ssd"} <= expected
+    assert DEFAULT_CONTROLLER == "c" and archive["SystemStructure.ssd"] == archive["ffpd_c.ssd"]
+    for name in ("CombinedSystem.fmu", "CombinedSystem_fmi3.fmu", *CONTROLLER_FMUS.values()):
         assert f"resources/{name}" in archive
+    for case in STUDY_CASES:
+        for fmi in (2, 3):
+            for impl in CONTROLLERS:
+                source = {c.get("name"): c.get("source") for c in
+                          _xml(archive, case.variant(fmi, impl)).iterfind(".//ssd:Component", NS)}
+                assert source["controller"] == f"resources/{CONTROLLER_FMUS[impl, fmi]}"
 
 
-@pytest.mark.parametrize("variant", ["SystemStructure.ssd", "pd_fmi3.ssd"])
+@pytest.mark.parametrize("variant", ["SystemStructure.ssd", "pd_fmi3.ssd", "ffpd_u05_c_fmi3.ssd"])
 def test_written_for_the_weakest_importer(archive, variant):
     root = _xml(archive, variant)
     system = root.find("ssd:System", NS)
@@ -78,8 +88,8 @@ def test_written_for_the_weakest_importer(archive, variant):
 def test_connectors_and_connections_come_from_the_model_descriptions(ssp):
     from fmpy import read_model_description
 
-    for fmi in (2, 3):
-        system = read_ssp(ssp, STUDY_CASES[0].variant(fmi))
+    for fmi, impl in ((f, i) for f in (2, 3) for i in CONTROLLERS):
+        system = read_ssp(ssp, STUDY_CASES[0].variant(fmi, impl))
         plant, ctrl = system.component("plant"), system.component("controller")
         p_md, c_md = read_model_description(str(plant.path)), read_model_description(str(ctrl.path))
         c_in = {v.name for v in c_md.modelVariables if v.causality == "input"}
@@ -135,9 +145,9 @@ def test_controller_parameter_sets_select_each_case(archive, case):
 
 
 def test_the_reader_applies_the_case_bindings(ssp):
-    for case in STUDY_CASES:
+    for case, impl in ((c, i) for c in STUDY_CASES for i in CONTROLLERS):
         for fmi in (2, 3):
-            system = read_ssp(ssp, case.variant(fmi))
+            system = read_ssp(ssp, case.variant(fmi, impl))
             ctrl = system.component("controller").parameters
             assert ctrl["method"].value == case.method_id and ctrl["model.uncertainty"].value == case.uncertainty
             assert len(system.component("plant").parameters) > 100
