@@ -1,9 +1,11 @@
 /*
- * cosimulation.c: Co-Simulation on top of the model's Model Exchange
- * callbacks (generic): a communication step [t, t + H] is integrated with
- * classic fourth-order Runge-Kutta substeps of modelSolverStepSize(); when
- * H is not a multiple of it the last substep is shorter. Substep times are
- * t + k*h (multiplied, not accumulated), the end time is exactly t + H.
+ * cosimulation.c: Co-Simulation (generic). doStep checks a communication
+ * step [t, t + H] against the instance's time and then either lets the model
+ * do it (MODEL_DISCRETE_STEP: modelDoStep, e.g. a sampled controller) or
+ * integrates the model's Model Exchange callbacks with classic fourth-order
+ * Runge-Kutta substeps of modelSolverStepSize(); when H is not a multiple of
+ * it the last substep is shorter. Substep times are t + k*h (multiplied, not
+ * accumulated), the end time is exactly t + H.
  */
 #include <math.h>
 #include <string.h>
@@ -12,6 +14,8 @@
 
 /* relative tolerance on the communication point against the FMU's own time */
 #define TIME_TOLERANCE 1e-9
+
+#if !MODEL_DISCRETE_STEP
 /* a step longer than this many substeps is refused rather than run for hours */
 #define MAX_SUBSTEPS 1.0e9
 
@@ -22,22 +26,8 @@ static Status derivativesAt(ModelInstance *comp, double t, const double x[], dou
     return modelGetDerivatives(comp, dx);
 }
 
-Status doStep(ModelInstance *comp, const char *function, double currentCommunicationPoint,
-              double communicationStepSize) {
-    if (checkState(comp, function, StepMode) > Warning) return Error;
-    const double t = currentCommunicationPoint;
-    const double H = communicationStepSize;
-    if (!isfinite(H) || !(H > 0.0)) {
-        logError(comp, "%s: communicationStepSize = %g must be a finite number > 0.", function, H);
-        return Error;
-    }
-    if (!isfinite(t) || fabs(t - comp->s.time) > TIME_TOLERANCE * fmax(1.0, fabs(comp->s.time))) {
-        logError(comp,
-                 "%s: currentCommunicationPoint = %.17g does not match the FMU's time %.17g "
-                 "(steps must follow each other without gaps).",
-                 function, t, comp->s.time);
-        return Error;
-    }
+/* [t, t + H] in RK4 substeps; leaves the instance at the end time. */
+static Status integrate(ModelInstance *comp, const char *function, double t, double H) {
     const double h = modelSolverStepSize(comp);
     if (!isfinite(h) || !(h > 0.0)) {
         logError(comp, "%s: internal solver step %g must be > 0.", function, h);
@@ -54,8 +44,7 @@ Status doStep(ModelInstance *comp, const char *function, double currentCommunica
     if (n == 0) n = 1;
     const double tEnd = t + H;
 
-    double x[NX > 0 ? NX : 1], xs[NX > 0 ? NX : 1];
-    double k1[NX > 0 ? NX : 1], k2[NX > 0 ? NX : 1], k3[NX > 0 ? NX : 1], k4[NX > 0 ? NX : 1];
+    double x[NX], xs[NX], k1[NX], k2[NX], k3[NX], k4[NX]; /* NX > 0 here (model.h) */
     modelGetContinuousStates(comp, x);
     for (size_t i = 0; i < n; i++) {
         const double t0 = t + (double)i * h;
@@ -82,7 +71,33 @@ Status doStep(ModelInstance *comp, const char *function, double currentCommunica
         modelAfterSubstep(comp);
         modelGetContinuousStates(comp, x); /* after the projection */
     }
-    comp->s.time = tEnd;
-    comp->s.valuesValid = false;
     return OK;
+}
+#endif
+
+Status doStep(ModelInstance *comp, const char *function, double currentCommunicationPoint,
+              double communicationStepSize) {
+    if (checkState(comp, function, StepMode) > Warning) return Error;
+    const double t = currentCommunicationPoint;
+    const double H = communicationStepSize;
+    if (!isfinite(H) || !(H > 0.0)) {
+        logError(comp, "%s: communicationStepSize = %g must be a finite number > 0.", function, H);
+        return Error;
+    }
+    if (!isfinite(t) || fabs(t - comp->s.time) > TIME_TOLERANCE * fmax(1.0, fabs(comp->s.time))) {
+        logError(comp,
+                 "%s: currentCommunicationPoint = %.17g does not match the FMU's time %.17g "
+                 "(steps must follow each other without gaps).",
+                 function, t, comp->s.time);
+        return Error;
+    }
+#if MODEL_DISCRETE_STEP
+    Status status = modelDoStep(comp, t, H);
+#else
+    Status status = integrate(comp, function, t, H);
+#endif
+    if (status > Warning) return status;
+    comp->s.time = t + H;
+    comp->s.valuesValid = false;
+    return status;
 }

@@ -58,6 +58,11 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                           "fmi2Instantiate: unknown fmuType.");
         return NULL;
     }
+    if (fmuType == fmi2ModelExchange && !MODEL_EXCHANGE) {
+        functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                          "fmi2Instantiate: this FMU has no Model Exchange interface (Co-Simulation only).");
+        return NULL;
+    }
     if (!fmuGUID || strcmp(fmuGUID, INSTANTIATION_TOKEN) != 0) {
         functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
                           "fmi2Instantiate: the GUID does not match this FMU's modelDescription.xml.");
@@ -130,6 +135,14 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     return toFmi2(setFloat64s(COMP, "fmi2SetReal", vr, nvr, value));
 }
 
+static fmi2Status noVariables(fmi2Component c, const char *function, size_t nvr) {
+    if (!c) return fmi2Error;
+    if (nvr == 0) return fmi2OK;
+    logError(COMP, "%s: this FMU has no variables of this type.", function);
+    return fmi2Error;
+}
+
+#if MODEL_BOOLEAN
 /* fmi2Boolean is an int: the array goes through one bool copy, so that it is checked and set as a whole
  * (as fmi2GetReal / fmi2SetReal), never element by element. */
 static bool *boolBuffer(ModelInstance *comp, const char *function, size_t nvr, const void *value) {
@@ -162,14 +175,34 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
     COMP->release(b);
     return toFmi2(status);
 }
-
-static fmi2Status noVariables(fmi2Component c, const char *function, size_t nvr) {
-    if (!c) return fmi2Error;
-    if (nvr == 0) return fmi2OK;
-    logError(COMP, "%s: this FMU has no variables of this type.", function);
-    return fmi2Error;
+#else
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
+    (void)vr;
+    (void)value;
+    return noVariables(c, "fmi2GetBoolean", nvr);
 }
 
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
+    (void)vr;
+    (void)value;
+    return noVariables(c, "fmi2SetBoolean", nvr);
+}
+#endif
+
+#if MODEL_INT32
+/* fmi2Integer is int32_t on every platform FMI 2 supports; the arrays are passed on as they are */
+_Static_assert(_Generic((fmi2Integer *)0, int32_t *: 1, default: 0), "fmi2Integer must be int32_t");
+
+fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
+    if (!c) return fmi2Error;
+    return toFmi2(getInt32s(COMP, "fmi2GetInteger", vr, nvr, value));
+}
+
+fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
+    if (!c) return fmi2Error;
+    return toFmi2(setInt32s(COMP, "fmi2SetInteger", vr, nvr, value));
+}
+#else
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
     (void)vr;
     (void)value;
@@ -181,6 +214,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     (void)value;
     return noVariables(c, "fmi2SetInteger", nvr);
 }
+#endif
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
     (void)vr;

@@ -1,7 +1,8 @@
 /*
- * fmi3Functions.c: the FMI 3.0 front end (generic): Model Exchange and
- * Co-Simulation (without event mode), scalar Float64 and Boolean variables.
- * Every function starts with the same guard (null instance, allowed mode).
+ * fmi3Functions.c: the FMI 3.0 front end (generic): Model Exchange (unless
+ * MODEL_EXCHANGE is 0) and Co-Simulation (without event mode), scalar
+ * Float64, Boolean and (MODEL_INT32) Int32 variables. Every function starts
+ * with the same guard (null instance, allowed mode).
  */
 #include <stdlib.h>
 #include <string.h>
@@ -75,6 +76,12 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
                                           fmi3LogMessageCallback logMessage) {
     (void)resourcePath;
     (void)visible;
+    if (!MODEL_EXCHANGE) {
+        if (logMessage)
+            logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                       "fmi3InstantiateModelExchange: this FMU has no Model Exchange interface (Co-Simulation only).");
+        return NULL;
+    }
     return instantiate(instanceName, ModelExchange, instantiationToken, loggingOn, instanceEnvironment, logMessage);
 }
 
@@ -196,6 +203,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
     return toFmi3(setFloat64s(COMP, "fmi3SetFloat64", valueReferences, nValueReferences, values));
 }
 
+#if MODEL_BOOLEAN
 fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           fmi3Boolean values[], size_t nValues) {
     if (!instance) return fmi3Error;
@@ -209,6 +217,23 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueR
     if (!scalarCounts(instance, "fmi3SetBoolean", nValueReferences, nValues)) return fmi3Error;
     return toFmi3(setBooleans(COMP, "fmi3SetBoolean", valueReferences, nValueReferences, values));
 }
+#endif
+
+#if MODEL_INT32
+fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        fmi3Int32 values[], size_t nValues) {
+    if (!instance) return fmi3Error;
+    if (!scalarCounts(instance, "fmi3GetInt32", nValueReferences, nValues)) return fmi3Error;
+    return toFmi3(getInt32s(COMP, "fmi3GetInt32", valueReferences, nValueReferences, values));
+}
+
+fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
+                        const fmi3Int32 values[], size_t nValues) {
+    if (!instance) return fmi3Error;
+    if (!scalarCounts(instance, "fmi3SetInt32", nValueReferences, nValues)) return fmi3Error;
+    return toFmi3(setInt32s(COMP, "fmi3SetInt32", valueReferences, nValueReferences, values));
+}
+#endif
 
 static fmi3Status noVariables(fmi3Instance instance, const char *function, size_t nvr) {
     if (!instance) return fmi3Error;
@@ -240,7 +265,14 @@ NO_GET(fmi3GetInt8, fmi3Int8)
 NO_GET(fmi3GetUInt8, fmi3UInt8)
 NO_GET(fmi3GetInt16, fmi3Int16)
 NO_GET(fmi3GetUInt16, fmi3UInt16)
+#if !MODEL_BOOLEAN
+NO_GET(fmi3GetBoolean, fmi3Boolean)
+NO_SET(fmi3SetBoolean, fmi3Boolean)
+#endif
+#if !MODEL_INT32
 NO_GET(fmi3GetInt32, fmi3Int32)
+NO_SET(fmi3SetInt32, fmi3Int32)
+#endif
 NO_GET(fmi3GetUInt32, fmi3UInt32)
 NO_GET(fmi3GetInt64, fmi3Int64)
 NO_GET(fmi3GetUInt64, fmi3UInt64)
@@ -250,7 +282,6 @@ NO_SET(fmi3SetInt8, fmi3Int8)
 NO_SET(fmi3SetUInt8, fmi3UInt8)
 NO_SET(fmi3SetInt16, fmi3Int16)
 NO_SET(fmi3SetUInt16, fmi3UInt16)
-NO_SET(fmi3SetInt32, fmi3Int32)
 NO_SET(fmi3SetUInt32, fmi3UInt32)
 NO_SET(fmi3SetInt64, fmi3Int64)
 NO_SET(fmi3SetUInt64, fmi3UInt64)

@@ -42,12 +42,18 @@ ModelInstance *createModelInstance(const char *instanceName, InterfaceType type,
 
 void freeModelInstance(ModelInstance *comp) {
     if (!comp) return;
+#if MODEL_WORKSPACE_MEMORY
+    modelReleaseWorkspace(comp);
+#endif
     void (*release)(void *) = comp->release;
     release(comp->instanceName);
     release(comp);
 }
 
 void resetModelInstance(ModelInstance *comp) {
+#if MODEL_WORKSPACE_MEMORY
+    modelReleaseWorkspace(comp);
+#endif
     memset(&comp->s, 0, sizeof(comp->s));
     comp->s.time = 0.0;
     comp->s.state = Instantiated;
@@ -156,6 +162,14 @@ static const char *variabilityName(uint8_t v) {
     }
 }
 
+static const char *typeName(VariableType type) {
+    switch (type) {
+        case TypeFloat64: return "Float64/Real";
+        case TypeInt32: return "Int32/Integer";
+        default: return "Boolean";
+    }
+}
+
 static Status checkReference(const ModelInstance *comp, const char *function, ValueReference vr,
                              VariableType type) {
     if (vr >= N_VARIABLES) {
@@ -165,7 +179,7 @@ static Status checkReference(const ModelInstance *comp, const char *function, Va
     }
     if (MODEL_VARIABLES[vr].type != type) {
         logError(comp, "%s: value reference %u (%s) is not of type %s.", function, (unsigned)vr,
-                 MODEL_VARIABLES[vr].name, type == TypeFloat64 ? "Float64/Real" : "Boolean");
+                 MODEL_VARIABLES[vr].name, typeName(type));
         return Error;
     }
     return OK;
@@ -232,6 +246,17 @@ static Status checkAccess(ModelInstance *comp, const char *function, const Value
     return OK;
 }
 
+/* In a set function: the model takes values[0..n) of vr[] one by one (up to the first error, the worst
+ * status in `status`); the computed values are stale after it. */
+#define SET_EACH(modelSet)                                                                          \
+    do {                                                                                            \
+        for (size_t i = 0; i < n && status <= Warning; i++) {                                       \
+            Status s_ = modelSet(comp, vr[i], values[i]);                                           \
+            if (s_ > status) status = s_;                                                           \
+        }                                                                                           \
+        comp->s.valuesValid = false;                                                                \
+    } while (0)
+
 Status getFloat64s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
                    double values[]) {
     if (checkAccess(comp, function, vr, n, values, TypeFloat64, false) > Warning) return Error;
@@ -252,14 +277,11 @@ Status setFloat64s(ModelInstance *comp, const char *function, const ValueReferen
         }
     }
     Status status = OK;
-    for (size_t i = 0; i < n && status <= Warning; i++) {
-        Status s = modelSetFloat64(comp, vr[i], values[i]);
-        if (s > status) status = s;
-    }
-    comp->s.valuesValid = false;
+    SET_EACH(modelSetFloat64);
     return status;
 }
 
+#if MODEL_BOOLEAN
 Status getBooleans(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
                    bool values[]) {
     if (checkAccess(comp, function, vr, n, values, TypeBoolean, false) > Warning) return Error;
@@ -273,13 +295,29 @@ Status setBooleans(ModelInstance *comp, const char *function, const ValueReferen
                    const bool values[]) {
     if (checkAccess(comp, function, vr, n, values, TypeBoolean, true) > Warning) return Error;
     Status status = OK;
-    for (size_t i = 0; i < n && status <= Warning; i++) {
-        Status s = modelSetBoolean(comp, vr[i], values[i]);
-        if (s > status) status = s;
-    }
-    comp->s.valuesValid = false;
+    SET_EACH(modelSetBoolean);
     return status;
 }
+#endif
+
+#if MODEL_INT32
+Status getInt32s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
+                 int32_t values[]) {
+    if (checkAccess(comp, function, vr, n, values, TypeInt32, false) > Warning) return Error;
+    Status status = ensureValues(comp);
+    if (status > Warning) return status;
+    for (size_t i = 0; i < n; i++) values[i] = modelGetInt32(comp, vr[i]);
+    return status;
+}
+
+Status setInt32s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
+                 const int32_t values[]) {
+    if (checkAccess(comp, function, vr, n, values, TypeInt32, true) > Warning) return Error;
+    Status status = OK;
+    SET_EACH(modelSetInt32);
+    return status;
+}
+#endif
 
 /* ------------------------------------------------------------------ */
 /* mode transitions                                                    */
@@ -398,6 +436,9 @@ Status deserializeState(ModelInstance *comp, const unsigned char *buffer, size_t
         return Error;
     }
     InstanceState *copy = (InstanceState *)*state;
+#if MODEL_CHECK_STATE
+    copy = NULL; /* checked in a copy of its own, so that a refused state leaves the caller's untouched */
+#endif
     if (!copy) {
         copy = (InstanceState *)comp->allocate(1, sizeof(InstanceState));
         if (!copy) {
@@ -406,6 +447,17 @@ Status deserializeState(ModelInstance *comp, const unsigned char *buffer, size_t
         }
     }
     memcpy(copy, buffer + sizeof(header), sizeof(InstanceState));
+#if MODEL_CHECK_STATE
+    if (modelCheckState(comp, &copy->data) > Warning) {
+        comp->release(copy);
+        return Error;
+    }
+    if (*state) {
+        memcpy(*state, copy, sizeof(InstanceState));
+        comp->release(copy);
+        copy = (InstanceState *)*state;
+    }
+#endif
     *state = copy;
     return OK;
 }
@@ -413,6 +465,8 @@ Status deserializeState(ModelInstance *comp, const unsigned char *buffer, size_t
 /* ------------------------------------------------------------------ */
 /* Model Exchange                                                      */
 /* ------------------------------------------------------------------ */
+
+#if MODEL_EXCHANGE
 
 #define ME_READ_STATES (InitializationMode | EventMode | ContinuousTimeMode | Terminated)
 
@@ -469,3 +523,41 @@ Status setTimeChecked(ModelInstance *comp, const char *function, double time) {
     comp->s.valuesValid = false;
     return OK;
 }
+
+#else /* Co-Simulation only: every Model Exchange function is refused */
+
+static Status noModelExchange(const ModelInstance *comp, const char *function) {
+    logError(comp, "%s: this FMU has no Model Exchange interface (Co-Simulation only).", function);
+    return Error;
+}
+
+Status getContinuousStatesChecked(ModelInstance *comp, const char *function, double x[], size_t nx) {
+    (void)x;
+    (void)nx;
+    return noModelExchange(comp, function);
+}
+
+Status setContinuousStatesChecked(ModelInstance *comp, const char *function, const double x[], size_t nx) {
+    (void)x;
+    (void)nx;
+    return noModelExchange(comp, function);
+}
+
+Status getDerivativesChecked(ModelInstance *comp, const char *function, double dx[], size_t nx) {
+    (void)dx;
+    (void)nx;
+    return noModelExchange(comp, function);
+}
+
+Status getNominalsChecked(ModelInstance *comp, const char *function, double nominals[], size_t nx) {
+    (void)nominals;
+    (void)nx;
+    return noModelExchange(comp, function);
+}
+
+Status setTimeChecked(ModelInstance *comp, const char *function, double time) {
+    (void)time;
+    return noModelExchange(comp, function);
+}
+
+#endif

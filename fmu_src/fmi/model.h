@@ -10,14 +10,30 @@
  *   config.h  - MODEL_IDENTIFIER, INSTANTIATION_TOKEN, the number of
  *               continuous states NX, the variable table (N_VARIABLES,
  *               MODEL_VARIABLES[], generated from the model's variable table)
- *               and two pointer-free structs: ModelData (everything that
- *               makes up the FMU state) and ModelWorkspace (scratch memory,
- *               never part of the state);
+ *               and two structs: ModelData (everything that makes up the FMU
+ *               state; pointer-free) and ModelWorkspace (scratch memory and
+ *               what the model allocates, never part of the state);
  *   model.c   - the callbacks declared at the end of this file; it calls no
  *               FMI function.
  *
  * Value references index MODEL_VARIABLES directly (vr 0 is the independent
  * variable "time"), so one table serves FMI 2 and FMI 3 alike.
+ *
+ * Optional features, switched on in config.h (each 0 when not defined, except
+ * MODEL_BOOLEAN and MODEL_EXCHANGE); what a model must then implement is said
+ * at its callbacks:
+ *   MODEL_BOOLEAN          1 (default): the model has Boolean variables;
+ *   MODEL_INT32            the model has Int32 variables (FMI 2 Integer, FMI 3 Int32);
+ *   MODEL_DISCRETE_STEP    a Co-Simulation step is the model's own (modelDoStep)
+ *                          instead of the RK4 integration of its continuous states;
+ *   MODEL_EXCHANGE         1 (default): the FMU offers Model Exchange; 0: Co-Simulation
+ *                          only, the Model Exchange functions are refused;
+ *   MODEL_WORKSPACE_MEMORY the model allocates memory in its ModelWorkspace (with
+ *                          comp->allocate) and releases it in modelReleaseWorkspace;
+ *   MODEL_CHECK_STATE      a deserialized FMU state is checked by modelCheckState
+ *                          before it can be set.
+ * Without continuous states (NX == 0) a model does its own step and has no Model
+ * Exchange interface.
  */
 #ifndef FMI_MODEL_H
 #define FMI_MODEL_H
@@ -49,7 +65,7 @@ typedef enum {
      ConfigurationMode)
 
 /* One row of the variable table. */
-typedef enum { TypeFloat64, TypeBoolean } VariableType;
+typedef enum { TypeFloat64, TypeBoolean, TypeInt32 } VariableType;
 typedef enum {
     CausalityParameter,
     CausalityCalculatedParameter,
@@ -76,6 +92,28 @@ typedef struct {
 } VariableInfo;
 
 #include "config.h"
+
+#ifndef MODEL_BOOLEAN
+#define MODEL_BOOLEAN 1
+#endif
+#ifndef MODEL_INT32
+#define MODEL_INT32 0
+#endif
+#ifndef MODEL_DISCRETE_STEP
+#define MODEL_DISCRETE_STEP 0
+#endif
+#ifndef MODEL_EXCHANGE
+#define MODEL_EXCHANGE 1
+#endif
+#ifndef MODEL_WORKSPACE_MEMORY
+#define MODEL_WORKSPACE_MEMORY 0
+#endif
+#ifndef MODEL_CHECK_STATE
+#define MODEL_CHECK_STATE 0
+#endif
+#if NX == 0 && (MODEL_EXCHANGE || !MODEL_DISCRETE_STEP)
+#error "a model without continuous states (NX 0) needs MODEL_DISCRETE_STEP 1 and MODEL_EXCHANGE 0"
+#endif
 
 /* The part of an instance that is its FMU state: pointer-free, so that a
  * copy (memcpy) is a complete snapshot and serialization is that copy. */
@@ -143,16 +181,23 @@ Status getFloat64s(ModelInstance *comp, const char *function, const ValueReferen
                    double values[]);
 Status setFloat64s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
                    const double values[]);
+/* Boolean variables (MODEL_BOOLEAN only). */
 Status getBooleans(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
                    bool values[]);
 Status setBooleans(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
                    const bool values[]);
+/* Int32 variables (MODEL_INT32 only). */
+Status getInt32s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
+                 int32_t values[]);
+Status setInt32s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
+                 const int32_t values[]);
 
 /* Shared mode transitions. */
 Status enterInitialization(ModelInstance *comp, double startTime);
 Status exitInitialization(ModelInstance *comp);
 
-/* FMU state: a heap copy of comp->s; serialized form = a small header + that copy. */
+/* FMU state: a heap copy of comp->s; serialized form = a small header + that copy (with
+ * MODEL_CHECK_STATE, deserialized data must pass modelCheckState). */
 Status getState(ModelInstance *comp, void **state);
 Status setState(ModelInstance *comp, const void *state);
 void freeState(ModelInstance *comp, void *state);
@@ -160,7 +205,7 @@ size_t serializedStateSize(void);
 Status serializeState(ModelInstance *comp, const void *state, unsigned char *buffer, size_t size);
 Status deserializeState(ModelInstance *comp, const unsigned char *buffer, size_t size, void **state);
 
-/* Model Exchange helpers with the size checks. */
+/* Model Exchange helpers with the size checks (with MODEL_EXCHANGE 0 each logs and returns Error). */
 Status getContinuousStatesChecked(ModelInstance *comp, const char *function, double x[], size_t nx);
 Status setContinuousStatesChecked(ModelInstance *comp, const char *function, const double x[], size_t nx);
 Status getDerivativesChecked(ModelInstance *comp, const char *function, double dx[], size_t nx);
@@ -169,8 +214,9 @@ Status setTimeChecked(ModelInstance *comp, const char *function, double time);
 
 /* Co-Simulation (cosimulation.c): checks the step against the instance's
  * time, then integrates [t, t + h] with classic RK4 substeps of
- * modelSolverStepSize(); the last substep is shorter when h is not a
- * multiple of it. */
+ * modelSolverStepSize() (the last substep is shorter when h is not a
+ * multiple of it) or, with MODEL_DISCRETE_STEP, calls modelDoStep; the
+ * instance's time is t + h after a successful step. */
 Status doStep(ModelInstance *comp, const char *function, double currentCommunicationPoint,
               double communicationStepSize);
 
@@ -190,10 +236,28 @@ Status modelCalculateValues(ModelInstance *comp);
 /* Value access by vr; the generic layer has already checked that the call is allowed. */
 double modelGetFloat64(const ModelInstance *comp, ValueReference vr);
 Status modelSetFloat64(ModelInstance *comp, ValueReference vr, double value);
+/* MODEL_BOOLEAN only. */
 bool modelGetBoolean(const ModelInstance *comp, ValueReference vr);
 Status modelSetBoolean(ModelInstance *comp, ValueReference vr, bool value);
+/* MODEL_INT32 only. */
+int32_t modelGetInt32(const ModelInstance *comp, ValueReference vr);
+Status modelSetInt32(ModelInstance *comp, ValueReference vr, int32_t value);
 
-/* Continuous states (NX of them) and their derivatives. */
+/* MODEL_DISCRETE_STEP only: the Co-Simulation step [t, t + h] (the generic layer has checked t
+ * and h and sets the time to t + h when the step succeeds). */
+Status modelDoStep(ModelInstance *comp, double t, double h);
+
+/* MODEL_WORKSPACE_MEMORY only: releases (comp->release) what the model allocated in comp->work;
+ * called when the instance is reset and before it is freed. */
+void modelReleaseWorkspace(ModelInstance *comp);
+
+/* MODEL_CHECK_STATE only: checks the model data of a deserialized FMU state (bytes of unknown
+ * origin that carry this build's token) and may rebuild in it what derives from its variable
+ * values; anything but OK or Warning refuses the bytes (log why). */
+Status modelCheckState(const ModelInstance *comp, ModelData *data);
+
+/* Continuous states (NX of them) and their derivatives: for Model Exchange and for the RK4
+ * step (not needed with MODEL_DISCRETE_STEP and MODEL_EXCHANGE 0). */
 void modelGetContinuousStates(const ModelInstance *comp, double x[]);
 void modelSetContinuousStates(ModelInstance *comp, const double x[]);
 Status modelGetDerivatives(ModelInstance *comp, double dx[]);
@@ -203,10 +267,11 @@ ValueReference modelStateValueReference(size_t i);
 double modelStateNominal(size_t i);
 
 /* After each Co-Simulation RK4 substep: a chance to project the states (e.g. normalise a
- * quaternion). Not called in Model Exchange, where the importer owns the state vector. */
+ * quaternion). Not called in Model Exchange, where the importer owns the state vector. Not
+ * needed with MODEL_DISCRETE_STEP. */
 void modelAfterSubstep(ModelInstance *comp);
 
-/* Internal integrator step of Co-Simulation (s). */
+/* Internal integrator step of Co-Simulation (s); not needed with MODEL_DISCRETE_STEP. */
 double modelSolverStepSize(const ModelInstance *comp);
 
 #endif
