@@ -13,14 +13,24 @@ periods is the same as an actuation delay of k periods; the feedforward stays al
 planned arm motion, which the controller knows in advance.
 
 The noise is a stream seeded per run (``sensor.seed``): the same seed gives the same noise, bit
-for bit. The stream's state, the next noise sample and the delay line are plain data
-(:meth:`Sensor.get_state`), so an FMU state carries them.
+for bit. The generator is the C controller's (``satctl_rng_*`` in fmu_src/core/satctl.c), written
+here in plain Python integers and ``math``, so that both give the same noise to the last bit:
+xoshiro256++ (Blackman and Vigna), its 256-bit state seeded with four successive outputs of
+splitmix64 from the seed, and standard normals by the Box-Muller transform in pairs,
+
+    u1 = ((a >> 11) + 1) 2^-53 in (0, 1],   u2 = (b >> 11) 2^-53 in [0, 1),
+    z0 = sqrt(-2 log u1) cos(2 pi u2),      z1 = sqrt(-2 log u1) sin(2 pi u2),
+
+with a, b two successive 64-bit outputs. The stream's state (the four 64-bit words, as ints), the
+next noise sample and the delay line are plain data (:meth:`Sensor.get_state`), so an FMU state
+carries them.
 
 A sensor with zero noise, zero bias and no delay is not used at all (:func:`sensor_for` returns
 None): the controller then sees the plant's outputs exactly, as before these parameters existed.
 """
 from __future__ import annotations
 
+import math
 from collections import deque
 
 import numpy as np
@@ -32,6 +42,70 @@ N_MEASURED = 3 * len(QUANTITIES)
 
 class SensorError(ValueError):
     """A sensor parameter is out of range; the message names the FMU variable."""
+
+
+_MASK64 = (1 << 64) - 1
+_TWO_PI = 2.0 * math.pi
+_2_POW_M53 = 2.0 ** -53
+
+
+def _splitmix64(x: int) -> tuple[int, int]:
+    """(next state, output) of splitmix64 (Steele, Lea, Flood)."""
+    x = (x + 0x9E3779B97F4A7C15) & _MASK64
+    z = x
+    z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK64
+    z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK64
+    return x, z ^ (z >> 31)
+
+
+class Xoshiro256pp:
+    """xoshiro256++ on Python ints, seeded by splitmix64; normals by Box-Muller in pairs (module docstring)."""
+    __slots__ = ("s",)
+
+    def __init__(self, seed: int = 0):
+        x, s = int(seed) & _MASK64, []
+        for _ in range(4):
+            x, z = _splitmix64(x)
+            s.append(z)
+        self.s = s
+
+    def next(self) -> int:
+        """The next 64-bit output."""
+        s0, s1, s2, s3 = self.s
+        t = (s0 + s3) & _MASK64
+        result = ((((t << 23) | (t >> 41)) & _MASK64) + s0) & _MASK64
+        u = (s1 << 17) & _MASK64
+        s2 ^= s0
+        s3 ^= s1
+        s1 ^= s2
+        s0 ^= s3
+        s2 ^= u
+        s3 = ((s3 << 45) | (s3 >> 19)) & _MASK64
+        self.s = [s0, s1, s2, s3]
+        return result
+
+    def normals(self, n: int) -> list[float]:
+        """n standard normal draws (pairs of one Box-Muller transform; an odd n drops the last pair's second)."""
+        out = []
+        for _ in range(0, n, 2):
+            u1 = ((self.next() >> 11) + 1) * _2_POW_M53
+            u2 = (self.next() >> 11) * _2_POW_M53
+            r = math.sqrt(-2.0 * math.log(u1))
+            a = _TWO_PI * u2
+            out.append(r * math.cos(a))
+            out.append(r * math.sin(a))
+        return out[:n]
+
+    def get_state(self) -> list[int]:
+        return list(self.s)
+
+    def set_state(self, state) -> None:
+        s = list(state)
+        if len(s) != 4 or any(isinstance(w, bool) or not isinstance(w, int) or not 0 <= w <= _MASK64 for w in s) \
+                or not any(s):
+            raise SensorError(f"sensor state: the random generator's state must be 4 integers in 0..2^64-1, "
+                              f"not all zero, got {state!r}")
+        self.s = s
 
 
 class Sensor:
@@ -47,13 +121,13 @@ class Sensor:
 
     def reset(self) -> None:
         """Back to the start of the run: a fresh noise stream from the seed, an empty delay line."""
-        self._rng = np.random.Generator(np.random.PCG64(self.seed))
+        self._rng = Xoshiro256pp(self.seed)
         self._noise = self._draw()
         self._history: deque = deque(maxlen=self.delay)
         self.samples = 0
 
     def _draw(self) -> np.ndarray:
-        return self._rng.standard_normal(N_MEASURED) if self.noisy else np.zeros(N_MEASURED)
+        return np.array(self._rng.normals(N_MEASURED)) if self.noisy else np.zeros(N_MEASURED)
 
     def measure(self, x: np.ndarray, commit: bool = True) -> np.ndarray:
         """The measurement the controller uses at this step, from the true state ``x`` (12 numbers).
@@ -72,7 +146,7 @@ class Sensor:
     # -- FMU state -------------------------------------------------------------------------
 
     def get_state(self) -> dict:
-        return {"rng": self._rng.bit_generator.state, "noise": self._noise.tolist(),
+        return {"rng": self._rng.get_state(), "noise": self._noise.tolist(),
                 "history": [m.tolist() for m in self._history], "samples": self.samples}
 
     def set_state(self, state: dict) -> None:
@@ -82,8 +156,8 @@ class Sensor:
                 or len(history) > self.delay:
             raise SensorError(f"sensor state does not fit this sensor (delay {self.delay}): "
                               f"{len(history)} delayed samples, noise of shape {noise.shape}")
-        rng = np.random.Generator(np.random.PCG64())
-        rng.bit_generator.state = state["rng"]
+        rng = Xoshiro256pp()
+        rng.set_state(state["rng"])
         self._rng, self._noise, self.samples = rng, noise, int(state["samples"])
         self._history = deque(history, maxlen=self.delay)
 

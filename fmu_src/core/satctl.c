@@ -348,7 +348,7 @@ static int ctl_validate_settings(ctl_msgbuf *mb, const satctl_settings *s)
                                 "(1 + model.uncertainty)(1 + error) times the true one)",
                             errors[i].name, where, ctl_repr(e).s);
         }
-    static const char *const quantity[4] = {"r", "euler", "v", "w"};
+    static const char quantity[4][6] = {"r", "euler", "v", "w"};
     for (int qi = 0; qi < 4; ++qi) {
         const double *std = s->sensor_std + 3 * qi, *bias = s->sensor_bias + 3 * qi;
         if (!ctl_finite3(std) || std[0] < 0.0 || std[1] < 0.0 || std[2] < 0.0)
