@@ -6,12 +6,15 @@ Prints
   differences), cold (plan cache emptied), best and median of --repeat runs;
   goal: under 2 s;
 * one control step in Python (BaseController.step) for FF+PD, PD and Backstepping;
+* the same in C (controller/ccontroller.py NativeController on fmu_src/core/satctl.c): planning of
+  the 60 s mission (goal: under 50 ms) and one step through ``step_x`` (goal: under 8 us), each with
+  its ratio to the Python time;
 * the controller FMU's wall time per doStep (FMI 2.0 and 3.0) with FF+PD, through
   ctypes with prebuilt arrays, at communication points along the mission, and the
   full importer cycle per step (12 inputs set, doStep, 79 outputs read);
   goal: doStep under 100 microseconds, Newton-Euler feedforward included.
 
-    .venv/bin/python bench/bench_controller.py [--build-dir build] [--repeat 3] [--steps 6000]
+    .venv/bin/python bench/bench_controller.py [--build-dir build] [--repeat 3] [--steps 6000] [--no-fmu]
 """
 from __future__ import annotations
 
@@ -27,6 +30,7 @@ from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
 from satfmu.controller import base_controller as bc
+from satfmu.controller.ccontroller import NativeController
 from satfmu.fmu_src.controller_fmu.build import FMU_NAMES, build
 from satfmu.fmu_src.controller_fmu.variables import VARIABLES
 
@@ -60,6 +64,38 @@ def python_step(method: int, states: np.ndarray) -> float:
     for n, x in enumerate(states):
         c.step(n * H, x[0:3], x[3:6], x[6:9], x[9:12])
     return (time.perf_counter() - t0) / len(states)
+
+
+def native_planning_time(repeat: int) -> list[float]:
+    """NativeController.initialize (C plan, then central differences and the target in numpy)."""
+    times = []
+    for _ in range(repeat):
+        c = NativeController(bc.ControllerSettings.from_parameters())
+        t0 = time.perf_counter()
+        c.initialize()
+        times.append(time.perf_counter() - t0)
+    return times
+
+
+def native_step(method: int, states: np.ndarray, repeat: int = 3) -> float:
+    """Mean time of NativeController.step_x over the states (one input array, as an FMU passes it);
+    the best of ``repeat`` passes."""
+    c = NativeController(bc.ControllerSettings.from_parameters(method=method))
+    c.initialize()
+    x = np.empty(12)
+    rows = [np.ascontiguousarray(r) for r in states]
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for n, row in enumerate(rows):
+            x[:] = row
+            c.step_x(n * H, x)
+        best = min(best, (time.perf_counter() - t0) / len(rows))
+    # the copy into x is the caller's: time it alone and take it off
+    t0 = time.perf_counter()
+    for row in rows:
+        x[:] = row
+    return best - (time.perf_counter() - t0) / len(rows)
 
 
 def fmu_steps(path: Path, version: int, states: np.ndarray) -> tuple[list[float], float]:
@@ -135,6 +171,7 @@ def main() -> None:
     ap.add_argument("--build-dir", type=Path, default=Path("build"))
     ap.add_argument("--repeat", type=int, default=3, help="planning runs (best and median are printed)")
     ap.add_argument("--steps", type=int, default=6000, help="control steps timed (default: the 60 s mission)")
+    ap.add_argument("--no-fmu", action="store_true", help="skip building and timing the controller FMUs")
     args = ap.parse_args()
 
     plans = planning_time(args.repeat)
@@ -146,8 +183,24 @@ def main() -> None:
 
     states = base_state(args.steps)
     print(f"\none control step in Python (BaseController.step), mean of {args.steps}:")
+    py_steps = {}
     for method, name in ((1, "FF+PD"), (2, "PD"), (3, "Backstepping")):
-        print(f"  {name:<13} {1e6 * python_step(method, states):8.1f} us")
+        py_steps[method] = python_step(method, states)
+        print(f"  {name:<13} {1e6 * py_steps[method]:8.1f} us")
+
+    native_plans = native_planning_time(max(args.repeat, 5))
+    print(f"\nC controller (NativeController, fmu_src/core/satctl.c):")
+    print(f"  planning of the {plan.mission.tf:g} s mission: best {1e3 * min(native_plans):.1f} ms, median "
+          f"{1e3 * statistics.median(native_plans):.1f} ms of {len(native_plans)} "
+          f"(goal < 50 ms: {'met' if min(native_plans) < 0.05 else 'NOT met'}); "
+          f"Python / C = {min(plans) / min(native_plans):.0f}")
+    print(f"  one step, step_x, mean of {args.steps} (best of 3 passes), goal < 8 us:")
+    for method, name in ((1, "FF+PD"), (2, "PD"), (3, "Backstepping")):
+        t = native_step(method, states)
+        print(f"    {name:<13} {1e6 * t:8.2f} us   Python / C = {py_steps[method] / t:5.1f}"
+              f"   {'met' if t < 8e-6 else 'NOT met'}")
+    if args.no_fmu:
+        return
 
     for path, rebuilt in build(args.build_dir):
         print(f"{'built' if rebuilt else 'up to date'}: {path}")

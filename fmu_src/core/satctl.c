@@ -616,10 +616,26 @@ typedef struct {
     double Rd[9], pd[3];
     double U[6];             /* Arm-b: two unit vectors perpendicular to the desired optical axis */
     double q17[SAT_NQ];
+    long sample;             /* sample of the path (for messages), or -1 */
 } ctl_ik;
 
+/* "Arm-a" / "Arm-b", with " (sample k of the path)" on a path: the `what` of ik.py's messages */
+typedef struct {
+    char s[64];
+} ctl_what;
+
+static ctl_what ctl_arm_name(const ctl_ik *ik)
+{
+    ctl_what w;
+    if (ik->sample >= 0)
+        snprintf(w.s, sizeof w.s, "%s (sample %ld of the path)", ik->arm ? "Arm-b" : "Arm-a", ik->sample);
+    else
+        snprintf(w.s, sizeof w.s, "%s", ik->arm ? "Arm-b" : "Arm-a");
+    return w;
+}
+
 /* e = task_d - task(q), J = d task / dq (m x n). Returns non-zero (message written) on a failure. */
-static int ctl_residual(ctl_ik *ik, const double *q, double *e, double *J, const char *what, ctl_msgbuf *mb)
+static int ctl_residual(ctl_ik *ik, const double *q, double *e, double *J, ctl_msgbuf *mb)
 {
     double R[9], p[3];
     memcpy(ik->q17 + ik->offset, q, (size_t)ik->n * sizeof(double));
@@ -635,7 +651,7 @@ static int ctl_residual(ctl_ik *ik, const double *q, double *e, double *J, const
     const double x[3] = {R[0], R[3], R[6]};
     const double xd[3] = {ik->Rd[0], ik->Rd[3], ik->Rd[6]};
     if (ctl_dot(x, xd, 3) <= 0.0)
-        return ctl_fail(mb, "%s: the optical axis turned away from the desired direction", what);
+        return ctl_fail(mb, "%s: the optical axis turned away from the desired direction", ctl_arm_name(ik).s);
     for (int i = 0; i < 3; ++i)
         e[i] = ik->pd[i] - p[i];
     for (int i = 0; i < 2; ++i)
@@ -655,13 +671,13 @@ static int ctl_residual(ctl_ik *ik, const double *q, double *e, double *J, const
 }
 
 /* ik.py _iterate with _min_norm_step: q+ = q_rest + J^T (J J^T)^-1 (e + J (q - q_rest)) */
-static int ctl_iterate(ctl_ik *ik, double *q, long *iterations, const char *what, ctl_msgbuf *mb)
+static int ctl_iterate(ctl_ik *ik, double *q, long *iterations, ctl_msgbuf *mb)
 {
     const int n = ik->n, m = ik->m;
     const double *q_rest = ik->model->q_rest + ik->offset;
     double e[6], J[6 * CTL_MAXN], A[36], y[6], d[CTL_MAXN], dq[CTL_MAXN];
     for (int it = 0; it < CTL_MAX_ITERATIONS; ++it) {
-        if (ctl_residual(ik, q, e, J, what, mb))
+        if (ctl_residual(ik, q, e, J, mb))
             return 1;
         for (int k = 0; k < n; ++k)
             d[k] = q[k] - q_rest[k];
@@ -694,7 +710,8 @@ static int ctl_iterate(ctl_ik *ik, double *q, long *iterations, const char *what
             return 0;
         if (it == CTL_MAX_ITERATIONS - 1)
             return ctl_fail(mb, "%s: the inverse kinematics did not converge in %d iterations (task residual "
-                                "%.3g): the desired pose is out of reach", what, CTL_MAX_ITERATIONS, sqrt(e2));
+                                "%.3g): the desired pose is out of reach", ctl_arm_name(ik).s, CTL_MAX_ITERATIONS,
+                            sqrt(e2));
     }
     return 1;
 }
@@ -729,14 +746,14 @@ static void ctl_ik_setup(ctl_ik *ik, const satctl_model *model, satctl_data *dat
 
 /* ik.py DualArmIK.solve_pose with planning.py desired_tips (§6.1) */
 static int ctl_solve_pose(const satctl_model *model, satctl_data *data, const double X[6], const double guess[SAT_NQ],
-                          double q[SAT_NQ], long *iterations, const char *what, ctl_msgbuf *mb)
+                          double q[SAT_NQ], long *iterations, long sample, ctl_msgbuf *mb)
 {
     double R_It[9];
     ctl_euler_zyx(X + 3, R_It);
-    char name[80];
     for (int arm = 0; arm < 2; ++arm) {
         ctl_ik ik;
         ctl_ik_setup(&ik, model, data, arm);
+        ik.sample = sample;
         double t[3];
         ctl_matmul(R_It, arm ? model->R_tm : model->R_t7, ik.Rd);   /* T_I7,d = T_It T_t7, T_Im,d = T_It T_tm */
         ctl_matvec(R_It, arm ? model->p_tm : model->p_t7, t);
@@ -748,8 +765,7 @@ static int ctl_solve_pose(const satctl_model *model, satctl_data *data, const do
         }
         double qa[CTL_MAXN];
         memcpy(qa, guess + ik.offset, (size_t)ik.n * sizeof(double));
-        snprintf(name, sizeof name, "%s%s", arm ? "Arm-b" : "Arm-a", what);
-        if (ctl_iterate(&ik, qa, iterations, name, mb))
+        if (ctl_iterate(&ik, qa, iterations, mb))
             return 1;
         memcpy(q + ik.offset, qa, (size_t)ik.n * sizeof(double));
     }
@@ -764,7 +780,7 @@ SATCTL_API int satctl_solve_pose(const satctl_model *model, satctl_data *data, c
     long it = 0;
     if (msg != NULL && msg_len > 0)
         msg[0] = '\0';
-    const int rc = ctl_solve_pose(model, data, X, guess, q, &it, "", &mb);
+    const int rc = ctl_solve_pose(model, data, X, guess, q, &it, -1, &mb);
     if (iterations != NULL)
         *iterations = it;
     return rc;
@@ -814,9 +830,7 @@ SATCTL_API int satctl_plan(const satctl_model *model, satctl_data *data, double 
         } else {
             memcpy(guess, model->q_rest, sizeof guess);
         }
-        char what[48];
-        snprintf(what, sizeof what, " (sample %zu of the path)", k);
-        if ((rc = ctl_solve_pose(model, data, X, guess, qk, &it, what, &mb)) != 0)
+        if ((rc = ctl_solve_pose(model, data, X, guess, qk, &it, (long)k, &mb)) != 0)
             goto done;
     }
     /* joint limits over the whole path */
