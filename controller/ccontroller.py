@@ -120,6 +120,7 @@ _SIGNATURES = {
     "satctl_sensor_active": (ctypes.c_int, [_vp]),
     "satctl_sensor_check": (ctypes.c_int, [_vp, _vp, ctypes.c_char_p, ctypes.c_size_t]),
     "satctl_step": (None, [_vp, _vp, _vp, _vp, ctypes.c_double, _vp, ctypes.c_int, _vp]),
+    "satctl_rotation_error": (None, [_vp, _vp, _vp]),
     "satctl_rng_seed": (None, [_vp, ctypes.c_uint64]),
     "satctl_rng_next": (ctypes.c_uint64, [_vp]),
     "satctl_rng_normals": (None, [_vp, _vp, ctypes.c_size_t]),
@@ -440,6 +441,15 @@ def quintic(tau: float, library: str | Path | None = None) -> tuple[float, float
     return out[0], out[1], out[2]
 
 
+def rotation_error(R_actual, R_desired, library: str | Path | None = None) -> np.ndarray:
+    """satctl_rotation_error (plant.rotations.rotation_error in C)."""
+    a = np.ascontiguousarray(R_actual, dtype=float)
+    d = np.ascontiguousarray(R_desired, dtype=float)
+    out = np.empty(3)
+    load_controller_library(library).satctl_rotation_error(a.ctypes.data, d.ctypes.data, out.ctypes.data)
+    return out
+
+
 class NativeRng:
     """The C generator on its own (xoshiro256++ seeded by splitmix64; Box-Muller normals)."""
 
@@ -458,4 +468,4 @@ class NativeRng:
 
 
 __all__ = ["NativeController", "NativeOutputs", "NativeRng", "SatctlRobot", "SatctlSettings", "SatctlOutputs",
-           "SatctlSensor", "load_controller_library", "robot_struct", "settings_struct", "quintic"]
+           "SatctlSensor", "load_controller_library", "robot_struct", "settings_struct", "quintic", "rotation_error"]

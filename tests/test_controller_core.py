@@ -82,6 +82,24 @@ def test_quintic_is_the_reference_bit_for_bit():
         assert cc.quintic(float(tau)) == quintic(float(tau))
 
 
+def test_rotation_error_is_the_reference():
+    """Random rotations at angles from 1e-14 (the small-angle branch) to 3 rad: 1e-12 rad (the brief's
+    bound; the product R_a R_d^T is a BLAS product in numpy, a few ulp apart; away from pi the angle's
+    sensitivity to them is O(1)); exactly zero for equal rotations."""
+    rng = np.random.default_rng(2)
+    for angle in np.concatenate([[1e-14, 1e-9, 1e-6, 1e-3], rng.uniform(0.0, 3.0, 60)]):
+        Rd = euler_zyx_to_matrix(rng.uniform(-3, 3, 3))
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        Ra = (np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K) @ Rd
+        c, ref = cc.rotation_error(Ra, Rd), rotation_error(Ra, Rd)
+        assert np.max(np.abs(c - ref)) < 1e-12
+        assert abs(np.linalg.norm(c) - angle) < 1e-9
+    R = euler_zyx_to_matrix([0.3, -0.2, 0.1])
+    assert not np.any(cc.rotation_error(R, R))
+
+
 def test_one_pose_matches_the_python_ik(native, reference, settings, params):
     """One pose from the same guess: both solvers iterate the same Newton steps, their results agree to
     1e-12 rad (the brief's bound; measured ~1e-15: a few ulp of the angles, from BLAS's summation order),
@@ -496,6 +514,8 @@ BAD_SETTINGS = [
     dict(arm_b_camera_inertia_error=float("-inf")), dict(base_mass_error=-1.25),
     dict(sensor_r_std=[1e-5, -1e-5, 0.0]), dict(sensor_w_bias=[float("inf"), 0.0, 0.0]),
     dict(sensor_delay=1001), dict(sensor_delay=-1), dict(sensor_seed=-5), dict(kp_bar_o=123456789.123),
+    dict(c1_o=-5e-324), dict(kd_bar_p=-0.1), dict(c2_p=-2.5e-07), dict(kp_bar_o=-1e15), dict(kp_bar_o=-1.5e16),
+    dict(control_period=1e-5, target_mass_error=-2.0),   # the C-only plan-size check comes after Python's
 ]
 
 

@@ -229,6 +229,11 @@ static void ctl_rotation_error(const double Ra[9], const double Rd[9], double ou
         out[i] = s < 1e-12 ? v[i] : v[i] * f;
 }
 
+SATCTL_API void satctl_rotation_error(const double R_actual[9], const double R_desired[9], double out[3])
+{
+    ctl_rotation_error(R_actual, R_desired, out);
+}
+
 /* ======================================================================
  * Quintic (Eq. 16-17)
  * ====================================================================== */
@@ -313,12 +318,6 @@ static int ctl_validate_settings(ctl_msgbuf *mb, const satctl_settings *s)
             return ctl_fail(mb, "%s = %s: expected 3 finite numbers", vectors[i].name, ctl_repr3(vectors[i].v).s);
     if (s->plan_dt > s->tf)
         return ctl_fail(mb, "plan.dt = %s: longer than mission.tf = %s", ctl_repr(s->plan_dt).s, ctl_repr(s->tf).s);
-    /* the plan's size (satctl.h SATCTL_MAX_SAMPLES) */
-    const double k_end = ceil(s->tf / s->plan_dt - 1e-9);
-    if (!(k_end + 1.0 <= (double)SATCTL_MAX_SAMPLES))
-        return ctl_fail(mb, "plan.dt = %s: mission.tf = %s would need %.17g plan samples, more than %d "
-                            "(mission.tf / plan.dt must be <= %d)", ctl_repr(s->plan_dt).s, ctl_repr(s->tf).s,
-                        k_end + 1.0, SATCTL_MAX_SAMPLES, SATCTL_MAX_SAMPLES - 1);
     const struct {
         const char *name;
         const double *e;
@@ -362,6 +361,13 @@ static int ctl_validate_settings(ctl_msgbuf *mb, const satctl_settings *s)
                         (int)s->sensor_delay, SATCTL_MAX_DELAY);
     if (s->sensor_seed < 0)
         return ctl_fail(mb, "sensor.seed = %d: must be an integer in 0..2147483647", (int)s->sensor_seed);
+    /* beyond the reference's checks (after them, so that both name the same first bad variable): */
+    /* the plan's size (satctl.h SATCTL_MAX_SAMPLES) */
+    const double k_end = ceil(s->tf / s->plan_dt - 1e-9);
+    if (!(k_end + 1.0 <= (double)SATCTL_MAX_SAMPLES))
+        return ctl_fail(mb, "plan.dt = %s: mission.tf = %s would need %.17g plan samples, more than %d "
+                            "(mission.tf / plan.dt must be <= %d)", ctl_repr(s->plan_dt).s, ctl_repr(s->tf).s,
+                        k_end + 1.0, SATCTL_MAX_SAMPLES, SATCTL_MAX_SAMPLES - 1);
     return 0;
 }
 

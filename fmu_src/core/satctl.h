@@ -238,6 +238,10 @@ SATCTL_API void satctl_step(const satctl_model *model, satctl_data *data, const 
                             satctl_sensor *sensor, double t, const double x[SATCTL_NMEAS], int commit,
                             satctl_outputs *out);
 
+/* Rotation vector (axis * angle, inertial axes) taking R_desired to R_actual: the IK's orientation
+ * residual (plant/rotations.py rotation_error). */
+SATCTL_API void satctl_rotation_error(const double R_actual[9], const double R_desired[9], double out[3]);
+
 /* The random generator on its own (for the Python reference and the tests). */
 SATCTL_API void satctl_rng_seed(satctl_rng *rng, uint64_t seed);
 SATCTL_API uint64_t satctl_rng_next(satctl_rng *rng);
