@@ -21,6 +21,7 @@ from pathlib import Path
 BUILDERS: list[str] = [
     "satfmu.fmu_src.plant_fmu.build:build",   # CombinedSystem.fmu, CombinedSystem_fmi3.fmu
     "satfmu.fmu_src.controller_fmu.build:build",  # BaseController.fmu, BaseController_fmi3.fmu
+    "satfmu.fmu_src.controller_c_fmu.build:build",  # BaseControllerC.fmu, BaseControllerC_fmi3.fmu
     "satfmu.ssp.author:build",                 # ssp/Transposition.ssp (packs the FMUs: keep it last)
 ]
 
@@ -50,13 +51,14 @@ def build_all(build_dir: str | Path = "build", force: bool = False, only: list[s
 
 def _cmd_build(args: argparse.Namespace) -> int:
     from satfmu.fmu_src.cc import CompilerError
+    from satfmu.fmu_src.controller_c_fmu.generate import GenerateError
     from satfmu.fmu_src.controller_fmu.build import ControllerBuildError
     from satfmu.plant import ParameterError
     from satfmu.ssp.author import AuthoringError
 
     try:
         build_all(args.out, force=args.force, only=args.only)
-    except (CompilerError, ParameterError, ControllerBuildError, AuthoringError) as exc:
+    except (CompilerError, ParameterError, ControllerBuildError, GenerateError, AuthoringError) as exc:
         print(f"satfmu build: {exc}", file=sys.stderr)
         return 1
     return 0

@@ -1,0 +1,69 @@
+"""Build the native BaseControllerC FMUs (FMI 2.0 and FMI 3.0 Co-Simulation) from the C sources
+(the controller core satctl on the dynamics core satdyn, the generic FMI layer, this folder's
+model file), the controller's variable table and a parameter set. Source-code FMUs like the
+plant: libc and libm only, the sources inside (FMI 2 ``<SourceFiles>``, FMI 3
+``buildDescription.xml``), rebuildable by an importer.
+
+``build(build_dir)`` writes ``<build_dir>/fmus/BaseControllerC.fmu`` (FMI 2.0) and
+``<build_dir>/fmus/BaseControllerC_fmi3.fmu`` (FMI 3.0); it is their entry of ``satfmu build``
+(see :mod:`satfmu.build`). Deterministic and idempotent (:func:`..fmu_build.build_c_fmu`).
+"""
+from __future__ import annotations
+
+import hashlib
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+from ..fmu_build import CSources, build_c_fmu
+from . import generate
+
+FMU_SRC = Path(__file__).resolve().parent.parent
+
+#: output names per FMI version, under <build_dir>/fmus/
+FMU_NAMES = {2: f"{generate.MODEL_NAME}.fmu", 3: f"{generate.MODEL_NAME}_fmi3.fmu"}
+
+#: the C files both FMI versions share (they define the FMU state's layout), in unity-build order
+SHARED_SOURCES = [FMU_SRC / "core" / "satdyn.c", FMU_SRC / "core" / "satctl.c", FMU_SRC / "fmi" / "instance.c",
+                  FMU_SRC / "fmi" / "cosimulation.c", FMU_SRC / "controller_c_fmu" / "model.c"]
+HEADERS = [FMU_SRC / "core" / "satdyn.h", FMU_SRC / "core" / "satctl.h", FMU_SRC / "fmi" / "model.h",
+           FMU_SRC / "controller_c_fmu" / "config.h"]
+
+
+def source_salt() -> bytes:
+    """Hash of the shared C sources: part of the instantiation token (a new core is a new FMU)."""
+    h = hashlib.sha256()
+    for path in (*SHARED_SOURCES, *HEADERS):
+        h.update(path.read_bytes())
+    return h.digest()
+
+
+def build_controller_c_fmu(output: str | Path, fmi_version: int, params=None,
+                           force: bool = False) -> tuple[Path, bool]:
+    """Build one native controller FMU; returns (path, rebuilt)."""
+    from satfmu.plant import load_parameters
+
+    params = load_parameters() if params is None else params
+    salt = source_salt()
+    sources = CSources(files=[*SHARED_SOURCES, FMU_SRC / "fmi" / f"fmi{fmi_version}Functions.c"],
+                       headers=list(HEADERS), generated={generate.HEADER_NAME: generate.c_header(params, salt)},
+                       # both cores' functions become static in the FMU's one translation unit
+                       preamble=["#define SATDYN_STATIC", "#define SATCTL_STATIC"])
+
+    def describe(files: list[str]) -> str:
+        if fmi_version == 2:
+            return generate.model_description_fmi2(params, files, salt)
+        return generate.model_description_fmi3(params, salt)
+
+    return build_c_fmu(output, model_identifier=generate.MODEL_NAME, fmi_version=fmi_version,
+                       model_description=describe, sources=sources, force=force)
+
+
+def build(build_dir: str | Path, force: bool = False, params=None) -> list[tuple[Path, bool]]:
+    """Both native controller FMUs into ``<build_dir>/fmus/``; returns [(path, rebuilt), ...]."""
+    from satfmu.plant import load_parameters
+
+    params = load_parameters() if params is None else params
+    out = Path(build_dir) / "fmus"
+    with ThreadPoolExecutor(max_workers=2) as pool:   # the two compilations run side by side
+        jobs = [pool.submit(build_controller_c_fmu, out / FMU_NAMES[v], v, params, force) for v in (2, 3)]
+        return [job.result() for job in jobs]

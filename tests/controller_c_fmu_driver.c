@@ -1,0 +1,119 @@
+/*
+ * A minimal FMI 2.0 importer of the native BaseControllerC FMU, for valgrind:
+ * dlopens the binary and runs, twice, one Co-Simulation instance through
+ *   instantiate / a rejected initialisation (method = 7) that is corrected /
+ *   STEPS steps (inputs set, outputs read; at the middle an FMU state got,
+ *   serialized, deserialized, set and freed, and one rejected NaN input) /
+ *   reset / a second initialisation with the sensor on (noise and delay) and
+ *   STEPS / 10 steps / terminate / free.
+ *
+ * usage: controller_c_fmu_driver BINARY GUID VR_METHOD VR_DELAY VR_R_STD1 VR_BASE_R1 VR_THRUST1 STEPS
+ * exit status 0 when every call behaved as expected.
+ */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "fmi2_host.h"
+
+int main(int argc, char **argv) {
+    if (argc != 9) {
+        fprintf(stderr, "usage: %s BINARY GUID VR_METHOD VR_DELAY VR_R_STD1 VR_BASE_R1 VR_THRUST1 STEPS\n", argv[0]);
+        return 2;
+    }
+    const fmi2ValueReference vr_method = (fmi2ValueReference)atoi(argv[3]);
+    const fmi2ValueReference vr_delay = (fmi2ValueReference)atoi(argv[4]);
+    const fmi2ValueReference vr_std = (fmi2ValueReference)atoi(argv[5]);
+    const fmi2ValueReference vr_r = (fmi2ValueReference)atoi(argv[6]);
+    const fmi2ValueReference vr_thrust = (fmi2ValueReference)atoi(argv[7]);
+    const int steps = atoi(argv[8]);
+    void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+        fprintf(stderr, "dlopen: %s\n", dlerror());
+        return 2;
+    }
+    LOAD(fmi2InstantiateTYPE, fmi2Instantiate)
+    LOAD(fmi2FreeInstanceTYPE, fmi2FreeInstance)
+    LOAD(fmi2SetupExperimentTYPE, fmi2SetupExperiment)
+    LOAD(fmi2EnterInitializationModeTYPE, fmi2EnterInitializationMode)
+    LOAD(fmi2ExitInitializationModeTYPE, fmi2ExitInitializationMode)
+    LOAD(fmi2TerminateTYPE, fmi2Terminate)
+    LOAD(fmi2ResetTYPE, fmi2Reset)
+    LOAD(fmi2SetRealTYPE, fmi2SetReal)
+    LOAD(fmi2GetRealTYPE, fmi2GetReal)
+    LOAD(fmi2SetIntegerTYPE, fmi2SetInteger)
+    LOAD(fmi2DoStepTYPE, fmi2DoStep)
+    LOAD(fmi2GetFMUstateTYPE, fmi2GetFMUstate)
+    LOAD(fmi2SetFMUstateTYPE, fmi2SetFMUstate)
+    LOAD(fmi2FreeFMUstateTYPE, fmi2FreeFMUstate)
+    LOAD(fmi2SerializedFMUstateSizeTYPE, fmi2SerializedFMUstateSize)
+    LOAD(fmi2SerializeFMUstateTYPE, fmi2SerializeFMUstate)
+    LOAD(fmi2DeSerializeFMUstateTYPE, fmi2DeSerializeFMUstate)
+
+    const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    const fmi2ValueReference vr_x[12] = {vr_r,     vr_r + 1, vr_r + 2, vr_r + 3, vr_r + 4,  vr_r + 5,
+                                         vr_r + 6, vr_r + 7, vr_r + 8, vr_r + 9, vr_r + 10, vr_r + 11};
+    const fmi2ValueReference vr_f[12] = {vr_thrust,     vr_thrust + 1, vr_thrust + 2, vr_thrust + 3,
+                                         vr_thrust + 4, vr_thrust + 5, vr_thrust + 6, vr_thrust + 7,
+                                         vr_thrust + 8, vr_thrust + 9, vr_thrust + 10, vr_thrust + 11};
+    const double h = 0.01;
+    for (int loop = 0; loop < 2; loop++) {
+        fmi2Component c = fmi2Instantiate("controller", fmi2CoSimulation, argv[2], "", &callbacks, fmi2False,
+                                          fmi2False);
+        if (!c) return 1;
+        CHECK(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+        CHECK(fmi2EnterInitializationMode(c));
+        const fmi2Integer bad = 7, good = 1;
+        CHECK(fmi2SetInteger(c, &vr_method, 1, &bad));
+        if (fmi2ExitInitializationMode(c) != fmi2Error) return 1;   /* method = 7 is refused ... */
+        CHECK(fmi2SetInteger(c, &vr_method, 1, &good));               /* ... and can be corrected */
+        CHECK(fmi2ExitInitializationMode(c));
+        double t = 0.0, x[12], thrust[12];
+        for (int n = 0; n < steps; n++) {
+            for (int j = 0; j < 12; j++) x[j] = 1e-4 * sin(t + j);
+            CHECK(fmi2SetReal(c, vr_x, 12, x));
+            CHECK(fmi2DoStep(c, t, h, fmi2True));
+            t = (n + 1) * h;
+            CHECK(fmi2GetReal(c, vr_f, 12, thrust));
+            for (int j = 0; j < 12; j++)
+                if (!isfinite(thrust[j]) || thrust[j] < 0.0) return 1;
+            if (n == steps / 2) {
+                fmi2FMUstate s = NULL, s2 = NULL;
+                size_t size = 0;
+                CHECK(fmi2GetFMUstate(c, &s));
+                CHECK(fmi2SerializedFMUstateSize(c, s, &size));
+                fmi2Byte *blob = malloc(size);
+                if (!blob) return 1;
+                CHECK(fmi2SerializeFMUstate(c, s, blob, size));
+                CHECK(fmi2DeSerializeFMUstate(c, blob, size, &s2));
+                CHECK(fmi2DeSerializeFMUstate(c, blob, size, &s2));   /* into the existing state */
+                CHECK(fmi2SetFMUstate(c, s2));
+                free(blob);
+                CHECK(fmi2FreeFMUstate(c, &s));
+                CHECK(fmi2FreeFMUstate(c, &s2));
+                const double nan_input = NAN;
+                if (fmi2SetReal(c, vr_x, 1, &nan_input) != fmi2Error) return 1;
+            }
+        }
+        /* again from the start, with a noisy and delayed measurement */
+        CHECK(fmi2Reset(c));
+        CHECK(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
+        const fmi2Integer delay = 3;
+        const double std[3] = {1e-5, 2e-5, 3e-5};
+        const fmi2ValueReference vr_stds[3] = {vr_std, vr_std + 1, vr_std + 2};
+        CHECK(fmi2SetInteger(c, &vr_delay, 1, &delay));
+        CHECK(fmi2SetReal(c, vr_stds, 3, std));
+        CHECK(fmi2EnterInitializationMode(c));
+        CHECK(fmi2ExitInitializationMode(c));
+        t = 0.0;
+        for (int n = 0; n < steps / 10; n++) {
+            CHECK(fmi2DoStep(c, t, h, fmi2True));
+            t = (n + 1) * h;
+            CHECK(fmi2GetReal(c, vr_f, 12, thrust));
+        }
+        CHECK(fmi2Terminate(c));
+        fmi2FreeInstance(c);
+    }
+    dlclose(lib);
+    return 0;
+}
