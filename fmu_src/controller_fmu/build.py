@@ -36,7 +36,7 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]                 # the project root: plant/, controller/, fmu_src/
 FMU_NAMES = {2: "BaseController.fmu", 3: "BaseController_fmi3.fmu"}
 SLAVES = {2: HERE / "fmi2_slave.py", 3: HERE / "fmi3_slave.py"}
-RUNTIME_FILES = ("__init__.py", "runtime.py", "variables.py")
+RUNTIME_FILES = ("__init__.py", "guard.py", "runtime.py", "variables.py")
 
 
 class ControllerBuildError(RuntimeError):

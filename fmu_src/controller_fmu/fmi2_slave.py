@@ -36,4 +36,4 @@ class BaseController(Fmi2Slave):
         return self._instance.do_step(current_time, step_size)
 
 
-_runtime.install_entry_points(BaseController, Fmi2Status.error, ("get_real", "get_integer", "set_real", "set_integer"))
+_runtime.install_entry_points(BaseController, Fmi2Status.error)

@@ -43,5 +43,4 @@ class BaseController(Fmi3Slave):
         return Fmi3StepResult()
 
 
-_runtime.install_entry_points(BaseController, Fmi3Status.error,
-                              ("get_float64", "get_int32", "set_float64", "set_int32"))
+_runtime.install_entry_points(BaseController, Fmi3Status.error)

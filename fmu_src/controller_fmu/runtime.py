@@ -23,7 +23,6 @@ outputs of one FMU instance and drives a :class:`BaseController`:
 """
 from __future__ import annotations
 
-import ctypes
 import json
 import math
 from pathlib import Path
@@ -34,6 +33,7 @@ from ...controller.base_controller import BaseController, ControllerOutputs, Con
 from ...controller.planning import PlanningError
 from ...controller.sensor import SensorError
 from ...plant.parameters import load_parameters
+from . import guard
 from .variables import N_INPUTS, UNITS, VARIABLES, Variable
 
 # Read once, when the module is imported: a host that instantiates the FMU again after deleting
@@ -59,35 +59,32 @@ class FmuError(RuntimeError):
     """An FMU call cannot be served; the message names the variable and its value."""
 
 
-def guarded(method, error_status):
-    """Wrap a slave method that pythonfmu calls: an exception is logged (status error, with
-    the clean message) and re-raised, so that the call returns fmi2Fatal / fmi3Fatal.
-
-    pythonfmu 0.7.0 and pythonfmu3 0.3.4 release their references to the slave object, its
-    log queue and its class when they report a Python exception, and release them again when
-    the instance is freed: fmi2FreeInstance / fmi3FreeInstance after a failed call would free
-    them twice and crash the host. Each failing call therefore first takes one extra
-    reference to each of the three, which pythonfmu's second release gives back.
-    """
-    def call(self, *args):
-        try:
-            return method(self, *args)
-        except Exception as exc:
-            self.log(str(exc), error_status)
-            for obj in (self, self.log_queue, type(self)):
-                ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
-            raise
-    call.__name__ = method.__name__
-    call.__doc__ = method.__doc__
-    return call
+#: every method the pythonfmu / pythonfmu3 binaries call on a slave instance (those a class has are
+#: guarded; the binaries also call _get_log_queue, and _fmu_state_to_bytes / _from_bytes on the class)
+PYTHONFMU_ENTRY_POINTS = (
+    "setup_experiment", "enter_initialization_mode", "exit_initialization_mode", "do_step", "terminate",
+    "update_discrete_states", "_get_fmu_state", "_set_fmu_state",
+    "get_real", "get_integer", "get_boolean", "get_string", "set_real", "set_integer", "set_boolean", "set_string",
+    "get_float64", "get_int32", "get_int64", "get_uint64", "set_float64", "set_int32", "set_int64", "set_uint64",
+    "get_number_of_event_indicators", "get_event_indicators", "get_number_of_continuous_states",
+    "get_continuous_states", "set_continuous_states", "get_continuous_state_derivatives",
+    "get_nominals_of_continuous_states", "set_time",
+)
 
 
-def install_entry_points(cls, error_status, accessors: tuple[str, ...]) -> None:
+def install_entry_points(cls, error_status) -> None:
     """Give a pythonfmu / pythonfmu3 slave class (with ``self._instance``, a :class:`ControllerInstance`)
-    the entry points pythonfmu calls, each forwarding to the instance and :func:`guarded`:
-    setup and initialisation, FMU state, and the value accessors named in ``accessors``
-    (pythonfmu's own implementations, guarded). ``do_step`` stays in the class body
-    (pythonfmu's classes declare it abstract)."""
+    the entry points pythonfmu calls, and guard every one of them (``guard.py``: no exception,
+    interrupt or teardown of pythonfmu's binary may crash the host):
+
+    * setup and initialisation and the FMU state forward to the instance; the value accessors
+      are the class's own; ``do_step`` stays in the class body (pythonfmu declares it abstract);
+    * every entry point in :data:`PYTHONFMU_ENTRY_POINTS` the class has is :func:`guard.guarded`:
+      an exception is logged with ``error_status`` and re-raised (pythonfmu returns fmi2Fatal /
+      fmi3Fatal) after the compensation of pythonfmu's double release;
+    * ``__init__`` never raises when the binary calls it, and installs the interrupt and exit guards;
+    * the FMU state's (de)serialization never raises (it has no instance to protect).
+    """
     def setup_experiment(self, start_time, *args):
         self._instance.setup_experiment(start_time)
 
@@ -103,15 +100,17 @@ def install_entry_points(cls, error_status, accessors: tuple[str, ...]) -> None:
     def _set_fmu_state(self, state):
         self._instance.set_state(state)
 
-    methods = [setup_experiment, enter_initialization_mode, exit_initialization_mode, _get_fmu_state, _set_fmu_state]
-    for name in accessors:
-        def accessor(self, *args, _base=getattr(cls.__mro__[1], name)):
-            return _base(self, *args)
-        accessor.__name__ = name
-        methods.append(accessor)
-    for method in methods:
-        setattr(cls, method.__name__, guarded(method, error_status))
-    cls.do_step = guarded(cls.do_step, error_status)
+    for method in (setup_experiment, enter_initialization_mode, exit_initialization_mode, _get_fmu_state,
+                   _set_fmu_state):
+        method.__qualname__ = f"{cls.__name__}.{method.__name__}"
+        setattr(cls, method.__name__, method)
+    for name in PYTHONFMU_ENTRY_POINTS:
+        method = getattr(cls, name, None)
+        if callable(method) and not hasattr(method, "__wrapped__"):
+            setattr(cls, name, guard.guarded(method, error_status))
+    cls.__init__ = guard.binary_init(cls.__init__, error_status)
+    cls._get_log_queue = guard.get_log_queue
+    cls._fmu_state_to_bytes = staticmethod(state_to_bytes)
     cls._fmu_state_from_bytes = staticmethod(state_from_bytes)
 
 
@@ -229,6 +228,7 @@ class ControllerInstance:
         self._dirty = False
 
     def do_step(self, t: float, h: float) -> bool:
+        guard.defer_interrupts()         # cheap; follows a host that installed its own SIGINT handler
         if self.phase != "stepping":
             raise FmuError(f"doStep at t = {t:g} s before initialisation has ended")
         if not (math.isfinite(h) and h > 0.0):
@@ -244,9 +244,9 @@ class ControllerInstance:
     # ------------------------------------------------------------------ FMU state
     _OUTPUT_FIELDS = ("thrust", "wheel_tau", "q", "qd", "qdd", "cmd", "ff", "target")
 
-    def get_state(self) -> dict:
+    def get_state(self) -> "FmuState":
         """A plain-data (JSON-serialisable) copy of everything needed to resume."""
-        return {
+        return FmuState({
             "settings": self.settings.as_dict(),
             "inputs": self.inputs.tolist(),
             "outputs": {f: getattr(self.held, f).tolist() for f in self._OUTPUT_FIELDS},
@@ -256,7 +256,7 @@ class ControllerInstance:
             "dirty": self._dirty,
             "sensor": (self.controller.sensor.get_state()
                        if self.controller is not None and self.controller.sensor is not None else None),
-        }
+        })
 
     def set_state(self, state: dict) -> None:
         if "_error" in state:
@@ -291,13 +291,47 @@ class ControllerInstance:
             self.controller, self._built_for, self.held = None, None, self._zero
 
 
-def state_from_bytes(data: bytes) -> dict:
-    """The FMU state from its serialized form (JSON). Never raises (pythonfmu calls it without an
-    instance to protect, see :func:`guarded`): a bad blob becomes a state that set_state rejects."""
+class FmuState(dict):
+    """An FMU state: plain data, plus its serialized form once computed (pythonfmu serializes a
+    state twice, for its size and then its bytes: both must be the same bytes)."""
+    __slots__ = ("blob",)
+
+
+def state_to_bytes(state) -> bytes:
+    """The serialized FMU state (JSON). Never raises (pythonfmu calls it on the class, without an
+    instance to protect): a failure gives a blob that set_state rejects with the message."""
     try:
-        state = json.loads(bytes(data).decode("utf-8"))
-        if not isinstance(state, dict):
-            raise ValueError("not a JSON object")
-        return state
-    except Exception as exc:     # any decoding problem
-        return {"_error": f"cannot deserialize the FMU state ({len(data)} bytes): {exc}"}
+        blob = getattr(state, "blob", None)
+        if blob is None:
+            try:
+                blob = json.dumps(state).encode("utf-8")
+            except BaseException as exc:       # noqa: BLE001 - even an interrupt: see guard.py
+                blob = json.dumps({"_error": f"cannot serialize the FMU state: {guard.describe(exc)}"}).encode()
+                if isinstance(exc, KeyboardInterrupt):
+                    guard.redeliver_interrupt()
+            if isinstance(state, FmuState):
+                state.blob = blob
+        return blob
+    except BaseException:                      # noqa: BLE001
+        return b'{"_error": "cannot serialize the FMU state"}'
+
+
+def state_from_bytes(data: bytes) -> dict:
+    """The FMU state from its serialized form (JSON). Never raises (see :func:`state_to_bytes`):
+    a bad blob becomes a state that set_state rejects."""
+    try:
+        try:
+            state = json.loads(bytes(data).decode("utf-8"))
+            if not isinstance(state, dict):
+                raise ValueError("not a JSON object")
+            return FmuState(state)
+        except BaseException as exc:           # noqa: BLE001 - any decoding problem, even an interrupt
+            if isinstance(exc, KeyboardInterrupt):
+                guard.redeliver_interrupt()
+            return FmuState(_error=f"cannot deserialize the FMU state ({len(data)} bytes): {guard.describe(exc)}")
+    except BaseException:                      # noqa: BLE001
+        return FmuState(_error="cannot deserialize the FMU state")
+
+
+guard.entry_point(state_to_bytes)
+guard.entry_point(state_from_bytes)

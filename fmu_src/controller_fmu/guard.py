@@ -1,0 +1,223 @@
+"""What keeps a pythonfmu FMU from crashing its host: exceptions, interrupts and process exit.
+
+pythonfmu 0.7.0 (FMI 2) and pythonfmu3 0.3.4 (FMI 3) run the slave class in Python from a C++
+binary with defects that can take the host process down. We cannot ship a patched binary;
+this module, bundled in the FMU's resources, works around them from the Python side.
+
+1. **A double release after an exception.** When a Python call fails, pythonfmu's
+   ``handle_py_exception`` releases its references to the slave instance, its log queue and its
+   class (``cleanPyObject``) but keeps the pointers and uses them for the next calls, and
+   ``fmi2FreeInstance`` / ``fmi3FreeInstance`` releases them again: the host crashes (SIGSEGV in
+   fmi2FreeInstance) or corrupts its heap. Every entry point pythonfmu calls on the instance is
+   therefore :func:`guarded`: on any exception - ``KeyboardInterrupt``, ``SystemExit`` and every
+   other ``BaseException`` included - it first takes one extra reference to each of the three,
+   which pythonfmu's extra release gives back. The class-level calls (``_fmu_state_to_bytes``,
+   ``_fmu_state_from_bytes``) have no instance to protect and never raise, nor does ``__init__``
+   when the binary calls it (:func:`binary_init`): in ``fmi2Reset`` an exception there would
+   release the class and the previous log queue twice; the failure is reported by the next call.
+
+2. **Interrupts.** A pending signal can also surface at the entry of a Python function, before
+   its first line, where no ``try`` catches it. In a Python host whose SIGINT handler is a Python
+   function (Python's ``default_int_handler`` or the host's own), :func:`defer_interrupts` wraps
+   it: an interrupt that arrives while FMU code runs is held and delivered when the FMU call has
+   returned to the host (the host then gets its own ``KeyboardInterrupt`` between two FMI calls,
+   and the FMU's state is consistent); a third Ctrl-C during one FMU call is delivered inside it
+   (an FMU stuck in a loop can still be stopped; the guard above keeps that safe). In a native
+   host signals are never handled in Python code at all: only the interpreter's main thread
+   handles them, and there that is pythonfmu's own idle thread.
+
+Each bundled copy of this module (one per FMU, PythonFMU issue #228) guards its own classes; the
+SIGINT handler is one per process, shared by every FMU that finds it installed.
+"""
+from __future__ import annotations
+
+import _thread
+import ctypes
+import signal
+import time
+from collections import deque
+
+# --------------------------------------------------------------------------------------------
+# 1. exceptions
+# --------------------------------------------------------------------------------------------
+
+#: Py_IncRef through a private prototype (ctypes.pythonapi's own function objects are shared)
+_INCREF = ctypes.PYFUNCTYPE(None, ctypes.c_void_p)(("Py_IncRef", ctypes.pythonapi))
+_consume = deque(maxlen=0).extend
+
+#: code objects of every function the binary calls directly: a frame running one of them means
+#: "inside an FMU call" (see defer_interrupts)
+ENTRY_CODES: set = set()
+
+
+def entry_point(func):
+    """Mark ``func`` as called by the pythonfmu binary (for :func:`defer_interrupts`)."""
+    ENTRY_CODES.add(func.__code__)
+    return func
+
+
+def _pythonfmu_refs(slave) -> tuple[int, ...]:
+    """The objects pythonfmu releases once more after each failed call: the instance, the log
+    queue it got from ``_get_log_queue``, the class it instantiated."""
+    return (id(slave), id(slave.log_queue), id(type(slave)))
+
+
+def describe(exc: BaseException) -> str:
+    """The message logged for an exception leaving an entry point."""
+    if isinstance(exc, KeyboardInterrupt):
+        return "interrupted (KeyboardInterrupt): the call did not complete"
+    if isinstance(exc, Exception):
+        return str(exc) or type(exc).__name__
+    return f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+
+
+def _report(slave, exc: BaseException, error_status) -> None:
+    """Log the failure and, for an interrupt, hand it back to the host. Never raises."""
+    try:
+        slave.log(describe(exc), error_status)
+        if isinstance(exc, KeyboardInterrupt):
+            redeliver_interrupt()
+    except BaseException:       # noqa: BLE001 - nothing may leave the entry point but the original
+        pass
+
+
+class FailedInstance(RuntimeError):
+    """The slave could not be set up when the binary instantiated it (see :func:`binary_init`)."""
+
+
+def guarded(method, error_status):
+    """Wrap a slave method the binary calls: any exception is logged (``error_status``) and
+    re-raised (pythonfmu turns it into fmi2Fatal / fmi3Fatal) after the extra references that
+    keep pythonfmu's double release harmless have been taken (see the module docstring)."""
+    def call(self, *args):
+        try:
+            if self._init_error is not None:
+                raise FailedInstance(self._init_error)
+            return method(self, *args)
+        except BaseException as exc:
+            _consume(map(_INCREF, self._pythonfmu_refs))    # first, in one step
+            _report(self, exc, error_status)
+            raise
+    call.__name__ = method.__name__
+    call.__qualname__ = getattr(method, "__qualname__", method.__name__)
+    call.__doc__ = method.__doc__
+    call.__wrapped__ = method
+    ENTRY_CODES.add(call.__code__)
+    return call
+
+
+def binary_init(init, error_status):
+    """Wrap a slave class's ``__init__``: instantiated by the pythonfmu binary (which passes
+    ``logger``) it never raises; a failure is logged and every later guarded call fails with
+    it. Instantiated by pythonfmu's builder (no ``logger``) it raises as usual. From the binary
+    it also installs the interrupt guard (:func:`defer_interrupts`)."""
+    def __init__(self, **kwargs):
+        from_binary = "logger" in kwargs
+        self._init_error = None
+        self._pythonfmu_refs = ()
+        try:
+            init(self, **kwargs)
+        except BaseException as exc:
+            if not from_binary:
+                raise
+            self.__dict__.setdefault("log_queue", [])
+            self.__dict__.setdefault("vars", {})
+            self._init_error = f"instantiation failed: {describe(exc)}"
+            _report(self, exc, error_status)
+        if from_binary:
+            self._pythonfmu_refs = _pythonfmu_refs(self)
+            defer_interrupts()
+    __init__.__doc__ = init.__doc__
+    __init__.__wrapped__ = init
+    ENTRY_CODES.add(__init__.__code__)
+    return __init__
+
+
+def get_log_queue(self):
+    """pythonfmu's ``_get_log_queue``, recording the queue the binary will release."""
+    if self._pythonfmu_refs:
+        self._pythonfmu_refs = _pythonfmu_refs(self)
+    return self.log_queue
+
+
+ENTRY_CODES.add(get_log_queue.__code__)
+
+
+# --------------------------------------------------------------------------------------------
+# 2. interrupts
+# --------------------------------------------------------------------------------------------
+
+#: a held interrupt is offered to the host again this often (s) until it lands outside the FMU
+_RETRY_S = 0.0005
+#: Ctrl-C presses during one FMU call after which the interrupt is delivered inside it
+_INSIST = 3
+
+
+def _make_handler(previous):
+    codes: set = set()
+    state = {"held": 0, "presses": 0, "retrip": False}
+
+    def keep_offering(signum):
+        while state["held"]:
+            time.sleep(_RETRY_S)
+            if state["held"]:
+                state["retrip"] = True
+                _thread.interrupt_main(signum)
+
+    def handler(signum, frame):
+        retrip, state["retrip"] = state["retrip"], False
+        f = frame
+        while f is not None and f.f_code not in codes:
+            f = f.f_back
+        if f is not None:                                 # an FMU call is running
+            if not retrip:
+                state["presses"] += 1
+            if state["presses"] < _INSIST:
+                if not state["held"]:
+                    state["held"] = signum
+                    _thread.start_new_thread(keep_offering, (signum,))
+                return None
+        state["held"] = state["presses"] = 0
+        return previous(signum, frame)
+
+    handler.satfmu_fmu_entry_codes = codes
+    handler.satfmu_previous = previous
+    return handler
+
+
+#: the held-interrupt handler this module installed or found last (fast path of defer_interrupts)
+_installed = [None]
+
+
+def defer_interrupts() -> None:
+    """Make the host's SIGINT handler hold interrupts while FMU code runs (module docstring, 2).
+
+    Only possible, and only needed, in the main thread of a Python host whose handler is a Python
+    callable; elsewhere (a native host, another thread, SIG_DFL, SIG_IGN) nothing changes. Called
+    at instantiation and by every doStep (a host may install its own handler after loading the
+    FMU; it is wrapped in turn), in ~0.2 us when nothing changed."""
+    try:
+        current = signal.getsignal(signal.SIGINT)
+        if current is _installed[0]:
+            return
+        codes = getattr(current, "satfmu_fmu_entry_codes", None)
+        if codes is not None:             # already wrapped (by this FMU or another one)
+            codes.update(ENTRY_CODES)
+            _installed[0] = current
+            return
+        if not callable(current):
+            return
+        handler = _make_handler(current)
+        handler.satfmu_fmu_entry_codes.update(ENTRY_CODES)
+        signal.signal(signal.SIGINT, handler)
+        _installed[0] = handler
+    except (ValueError, OSError, TypeError):   # not the main thread of the main interpreter
+        pass
+
+
+def redeliver_interrupt() -> None:
+    """A KeyboardInterrupt stopped an FMU call: raise it again in the host once the call has
+    returned (only where the held-interrupt handler is installed, i.e. in a Python host)."""
+    handler = signal.getsignal(signal.SIGINT)
+    if getattr(handler, "satfmu_fmu_entry_codes", None) is not None:
+        _thread.interrupt_main(signal.SIGINT)
