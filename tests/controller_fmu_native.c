@@ -8,7 +8,8 @@
  * LD_PRELOAD=<libpython3.x.so> (and PYTHONPATH pointing at numpy and scipy).
  *
  * usage: controller_fmu_native BINARY RESOURCES_URI GUID STEPS VR...
- * exit status 0 when every call returned fmi2OK, 3 when the binary does not load.
+ * exit status 0 when every call returned fmi2OK, 3 when the binary does not load; it ends by
+ * returning from main (a normal exit()).
  */
 #include <dlfcn.h>
 #include <stdio.h>
@@ -81,12 +82,12 @@ int main(int argc, char **argv) {
     for (int i = 0; i < n; i++) printf("%.17g\n", value[i]);
     CHECK(fmi2Terminate(c));
     fmi2FreeInstance(c);
+    dlclose(lib);
     free(vr);
     free(value);
-    /* End without running the static destructors: pythonfmu 0.7.0 releases its interpreter
-     * state from a library destructor after the C++ runtime has already destroyed it (a
-     * use-after-free in finalizePythonInterpreter, shown by valgrind), which can abort a
-     * native host at exit ("free(): corrupted unsorted chunks"), after all the work. */
-    fflush(stdout);
-    _Exit(0);
+    /* A normal exit, as any host (unloading the FMU first, as most do): exit() runs the exit handlers, the C++ static destructors and
+     * _dl_fini. pythonfmu 0.7.0 alone aborts here (its library destructor re-assigns its static
+     * interpreter state after the C++ runtime has destroyed it: a use-after-free); the FMU
+     * registers an exit handler that releases that state first (fmu_src/controller_fmu/guard.py). */
+    return 0;
 }

@@ -1,20 +1,31 @@
 """The BaseController FMUs never crash their host: any exception (KeyboardInterrupt, SystemExit, any
-BaseException) in any callback, Ctrl-C at any time, freeInstance afterwards (fmu_src/controller_fmu/guard.py).
+BaseException) in any callback, Ctrl-C at any time, freeInstance afterwards and process exit, in
+fmpy, libcosim and a native C host (fmu_src/controller_fmu/guard.py).
 
 Every scenario runs in a subprocess (a crash must not take pytest down) and checks its return code;
 processes run two at a time. Without the guard these crash: a KeyboardInterrupt in doStep segfaults
-fmi2FreeInstance (pythonfmu releases the slave twice), Ctrl-C in a plain fmpy loop segfaults 5 of 8 runs.
+fmi2FreeInstance (pythonfmu releases the slave twice), Ctrl-C in a plain fmpy loop segfaults 5 of 8
+runs, the native host aborts at exit 6 of 6 (use-after-free in pythonfmu's teardown).
 """
 from __future__ import annotations
 
+import os
 import random
+import shutil
+import signal
 import subprocess
 import sys
+import sysconfig
+import time
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import pytest
+from fmpy import read_model_description
 
+from satfmu.fmu_src import cc
 from satfmu.fmu_src.controller_fmu.build import FMU_NAMES, build
+from satfmu.fmu_src.fmu_build import fmi_headers_dir
 
 PARALLEL = 2
 PY = sys.executable
@@ -291,3 +302,34 @@ def test_sigint_at_random_times_in_a_plain_fmpy_host(fmus, tmp_path, fmi_version
         assert proc.returncode == 0 and not _crashed(proc), (cmd[-2:], proc.returncode, proc.stderr[-2000:])
         assert proc.stdout.startswith("interrupted in the host") and proc.stdout.rstrip().endswith("freed"), \
             (cmd[-2:], proc.stdout, proc.stderr[-2000:])
+
+
+# ------------------------------------------------------------------------------------------------
+# process exit of a native C host (libpython preloaded)
+# ------------------------------------------------------------------------------------------------
+
+def _libpython() -> Path:
+    libdir, name = sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("INSTSONAME")
+    return Path(libdir) / name if libdir and name else Path("/nonexistent")
+
+
+@pytest.mark.skipif(not _libpython().is_file(), reason="this Python has no shared libpython to preload")
+def test_native_host_exits_cleanly_20_times(fmus, tmp_path):
+    """tests/controller_fmu_native.c returns from main (exit() runs every exit handler, the C++
+    static destructors and _dl_fini) after freeing the instance: 20 of 20 runs exit 0 without
+    'corrupted' / 'double free' (before the guard: `free(): corrupted unsorted chunks`, SIGABRT, 6 of 6)."""
+    driver = cc.compile_program([Path(__file__).with_name("controller_fmu_native.c")], tmp_path / "native",
+                                include_dirs=[fmi_headers_dir()], libraries=("dl",))
+    shutil.unpack_archive(fmus[2], tmp_path / "fmu", "zip")
+    (binary,) = (tmp_path / "fmu" / "binaries").rglob("*.so")
+    md = read_model_description(str(fmus[2]))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    cmd = [str(driver), str(binary), (tmp_path / "fmu" / "resources").as_uri(), md.guid, "20",
+           str(vr["armA.q[4]"]), str(vr["ff.T[3]"])]
+    site = [p for p in sys.path if p.endswith("site-packages")]
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "PYTHONHOME")}
+    env.update(LD_PRELOAD=str(_libpython()), PYTHONPATH=os.pathsep.join(site))
+    runs = _run_all([cmd] * 20, env=env, timeout=300)
+    bad = [(p.returncode, p.stderr[-500:]) for p in runs if p.returncode != 0 or _crashed(p)]
+    assert not bad, f"{len(bad)} of 20 native runs failed: {bad[:3]}"
+    assert len({p.stdout for p in runs}) == 1 and len(runs[0].stdout.split()) == 2

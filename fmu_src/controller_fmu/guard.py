@@ -1,7 +1,7 @@
 """What keeps a pythonfmu FMU from crashing its host: exceptions, interrupts and process exit.
 
 pythonfmu 0.7.0 (FMI 2) and pythonfmu3 0.3.4 (FMI 3) run the slave class in Python from a C++
-binary with defects that can take the host process down. We cannot ship a patched binary;
+binary with three defects that can take the host process down. We cannot ship a patched binary;
 this module, bundled in the FMU's resources, works around them from the Python side.
 
 1. **A double release after an exception.** When a Python call fails, pythonfmu's
@@ -26,16 +26,40 @@ this module, bundled in the FMU's resources, works around them from the Python s
    host signals are never handled in Python code at all: only the interpreter's main thread
    handles them, and there that is pythonfmu's own idle thread.
 
+3. **Process exit.** pythonfmu keeps its interpreter state in a static ``std::shared_ptr``
+   (``pyState``). At exit the C++ runtime destroys it (an exit handler registered when the binary
+   was loaded) and then the library destructor ``onLibraryUnload`` (run by ``_dl_fini``) assigns
+   it again: a use-after-free on the freed control block (valgrind: invalid read in
+   ``finalizePythonInterpreter``) that corrupts the heap and aborts the host a moment later
+   (``free(): corrupted unsorted chunks`` in libgfortran's ``close_units``, which numpy's OpenBLAS
+   loads as well as SciPy). :func:`protect_binary` registers, for each pythonfmu binary in the
+   process, an exit handler that calls the binary's own exported ``finalizePythonInterpreter()``
+   (``pyState = nullptr``) *before* the C++ static destructors: exit handlers run in reverse
+   order of registration and ours is registered after the binary was loaded. The static then
+   holds nothing, and both its destructor and ``onLibraryUnload`` do nothing. In a native host
+   (where pythonfmu started the interpreter) this finalises Python in pythonfmu's own thread while
+   every library is still loaded, the order of a plain ``python`` process (Py_Finalize, then the
+   C++ destructors and ``_dl_fini``); in a Python host the interpreter is already finalised when C
+   exit handlers run and the call only joins pythonfmu's finished thread (no Python API is used).
+   The binary is pinned (``RTLD_NODELETE``) so that the handler's address stays valid if a host
+   dlcloses it; pythonfmu's binaries carry STB_GNU_UNIQUE symbols and are never unloaded anyway.
+   A host that calls ``exit()`` while one of its threads holds the GIL (inside an FMU call)
+   would wait for that call to end.
+
 Each bundled copy of this module (one per FMU, PythonFMU issue #228) guards its own classes; the
-SIGINT handler is one per process, shared by every FMU that finds it installed.
+SIGINT handler is one per process, shared by every FMU that finds it installed, and registering the
+exit handler twice for one binary is harmless.
 """
 from __future__ import annotations
 
 import _thread
 import ctypes
+import os
 import signal
+import sys
 import time
 from collections import deque
+from pathlib import Path
 
 # --------------------------------------------------------------------------------------------
 # 1. exceptions
@@ -110,7 +134,7 @@ def binary_init(init, error_status):
     """Wrap a slave class's ``__init__``: instantiated by the pythonfmu binary (which passes
     ``logger``) it never raises; a failure is logged and every later guarded call fails with
     it. Instantiated by pythonfmu's builder (no ``logger``) it raises as usual. From the binary
-    it also installs the interrupt guard (:func:`defer_interrupts`)."""
+    it also installs the interrupt and exit guards (:func:`defer_interrupts`, :func:`protect_binary`)."""
     def __init__(self, **kwargs):
         from_binary = "logger" in kwargs
         self._init_error = None
@@ -127,6 +151,8 @@ def binary_init(init, error_status):
         if from_binary:
             self._pythonfmu_refs = _pythonfmu_refs(self)
             defer_interrupts()
+            resources = getattr(self, "resources", None)
+            protect_binary(resources if isinstance(resources, str) else None)
     __init__.__doc__ = init.__doc__
     __init__.__wrapped__ = init
     ENTRY_CODES.add(__init__.__code__)
@@ -221,3 +247,79 @@ def redeliver_interrupt() -> None:
     handler = signal.getsignal(signal.SIGINT)
     if getattr(handler, "satfmu_fmu_entry_codes", None) is not None:
         _thread.interrupt_main(signal.SIGINT)
+
+
+# --------------------------------------------------------------------------------------------
+# 3. process exit
+# --------------------------------------------------------------------------------------------
+
+_TEARDOWN_SYMBOL = "finalizePythonInterpreter"
+#: addresses of the finalizePythonInterpreter functions with a registered exit handler
+_REGISTERED: set[int] = set()
+#: library files already examined: (device, inode) -> registered
+_SEEN: dict[tuple[int, int], bool] = {}
+
+
+def _cxa_atexit():
+    fn = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_void_p, ctypes.c_void_p)
+    return fn(("__cxa_atexit", ctypes.CDLL(None)))
+
+
+def _register(path: str) -> bool:
+    """If the library at ``path`` is loaded and is a pythonfmu binary, pin it and register the
+    exit handler that empties its pyState first. True when registered (now or before)."""
+    import _ctypes
+
+    try:
+        st = os.stat(path)
+    except OSError:
+        return False
+    key = (st.st_dev, st.st_ino)
+    if key in _SEEN:
+        return _SEEN[key]
+    try:
+        lib = ctypes.CDLL(path, mode=os.RTLD_NOW | os.RTLD_NOLOAD)
+    except OSError:                      # not loaded (yet): look again next time
+        return False
+    try:
+        address = ctypes.cast(getattr(lib, _TEARDOWN_SYMBOL), ctypes.c_void_p).value
+    except AttributeError:               # not a pythonfmu binary: give the reference back
+        _ctypes.dlclose(lib._handle)
+        _SEEN[key] = False
+        return False
+    ctypes.CDLL(path, mode=os.RTLD_NOW | os.RTLD_NOLOAD | os.RTLD_NODELETE)     # never unmapped
+    if address not in _REGISTERED:
+        if _cxa_atexit()(address, None, None) != 0:
+            return False
+        _REGISTERED.add(address)
+    _SEEN[key] = True
+    return True
+
+
+def _mapped_fmu_binaries() -> list[str]:
+    """Shared libraries of the process in an FMU's ``binaries/`` folder."""
+    try:
+        with open("/proc/self/maps") as f:
+            paths = {parts[5] for parts in (line.split(None, 5) for line in f) if len(parts) == 6}
+    except OSError:
+        return []
+    return sorted(p.strip() for p in paths if "/binaries/" in p and p.strip().endswith(".so"))
+
+
+def protect_binary(resources: str | None) -> int:
+    """Register the exit handler (module docstring, 3) for the pythonfmu binary of this FMU
+    (``<resources>/../binaries/*/*.so``, where hosts load it from) and for any other pythonfmu
+    binary the process has loaded. Returns the number of binaries protected. Linux only; never
+    raises."""
+    if not sys.platform.startswith("linux"):
+        return 0
+    try:
+        found = 0
+        if resources:
+            for so in sorted(Path(resources).resolve().parent.glob("binaries/*/*.so")):
+                found += _register(str(so))
+        if not found:                    # the host loaded the binary from somewhere else
+            found = sum(_register(p) for p in _mapped_fmu_binaries())
+        return found
+    except Exception:                   # noqa: BLE001 - a guard must never be the failure
+        return 0
