@@ -186,6 +186,7 @@ def write_package(path: Path, files: dict[str, str]) -> Path:
 
 @functools.lru_cache(maxsize=None)
 def _transposition_package(plant_dir: str) -> Path:
+    from satfmu.fmu_src.controller_c_fmu.build import build as build_native_controller
     from satfmu.fmu_src.controller_fmu.build import build_controller_fmus
     from satfmu.ssp.author import build_ssp
 
@@ -195,9 +196,11 @@ def _transposition_package(plant_dir: str) -> Path:
     for f in Path(plant_dir).glob("*.fmu"):
         shutil.copy2(f, fmus / f.name)
     build_controller_fmus(fmus)
+    build_native_controller(root)
     return build_ssp(root)[0]
 
 
 def transposition_package(plant_fmus: dict) -> Path:
-    """The study's .ssp built from the session's plant FMUs and freshly built controller FMUs (once)."""
+    """The study's .ssp built from the session's plant FMUs and freshly built controller FMUs, native
+    and Python (once)."""
     return _transposition_package(str(Path(plant_fmus[2]).parent))
