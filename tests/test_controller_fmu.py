@@ -17,7 +17,8 @@ from fmpy.fmi2 import defaultCallbacks as fmi2_default_callbacks
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
-from satfmu.controller.base_controller import BaseController, ControllerSettings
+from satfmu.controller.ccontroller import NativeController
+from satfmu.controller.settings import ControllerSettings
 from satfmu.fmu_src import cc
 from satfmu.fmu_src.fmu_build import fmi_headers_dir
 from satfmu.fmu_src.controller_fmu.build import FMU_NAMES, build, built_module_name
@@ -129,7 +130,7 @@ class Runner:
         shutil.rmtree(self.dir, ignore_errors=True)
 
 
-def python_outputs(controller, t, x):
+def controller_outputs(controller, t, x):
     o = controller.step(t, x[0:3], x[3:6], x[6:9], x[9:12])
     return np.concatenate([o.thrust, o.wheel_tau, o.q[:7], o.qd[:7], o.qdd[:7], o.q[7:], o.qd[7:], o.qdd[7:],
                            o.cmd_F, o.cmd_T, o.ff_F, o.ff_T, o.target_r, o.target_euler])
@@ -158,10 +159,11 @@ def test_fmu_validates_and_declares_the_plant_names(fmus, fmi_version):
         assert len(md.initialUnknowns) == len(OUTPUTS)
 
 
-def test_both_fmus_in_one_process_reproduce_the_python_controller(fmus):
+def test_both_fmus_in_one_process_reproduce_the_c_controller(fmus):
     """FMI 2 and FMI 3 instances side by side (each FMU has its own module names) give the
-    Python controller's outputs exactly, before the first step and after each one."""
-    ref = BaseController(ControllerSettings.from_parameters())
+    C controller's outputs (NativeController, which the runtime drives) exactly, before the first
+    step and after each one."""
+    ref = NativeController(ControllerSettings.from_parameters())
     ref.initialize()
     runners = [Runner(fmus[2], 2, "c2"), Runner(fmus[3], 3, "c3")]
     try:
@@ -169,18 +171,18 @@ def test_both_fmus_in_one_process_reproduce_the_python_controller(fmus):
         for r in runners:
             r.set_real(INPUTS, x0)
             r.init()
-            np.testing.assert_array_equal(r.outputs(), python_outputs(ref, 0.0, x0))
+            np.testing.assert_array_equal(r.outputs(), controller_outputs(ref, 0.0, x0))
         t = 0.0
         times = [0.0, 0.01, 0.02, 0.03, 12.6, 12.61, 47.3]
         for t_next in times[1:]:
             x = base_state(t)
-            want = python_outputs(ref, t, x)
+            want = controller_outputs(ref, t, x)
             for r in runners:
                 np.testing.assert_array_equal(r.step(t, t_next - t, x), want)
             t = t_next
         # the feedforward is working inside the FMU: at 12.6 s it is near its peak (~1.7 N m about z)
         ff_tz = OUTPUTS.index("ff.T[3]")
-        assert abs(python_outputs(ref, 12.6, base_state(12.6))[ff_tz]) > 1.5
+        assert abs(controller_outputs(ref, 12.6, base_state(12.6))[ff_tz]) > 1.5
     finally:
         for r in runners:
             r.close()
@@ -274,7 +276,7 @@ def _libpython() -> Path:
 @pytest.mark.skipif(not _libpython().is_file(), reason="this Python has no shared libpython to preload")
 def test_fmu_runs_in_a_native_host_with_libpython_preloaded(fmus, tmp_path):
     """A plain C importer (no Python in the process until the FMU needs it): the binary does not
-    load alone, and runs with libpython preloaded and numpy/scipy on PYTHONPATH (controller/README.md)."""
+    load alone, and runs with libpython preloaded and numpy on PYTHONPATH (controller/README.md)."""
     driver = cc.compile_program([Path(__file__).with_name("controller_fmu_native.c")], tmp_path / "native",
                                 include_dirs=[fmi_headers_dir()], libraries=("dl",))
     shutil.unpack_archive(fmus[2], tmp_path / "fmu", "zip")
@@ -293,7 +295,58 @@ def test_fmu_runs_in_a_native_host_with_libpython_preloaded(fmus, tmp_path):
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
     assert run.returncode == 0, run.stderr
     got = np.array([float(x) for x in run.stdout.split()])
-    ref = BaseController(ControllerSettings.from_parameters())
+    ref = NativeController(ControllerSettings.from_parameters())
     ref.initialize()
-    want = python_outputs(ref, 0.01 * (steps - 1), np.zeros(12))
+    want = controller_outputs(ref, 0.01 * (steps - 1), np.zeros(12))
     np.testing.assert_array_equal(got, want[[OUTPUTS.index(n) for n in names]])
+
+
+NO_SCIPY = r'''
+import json, sys
+from pathlib import Path
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
+
+import satfmu.fmu_src.controller_fmu.runtime           # the source tree's runtime
+source_tree = "scipy" in sys.modules
+path, version = sys.argv[1], int(sys.argv[2])
+md = read_model_description(path)
+unzip = extract(path)
+fmu = (FMU2Slave if version == 2 else FMU3Slave)(guid=md.guid, unzipDirectory=unzip, instanceName="c",
+                                                  modelIdentifier=md.coSimulation.modelIdentifier)
+fmu.instantiate()
+if version == 2:
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+else:
+    fmu.enterInitializationMode(startTime=0.0)
+fmu.exitInitializationMode()
+for k in range(10):
+    fmu.doStep(currentCommunicationPoint=0.01 * k, communicationStepSize=0.01)
+module = (Path(unzip) / "resources" / "slavemodule.txt").read_text().strip()
+pkg = Path(unzip) / "resources" / f"{module}_pkg"
+loaded = sorted(str(Path(m.__file__).relative_to(pkg)) for name, m in list(sys.modules.items())
+                if name.startswith(module + "_pkg") and getattr(m, "__file__", None))
+bundled = sorted(str(p.relative_to(pkg)) for p in pkg.rglob("*.py"))
+print(json.dumps({"source_tree": source_tree, "fmu": "scipy" in sys.modules, "loaded": loaded, "bundled": bundled}))
+fmu.terminate()
+fmu.freeInstance()
+'''
+
+
+@pytest.mark.parametrize("fmi_version", [2, 3])
+def test_fmu_runtime_needs_no_scipy_and_bundles_exactly_what_it_imports(fmus, tmp_path, fmi_version):
+    """The runtime runs the C controller (controller/ccontroller.py): neither importing it from the source
+    tree nor running the FMU imports SciPy, and the FMU bundles exactly the modules its runtime loads."""
+    import json
+
+    script = tmp_path / "no_scipy.py"
+    script.write_text(NO_SCIPY)
+    proc = subprocess.run([sys.executable, str(script), str(fmus[fmi_version]), str(fmi_version)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    got = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert got["source_tree"] is False and got["fmu"] is False
+    assert got["loaded"] == got["bundled"] and "controller/ccontroller.py" in got["loaded"]
+    assert "controller/ik.py" not in got["bundled"] and "controller/base_controller.py" not in got["bundled"]

@@ -7,9 +7,12 @@ Each FMU's ``resources/`` holds
   the hash of everything bundled, so that several controller FMUs (FMI 2 and 3,
   or two builds) can run in one Python process without sharing modules
   (PythonFMU issue #228);
-* ``<module>_pkg/``: ``plant/`` (parameter set, kinematic tree, the C core's
-  binding), ``controller/``, this folder's runtime, and ``lib/libsatdyn.so``
-  (the C dynamics core, compiled for this platform);
+* ``<module>_pkg/``: what the runtime imports of ``plant/`` (parameter set,
+  kinematic tree, the C core's binding) and ``controller/`` (the settings and the
+  C controller's binding ``ccontroller.py``; :data:`BUNDLED`, no SciPy), this
+  folder's runtime and guard, and ``lib/libsatdyn.so`` (the C dynamics core and
+  the controller numerics satctl, :data:`satfmu.plant.cdynamics.CORE_SOURCES`,
+  compiled for this platform);
 * pythonfmu's own Python files (added by its builder).
 
 pythonfmu 0.7.0 writes an FMI 2 modelDescription without
@@ -48,11 +51,20 @@ def default_out_dir() -> Path:
     return build_dir() / "fmus"
 
 
+#: what the runtime imports from plant/ and controller/ (the C controller's binding and what it
+#: needs; nothing that imports SciPy), and the parameter set. tests/test_controller_fmu_robust.py
+#: checks that importing the FMU's slave module loads exactly these modules and no SciPy.
+BUNDLED = {
+    "plant": ("__init__.py", "cdynamics.py", "kinematics.py", "model.py", "newton_euler.py", "parameters.py",
+              "rotations.py", "reference_model.json"),
+    "controller": ("__init__.py", "ccontroller.py", "internal_model.py", "laws.py", "planning.py", "sensor.py",
+                   "settings.py"),
+}
+
+
 def bundled_files() -> list[tuple[str, Path]]:
     """(path inside the bundled package, source file) of every Python and JSON file the FMU carries."""
-    files = [(f"plant/{f.name}", f) for f in sorted((ROOT / "plant").glob("*.py"))]
-    files += [(f"plant/{f.name}", f) for f in sorted((ROOT / "plant").glob("*.json"))]
-    files += [(f"controller/{f.name}", f) for f in sorted((ROOT / "controller").glob("*.py"))]
+    files = [(f"{folder}/{name}", ROOT / folder / name) for folder, names in BUNDLED.items() for name in names]
     files.append(("fmu_src/__init__.py", ROOT / "fmu_src" / "__init__.py"))
     files += [(f"fmu_src/controller_fmu/{n}", HERE / n) for n in RUNTIME_FILES]
     return files

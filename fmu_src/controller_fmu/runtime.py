@@ -1,12 +1,15 @@
 """What both BaseController FMU classes (FMI 2.0 and FMI 3.0) delegate to.
 
 :class:`ControllerInstance` holds the parameter values, the inputs and the held
-outputs of one FMU instance and drives a :class:`BaseController`:
+outputs of one FMU instance and drives a :class:`~satfmu.controller.ccontroller.NativeController`
+(the controller numerics in C, ``fmu_src/core/satctl.c``, in the bundled ``lib/libsatdyn.so``; nothing
+the runtime imports needs SciPy):
 
 * ``__init__`` is cheap (pythonfmu instantiates the class at build time to write
   the modelDescription): it reads the parameter set for the start values only;
-* the mission is planned when initialisation ends (or when an output is read
-  during initialisation), after every parameter has been set; bad parameters
+* the mission is planned (in C, tens of milliseconds) when initialisation ends
+  (or when an output is read during initialisation), after every parameter has
+  been set; bad parameters
   raise :class:`FmuError`, whose message pythonfmu hands to the FMI logger
   (the call returns fmi2Fatal / fmi3Fatal; the host keeps running);
 * ``do_step(t, h)`` computes the outputs for the interval [t, t + h] from the
@@ -17,21 +20,24 @@ outputs of one FMU instance and drives a :class:`BaseController`:
   when initialisation begins and ends; the outputs shown during initialisation
   are those of the first step (the sensor is not advanced by them);
 * ``get_state`` / ``set_state`` round-trip everything needed to resume: the
-  parameters, inputs, held outputs, time and phase, and the sensor's noise
-  stream and delay line (the plan is rebuilt from the parameters, or taken
-  from the per-process cache).
+  parameters, inputs, held outputs, time and phase, and the sensor (noise stream
+  and delay line: the raw bytes of the C ``satctl_sensor``, base64 in the JSON
+  state); the plan is rebuilt from the parameters.
 """
 from __future__ import annotations
 
+import base64
+import binascii
+import ctypes
 import json
 import math
 from pathlib import Path
 
 import numpy as np
 
-from ...controller.base_controller import BaseController, ControllerOutputs, ControllerSettings, SettingsError
+from ...controller.ccontroller import NativeController, SatctlOutputs
 from ...controller.planning import PlanningError
-from ...controller.sensor import SensorError
+from ...controller.settings import ControllerSettings, SettingsError
 from ...plant.parameters import load_parameters
 from . import guard
 from .variables import N_INPUTS, UNITS, VARIABLES, Variable
@@ -48,6 +54,25 @@ INPUT_NAMES = [v.name for v in VARIABLES if v.causality == "input"]
 #: FMI variability of each causality: parameters are fixed (set before initialisation ends),
 #: inputs continuous (the plant's measured state), outputs discrete (held over a step)
 VARIABILITY = {"parameter": "fixed", "input": "continuous", "output": "discrete"}
+
+#: the C output struct as one float64 vector: offset of each field (satctl_outputs is all doubles)
+OUTPUT_FIELDS = {name: getattr(SatctlOutputs, name).offset // 8 for name, _ in SatctlOutputs._fields_}
+N_OUTPUT_VALUES = ctypes.sizeof(SatctlOutputs) // 8
+#: where each output variable's field (a ControllerOutputs attribute) starts in that vector
+_OUTPUT_START = {**OUTPUT_FIELDS, "cmd_F": OUTPUT_FIELDS["cmd"], "cmd_T": OUTPUT_FIELDS["cmd"] + 3,
+                 "ff_F": OUTPUT_FIELDS["ff"], "ff_T": OUTPUT_FIELDS["ff"] + 3,
+                 "target_r": OUTPUT_FIELDS["target"], "target_euler": OUTPUT_FIELDS["target"] + 3}
+
+
+def output_index(var: Variable) -> int:
+    """The position of an output variable in the flat output vector (the C ``satctl_outputs``)."""
+    return _OUTPUT_START[var.field] + var.index
+
+
+def _flat(outputs: SatctlOutputs) -> np.ndarray:
+    """The struct's doubles as one numpy vector (a view)."""
+    return np.ctypeslib.as_array((ctypes.c_double * N_OUTPUT_VALUES).from_buffer(outputs))
+
 
 DESCRIPTION = ("Base pose controller of the dual-arm space robot transposing a captured satellite "
                "(Hu et al., Sensors 2026): quintic mission planning and inverse kinematics of both arms at "
@@ -124,10 +149,10 @@ class ControllerInstance:
         self.inputs = np.concatenate([b.initial_position, b.initial_euler_xyz, b.initial_velocity,
                                       b.initial_angular_velocity]).astype(float)
         assert len(self.inputs) == N_INPUTS
-        p = self.params
-        self._zero = ControllerOutputs(len(p.thrusters), len(p.wheels), len(p.arm_a.joints), p.arm_b.n_active)
-        self.held = self._zero
-        self.controller: BaseController | None = None
+        self._zero = _flat(SatctlOutputs())          # the outputs before a controller exists: zeros
+        #: the held outputs: a view on the C controller's output struct (or the zeros)
+        self.outputs = self._zero
+        self.controller: NativeController | None = None
         self._built_for: dict | None = None
         self.start_time = 0.0
         self.time = 0.0
@@ -152,7 +177,8 @@ class ControllerInstance:
         def output():
             if self.phase != "stepping" and self._dirty:
                 self.refresh()
-            return float(getattr(self.held, var.field)[var.index])
+            return float(self.outputs[k])
+        k = output_index(var)
         return output
 
     def setter(self, var: Variable):
@@ -194,8 +220,8 @@ class ControllerInstance:
         self.phase = "stepping"
 
     def _restart_sensor(self) -> None:
-        if self.controller is not None and self.controller.sensor is not None:
-            self.controller.sensor.reset()
+        if self.controller is not None and self.controller.sensor_active:
+            self.controller.reset_sensor()
             self._dirty = True
 
     def _check_inputs(self, t: float) -> None:
@@ -209,22 +235,21 @@ class ControllerInstance:
         if self.controller is not None and self._built_for == wanted:
             return
         self.controller = None
-        self.held = self._zero
+        self.outputs = self._zero
         try:
-            controller = BaseController(self.settings, self.params, LIBRARY)
+            controller = NativeController(self.settings, self.params, LIBRARY)
             controller.initialize()
         except (SettingsError, PlanningError) as exc:
             raise FmuError(f"initialisation failed: {exc}") from None
         self.controller = controller
-        self.held = controller.outputs
+        self.outputs = _flat(controller.outputs.struct)
         self._built_for = wanted
 
     def refresh(self) -> None:
         """Outputs at the current time from the current parameters and inputs (initialisation)."""
         self._build()
         self._check_inputs(self.time)
-        x = self.inputs
-        self.controller.step(self.time, x[0:3], x[3:6], x[6:9], x[9:12], commit=False)
+        self.controller.step_x(self.time, self.inputs, commit=False)
         self._dirty = False
 
     def do_step(self, t: float, h: float) -> bool:
@@ -236,26 +261,24 @@ class ControllerInstance:
         if not math.isfinite(t):
             raise FmuError(f"communication point t = {t!r}: must be finite")
         self._check_inputs(t)
-        x = self.inputs
-        self.controller.step(t, x[0:3], x[3:6], x[6:9], x[9:12])
+        self.controller.step_x(t, self.inputs)
         self.time = t + h
         return True
 
     # ------------------------------------------------------------------ FMU state
-    _OUTPUT_FIELDS = ("thrust", "wheel_tau", "q", "qd", "qdd", "cmd", "ff", "target")
-
     def get_state(self) -> "FmuState":
         """A plain-data (JSON-serialisable) copy of everything needed to resume."""
         return FmuState({
             "settings": self.settings.as_dict(),
             "inputs": self.inputs.tolist(),
-            "outputs": {f: getattr(self.held, f).tolist() for f in self._OUTPUT_FIELDS},
+            "outputs": {f: self.outputs[start:end].tolist() for f, (start, end) in _FIELD_SLICES.items()},
             "time": self.time,
             "start_time": self.start_time,
             "phase": self.phase,
             "dirty": self._dirty,
-            "sensor": (self.controller.sensor.get_state()
-                       if self.controller is not None and self.controller.sensor is not None else None),
+            # the raw C satctl_sensor (generator, next noise, delay line), base64
+            "sensor": (base64.b64encode(self.controller.sensor_state()).decode("ascii")
+                       if self.controller is not None and self.controller.sensor_active else None),
         })
 
     def set_state(self, state: dict) -> None:
@@ -274,21 +297,29 @@ class ControllerInstance:
         if inputs.shape != self.inputs.shape:
             raise FmuError(f"FMU state holds {inputs.size} inputs, expected {self.inputs.size}")
         self.settings = settings
-        self.inputs = inputs
+        self.inputs[:] = inputs
         self.time, self.start_time, self.phase, self._dirty = float(time), float(start), phase, bool(dirty)
         if phase == "stepping" or not dirty:
             self._build()
-            for f in self._OUTPUT_FIELDS:
-                getattr(self.held, f)[:] = outputs[f]
-            if (sensor is None) != (self.controller.sensor is None):
+            try:
+                for f, (start, end) in _FIELD_SLICES.items():
+                    self.outputs[start:end] = outputs[f]
+            except (KeyError, TypeError, ValueError) as exc:
+                raise FmuError(f"FMU state: bad held outputs ({exc})") from None
+            if (sensor is None) == self.controller.sensor_active:
                 raise FmuError("FMU state: its sensor state does not match its sensor.* parameters")
             if sensor is not None:
                 try:
-                    self.controller.sensor.set_state(sensor)
-                except (SensorError, KeyError, TypeError, ValueError) as exc:
+                    self.controller.set_sensor_state(base64.b64decode(sensor, validate=True))
+                except (binascii.Error, TypeError, ValueError) as exc:
                     raise FmuError(f"FMU state: {exc}") from None
         else:
-            self.controller, self._built_for, self.held = None, None, self._zero
+            self.controller, self._built_for, self.outputs = None, None, self._zero
+
+
+#: the fields of the held outputs in an FMU state: (start, end) in the flat output vector
+_FIELD_SLICES = {name: (OUTPUT_FIELDS[name], OUTPUT_FIELDS[name] + ctypes.sizeof(ctype) // 8)
+                 for name, ctype in SatctlOutputs._fields_}
 
 
 class FmuState(dict):
