@@ -22,6 +22,7 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import sys
 import tempfile
 import zipfile
 from dataclasses import dataclass, field
@@ -129,7 +130,10 @@ def stamp_path(output: Path) -> Path:
     return output.with_name("." + output.name + ".stamp")
 
 
-VISIBILITY_FLAGS = ("-fvisibility=hidden",)
+#: FMU binaries export only the FMI functions, and on Linux must resolve every symbol at link time
+#: (-z defs): a model callback the generic layer needs but the model lacks fails the build, not the
+#: importer's dlopen
+VISIBILITY_FLAGS = ("-fvisibility=hidden",) + (("-Wl,-z,defs",) if sys.platform.startswith("linux") else ())
 
 
 def build_c_fmu(output: str | Path, *, model_identifier: str, fmi_version: int,
