@@ -268,6 +268,54 @@ def test_bad_parameter_fails_initialisation_fmi3(fmus):
         shutil.rmtree(r.dir, ignore_errors=True)
 
 
+@pytest.mark.parametrize("fmi_version", [2, 3])
+def test_vectorised_get_and_set_keep_every_check(fmus, fmi_version):
+    """fmi2Get/SetReal and fmi3Get/SetFloat64 read and write the output and input vectors at once
+    (any order, subsets, mixed with parameters) and keep every check: unknown value reference, wrong
+    type, an output set, a fixed parameter set after initialisation (nothing set then), non-finite inputs."""
+    messages = []
+    r = Runner(fmus[fmi_version], fmi_version, "vec", logger=lambda status, msg: messages.append(msg))
+    get = r.fmu.getReal if fmi_version == 2 else r.fmu.getFloat64
+    set_ = r.fmu.setReal if fmi_version == 2 else r.fmu.setFloat64
+
+    def fails(call, text):
+        messages.clear()
+        with pytest.raises(FMICallException):
+            call()
+        assert any(text in m for m in messages), (text, messages)
+
+    try:
+        if fmi_version == 2:
+            r.fmu.enterInitializationMode()
+        else:
+            r.fmu.enterInitializationMode(startTime=0.0)
+        before = get([r.vr["cmd.F[1]"]])[0]
+        set_([r.vr["base.r[1]"]], [1e-3])                # outputs follow the inputs during initialisation
+        assert get([r.vr["cmd.F[1]"]])[0] < before - 1.0
+        set_([r.vr["model.uncertainty"], r.vr["base.r[1]"]], [0.0, 0.0])
+        r.fmu.exitInitializationMode()
+        x = base_state(0.3)
+        outputs = r.step(0.0, 0.01, x)
+        rng = np.random.default_rng(1)
+        order = rng.permutation(len(OUTPUTS))[:40]
+        np.testing.assert_array_equal(get([r.out_vr[i] for i in order]), outputs[order])
+        names = ["mission.tf", "ff.T[3]", "base.w[2]", "thruster.F[1]", "plan.dt"]
+        want = [60.0, outputs[OUTPUTS.index("ff.T[3]")], x[10], outputs[0], 0.01]
+        np.testing.assert_array_equal(get([r.vr[n] for n in names]), want)
+        np.testing.assert_array_equal(get([r.in_vr[i] for i in (11, 3, 0)]), x[[11, 3, 0]])
+        fails(lambda: get([r.vr["thruster.F[1]"], 100000]), "value reference 100000: no such variable")
+        fails(lambda: get([r.vr["method"]]), "is not of type")
+        fails(lambda: set_([r.vr["base.r[1]"], r.vr["wheel.tau[2]"]], [0.0, 1.0]), "wheel.tau[2]: an output cannot be set")
+        fails(lambda: set_([r.vr["base.r[2]"], r.vr["ff.limit_T"]], [0.5, 1.0]),
+              "ff.limit_T: a fixed parameter cannot be set after initialisation")
+        assert get([r.vr["base.r[2]"]]) == [x[1]]     # nothing was set
+        set_([r.vr["base.v[2]"]], [float("nan")])
+        fails(lambda: r.fmu.doStep(0.01, 0.01), "base.v[2] = nan at t = 0.01 s: inputs must be finite")
+    finally:
+        r.fmu.freeInstance()
+        shutil.rmtree(r.dir, ignore_errors=True)
+
+
 def _libpython() -> Path:
     libdir, name = sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("INSTSONAME")
     return Path(libdir) / name if libdir and name else Path("/nonexistent")

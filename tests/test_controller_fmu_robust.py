@@ -126,7 +126,8 @@ def runtime():
 FAULTS = [("do_step", KeyboardInterrupt), ("do_step", SystemExit), ("do_step", GeneratorExit),
           ("do_step", Custom), ("do_step", ValueError), ("exit_initialization_mode", KeyboardInterrupt),
           ("enter_initialization_mode", SystemExit), ("get_state", KeyboardInterrupt),
-          ("set_state", KeyboardInterrupt)]
+          ("set_state", KeyboardInterrupt), ("set_values", KeyboardInterrupt), ("get_values", Custom),
+          ("set_values", SystemExit), ("get_values", KeyboardInterrupt)]
 calls = {
     "do_step": lambda f: step(f, 0.0),
     "exit_initialization_mode": lambda f: f.exitInitializationMode(),
@@ -134,6 +135,8 @@ calls = {
     "get_state": lambda f: f.getFMUstate() if version == 2 else f.getFMUState(),
     "set_state": lambda f: (f.setFMUstate if version == 2 else f.setFMUState)(
         f.getFMUstate() if version == 2 else f.getFMUState()),
+    "set_values": lambda f: (f.setReal if version == 2 else f.setFloat64)(ins, [0.0] * 12),
+    "get_values": lambda f: (f.getReal if version == 2 else f.getFloat64)(outs),
 }
 print(f"faults: {len(FAULTS)}", flush=True)
 first = new("first")              # imports the FMU's modules
@@ -232,7 +235,7 @@ def test_any_exception_in_any_callback_then_free_does_not_crash(fmus, tmp_path, 
     lines = proc.stdout.splitlines()
     assert lines[-1] == "done", proc.stdout
     faults = [line for line in lines if line.startswith("fault ")]
-    assert f"faults: {len(faults)}" in lines and len(faults) >= 9, proc.stdout
+    assert f"faults: {len(faults)}" in lines and len(faults) == 13, proc.stdout
     for line in faults:
         # every injected exception fails the call (fmi2Fatal / fmi3Fatal, or the interrupt reaches the host)
         assert "returned" not in line.split(": ")[1], line

@@ -31,9 +31,18 @@ class BaseController(Fmi2Slave):
         for var in _runtime.VARIABLES:
             kind = Integer if var.type == "Integer" else Real
             self.register_variable(kind(var.name, **self._instance.attributes(var, Fmi2Causality, Fmi2Variability)))
+        self._instance.bind(self.vars, Real, "Real")
 
     def do_step(self, current_time, step_size):
         return self._instance.do_step(current_time, step_size)
+
+    # pythonfmu's get_real / set_real call one Python getter / setter per variable; these read and
+    # write the instance's output and input vectors at once (runtime.ControllerInstance.get_values)
+    def get_real(self, vrs):
+        return self._instance.get_values(vrs)
+
+    def set_real(self, vrs, values):
+        self._instance.set_values(vrs, values)
 
 
 _runtime.install_entry_points(BaseController, Fmi2Status.error)

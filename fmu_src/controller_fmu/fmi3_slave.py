@@ -37,10 +37,23 @@ class BaseController(Fmi3Slave):
                 self.register_variable(Int32(var.name, **attributes))
             else:
                 self.register_variable(Float64(var.name, unit=var.unit or None, **attributes))
+        self._instance.bind(self.vars, Float64, "Float64")
 
     def do_step(self, current_time, step_size):
         self._instance.do_step(current_time, step_size)
-        return Fmi3StepResult()
+        return _STEP_RESULT
+
+    # pythonfmu3's get_float64 / set_float64 call one Python getter / setter per variable; these read
+    # and write the instance's output and input vectors at once (runtime.ControllerInstance.get_values)
+    def get_float64(self, vrs):
+        return self._instance.get_values(vrs)
+
+    def set_float64(self, vrs, values):
+        self._instance.set_values(vrs, values)
+
+
+#: doStep's result is always the same (no event, no early return): one immutable object
+_STEP_RESULT = Fmi3StepResult()
 
 
 _runtime.install_entry_points(BaseController, Fmi3Status.error)

@@ -52,6 +52,7 @@ exit handler twice for one binary is harmless.
 """
 from __future__ import annotations
 
+import _signal
 import _thread
 import ctypes
 import os
@@ -211,6 +212,7 @@ def _make_handler(previous):
     return handler
 
 
+_SIGINT = int(signal.SIGINT)
 #: the held-interrupt handler this module installed or found last (fast path of defer_interrupts)
 _installed = [None]
 
@@ -223,7 +225,7 @@ def defer_interrupts() -> None:
     at instantiation and by every doStep (a host may install its own handler after loading the
     FMU; it is wrapped in turn), in ~0.2 us when nothing changed."""
     try:
-        current = signal.getsignal(signal.SIGINT)
+        current = _signal.getsignal(_SIGINT)      # the C function: signal.getsignal maps enums (~2 us)
         if current is _installed[0]:
             return
         codes = getattr(current, "satfmu_fmu_entry_codes", None)
@@ -235,7 +237,7 @@ def defer_interrupts() -> None:
             return
         handler = _make_handler(current)
         handler.satfmu_fmu_entry_codes.update(ENTRY_CODES)
-        signal.signal(signal.SIGINT, handler)
+        signal.signal(_SIGINT, handler)
         _installed[0] = handler
     except (ValueError, OSError, TypeError):   # not the main thread of the main interpreter
         pass
@@ -244,9 +246,9 @@ def defer_interrupts() -> None:
 def redeliver_interrupt() -> None:
     """A KeyboardInterrupt stopped an FMU call: raise it again in the host once the call has
     returned (only where the held-interrupt handler is installed, i.e. in a Python host)."""
-    handler = signal.getsignal(signal.SIGINT)
+    handler = _signal.getsignal(_SIGINT)
     if getattr(handler, "satfmu_fmu_entry_codes", None) is not None:
-        _thread.interrupt_main(signal.SIGINT)
+        _thread.interrupt_main(_SIGINT)
 
 
 # --------------------------------------------------------------------------------------------

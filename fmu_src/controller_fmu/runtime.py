@@ -84,6 +84,10 @@ class FmuError(RuntimeError):
     """An FMU call cannot be served; the message names the variable and its value."""
 
 
+# kinds of value references (ControllerInstance.bind)
+_UNKNOWN, _OTHER_TYPE, _OUTPUT, _INPUT, _SCALAR, _MIXED = -2, -1, 0, 1, 2, 3
+
+
 #: every method the pythonfmu / pythonfmu3 binaries call on a slave instance (those a class has are
 #: guarded; the binaries also call _get_log_queue, and _fmu_state_to_bytes / _from_bytes on the class)
 PYTHONFMU_ENTRY_POINTS = (
@@ -158,6 +162,14 @@ class ControllerInstance:
         self.time = 0.0
         self.phase = "instantiated"      # -> "initialization" -> "stepping"
         self._dirty = True
+        self._unchecked = True           # inputs changed since they were last found finite
+        # vectorised access (bind): value reference -> kind and position, the last requests' plans
+        self._kind = np.full(0, _UNKNOWN, dtype=np.int8)
+        self._pos = np.zeros(0, dtype=np.intp)
+        self._scalar: dict = {}
+        self._type_name = "Real"
+        self._get_plan: tuple = (None, None)
+        self._set_plan: tuple = (None, None)
 
     # ------------------------------------------------------------------ variable access
     def attributes(self, var: Variable, causality_enum, variability_enum) -> dict:
@@ -187,7 +199,7 @@ class ControllerInstance:
         if var.causality == "input":
             def set_input(value):
                 self.inputs[var.index] = value
-                self._dirty = True
+                self._dirty = self._unchecked = True
             return set_input
 
         def set_parameter(value):
@@ -202,6 +214,123 @@ class ControllerInstance:
                 getattr(self.settings, var.field)[var.index] = value
             self._dirty = True
         return set_parameter
+
+    # ------------------------------------------------------------------ vectorised value access
+    def bind(self, variables: dict, real_type, type_name: str) -> None:
+        """Index the slave's registered variables (pythonfmu's ``vars``: value reference -> variable)
+        for :meth:`get_values` / :meth:`set_values`, the FMU's fmi2Get/SetReal and fmi3Get/SetFloat64:
+        an output reads the held output vector (the C output struct) and an input the input vector
+        by position; other Reals (parameters, FMI 3's ``time``) go through their getter / setter;
+        variables of another type (``type_name`` names the accessor's type) are refused."""
+        by_name = {v.name: v for v in VARIABLES}
+        n = max(variables, default=-1) + 1
+        self._kind = np.full(n, _UNKNOWN, dtype=np.int8)
+        self._pos = np.zeros(n, dtype=np.intp)
+        self._scalar = {}
+        self._type_name = type_name
+        for vr, sv in variables.items():
+            var = by_name.get(sv.name)
+            if not isinstance(sv, real_type):
+                self._kind[vr] = _OTHER_TYPE
+            elif var is not None and var.causality == "output":
+                self._kind[vr], self._pos[vr] = _OUTPUT, output_index(var)
+            elif var is not None and var.causality == "input":
+                self._kind[vr], self._pos[vr] = _INPUT, var.index
+            else:
+                self._kind[vr] = _SCALAR
+            self._scalar[vr] = sv
+        self._get_plan = self._set_plan = (None, None)
+
+    def _kinds(self, vrs: list) -> np.ndarray:
+        """The kinds of ``vrs``, after checking that each is a variable of the accessor's type."""
+        refs = np.asarray(vrs, dtype=np.int64).reshape(-1)
+        known = (refs >= 0) & (refs < len(self._kind))
+        kinds = np.full(len(refs), _UNKNOWN, dtype=np.int8)
+        kinds[known] = self._kind[refs[known]]
+        bad = np.flatnonzero(kinds < 0)
+        if bad.size:
+            vr = int(refs[bad[0]])
+            if kinds[bad[0]] == _UNKNOWN:
+                raise FmuError(f"value reference {vr}: no such variable")
+            raise FmuError(f"value reference {vr} ({self._scalar[vr].name}) is not of type {self._type_name}")
+        return kinds
+
+    def _plan(self, vrs: list, kinds: np.ndarray, kind: int):
+        """How to serve a request: (kind, positions) when every reference has that kind (positions None
+        for the whole vector in order, a slice when contiguous), else ("mixed", vrs)."""
+        if len(vrs) and np.all(kinds == kind):
+            pos = self._pos[np.asarray(vrs, dtype=np.intp)]
+            size = len(self.outputs) if kind == _OUTPUT else len(self.inputs)
+            if len(pos) == size and np.array_equal(pos, np.arange(size)):
+                return kind, None
+            if np.array_equal(pos, np.arange(pos[0], pos[0] + len(pos))):
+                return kind, slice(int(pos[0]), int(pos[0]) + len(pos))
+            return kind, pos
+        return _MIXED, [int(vr) for vr in vrs]
+
+    def get_values(self, vrs: list) -> list:
+        """The values of ``vrs`` (fmi2GetReal / fmi3GetFloat64): one vectorised read when they are all
+        outputs or all inputs. During initialisation outputs follow the parameters and inputs."""
+        last, plan = self._get_plan
+        if vrs != last:
+            plan = self._plan(vrs, self._kinds(vrs), _OUTPUT)
+            self._get_plan = (list(vrs), plan)
+        kind, pos = plan
+        if kind == _OUTPUT:
+            if self._dirty and self.phase != "stepping":
+                self.refresh()
+            out = self.outputs
+            return out.tolist() if pos is None else out[pos].tolist()
+        if kind == _INPUT:
+            return self.inputs[pos].tolist()
+        return [self._get_one(vr) for vr in pos]
+
+    def _get_one(self, vr: int) -> float:
+        kind = self._kind[vr]
+        if kind == _OUTPUT:
+            if self._dirty and self.phase != "stepping":
+                self.refresh()
+            return float(self.outputs[self._pos[vr]])
+        if kind == _INPUT:
+            return float(self.inputs[self._pos[vr]])
+        return float(self._scalar[vr].getter())
+
+    def set_values(self, vrs: list, values: list) -> None:
+        """Set ``vrs`` to ``values`` (fmi2SetReal / fmi3SetFloat64): one vectorised write when they are
+        all inputs. Every reference is checked before anything is set (unknown, not of this type, an
+        output, a fixed parameter after initialisation); non-finite inputs fail the next doStep."""
+        if len(values) != len(vrs):
+            raise FmuError(f"{len(vrs)} value references but {len(values)} values")
+        last, plan = self._set_plan
+        if vrs != last:
+            kinds = self._kinds(vrs)
+            for vr in np.asarray(vrs, dtype=np.int64)[kinds == _OUTPUT][:1]:
+                raise FmuError(f"{self._scalar[int(vr)].name}: an output cannot be set")
+            plan = self._plan(vrs, kinds, _INPUT)
+            if plan[0] == _MIXED:
+                for vr in plan[1]:
+                    if self._kind[vr] == _SCALAR and self._scalar[vr].setter is None:
+                        raise FmuError(f"{self._scalar[vr].name} cannot be set")
+            else:
+                self._set_plan = (list(vrs), plan)
+        kind, pos = plan
+        if kind == _INPUT:
+            self.inputs[slice(None) if pos is None else pos] = values
+            self._dirty = True
+            if not math.isfinite(sum(values)):
+                self._unchecked = True
+            return
+        if self.phase == "stepping":
+            for vr, value in zip(pos, values):
+                if self._kind[vr] == _SCALAR:      # parameters are fixed: nothing is set
+                    raise FmuError(f"{self._scalar[vr].name}: a fixed parameter cannot be set after "
+                                   f"initialisation (tried {value!r} at t = {self.time:g} s)")
+        for vr, value in zip(pos, values):
+            if self._kind[vr] == _INPUT:
+                self.inputs[self._pos[vr]] = value
+                self._dirty = self._unchecked = True
+            else:
+                self._scalar[vr].setter(value)
 
     # ------------------------------------------------------------------ life cycle
     def setup_experiment(self, start_time: float) -> None:
@@ -225,9 +354,12 @@ class ControllerInstance:
             self._dirty = True
 
     def _check_inputs(self, t: float) -> None:
+        if not self._unchecked:
+            return
         if not np.all(np.isfinite(self.inputs)):
             i = int(np.flatnonzero(~np.isfinite(self.inputs))[0])
-            raise FmuError(f"{INPUT_NAMES[i]} = {self.inputs[i]!r} at t = {t:g} s: inputs must be finite")
+            raise FmuError(f"{INPUT_NAMES[i]} = {float(self.inputs[i])!r} at t = {t:g} s: inputs must be finite")
+        self._unchecked = False
 
     def _build(self) -> None:
         """(Re)build the controller for the current settings: validation, C model, planning."""
@@ -298,6 +430,7 @@ class ControllerInstance:
             raise FmuError(f"FMU state holds {inputs.size} inputs, expected {self.inputs.size}")
         self.settings = settings
         self.inputs[:] = inputs
+        self._unchecked = True
         self.time, self.start_time, self.phase, self._dirty = float(time), float(start), phase, bool(dirty)
         if phase == "stepping" or not dirty:
             self._build()
