@@ -65,15 +65,21 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     import os
 
-    args = build_parser().parse_args(argv)
-    try:
+    command = "satfmu"
+    try:   # Ctrl-C while the commands are imported and registered is an interrupt too
+        args = build_parser().parse_args(argv)
+        command = f"satfmu {args.command}"
         return args.func(args)
     except BrokenPipeError:  # output piped into a reader that stopped early (`satfmu model | head`)
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except KeyboardInterrupt:
-        print(f"satfmu {args.command}: interrupted", file=sys.stderr)
+        print(f"{command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        if argv is None:   # the `satfmu` program: its work is done, the status stands - a Ctrl-C while
+            import signal  # the interpreter shuts down (default action restored) must not kill it
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 if __name__ == "__main__":

@@ -285,6 +285,7 @@ class Master:
 
                 s.fmu.instantiate(loggingOn=True, logMessage=log_message)
         except Exception as exc:
+            _reraise_interrupt(s)
             raise MasterError(f"component {s.name!r}: instantiation of {s.path.name} failed ({exc}); "
                               f"FMU log: {s.log_text() or 'empty'}", component=s.name) from None
         s.instance = s.fmu.component
@@ -511,6 +512,7 @@ class Master:
                 if s.state != "terminated":
                     s.state = "failed"
             if isinstance(exc, _Failure):
+                _reraise_interrupt(exc.slot)
                 last_row = self._failed_row(exc, rows, gauss_seidel, last_row)
                 err = self._describe(exc)
             else:
@@ -634,6 +636,7 @@ class Master:
         try:
             return fn()
         except Exception as exc:
+            _reraise_interrupt(s)
             raise MasterError(f"component {s.name!r}: {what} at t = {t:.6g} s failed ({exc}); "
                               f"FMU log: {s.log_text() or 'empty'}", component=s.name, time=t,
                               status=_status_of(exc, s.fmi)) from None
@@ -712,6 +715,13 @@ def _cleanup(slots: list, tmp: str) -> None:
             s.fmu = None
             _LOGS.pop(s.env, None)
     shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _reraise_interrupt(s: _Slot) -> None:
+    """A Python FMU (pythonfmu) turns a Ctrl-C that lands in its code into a failed call and logs the
+    KeyboardInterrupt: stop as interrupted, not as an FMU error."""
+    if any("KeyboardInterrupt" in m for _, _, m in s.log):
+        raise KeyboardInterrupt
 
 
 def _safe(name: str) -> str:

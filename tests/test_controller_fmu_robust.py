@@ -38,6 +38,17 @@ def fmus(tmp_path_factory):
     return {v: out / "fmus" / name for v, name in FMU_NAMES.items()}
 
 
+@pytest.fixture(scope="module")
+def package(tmp_path_factory):
+    """A complete `satfmu build` (plant, both controllers, the SSP package): its Transposition.ssp."""
+    from satfmu.build import build_all
+    from satfmu.ssp.run import default_ssp
+
+    out = tmp_path_factory.mktemp("package")
+    build_all(out, report=lambda *a: None)
+    return default_ssp(out)
+
+
 def _run_all(cmds, **kw) -> list[subprocess.CompletedProcess]:
     with ThreadPoolExecutor(PARALLEL) as pool:
         return list(pool.map(lambda c: subprocess.run(c, capture_output=True, text=True, **kw), cmds))
@@ -336,3 +347,56 @@ def test_native_host_exits_cleanly_20_times(fmus, tmp_path):
     bad = [(p.returncode, p.stderr[-500:]) for p in runs if p.returncode != 0 or _crashed(p)]
     assert not bad, f"{len(bad)} of 20 native runs failed: {bad[:3]}"
     assert len({p.stdout for p in runs}) == 1 and len(runs[0].stdout.split()) == 2
+
+
+# ------------------------------------------------------------------------------------------------
+# `satfmu run` with the Python controller: many processes, and Ctrl-C at random times
+# ------------------------------------------------------------------------------------------------
+
+SATFMU = str(Path(sys.executable).with_name("satfmu"))
+
+
+def _run_cmd(package, tmp_path, name, stop, fmi=2):
+    return [SATFMU, "run", "--controller", "python", "--fmi", str(fmi), "--stop", str(stop), "--no-progress",
+            "--ssp", str(package), "--out", str(tmp_path / name)]
+
+
+def test_satfmu_run_processes_all_exit_cleanly(package, tmp_path):
+    """`satfmu run --controller python --stop 5` in 10 fresh processes (FMI 2 and 3; 50 in the
+    report): every one exits 0 with its results written and nothing on stderr about the heap."""
+    cmds = [_run_cmd(package, tmp_path, f"r{k}", 5, fmi=2 + k % 2) for k in range(10)]
+    for cmd, proc in zip(cmds, _run_all(cmds, timeout=300)):
+        assert proc.returncode == 0 and not _crashed(proc), (cmd, proc.returncode, proc.stderr[-2000:])
+        assert "written:" in proc.stdout
+
+
+def _interrupt(cmd, delay):
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    return proc.returncode, out, err
+
+
+def test_ctrl_c_during_satfmu_run_exits_130_with_one_line(package, tmp_path):
+    """SIGINT at random times while `satfmu run` works (imports, loading and instantiating the FMUs,
+    initialisation, the co-simulation loop): 20 of 20 exit with status 130, print one line
+    (`satfmu[ run]: interrupted`) and dump no core. Half of the times fall in the co-simulation
+    itself (the window is measured on an uninterrupted run first)."""
+    calibration = _run_all([_run_cmd(package, tmp_path, f"cal{k}", 20) for k in range(PARALLEL)], timeout=300)
+    assert all(p.returncode == 0 for p in calibration), [p.stderr[-1000:] for p in calibration]
+    t0 = time.perf_counter()
+    proc = subprocess.run(_run_cmd(package, tmp_path, "cal", 20), capture_output=True, text=True, timeout=300)
+    total = time.perf_counter() - t0
+    wall = float(proc.stdout.split(" s wall")[0].rsplit(" in ", 1)[1])    # the co-simulation's own time
+    done = total - 0.15                                                  # results written, shutdown left
+    rng = random.Random(20)
+    delays = [rng.uniform(0.3, done - 0.3) if k % 2 else rng.uniform(max(0.3, done - wall), done - 0.3)
+              for k in range(20)]
+    cmds = [_run_cmd(package, tmp_path, f"i{k}", 20, fmi=2 + (k // 2) % 2) for k in range(20)]
+    with ThreadPoolExecutor(PARALLEL) as pool:
+        results = list(pool.map(_interrupt, cmds, delays))
+    for delay, (code, out, err) in zip(delays, results):
+        lines = [line for line in err.splitlines() if line.strip()]
+        assert code == 130 and len(lines) == 1 and lines[0].endswith(": interrupted"), (delay, code, err[-2000:])
+        assert lines[0] in ("satfmu: interrupted", "satfmu run: interrupted") and "core" not in err
