@@ -3,11 +3,29 @@
 Row k of a :class:`Result` holds every recorded output read at the communication point t_k
 (row 0: after initialisation). Columns are named ``component.variable``.
 
-Alignment of the controller's outputs: the BaseController computes its outputs in
+Alignment of the controller's outputs with the plant's: the BaseController computes its outputs in
 ``doStep(t, h)`` from its inputs at t and holds them over [t, t + h], so the value read after the
-step that ends at t_(k+1) (row k + 1) belongs to t_k. Metrics that compare a controller output
-with a plant output at the same instant (the target tracking error) shift by
-:data:`CONTROLLER_OUTPUT_LAG` rows; a test checks this against the planned trajectory.
+step that ends at t_(k+1) (row k + 1) belongs to t_k (:data:`CONTROLLER_OUTPUT_LAG`; row 0, read in
+initialisation, holds the first step's outputs, those of t_0). The plant is given the planned joint
+motion q, qd, qdd at the instant the master sets its inputs, t_k, and extrapolates it to second order
+from then on (``fmu_src/plant_fmu/model.c``): over [t_k, t_(k+1)] its joints follow the plan of
+instant tau + (t - t_k) if the inputs it got were the plan of tau (exactly the next plan sample at
+t_(k+1) when h is the plan's sample step: the rates and accelerations are central differences of
+those samples). So the plant's joints at t_j follow the plan of t_j - d h, d the steps by which the
+plant applies the controller's outputs late:
+
+* **Jacobi**: the plant is set at t_k from the outputs read at t_k (row k, the plan of t_(k-1)):
+  d = 1, and its joints at t_j follow the plan recorded in row j;
+* **Gauss-Seidel, controller before plant**: the plant is set at t_k from the controller's fresh
+  outputs of the step from t_k (the plan of t_k): d = 0, the plan of t_j, recorded in row j + 1;
+* Gauss-Seidel with the plant first behaves as Jacobi.
+
+The plant's row j is therefore paired with the controller's row j + CONTROLLER_OUTPUT_LAG - d
+(:func:`plan_rows`; d from the master algorithm and component order in the result's ``info``,
+:func:`actuation_delay`), with one exception at the start: under Jacobi the plant's first step
+extrapolates the plan of t_0 it got in initialisation, so its row 1 follows the plan of t_1 (row 2).
+The target tracking error compares the plant's target pose with that plan; :func:`target_error_parts`
+splits its position error into base translation, base rotation and arm tracking.
 """
 from __future__ import annotations
 
@@ -119,12 +137,94 @@ def wrap_angle(a: np.ndarray) -> np.ndarray:
     return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def tracking_error(result: Result, actual: str, planned: str, n: int = 3) -> np.ndarray:
-    """``actual`` minus the controller's ``planned`` vector at the same instants t_0 .. t_(N-1-lag): the
-    planned value of t_k is recorded in row k + :data:`CONTROLLER_OUTPUT_LAG` (see module docstring)."""
-    lag = CONTROLLER_OUTPUT_LAG
-    rows = max(len(result) - lag, 0)
-    return result.vector(actual, n)[:rows] - result.vector(planned, n)[lag:]
+def actuation_delay(info: dict, plant: str = PLANT, controller: str = CONTROLLER) -> int | None:
+    """Steps d by which the plant applies the controller's outputs late under the master algorithm
+    recorded in ``info`` (``master``, and for Gauss-Seidel the stepping order, the order of
+    ``components``): 1 for Jacobi, 0 for Gauss-Seidel with the controller first, 1 with the plant
+    first (module docstring). None when ``info`` does not say (a CSV read back, another master)."""
+    master = info.get("master")
+    if master == "jacobi":
+        return 1
+    if master == "gauss-seidel":
+        order = list(info.get("components") or ())
+        if plant in order and controller in order:
+            return 0 if order.index(controller) < order.index(plant) else 1
+    return None
+
+
+def plan_rows(result: Result, plant: str = PLANT, controller: str = CONTROLLER) -> np.ndarray:
+    """For the plant's rows 0 .. M-1, the row of the controller's outputs that holds the plan the
+    plant's joints follow there (module docstring): with d = :func:`actuation_delay`, the plant is
+    set at t_k from row k + 1 - d, the plan of t_max(k-d, 0), and extrapolates it by h, so its row
+    j >= 1 follows the plan of t_max(j-d, 1), recorded in row max(j - d, 1) + CONTROLLER_OUTPUT_LAG;
+    row 0 follows the plan of t_0 (row 0). That is row j + 1 - d except for Jacobi's row 1 (row 2).
+    M: the plant rows whose plan is recorded (all of them under Jacobi, all but the last under
+    Gauss-Seidel with the controller first). Raises ValueError if ``info`` does not name the master."""
+    d = actuation_delay(result.info, plant, controller)
+    if d is None:
+        raise ValueError(f"the result's info does not say which master algorithm ran it (master = "
+                         f"{result.info.get('master')!r}, components = {list(result.info.get('components') or ())}"
+                         f"): the plant and the plan cannot be paired")
+    n = len(result)
+    rows = np.maximum(np.arange(n) - d, 1) + CONTROLLER_OUTPUT_LAG
+    rows[:1] = 0
+    return rows[rows < n]
+
+
+def tracking_error(result: Result, actual: str, planned: str, n: int = 3, rows: np.ndarray | None = None) -> np.ndarray:
+    """``actual`` (a plant output) minus the controller's ``planned`` vector the plant follows at the
+    same instant, for the plant's rows 0 .. M-1 (``rows``: default :func:`plan_rows`)."""
+    rows = plan_rows(result) if rows is None else rows
+    return result.vector(actual, n)[:len(rows)] - result.vector(planned, n)[rows]
+
+
+#: the parts of the target position error, in the order of :func:`target_error_parts`
+TARGET_ERROR_PARTS = ("base_translation", "base_rotation", "arm_tracking")
+
+
+def target_error_parts(result: Result, plant: str = PLANT, controller: str = CONTROLLER,
+                       base_desired: tuple | None = None) -> dict:
+    """The target centroid's position error split by cause, per plant row 0 .. M-1 of :func:`plan_rows`
+    (m, inertial axes).
+
+    With the plant's base pose (r_b, R_b; ``base.r``, X-Y-Z ``base.euler``) and target centroid p_t
+    (``target.r``), the plan the plant follows there p_d (``target_des.r``, paired as in
+    :func:`tracking_error`), the desired base pose (r_d, R_d) the plan was made for, and the target's
+    position relative to the base in base axes, actual rho = R_b^T (p_t - r_b) and planned
+    rho_d = R_d^T (p_d - r_d):
+
+        p_t - p_d = (r_b - r_d) + (R_b - R_d) rho_d + R_b (rho - rho_d)
+                    base_translation  base_rotation   arm_tracking
+
+    an identity (the parts sum to the total to round-off). rho depends on the joint angles only, so
+    arm_tracking is what the joints do not follow of the plan (zero when they follow it and the
+    pairing is right), the other two what the base's deviation from its desired pose does with the
+    planned arm. ``base_desired``: (r_d, X-Y-Z Euler angles); default the plant's base pose at row 0:
+    the controller's ``base_des.*`` start values are the base's initial pose of the same parameter
+    set (``ControllerSettings.from_parameters``), which the result does not record.
+
+    Returns ``time`` and, for ``total`` and each of :data:`TARGET_ERROR_PARTS`, an (rows, 3) array.
+    """
+    from satfmu.plant.rotations import euler_xyz_to_matrix
+
+    p, c = f"{plant}.", f"{controller}."
+    index = plan_rows(result, plant, controller)
+    p_d = result.vector(c + "target_des.r")[index]
+    rows = len(index)
+    p_t = result.vector(p + "target.r")[:rows]
+    r_b = result.vector(p + "base.r")[:rows]
+    e_b = result.vector(p + "base.euler")[:rows]
+    if base_desired is None:
+        base_desired = (result.vector(p + "base.r")[0], result.vector(p + "base.euler")[0])
+    r_d = np.asarray(base_desired[0], dtype=float)
+    R_d = euler_xyz_to_matrix(np.asarray(base_desired[1], dtype=float))
+    R_b = np.array([euler_xyz_to_matrix(e) for e in e_b]).reshape(rows, 3, 3)
+    rho = np.einsum("kji,kj->ki", R_b, p_t - r_b)          # R_b^T (p_t - r_b), row by row
+    rho_d = (p_d - r_d) @ R_d                                # R_d^T (p_d - r_d)
+    parts = {"base_translation": r_b - r_d,
+             "base_rotation": np.einsum("kij,kj->ki", R_b, rho_d) - rho_d @ R_d.T,
+             "arm_tracking": np.einsum("kij,kj->ki", R_b, rho - rho_d)}
+    return {"time": result.time[:rows], "total": p_t - p_d, **parts}
 
 
 def compute_metrics(result: Result, plant: str = PLANT, controller: str = CONTROLLER) -> dict:
@@ -133,7 +233,11 @@ def compute_metrics(result: Result, plant: str = PLANT, controller: str = CONTRO
     * ``base_pos_max_mm`` / ``base_att_max_deg``: per axis, the signed extreme of r(t) - r(0) and of
       the X-Y-Z Euler angles' change (wrapped);
     * ``target_pos_max_mm`` / ``target_att_max_deg``: per axis, the signed extreme of the plant's
-      target centroid pose minus the controller's planned one at the same instant;
+      target centroid position (inertial x, y, z) and Z-Y-X Euler angles (psi, theta, phi, in that
+      order) minus those of the plan its joints follow at that instant (:func:`tracking_error`);
+    * ``target_error_parts``: ``<part>_mm`` for each of :data:`TARGET_ERROR_PARTS`, per axis the
+      signed extreme of that part of the target position error (:func:`target_error_parts`);
+      the target entries are left out when ``info`` does not name the master (:func:`actuation_delay`);
     * ``peak_thrust_N``: the largest single thruster command; ``peak_wheel_torque_Nm``: the largest
       wheel motor torque magnitude; ``thruster_impulse_Ns``: the integral of the sum of all thrusts
       (trapezoidal rule over the communication points).
@@ -148,12 +252,17 @@ def compute_metrics(result: Result, plant: str = PLANT, controller: str = CONTRO
     if n and result.has_vector(p + "base.euler"):
         e = result.vector(p + "base.euler")
         m["base_att_max_deg"] = signed_max(np.degrees(wrap_angle(e - e[0])))
-    lag = CONTROLLER_OUTPUT_LAG
-    if n > lag and result.has_vector(p + "target.r") and result.has_vector(c + "target_des.r"):
-        m["target_pos_max_mm"] = signed_max(tracking_error(result, p + "target.r", c + "target_des.r") * 1e3)
-    if n > lag and result.has_vector(p + "target.euler") and result.has_vector(c + "target_des.euler"):
-        err = tracking_error(result, p + "target.euler", c + "target_des.euler")
-        m["target_att_max_deg"] = signed_max(np.degrees(wrap_angle(err)))
+    rows = plan_rows(result, plant, controller) if actuation_delay(info, plant, controller) is not None else []
+    if len(rows):
+        if result.has_vector(p + "target.r") and result.has_vector(c + "target_des.r"):
+            err = tracking_error(result, p + "target.r", c + "target_des.r", rows=rows)
+            m["target_pos_max_mm"] = signed_max(err * 1e3)
+            if result.has_vector(p + "base.r") and result.has_vector(p + "base.euler"):
+                parts = target_error_parts(result, plant, controller)
+                m["target_error_parts"] = {f"{k}_mm": signed_max(parts[k] * 1e3) for k in TARGET_ERROR_PARTS}
+        if result.has_vector(p + "target.euler") and result.has_vector(c + "target_des.euler"):
+            err = tracking_error(result, p + "target.euler", c + "target_des.euler", rows=rows)
+            m["target_att_max_deg"] = signed_max(np.degrees(wrap_angle(err)))
     thrust = [name for name in result.columns if name.startswith(c + "thruster.F[")]
     if n and thrust:
         F = np.column_stack([result[name] for name in thrust])

@@ -51,22 +51,30 @@ def test_a_short_ffpd_run_completes_with_sound_metrics(ffpd_run):
 
 def test_target_error_compares_plant_and_plan_at_the_same_instant(ffpd_run):
     """The controller's planned target pose read after the step from t_k holds the plan at t_k
-    (CONTROLLER_OUTPUT_LAG = 1 row); the metric must pair it with the plant's pose at t_k."""
+    (CONTROLLER_OUTPUT_LAG = 1 row). Under Jacobi the plant gets the outputs read at t_k, the plan of
+    t_(k-1), and extrapolates them over the step: its joints at t_j follow the plan of t_(j-1) (of t_1
+    at row 1, after the plan of t_0 it got in initialisation, and of t_0 at row 0). The metric must
+    pair the plant's target with that plan (tests/test_target_error.py covers Gauss-Seidel)."""
     from satfmu.controller.base_controller import ControllerSettings
     from satfmu.controller.planning import target_trajectory
 
     r = ffpd_run
+    assert r.info["master"] == "jacobi"
     mission = ControllerSettings.from_parameters(load_parameters()).mission()
     plan = np.array([target_trajectory(mission, t)[0] for t in r.time])
     des = np.column_stack([r.vector("controller.target_des.r"), r.vector("controller.target_des.euler")])
     # equal to round-off (the FMU gets its mission from the .ssv, 16 significant digits); one row
-    # off, the plan moves by up to v h ~ 5e-5 m over these 2 s
+    # off, the plan moves by up to v h ~ 4e-6 m over these 2 s
     np.testing.assert_allclose(des[1:], plan[:-1], rtol=0, atol=1e-12)
     np.testing.assert_allclose(des[0], plan[0], rtol=0, atol=1e-12)
     assert np.max(np.abs(des[1:, :3] - plan[1:, :3])) > 1e-6
-    err = (r.vector("plant.target.r")[:-1] - plan[:-1, :3]) * 1e3
+    followed = np.concatenate([[0, 1], np.arange(1, len(r) - 1)])   # index of the plan instant per row
+    err = (r.vector("plant.target.r") - plan[followed, :3]) * 1e3
     expected = [err[np.argmax(np.abs(err[:, i])), i] for i in range(3)]
     np.testing.assert_allclose(r.metrics()["target_pos_max_mm"], expected, rtol=0, atol=1e-9)
+    # the former pairing (the plan of t_j) differs from this by v h: the check above can tell them apart
+    former = (r.vector("plant.target.r") - plan[:, :3]) * 1e3
+    assert np.max(np.abs(former - err)) > 1e-3
 
 
 def test_jacobi_and_gauss_seidel_agree_to_first_order_in_h(ssp):
