@@ -7,7 +7,8 @@
 4. runs Table 4's three cases again with the other controller FMU (native C / Python) and
    compares the tables digit for digit (``controller_check.json``);
 5. writes ``metrics.json`` (object ``cases`` keyed by case name), ``table4.md``,
-   ``table5.md``, ``step_study.md``, the figures of the paper (Figs. 13-23), and
+   ``table5.md``, ``step_study.md``, the figures of the paper (Figs. 13-23) and the target error
+   split into its parts (``target_error_parts.png``), and
    the linear-analysis report (``analysis/analysis.html``), all indexed in
    ``index.md``.
 
@@ -28,12 +29,23 @@ import numpy as np
 from satfmu.ssp.cases import CONTROLLER_LABELS, CONTROLLERS, DEFAULT_CONTROLLER, METHOD_LABELS, STUDY_CASES, \
     UNCERTAINTIES, Case
 from satfmu.ssp.master import ALGORITHMS, MasterError
+from satfmu.ssp.results import TARGET_ERROR_PART_LABELS, TARGET_ERROR_PARTS
 
 REFERENCE_FILE = Path(__file__).with_name("paper_reference.json")
 STEP_STUDY_STEPS = (0.04, 0.02, 0.01, 0.005, 0.002)
 STEP_STUDY_METHODS = ("ffpd", "pd")
+TABLE4_CASES = ("ffpd", "pd", "backstepping")
 QUANTITIES = (("base_pos_max_mm", "base position (mm)"), ("base_att_max_deg", "base attitude (deg)"),
-              ("target_pos_max_mm", "target position error (mm)"), ("target_att_max_deg", "target attitude error (deg)"))
+              ("target_pos_max_mm", "target position error (mm)"),
+              ("target_att_max_deg", "target attitude error (deg; Z-Y-X Euler phi, theta, psi)"))
+BASE_QUANTITIES, TARGET_QUANTITIES = QUANTITIES[:2], QUANTITIES[2:]
+#: Every table lists x, y, z. The metrics keep the recorded order of each vector: the base's X-Y-Z
+#: Euler angles are about x, y, z already, the target's Z-Y-X Euler angles are (psi, theta, phi),
+#: about z, y, x, so the tables print them reversed, (phi, theta, psi). The paper's Table 4 and its
+#: improvement percentages (paper_reference.json "paper"; reference-model.md §10: "maximum
+#: deviations/errors along xI, yI, zI") give every quantity, the target attitude included, in x, y, z
+#: order: in this order ours and the paper's compare axis by axis.
+TABLE_AXIS_ORDER = {"target_att_max_deg": (2, 1, 0)}
 PAPER_KEYS = {"base_pos_max_mm": "base_pos_mm", "base_att_max_deg": "base_att_deg",
               "target_pos_max_mm": "target_pos_mm", "target_att_max_deg": "target_att_deg"}
 
@@ -45,6 +57,14 @@ def reference_values() -> dict:
 def improvement_pct(ours: list, other: list) -> list:
     """Per axis, 100 (|other| - |ours|) / |other|: how much smaller `ours` is (the paper's definition)."""
     return [100.0 * (abs(b) - abs(a)) / abs(b) if b else float("nan") for a, b in zip(ours, other)]
+
+
+def in_table_order(key: str, values):
+    """A metric's per-axis values in the tables' x, y, z order (:data:`TABLE_AXIS_ORDER`)."""
+    order = TABLE_AXIS_ORDER.get(key)
+    if values is None or order is None:
+        return values
+    return [values[i] for i in order]
 
 
 def _fmt(values, digits=4) -> str:
@@ -60,26 +80,44 @@ def table4(metrics: dict, ref: dict) -> str:
              "model's linearised simulation (reference-model.md §9.5); *paper*: Hu et al., Table 4. "
              "Compare magnitudes: signs follow the disturbance's sign, which the paper does not give.", ""]
     lines += ["| method | quantity | ours | prediction | paper |", "|---|---|---|---|---|"]
-    for method in ("ffpd", "pd", "backstepping"):
+    for method in TABLE4_CASES:
         m = metrics[method]
-        for key, label in QUANTITIES:
+        for key, label in BASE_QUANTITIES:
             p = pred[method].get(PAPER_KEYS[key])
             lines.append(f"| {METHOD_LABELS[method]} | {label} | {_fmt(m.get(key))} | {_fmt(p)} | "
                          f"{_fmt(paper[method][PAPER_KEYS[key]])} |")
-    lines += ["", "## Improvement of FF+PD (%, per axis: (|other| - |FF+PD|) / |other|)", "",
+    parts = " | ".join(f"{TARGET_ERROR_PART_LABELS[k]} (mm)" for k in TARGET_ERROR_PARTS)
+    lines += ["", "## Target tracking errors", "",
+              "The plant's target centroid p_t against the plan p_d its joints follow at the same instant "
+              "(under the Jacobi master the plan of one step earlier: the plant applies the controller's outputs "
+              "one step late; ssp/results.py `plan_rows`), the plan made for the desired (initial) base pose. "
+              "The position error p_t - p_d is the sum of three parts (`target_error_parts`), with (r_b, R_b) "
+              "and (r_d, R_d) the base's actual and desired pose and rho = R_b^T (p_t - r_b), "
+              "rho_d = R_d^T (p_d - r_d) the target's actual and planned position relative to the base, in base "
+              "axes: base translation r_b - r_d, base rotation x lever arm (R_b - R_d) rho_d and arm tracking "
+              "R_b (rho - rho_d), round-off when the joints follow the plan. Each part's column is its own "
+              "signed extreme per axis, reached at its own instant, so the columns do not add up to *ours*.", "",
+              f"| method | quantity | ours | {parts} | paper |",
+              "|---|---|---|" + "---|" * len(TARGET_ERROR_PARTS) + "---|"]
+    for method in TABLE4_CASES:
+        m = metrics[method]
+        for key, label in TARGET_QUANTITIES:
+            cells = [_fmt(m.get("target_error_parts", {}).get(f"{k}_mm")) if key == "target_pos_max_mm" else "-"
+                     for k in TARGET_ERROR_PARTS]
+            lines.append(f"| {METHOD_LABELS[method]} | {label} | {_fmt(in_table_order(key, m.get(key)))} | "
+                         f"{' | '.join(cells)} | {_fmt(paper[method][PAPER_KEYS[key]])} |")
+    lines += ["", "## Improvement of FF+PD (%, per axis x, y, z: (|other| - |FF+PD|) / |other|)", "",
               "| vs | quantity | ours | paper |", "|---|---|---|---|"]
     paper_key = {"base_pos_max_mm": "base_pos", "base_att_max_deg": "base_att",
                  "target_pos_max_mm": "target_pos", "target_att_max_deg": "target_att"}
     for other, pkey in (("pd", "improvement_vs_pd_pct"), ("backstepping", "improvement_vs_backstepping_pct")):
         for key, label in QUANTITIES:
-            ours = improvement_pct(metrics["ffpd"][key], metrics[other][key])
+            ours = improvement_pct(in_table_order(key, metrics["ffpd"][key]), in_table_order(key, metrics[other][key]))
             lines.append(f"| {METHOD_LABELS[other]} | {label} | {_fmt(ours, 3)} | "
                          f"{_fmt(ref['paper'][pkey][paper_key[key]], 4)} |")
-    lines += ["", "Target tracking error: the plant's target centroid against the planned trajectory, with the "
-              "joints following the plan made for the desired (initial) base pose. The base's small rotation "
-              "then moves the target through a ~4.6 m lever arm, so our target errors are mm-sized, larger than "
-              "the paper's; reference-model.md §11.1 explains why the paper's figure cannot be this quantity. "
-              "The base columns are the reproducible ones.", ""]
+    lines += ["", "The base's small rotation moves the target through a ~4.6 m lever arm, so our target errors "
+              "are mm-sized, larger than the paper's; reference-model.md §11.1 explains why the paper's figure "
+              "cannot be this quantity. The base columns are the reproducible ones.", ""]
     return "\n".join(lines)
 
 
@@ -90,14 +128,15 @@ def table5(metrics: dict, ref: dict) -> str:
              "Masses and inertias of the controller's model scaled by (1 + u); the plant keeps the true values. "
              "*prediction*: reference-model.md §9.5 (all parameters off by ±u, worst sign).", "",
              "| u | base position (mm) | prediction | base attitude (deg) | prediction | target position (mm) | "
-             "target attitude (deg) |", "|---|---|---|---|---|---|---|"]
+             "target attitude (deg; Z-Y-X Euler phi, theta, psi) |", "|---|---|---|---|---|---|---|"]
     for u in (0.0,) + tuple(UNCERTAINTIES):
         name = Case("ffpd", u).name
         m = metrics[name]
         p = pred.get(f"{u:.2f}", ref["prediction"]["table4"]["ffpd"] if u == 0.0 else {})
         lines.append(f"| {u * 100:g} % | {_fmt(m['base_pos_max_mm'])} | {_fmt(p.get('base_pos_mm'))} | "
                      f"{_fmt(m['base_att_max_deg'])} | {_fmt(p.get('base_att_deg'))} | "
-                     f"{_fmt(m['target_pos_max_mm'])} | {_fmt(m['target_att_max_deg'])} |")
+                     f"{_fmt(m['target_pos_max_mm'])} | "
+                     f"{_fmt(in_table_order('target_att_max_deg', m['target_att_max_deg']))} |")
     m15 = metrics[Case("ffpd", 0.15).name]
     lines += ["", f"Paper, at 15 %: base position < {bounds['base_pos_mm_lt']} mm (ours: "
               f"{max(abs(v) for v in m15['base_pos_max_mm']):.4g}), base attitude < {bounds['base_att_deg_lt']} deg "
@@ -122,8 +161,6 @@ def step_table(study: dict) -> str:
             prev = (pos, att)
     return "\n".join(lines) + "\n"
 
-
-TABLE4_CASES = ("ffpd", "pd", "backstepping")
 
 
 def controller_check(metrics: dict, other: dict, controller: str, other_controller: str) -> dict:
@@ -211,6 +248,8 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
     files["fig16_20_22"] = figs.fig_base_deviation(nominal, labels, fig / "fig16_20_22_base_deviation.png")
     files["fig17_21_23"] = figs.fig_target_error(nominal, labels, fig / "fig17_21_23_target_error.png")
     files["fig18"] = figs.fig_control(results["ffpd"], fig / "fig18_control.png")
+    files["target_error_parts"] = figs.fig_target_error_parts(results["ffpd"], fig / "target_error_parts.png",
+                                                              title=METHOD_LABELS["ffpd"])
     sweep = {Case("ffpd", u).name: results[Case("ffpd", u).name] for u in (0.0,) + tuple(UNCERTAINTIES)}
     sweep_labels = {Case("ffpd", u).name: f"FF+PD, u = {u * 100:g} %" for u in (0.0,) + tuple(UNCERTAINTIES)}
     files["table5_fig"] = figs.fig_base_deviation(sweep, sweep_labels, fig / "table5_uncertainty_base_deviation.png")

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from satfmu.plant.rotations import euler_xyz_to_matrix
-from satfmu.ssp.results import CONTROLLER_OUTPUT_LAG, tracking_error, wrap_angle
+from satfmu.ssp.results import (TARGET_ERROR_PART_LABELS, TARGET_ERROR_PARTS, plan_rows, target_error_parts,
+                                tracking_error, wrap_angle)
 
 AXES = ("x", "y", "z")
 
@@ -42,7 +43,8 @@ def base_deviation(result) -> tuple[np.ndarray, np.ndarray]:
 
 
 def target_error(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Time, target centroid position error (mm) and Z-Y-X Euler error (deg) against the plan."""
+    """Time, target centroid position error (mm) and Z-Y-X Euler error (deg, psi, theta, phi) against
+    the plan the plant's joints follow at each instant (:func:`satfmu.ssp.results.plan_rows`)."""
     dp = tracking_error(result, "plant.target.r", "controller.target_des.r")
     de = tracking_error(result, "plant.target.euler", "controller.target_des.euler")
     return result.time[:len(dp)], dp * 1e3, np.degrees(wrap_angle(de))
@@ -53,14 +55,14 @@ def fig_target_trajectory(result, path) -> Path:
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
     t = result.time
-    lag = CONTROLLER_OUTPUT_LAG
-    des_r, des_e = result.vector("controller.target_des.r"), result.vector("controller.target_des.euler")
+    rows = plan_rows(result)               # the plan the plant's joints follow at each instant
+    des_r, des_e = result.vector("controller.target_des.r")[rows], result.vector("controller.target_des.euler")[rows]
     for i, name in enumerate(AXES):
         axes[0].plot(t, result.vector("plant.target.r")[:, i], label=f"{name} (FMU)")
-        axes[0].plot(t[:len(t) - lag], des_r[lag:, i], "k:", lw=1)
+        axes[0].plot(t[:len(rows)], des_r[:, i], "k:", lw=1)
     for i, name in enumerate(("psi (z)", "theta (y)", "phi (x)")):
         axes[1].plot(t, np.degrees(result.vector("plant.target.euler")[:, i]), label=name)
-        axes[1].plot(t[:len(t) - lag], np.degrees(des_e[lag:, i]), "k:", lw=1)
+        axes[1].plot(t[:len(rows)], np.degrees(des_e[:, i]), "k:", lw=1)
     axes[0].set(xlabel="t (s)", ylabel="position (m)", title="target centroid position (dotted: plan)")
     axes[1].set(xlabel="t (s)", ylabel="Z-Y-X Euler (deg)", title="target attitude (dotted: plan)")
     for ax in axes:
@@ -110,10 +112,37 @@ def fig_base_deviation(results: dict, labels: dict, path) -> Path:
 
 
 def fig_target_error(results: dict, labels: dict, path) -> Path:
-    """Figs. 17, 21, 23: target centroid tracking errors against the plan (joints follow the plan)."""
-    return _pose_grid(results, labels, target_error,
+    """Figs. 17, 21, 23: target centroid tracking errors against the plan the joints follow; one
+    column per axis x, y, z: the Z-Y-X Euler errors (psi, theta, phi) are drawn reversed, phi (about
+    x) under x, as in the tables."""
+    def series(res):
+        t, dp, de = target_error(res)
+        return t, dp, de[:, ::-1]
+    return _pose_grid(results, labels, series,
                       [(f"target position error, {a}_I", f"target attitude error, {e}")
-                       for a, e in zip(AXES, ("psi (z)", "theta (y)", "phi (x)"))], path)
+                       for a, e in zip(AXES, ("phi (x)", "theta (y)", "psi (z)"))], path)
+
+
+#: each part of the target position error as ssp.results.target_error_parts defines it
+PART_FORMULAS = {"base_translation": "r_b - r_d", "base_rotation": "(R_b - R_d) rho_d",
+                 "arm_tracking": "R_b (rho - rho_d)"}
+
+
+def fig_target_error_parts(result, path, title: str | None = None) -> Path:
+    """The target centroid position error p_t - p_d and its three parts
+    (:func:`satfmu.ssp.results.target_error_parts`), one panel per inertial axis; ``title``: the case."""
+    plt = _plt()
+    parts = target_error_parts(result)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), sharex=True)
+    for i, a in enumerate(AXES):
+        ax = axes[i]
+        ax.plot(parts["time"], parts["total"][:, i] * 1e3, "k", lw=2.2, alpha=0.45, label="total p_t - p_d")
+        for k in TARGET_ERROR_PARTS:
+            ax.plot(parts["time"], parts[k][:, i] * 1e3, lw=1,
+                    label=f"{TARGET_ERROR_PART_LABELS[k]} {PART_FORMULAS[k]}")
+        ax.set(title=f"{title + ': ' if title else ''}target position error, {a}_I", xlabel="t (s)", ylabel="mm")
+    axes[0].legend(fontsize=7)
+    return _save(fig, path)
 
 
 def fig_control(result, path) -> Path:
@@ -139,13 +168,14 @@ def fig_control(result, path) -> Path:
 def snapshot_samples(result, times=(0, 12, 24, 36, 48, 60)):
     """(t, r_base, R_base, q) at the given times from a result (base from the plant, joints from the plan)."""
     out = []
+    rows = plan_rows(result)
     for t in times:
         k = int(np.argmin(np.abs(result.time - t)))
         if abs(result.time[k] - t) > 0.5 * (result.time[1] - result.time[0]) + 1e-9:
             continue
-        lag = min(k + CONTROLLER_OUTPUT_LAG, len(result) - 1)  # the plan's joints at t are recorded one row later
-        q = np.concatenate([[result[f"controller.armA.q[{i}]"][lag] for i in range(1, 8)],
-                            [result[f"controller.armB.q[{i}]"][lag] for i in range(1, 11)]])
+        j = rows[min(k, len(rows) - 1)]    # the plan the plant's joints follow at t (its last one at the end)
+        q = np.concatenate([[result[f"controller.armA.q[{i}]"][j] for i in range(1, 8)],
+                            [result[f"controller.armB.q[{i}]"][j] for i in range(1, 11)]])
         r = result.vector("plant.base.r")[k]
         R = euler_xyz_to_matrix(result.vector("plant.base.euler")[k])
         out.append((float(t), r, R, q))

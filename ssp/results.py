@@ -171,15 +171,18 @@ def plan_rows(result: Result, plant: str = PLANT, controller: str = CONTROLLER) 
     return rows[rows < n]
 
 
-def tracking_error(result: Result, actual: str, planned: str, n: int = 3, rows: np.ndarray | None = None) -> np.ndarray:
+def tracking_error(result: Result, actual: str, planned: str, n: int = 3,
+                   rows: np.ndarray | None = None) -> np.ndarray:
     """``actual`` (a plant output) minus the controller's ``planned`` vector the plant follows at the
     same instant, for the plant's rows 0 .. M-1 (``rows``: default :func:`plan_rows`)."""
     rows = plan_rows(result) if rows is None else rows
     return result.vector(actual, n)[:len(rows)] - result.vector(planned, n)[rows]
 
 
-#: the parts of the target position error, in the order of :func:`target_error_parts`
+#: the parts of the target position error, in the order of :func:`target_error_parts`, and their names
 TARGET_ERROR_PARTS = ("base_translation", "base_rotation", "arm_tracking")
+TARGET_ERROR_PART_LABELS = {"base_translation": "base translation", "base_rotation": "base rotation x lever arm",
+                            "arm_tracking": "arm tracking"}
 
 
 def target_error_parts(result: Result, plant: str = PLANT, controller: str = CONTROLLER,

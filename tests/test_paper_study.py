@@ -8,8 +8,8 @@ import json
 import numpy as np
 import pytest
 
-from satfmu.analysis.paper import run_paper
-from satfmu.ssp.cases import UNCERTAINTIES, Case
+from satfmu.analysis.paper import reference_values, run_paper, table4, table5
+from satfmu.ssp.cases import STUDY_CASES, UNCERTAINTIES, Case
 
 BASE = ("base_pos_max_mm", "base_att_max_deg")
 TARGET = ("target_pos_max_mm", "target_att_max_deg")
@@ -68,9 +68,54 @@ def test_the_study_writes_its_tables_and_figures(study):
     doc = json.loads((out / "metrics.json").read_text())
     assert set(doc["cases"]) == {"ffpd", "pd", "backstepping", "ffpd_u02", "ffpd_u05", "ffpd_u10", "ffpd_u15"}
     assert "| FF+PD | base position (mm) |" in (out / "table4.md").read_text()
+    assert "| FF+PD | target position error (mm) | " in (out / "table4.md").read_text()
     assert "| 15 % |" in (out / "table5.md").read_text()
+    for name, m in doc["cases"].items():     # the target error's parts reach metrics.json, in mm
+        assert set(m["target_error_parts"]) == {"base_translation_mm", "base_rotation_mm", "arm_tracking_mm"}
+        # the base starts at the desired pose, so the translation part's extremes are the base's
+        assert m["target_error_parts"]["base_translation_mm"] == pytest.approx(m["base_pos_max_mm"], abs=1e-12)
     pngs = sorted((out / "figures").glob("*.png"))
-    assert len(pngs) == 7
+    assert (out / "figures" / "target_error_parts.png") in pngs
+    assert len(pngs) == 8
     for png in pngs:
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
     assert (out / "runs" / "ffpd.csv").exists() and (out / "index.md").exists()
+
+
+def _made_up_metrics() -> dict:
+    """Table input with distinct values per axis: target attitude in the metrics' (psi, theta, phi) order."""
+    metrics = {}
+    for i, case in enumerate(STUDY_CASES):
+        scale = 2.0 if case.method != "ffpd" else 1.0 + 0.1 * i
+        metrics[case.name] = {
+            "base_pos_max_mm": [0.01 * scale, 0.02 * scale, 0.03 * scale],
+            "base_att_max_deg": [0.001 * scale, 0.002 * scale, 0.003 * scale],
+            "target_pos_max_mm": [1.0 * scale, 2.0 * scale, 3.0 * scale],
+            "target_att_max_deg": [0.3 * scale, 0.2 * scale, 0.1 * scale] if case.method == "ffpd" else [0.4, 0.4, 0.4],
+            "target_error_parts": {"base_translation_mm": [0.5, 0.25, 0.125], "base_rotation_mm": [1.5, -2.5, 3.5],
+                                   "arm_tracking_mm": [1e-12, -2e-12, 3e-12]}}
+    return metrics
+
+
+def test_the_tables_print_the_target_attitude_in_x_y_z_order_with_its_euler_names():
+    """The metrics hold the target's Z-Y-X Euler errors as (psi, theta, phi) = about (z, y, x); the
+    tables (titled x, y, z) and the paper (along x_I, y_I, z_I) list x first: printed (phi, theta,
+    psi), and the improvement over PD compares phi with phi: (0.4 - 0.1) / 0.4 = 75 % on x."""
+    metrics, ref = _made_up_metrics(), reference_values()
+    t4, t5 = table4(metrics, ref), table5(metrics, ref)
+    label = "target attitude error (deg; Z-Y-X Euler phi, theta, psi)"
+    assert f"| FF+PD | {label} | 0.1, 0.2, 0.3 | - | - | - | 0.083, -0.06, -0.072 |" in t4
+    assert f"| PD | {label} | 75, 50, 25 | 69.78, 68.9, 69.84 |" in t4
+    assert "| target attitude error (deg) |" not in t4      # the former label, read as x, y, z
+    # the target position rows carry the three parts of the error
+    assert ("| method | quantity | ours | base translation (mm) | base rotation x lever arm (mm) | "
+            "arm tracking (mm) | paper |") in t4
+    assert ("| FF+PD | target position error (mm) | 1, 2, 3 | 0.5, 0.25, 0.125 | 1.5, -2.5, 3.5 | "
+            "1e-12, -2e-12, 3e-12 |") in t4
+    assert "| PD | target position error (mm) | 50, 50, 50 | 67.04, 64.62, 48.9 |" in t4
+    # the base rows keep their order (X-Y-Z Euler angles are about x, y, z already)
+    assert "| PD | base attitude (deg) | 50, 50, 50 | 66.13, 69.55, 69.05 |" in t4
+    assert "| target attitude (deg; Z-Y-X Euler phi, theta, psi) |" in t5
+    u15 = [line for line in t5.splitlines() if line.startswith("| 15 % |")][0]
+    s = metrics["ffpd_u15"]["target_att_max_deg"]
+    assert u15.endswith(f"| {s[2]:.4g}, {s[1]:.4g}, {s[0]:.4g} |")
