@@ -30,8 +30,7 @@ import numpy as np
 from ...controller import ccontroller
 from ...controller.settings import ControllerSettings
 from .. import fmu_generate as fg
-from ..controller_fmu.runtime import VARIABILITY
-from ..controller_fmu.variables import UNITS, VARIABLES
+from ..controller_fmu.variables import UNITS, VARIABILITY, VARIABLES, input_starts
 
 GENERATOR = "satfmu.fmu_src.controller_c_fmu.generate"
 HEADER_NAME = "variables.h"
@@ -64,9 +63,7 @@ def start_values(params) -> list:
     ControllerSettings.from_parameters, inputs from the base's initial state, as the pythonfmu
     runtime (fmu_src/controller_fmu/runtime.py, ControllerInstance) starts them."""
     settings = ControllerSettings.from_parameters(params)
-    b = params.base
-    inputs = np.concatenate([b.initial_position, b.initial_euler_xyz, b.initial_velocity,
-                             b.initial_angular_velocity]).astype(float)
+    inputs = input_starts(params)
     out = []
     for v in VARIABLES:
         if v.causality == "parameter":

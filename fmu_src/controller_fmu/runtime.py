@@ -40,7 +40,7 @@ from ...controller.planning import PlanningError
 from ...controller.settings import ControllerSettings, SettingsError
 from ...plant.parameters import load_parameters
 from . import guard
-from .variables import N_INPUTS, UNITS, VARIABLES, Variable
+from .variables import UNITS, VARIABILITY, VARIABLES, Variable, input_starts  # noqa: F401 (UNITS: the slaves read it here)
 
 # Read once, when the module is imported: a host that instantiates the FMU again after deleting
 # the first extraction directory (fmpy.simulate_fmu does) gets this module from sys.modules.
@@ -51,9 +51,6 @@ LIBRARY = str(_BUNDLED_LIBRARY) if _BUNDLED_LIBRARY.is_file() else None
 PARAMETERS = load_parameters()
 
 INPUT_NAMES = [v.name for v in VARIABLES if v.causality == "input"]
-#: FMI variability of each causality: parameters are fixed (set before initialisation ends),
-#: inputs continuous (the plant's measured state), outputs discrete (held over a step)
-VARIABILITY = {"parameter": "fixed", "input": "continuous", "output": "discrete"}
 
 #: the C output struct as one float64 vector: offset of each field (satctl_outputs is all doubles)
 OUTPUT_FIELDS = {name: getattr(SatctlOutputs, name).offset // 8 for name, _ in SatctlOutputs._fields_}
@@ -149,10 +146,7 @@ class ControllerInstance:
     def __init__(self):
         self.params = PARAMETERS
         self.settings = ControllerSettings.from_parameters(self.params)
-        b = self.params.base
-        self.inputs = np.concatenate([b.initial_position, b.initial_euler_xyz, b.initial_velocity,
-                                      b.initial_angular_velocity]).astype(float)
-        assert len(self.inputs) == N_INPUTS
+        self.inputs = input_starts(self.params)
         self._zero = _flat(SatctlOutputs())          # the outputs before a controller exists: zeros
         #: the held outputs: a view on the C controller's output struct (or the zeros)
         self.outputs = self._zero

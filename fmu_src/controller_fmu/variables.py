@@ -86,6 +86,21 @@ _OUTPUTS = (
     ("target_des.euler", "target_euler", 0, 3, "rad", "planned target attitude, Z-Y-X Euler angles"),
 )
 
+#: FMI variability of each causality: parameters are fixed (set before initialisation ends),
+#: inputs continuous (the plant's measured state), outputs discrete (held over a step)
+VARIABILITY = {"parameter": "fixed", "input": "continuous", "output": "discrete"}
+
+
+def input_starts(params) -> np.ndarray:
+    """Start values of the inputs (in table order): the base's initial state of the parameter set."""
+    b = params.base
+    x = np.concatenate([b.initial_position, b.initial_euler_xyz, b.initial_velocity,
+                        b.initial_angular_velocity]).astype(float)
+    if len(x) != N_INPUTS:
+        raise RuntimeError(f"the parameter set's initial base state has {len(x)} numbers, the FMU {N_INPUTS} inputs")
+    return x
+
+
 UNITS = {  # unit name -> SI base-unit exponents (kg, m, s, rad)
     "m": dict(m=1), "m/s": dict(m=1, s=-1), "rad": dict(rad=1), "rad/s": dict(rad=1, s=-1),
     "rad/s2": dict(rad=1, s=-2), "N": dict(kg=1, m=1, s=-2), "N.m": dict(kg=1, m=2, s=-2),
