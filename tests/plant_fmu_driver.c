@@ -9,38 +9,9 @@
  * usage: plant_fmu_driver BINARY GUID VR_THRUST1 VR_QDD1 VR_BASE_R1 VR_SOLVER_H STEPS
  * exit status 0 when every call behaved as expected.
  */
-#include <dlfcn.h>
 #include <math.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
 
-#include "fmi2Functions.h"
-
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
-                   fmi2String message, ...) {
-    (void)env;
-    (void)category;
-    if (status != fmi2OK) fprintf(stderr, "[%s status %d] %s\n", name, (int)status, message);
-}
-
-static void *symbol(void *lib, const char *name) {
-    void *s = dlsym(lib, name);
-    if (!s) {
-        fprintf(stderr, "missing symbol %s\n", name);
-        exit(2);
-    }
-    return s;
-}
-
-#define LOAD(T, name) T *name; { void *s_ = symbol(lib, #name); memcpy(&name, &s_, sizeof(name)); }
-#define CHECK(call)                                                                 \
-    do {                                                                            \
-        if ((call) != fmi2OK) {                                                     \
-            fprintf(stderr, "failed: %s (line %d)\n", #call, __LINE__);              \
-            return 1;                                                               \
-        }                                                                           \
-    } while (0)
+#include "fmi2_host.h"
 
 int main(int argc, char **argv) {
     if (argc != 8) {
