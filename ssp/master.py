@@ -24,6 +24,7 @@ from __future__ import annotations
 import ctypes
 import math
 import shutil
+import signal
 import tempfile
 import time as _time
 import weakref
@@ -270,24 +271,25 @@ class Master:
         s.env = _next_env[0]
         _next_env[0] += 1
         _LOGS[s.env] = s.log
-        try:
-            if s.fmi == 2:
-                s.fmu = FMU2Slave(**kwargs)
-                s._callbacks = _fmi2_callbacks(s.env)
-                s.fmu.instantiate(callbacks=s._callbacks, loggingOn=True)
-            else:
-                s.fmu = FMU3Slave(**kwargs)
-                log = s.log
+        with _HeldInterrupts():
+            try:
+                if s.fmi == 2:
+                    s.fmu = FMU2Slave(**kwargs)
+                    s._callbacks = _fmi2_callbacks(s.env)
+                    s.fmu.instantiate(callbacks=s._callbacks, loggingOn=True)
+                else:
+                    s.fmu = FMU3Slave(**kwargs)
+                    log = s.log
 
-                def log_message(env, status, category, message, log=log):
-                    log.append((status, (category or b"").decode("utf-8", "replace"),
-                                (message or b"").decode("utf-8", "replace")))
+                    def log_message(env, status, category, message, log=log):
+                        log.append((status, (category or b"").decode("utf-8", "replace"),
+                                    (message or b"").decode("utf-8", "replace")))
 
-                s.fmu.instantiate(loggingOn=True, logMessage=log_message)
-        except Exception as exc:
-            _reraise_interrupt(s)
-            raise MasterError(f"component {s.name!r}: instantiation of {s.path.name} failed ({exc}); "
-                              f"FMU log: {s.log_text() or 'empty'}", component=s.name) from None
+                    s.fmu.instantiate(loggingOn=True, logMessage=log_message)
+            except Exception as exc:
+                _reraise_interrupt(s)
+                raise MasterError(f"component {s.name!r}: instantiation of {s.path.name} failed ({exc}); "
+                                  f"FMU log: {s.log_text() or 'empty'}", component=s.name) from None
         s.instance = s.fmu.component
         s.state = "instantiated"
         self._logging(s)
@@ -715,6 +717,38 @@ def _cleanup(slots: list, tmp: str) -> None:
             s.fmu = None
             _LOGS.pop(s.env, None)
     shutil.rmtree(tmp, ignore_errors=True)
+
+
+class _HeldInterrupts:
+    """Ctrl-C while an FMU is loaded and instantiated is recorded and raised afterwards: a Python FMU
+    cannot protect itself before its first line runs (pythonfmu imports its module), a failed import
+    fails the instantiation, and pythonfmu3 (FMI 3) then crashes the process. Main thread only. An
+    FMU that wrapped this handler meanwhile keeps its wrapper, which then reaches the previous one."""
+
+    def __enter__(self):
+        self.held, self.previous, self.active = [], None, True
+        try:
+            previous = signal.getsignal(signal.SIGINT)
+            if callable(previous):
+                signal.signal(signal.SIGINT, self._handle)
+                self.previous = previous
+        except ValueError:
+            pass
+        return self
+
+    def _handle(self, signum, frame):
+        if self.active:
+            self.held.append(signum)
+            return None
+        return self.previous(signum, frame)
+
+    def __exit__(self, *exc) -> None:
+        self.active = False
+        if self.previous is not None:
+            if signal.getsignal(signal.SIGINT) == self._handle:
+                signal.signal(signal.SIGINT, self.previous)
+            if self.held:
+                raise KeyboardInterrupt
 
 
 def _reraise_interrupt(s: _Slot) -> None:

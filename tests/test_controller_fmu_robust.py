@@ -15,6 +15,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import sysconfig
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -318,6 +319,51 @@ def test_sigint_at_random_times_in_a_plain_fmpy_host(fmus, tmp_path, fmi_version
             (cmd[-2:], proc.stdout, proc.stderr[-2000:])
 
 
+INSTANTIATE_HOST = r'''
+"""SIGINT at a random time during the first instantiation (the FMU imports its modules then)."""
+import os, signal, sys, threading, time
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
+
+path, version, delay = sys.argv[1], int(sys.argv[2]), float(sys.argv[3])
+md = read_model_description(path)
+fmu = (FMU2Slave if version == 2 else FMU3Slave)(guid=md.guid, unzipDirectory=extract(path), instanceName="c",
+                                                  modelIdentifier=md.coSimulation.modelIdentifier)
+threading.Timer(delay, os.kill, (os.getpid(), signal.SIGINT)).start()
+done = False
+try:
+    fmu.instantiate()
+    done = True
+    time.sleep(1.0)
+    print("not interrupted")
+except KeyboardInterrupt:
+    print("interrupted after instantiation" if done else "interrupted before the FMU ran", flush=True)
+except Exception as exc:
+    print(f"failed: {exc}", flush=True)
+if done:
+    fmu.freeInstance()
+print("done", flush=True)
+'''
+
+
+@pytest.mark.parametrize("fmi_version", [2, 3])
+def test_sigint_while_the_fmu_loads_its_modules(fmus, tmp_path, fmi_version):
+    """Ctrl-C during the first fmi2Instantiate / fmi3InstantiateCoSimulation, while the FMU imports its
+    modules: the FMU holds it from the first line of its slave module and the host gets it when the
+    call has returned; 10 runs each. (Before: FMI 2 failed to instantiate, pythonfmu3 segfaulted its
+    host 36 of 40 times - it crashes whenever the slave module fails to import.)"""
+    script = tmp_path / "instantiate_host.py"
+    script.write_text(INSTANTIATE_HOST)
+    rng = random.Random(fmi_version + 10)
+    cmds = [[PY, str(script), str(fmus[fmi_version]), str(fmi_version), f"{rng.uniform(0.0, 0.08):.3f}"]
+            for _ in range(10)]
+    for cmd, proc in zip(cmds, _run_all(cmds, timeout=300)):
+        assert proc.returncode == 0 and not _crashed(proc), (cmd[-1], proc.returncode, proc.stderr[-2000:])
+        assert proc.stdout.startswith("interrupted ") and proc.stdout.rstrip().endswith("done"), \
+            (cmd[-1], proc.stdout, proc.stderr[-2000:])
+
+
 # ------------------------------------------------------------------------------------------------
 # process exit of a native C host (libpython preloaded)
 # ------------------------------------------------------------------------------------------------
@@ -370,33 +416,131 @@ def test_satfmu_run_processes_all_exit_cleanly(package, tmp_path):
         assert "written:" in proc.stdout
 
 
-def _interrupt(cmd, delay):
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def _interrupt(cmd, delay, tmp: Path, after_start: bool):
+    """Run ``cmd`` (its temporary files in ``tmp``), send SIGINT ``delay`` s after it started - or,
+    with ``after_start``, after the master has extracted the FMUs (its folder appears in ``tmp``).
+    Returns (status, stderr, late): ``late`` when the run had already written its results
+    (unbuffered stdout, timed as it arrives) when the signal was sent."""
+    tmp.mkdir(parents=True, exist_ok=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1", "TMPDIR": str(tmp)})
+    written = []
+
+    def read():
+        for line in proc.stdout:
+            if line.startswith("written:"):
+                written.append(time.monotonic())
+    reader = threading.Thread(target=read)
+    reader.start()
+    if after_start:
+        while not any(tmp.glob("satfmu_master_*")) and proc.poll() is None:
+            time.sleep(0.002)
     time.sleep(delay)
+    sent = time.monotonic()
     proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=120)
-    return proc.returncode, out, err
+    err = proc.stderr.read()
+    proc.wait(timeout=120)
+    reader.join()
+    return proc.returncode, err, bool(written) and written[0] < sent
 
 
 def test_ctrl_c_during_satfmu_run_exits_130_with_one_line(package, tmp_path):
-    """SIGINT at random times while `satfmu run` works (imports, loading and instantiating the FMUs,
-    initialisation, the co-simulation loop): 20 of 20 exit with status 130, print one line
-    (`satfmu[ run]: interrupted`) and dump no core. Half of the times fall in the co-simulation
-    itself (the window is measured on an uninterrupted run first)."""
+    """SIGINT at random times while `satfmu run` works: 20 of 20 exit with status 130, print one line
+    (`satfmu[ run]: interrupted`) and dump no core. Half of the signals come at a random time of the
+    whole process (imports mostly), half at a random time after the master has extracted the FMUs
+    (instantiation, initialisation, the co-simulation loop). A signal that comes only after the run
+    had written its results (seen on its unbuffered stdout) is sent again earlier."""
     calibration = _run_all([_run_cmd(package, tmp_path, f"cal{k}", 20) for k in range(PARALLEL)], timeout=300)
     assert all(p.returncode == 0 for p in calibration), [p.stderr[-1000:] for p in calibration]
     t0 = time.perf_counter()
     proc = subprocess.run(_run_cmd(package, tmp_path, "cal", 20), capture_output=True, text=True, timeout=300)
     total = time.perf_counter() - t0
-    wall = float(proc.stdout.split(" s wall")[0].rsplit(" in ", 1)[1])    # the co-simulation's own time
-    done = total - 0.15                                                  # results written, shutdown left
+    wall = float(proc.stdout.split(" s wall")[0].rsplit(" in ", 1)[1])     # the co-simulation's own time
     rng = random.Random(20)
-    delays = [rng.uniform(0.3, done - 0.3) if k % 2 else rng.uniform(max(0.3, done - wall), done - 0.3)
-              for k in range(20)]
+    plan = [(rng.uniform(0.0, 0.9 * wall), True) if k % 2 == 0 else (rng.uniform(0.05, total - 0.3), False)
+            for k in range(20)]
     cmds = [_run_cmd(package, tmp_path, f"i{k}", 20, fmi=2 + (k // 2) % 2) for k in range(20)]
+
+    def attempt(k):
+        delay, after_start = plan[k]
+        for n in range(5):
+            code, err, late = _interrupt(cmds[k], delay, tmp_path / f"tmp{k}_{n}", after_start)
+            if not late:
+                return delay, after_start, code, err
+            delay *= 0.7
+        raise AssertionError(f"{cmds[k]}: the run always ended before the signal")
+
     with ThreadPoolExecutor(PARALLEL) as pool:
-        results = list(pool.map(_interrupt, cmds, delays))
-    for delay, (code, out, err) in zip(delays, results):
+        results = list(pool.map(attempt, range(20)))
+    for delay, after_start, code, err in results:
         lines = [line for line in err.splitlines() if line.strip()]
-        assert code == 130 and len(lines) == 1 and lines[0].endswith(": interrupted"), (delay, code, err[-2000:])
+        assert code == 130 and len(lines) == 1, (delay, after_start, code, err[-2000:])
         assert lines[0] in ("satfmu: interrupted", "satfmu run: interrupted") and "core" not in err
+        if after_start:
+            assert lines[0] == "satfmu run: interrupted"
+
+
+# ------------------------------------------------------------------------------------------------
+# libcosim (libcosimpy): a KeyboardInterrupt inside doStep, Ctrl-C at random times, process exit
+# ------------------------------------------------------------------------------------------------
+
+LIBCOSIM_HOST = r'''
+import os, signal, sys, threading, time
+from satfmu.ssp.libcosim import LibcosimError, run_libcosim
+
+ssp, mode, delay = sys.argv[1], sys.argv[2], float(sys.argv[3])
+record = ["controller.thruster.F[1]"]
+if mode == "fault":          # libcosim steps the FMU in its own worker thread
+    run_libcosim(ssp, "ffpd.ssd", stop=0.5, record=record)
+    for name, module in list(sys.modules.items()):
+        if name.startswith("satfmu_base_controller") and name.endswith("controller_fmu.runtime"):
+            def fail(self, t, h):
+                raise KeyboardInterrupt("injected")
+            module.ControllerInstance.do_step = fail
+    try:
+        run_libcosim(ssp, "ffpd.ssd", stop=0.5, record=record)
+        print("no error")
+    except (LibcosimError, KeyboardInterrupt) as exc:
+        print(f"stopped: {type(exc).__name__}", flush=True)
+    try:
+        time.sleep(0.3)
+    except KeyboardInterrupt:
+        pass
+else:
+    threading.Timer(delay, os.kill, (os.getpid(), signal.SIGINT)).start()
+    try:
+        for k in range(50):
+            run_libcosim(ssp, "ffpd.ssd", stop=5.0, record=record)
+        print("not interrupted")
+    except KeyboardInterrupt:
+        print("interrupted", flush=True)
+    except LibcosimError as exc:      # Ctrl-C while libcosim was loading, before any FMU Python ran
+        print(f"not loaded: {exc}", flush=True)
+print("done", flush=True)
+'''
+
+
+def test_libcosim_host_survives_exceptions_and_ctrl_c(package, tmp_path):
+    """libcosim (FMI Library, its own threads) runs the FMI 2 Python-controller variant: a
+    KeyboardInterrupt raised in doStep stops the run without a crash; Ctrl-C at random times (8 runs)
+    reaches the host as a KeyboardInterrupt (or is lost by libcosimpy, as without Python FMUs), or,
+    when it arrived while libcosim was loading the system in C, fails the FMU's instantiation (the signal surfaces in the first Python code the FMU
+    runs, pythonfmu's import of the slave module, before the FMU can hold it); every process exits 0."""
+    pytest.importorskip("libcosimpy")
+    script = tmp_path / "libcosim_host.py"
+    script.write_text(LIBCOSIM_HOST)
+    rng = random.Random(3)
+    cmds = [[PY, str(script), str(package), "fault", "0"]]
+    cmds += [[PY, str(script), str(package), "sigint", f"{rng.uniform(0.0, 0.8):.3f}"] for _ in range(8)]
+    results = _run_all(cmds, timeout=300)
+    for cmd, proc in zip(cmds, results):
+        assert proc.returncode == 0 and not _crashed(proc), (cmd[-2:], proc.returncode, proc.stderr[-2000:])
+        assert proc.stdout.rstrip().endswith("done"), (cmd[-2:], proc.stdout, proc.stderr[-2000:])
+    assert "stopped: " in results[0].stdout
+    # libcosimpy itself loses an interrupt now and then (2 of 60 with the native controller FMU, no
+    # Python FMU in the process; or the host is in a finalizer, CosimExecution.__del__): allowed
+    outcomes = [[line for line in p.stdout.splitlines()
+                 if line.startswith(("interrupted", "not interrupted", "not loaded: "))][0] for p in results[1:]]
+    assert all(o in ("interrupted", "not interrupted") or o.startswith("not loaded: ") and "findClass" in o
+               for o in outcomes), outcomes
+    assert outcomes.count("interrupted") >= 4, outcomes

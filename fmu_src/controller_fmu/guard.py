@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import _signal
 import _thread
+import atexit
 import ctypes
 import os
 import signal
@@ -180,34 +181,78 @@ _RETRY_S = 0.0005
 _INSIST = 3
 
 
+#: files and folders whose module-level code runs inside an FMU call (the FMU's imports at its first
+#: instantiation; pythonfmu executes the slave module a second time under its module name)
+ENTRY_FILES: set = set()
+ENTRY_FOLDERS: list = []
+#: what marks a frame as this FMU's code, shared by reference with the held-interrupt handler
+_MARKS = (ENTRY_CODES, ENTRY_FILES, ENTRY_FOLDERS)
+
+
 def _make_handler(previous):
-    codes: set = set()
-    state = {"held": 0, "presses": 0, "retrip": False}
+    registry: list = []         # the _MARKS of every FMU (bundled copy of this module) using it
+    state = {"held": 0, "presses": 0, "retrip": False, "stop": False}
+
+    def inside_fmu(frame) -> bool:
+        while frame is not None:
+            code = frame.f_code
+            for codes, files, folders in registry:
+                if code in codes or code.co_filename in files or \
+                        (folders and code.co_filename.startswith(tuple(folders))):
+                    return True
+            frame = frame.f_back
+        return False
+
+    # the held interrupt is offered again from a helper thread: one at a time (`running` is held by
+    # it), stopped before the interpreter finalises (a Python 3.11 thread waking up in a sleep while
+    # the interpreter deletes thread states dies with a fatal error); once the host has replaced the
+    # handler the interrupt goes to the host's new handler
+    running = _thread.allocate_lock()
+    main_thread = _thread.get_ident()   # created in the main thread (signal.signal works only there)
 
     def keep_offering(signum):
-        while state["held"]:
-            time.sleep(_RETRY_S)
-            if state["held"]:
-                state["retrip"] = True
-                _thread.interrupt_main(signum)
+        while True:
+            try:
+                while True:
+                    time.sleep(_RETRY_S)
+                    if not state["held"] or state["stop"]:
+                        break
+                    if _signal.getsignal(signum) is not handler:
+                        # the host replaced the handler: hand the interrupt to its new one, once,
+                        # when its main thread is outside FMU code (the new one may raise anywhere)
+                        if inside_fmu(sys._current_frames().get(main_thread)):
+                            continue
+                        state["held"] = 0
+                        _thread.interrupt_main(signum)
+                        break
+                    state["retrip"] = True
+                    _thread.interrupt_main(signum)
+            finally:
+                running.release()
+            # held again just as this helper was ending (the handler saw it running): go on
+            if not state["held"] or state["stop"] or not running.acquire(False):
+                return
+
+    def stop_offering():
+        state["stop"] = True
+        with running:                    # wait for a running helper (at most one retry period)
+            pass
 
     def handler(signum, frame):
         retrip, state["retrip"] = state["retrip"], False
-        f = frame
-        while f is not None and f.f_code not in codes:
-            f = f.f_back
-        if f is not None:                                 # an FMU call is running
+        if inside_fmu(frame):                             # an FMU call is running
             if not retrip:
                 state["presses"] += 1
             if state["presses"] < _INSIST:
-                if not state["held"]:
-                    state["held"] = signum
+                state["held"] = signum
+                if not state["stop"] and running.acquire(False):   # else the running helper goes on
                     _thread.start_new_thread(keep_offering, (signum,))
                 return None
         state["held"] = state["presses"] = 0
         return previous(signum, frame)
 
-    handler.satfmu_fmu_entry_codes = codes
+    atexit.register(stop_offering)
+    handler.satfmu_fmu_registry = registry
     handler.satfmu_previous = previous
     return handler
 
@@ -217,37 +262,55 @@ _SIGINT = int(signal.SIGINT)
 _installed = [None]
 
 
-def defer_interrupts() -> None:
+def defer_interrupts(host=None) -> None:
     """Make the host's SIGINT handler hold interrupts while FMU code runs (module docstring, 2).
 
     Only possible, and only needed, in the main thread of a Python host whose handler is a Python
     callable; elsewhere (a native host, another thread, SIG_DFL, SIG_IGN) nothing changes. Called
-    at instantiation and by every doStep (a host may install its own handler after loading the
-    FMU; it is wrapped in turn), in ~0.2 us when nothing changed."""
+    while the FMU's modules are imported, at instantiation and by every doStep (a host may install
+    its own handler after loading the FMU; it is wrapped in turn), in ~0.05 us when nothing changed.
+    ``host``: the host's handler to wrap when a temporary one is installed (see :func:`hold_interrupts_in`)."""
     try:
-        current = _signal.getsignal(_SIGINT)      # the C function: signal.getsignal maps enums (~2 us)
-        if current is _installed[0]:
+        current = _signal.getsignal(_SIGINT) if host is None else host   # the C function (signal.getsignal
+        if current is _installed[0] and host is None:                      # maps enums, ~2 us)
             return
-        codes = getattr(current, "satfmu_fmu_entry_codes", None)
-        if codes is not None:             # already wrapped (by this FMU or another one)
-            codes.update(ENTRY_CODES)
-            _installed[0] = current
-            return
-        if not callable(current):
-            return
-        handler = _make_handler(current)
-        handler.satfmu_fmu_entry_codes.update(ENTRY_CODES)
-        signal.signal(_SIGINT, handler)
-        _installed[0] = handler
+        registry = getattr(current, "satfmu_fmu_registry", None)
+        if registry is None:
+            if not callable(current):
+                return
+            current = _make_handler(current)
+            registry = current.satfmu_fmu_registry
+            signal.signal(_SIGINT, current)
+        elif host is not None:
+            signal.signal(_SIGINT, current)
+        if not any(marks is _MARKS for marks in registry):     # wrapped by another FMU: join it
+            registry.append(_MARKS)
+        _installed[0] = current
     except (ValueError, OSError, TypeError):   # not the main thread of the main interpreter
         pass
+
+
+def hold_interrupts_in(folder: str, module_name: str, host=None, held=()) -> None:
+    """Called first by the FMU's slave module: hold interrupts from now on while this FMU's modules
+    are imported (``folder``: the FMU's resources; ``module_name``: the file name pythonfmu gives its
+    second execution of the slave module), not only once the slave exists. The slave module's first
+    lines may have replaced the host's handler ``host`` by a stopgap that only recorded the signals
+    ``held`` (while this module was imported): the stopgap is replaced by the held-interrupt handler
+    around ``host`` in one step, and the recorded signals are raised again (held, now)."""
+    ENTRY_FILES.add(module_name)
+    folder = str(folder).rstrip("/") + "/"
+    if folder not in ENTRY_FOLDERS:
+        ENTRY_FOLDERS.append(folder)
+    defer_interrupts(host)
+    for signum in held:
+        _thread.interrupt_main(signum)
 
 
 def redeliver_interrupt() -> None:
     """A KeyboardInterrupt stopped an FMU call: raise it again in the host once the call has
     returned (only where the held-interrupt handler is installed, i.e. in a Python host)."""
     handler = _signal.getsignal(_SIGINT)
-    if getattr(handler, "satfmu_fmu_entry_codes", None) is not None:
+    if getattr(handler, "satfmu_fmu_registry", None) is not None:
         _thread.interrupt_main(_SIGINT)
 
 

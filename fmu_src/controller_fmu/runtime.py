@@ -328,15 +328,18 @@ class ControllerInstance:
 
     # ------------------------------------------------------------------ life cycle
     def setup_experiment(self, start_time: float) -> None:
+        guard.defer_interrupts()         # cheap; follows a host that installed its own SIGINT handler
         if not math.isfinite(start_time):
             raise FmuError(f"start time = {start_time!r}: must be finite")
         self.start_time = self.time = float(start_time)
 
     def enter_initialization_mode(self) -> None:
+        guard.defer_interrupts()
         self.phase = "initialization"
         self._restart_sensor()
 
     def exit_initialization_mode(self) -> None:
+        guard.defer_interrupts()
         self._build()
         self._restart_sensor()
         self.refresh()
