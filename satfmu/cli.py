@@ -76,6 +76,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{command}: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:   # an interrupt that an extension module's import turned into an ImportError
+        if not isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
+            raise
+        print(f"{command}: interrupted", file=sys.stderr)
+        return 130
     finally:
         if argv is None:   # the `satfmu` program: its work is done, the status stands - a Ctrl-C while
             import signal  # the interpreter shuts down (default action restored) must not kill it

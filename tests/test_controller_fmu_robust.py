@@ -405,13 +405,14 @@ def test_native_host_exits_cleanly_20_times(fmus, tmp_path):
     assert len({p.stdout for p in runs}) == 1 and len(runs[0].stdout.split()) == 2
 
 
-@pytest.mark.xfail(strict=False, reason="known limitation: in one CI run of four the native host did not stop on "
-                                        "a SIGINT 1.5 s after its start (a handler left by pythonfmu's "
-                                        "Py_Initialize that nothing runs in a native host)")
 @pytest.mark.skipif(not _libpython().is_file(), reason="this Python has no shared libpython to preload")
 def test_ctrl_c_stops_a_native_host(fmus, tmp_path):
     """Ctrl-C stops a native host as it would without the FMU (killed by SIGINT, no core): pythonfmu's
-    Py_Initialize had replaced the default action by Python's handler, which nothing runs there."""
+    Py_Initialize had replaced the default action by Python's handler, which nothing runs there; the
+    FMU restores it at the first line of its slave module. (A Ctrl-C in the tens of milliseconds
+    between pythonfmu's Py_Initialize and that line is lost: the signal is sent once the FMU's
+    modules are loading - numpy mapped into the process - when a CI run of four at a fixed 1.5 s
+    had hit that window.)"""
     driver = cc.compile_program([Path(__file__).with_name("controller_fmu_native.c")], tmp_path / "native",
                                 include_dirs=[fmi_headers_dir()], libraries=("dl",))
     shutil.unpack_archive(fmus[2], tmp_path / "fmu", "zip")
@@ -430,7 +431,16 @@ def native_ctrl_c(cmd, env) -> None:
     cmd = list(cmd)
     cmd[4] = "10000000"
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.5)
+    maps = Path(f"/proc/{proc.pid}/maps")
+    deadline = time.monotonic() + 60
+    while proc.poll() is None and time.monotonic() < deadline:
+        try:
+            if "_multiarray_umath" in maps.read_text():
+                break
+        except OSError:
+            pass
+        time.sleep(0.01)
+    time.sleep(0.3)
     proc.send_signal(signal.SIGINT)
     try:
         out, err = proc.communicate(timeout=30)

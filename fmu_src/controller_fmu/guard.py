@@ -62,6 +62,7 @@ import sys
 import time
 from collections import deque
 from pathlib import Path
+from sys import _getframe
 
 # --------------------------------------------------------------------------------------------
 # 1. exceptions
@@ -117,6 +118,9 @@ def guarded(method, error_status):
     keep pythonfmu's double release harmless have been taken (see the module docstring)."""
     def call(self, *args):
         try:
+            host = _getframe().f_back         # the host's frame that called the FMU (through C), if any
+            if host is not None:
+                HOST_CALL[0], HOST_CALL[1] = host, host.f_lasti
             if self._init_error is not None:
                 raise FailedInstance(self._init_error)
             return method(self, *args)
@@ -153,6 +157,7 @@ def binary_init(init, error_status):
         if from_binary:
             self._pythonfmu_refs = _pythonfmu_refs(self)
             defer_interrupts()
+            native_host_sigint()
             resources = getattr(self, "resources", None)
             protect_binary(resources if isinstance(resources, str) else None)
     __init__.__doc__ = init.__doc__
@@ -186,7 +191,12 @@ _INSIST = 3
 ENTRY_FILES: set = set()
 ENTRY_FOLDERS: list = []
 #: what marks a frame as this FMU's code, shared by reference with the held-interrupt handler
-_MARKS = (ENTRY_CODES, ENTRY_FILES, ENTRY_FOLDERS)
+#: the host frame of the latest FMU call and the instruction it was at: while that frame is still
+#: at that instruction and below the running code, the host is in a callback from inside the FMU
+#: call (its logger, which pythonfmu calls after the Python code returned): an interrupt there would
+#: be swallowed by ctypes, so it is held too
+HOST_CALL: list = [None, -1]
+_MARKS = (ENTRY_CODES, ENTRY_FILES, ENTRY_FOLDERS, HOST_CALL)
 
 
 def _make_handler(previous):
@@ -194,11 +204,15 @@ def _make_handler(previous):
     state = {"held": 0, "presses": 0, "retrip": False, "stop": False}
 
     def inside_fmu(frame) -> bool:
+        top = frame
         while frame is not None:
             code = frame.f_code
-            for codes, files, folders in registry:
+            for marks in registry:       # (codes, files, folders[, host call]): see _MARKS
+                codes, files, folders = marks[:3]
+                host = marks[3] if len(marks) > 3 else (None, -1)
                 if code in codes or code.co_filename in files or \
-                        (folders and code.co_filename.startswith(tuple(folders))):
+                        (folders and code.co_filename.startswith(tuple(folders))) or \
+                        (frame is host[0] and frame is not top and frame.f_lasti == host[1]):
                     return True
             frame = frame.f_back
         return False
@@ -301,9 +315,31 @@ def hold_interrupts_in(folder: str, module_name: str, host=None, held=()) -> Non
     folder = str(folder).rstrip("/") + "/"
     if folder not in ENTRY_FOLDERS:
         ENTRY_FOLDERS.append(folder)
+    native_host_sigint()
     defer_interrupts(host)
     for signum in held:
         _thread.interrupt_main(signum)
+
+
+def native_host_sigint() -> bool:
+    """In a native host (pythonfmu initialised Python, without arguments, in its own thread), give
+    SIGINT its default action back: Python's Py_Initialize replaced it by its own handler, which only
+    the interpreter's main thread - pythonfmu's idle thread - would ever act on, so Ctrl-C did nothing
+    at all while the FMU was loaded. True when restored. Never raises."""
+    try:
+        current = _signal.getsignal(_SIGINT)
+        if sys.orig_argv or current is not _signal.default_int_handler:
+            return False               # a Python host, or a handler someone chose
+        try:
+            signal.signal(_SIGINT, current)
+            return False               # the interpreter's main thread: a host that embeds Python itself
+        except ValueError:
+            pass
+        setsig = ctypes.PYFUNCTYPE(ctypes.c_void_p, ctypes.c_int, ctypes.c_void_p)(("PyOS_setsig", ctypes.pythonapi))
+        setsig(_SIGINT, ctypes.c_void_p(int(signal.SIG_DFL)))
+        return True
+    except Exception:                  # noqa: BLE001
+        return False
 
 
 def redeliver_interrupt() -> None:
