@@ -251,12 +251,11 @@ def test_any_exception_in_any_callback_then_free_does_not_crash(fmus, tmp_path, 
     for line in faults:
         # every injected exception fails the call (fmi2Fatal / fmi3Fatal, or the interrupt reaches the host)
         assert "returned" not in line.split(": ")[1], line
-    # an interrupt is handed back to the host as an interrupt; in CI a KeyboardInterrupt injected into
-    # one callback (set_values) was now and then reported as a failed call (status fmi2Fatal / fmi3Fatal)
-    # instead, which is still safe (no crash, the next free is clean) but not the intended delivery:
-    # most must arrive as interrupts, every one must fail the call
+    # every KeyboardInterrupt is handed back to the host as an interrupt (it once got lost now and then
+    # in CI: delivered inside fmpy's logger callback, which pythonfmu calls from inside the FMU call,
+    # where ctypes swallowed it; such callbacks are held now - 48 of 48 runs, three in parallel)
     interrupts = [line.split(": ")[1].lower() for line in faults if "KeyboardInterrupt:" in line]
-    assert interrupts and sum("interrupt" in r for r in interrupts) >= (len(interrupts) + 1) // 2, faults
+    assert interrupts and all("interrupt" in r for r in interrupts), faults
     assert "reset: next call failed" in lines and any(x.startswith("serialize: restore failed") for x in lines)
 
 
