@@ -5,7 +5,10 @@
  * integrates the model's Model Exchange callbacks with classic fourth-order
  * Runge-Kutta substeps of modelSolverStepSize(); when H is not a multiple of
  * it the last substep is shorter. Substep times are t + k*h (multiplied, not
- * accumulated), the end time is exactly t + H.
+ * accumulated), the end time is exactly t + H. With MODEL_TIME_EVENTS a
+ * substep with an event time strictly inside is done as two RK4 steps, up to
+ * the event and on from it (the substep grid stays t + k*h), and the model's
+ * discrete variables are updated at the end of every substep.
  */
 #include <math.h>
 #include <string.h>
@@ -26,6 +29,36 @@ static Status derivativesAt(ModelInstance *comp, double t, const double x[], dou
     return modelGetDerivatives(comp, dx);
 }
 
+/* One classic RK4 step of x from t0 to t1; leaves the instance at t1 with the new (projected) states. */
+static Status rk4Step(ModelInstance *comp, const char *function, double t0, double t1, double x[]) {
+    double xs[NX], k1[NX], k2[NX], k3[NX], k4[NX]; /* NX > 0 here (model.h) */
+    const double dt = t1 - t0;
+    Status status = derivativesAt(comp, t0, x, k1);
+    if (status > Warning) return status;
+    for (size_t j = 0; j < NX; j++) xs[j] = x[j] + 0.5 * dt * k1[j];
+    if ((status = derivativesAt(comp, t0 + 0.5 * dt, xs, k2)) > Warning) return status;
+    for (size_t j = 0; j < NX; j++) xs[j] = x[j] + 0.5 * dt * k2[j];
+    if ((status = derivativesAt(comp, t0 + 0.5 * dt, xs, k3)) > Warning) return status;
+    for (size_t j = 0; j < NX; j++) xs[j] = x[j] + dt * k3[j];
+    if ((status = derivativesAt(comp, t1, xs, k4)) > Warning) return status;
+    for (size_t j = 0; j < NX; j++) {
+        x[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+        if (!isfinite(x[j])) {
+            logError(comp, "%s: state \"%s\" became %g at t = %.9g s: the integration failed.", function,
+                     MODEL_VARIABLES[modelStateValueReference(j)].name, x[j], t1);
+            return Error;
+        }
+    }
+    comp->s.time = t1;
+    modelSetContinuousStates(comp, x);
+    modelAfterSubstep(comp);
+#if MODEL_TIME_EVENTS
+    modelUpdateDiscreteStates(comp);
+#endif
+    modelGetContinuousStates(comp, x); /* after the projection */
+    return OK;
+}
+
 /* [t, t + H] in RK4 substeps; leaves the instance at the end time. */
 static Status integrate(ModelInstance *comp, const char *function, double t, double H) {
     const double h = modelSolverStepSize(comp);
@@ -44,32 +77,21 @@ static Status integrate(ModelInstance *comp, const char *function, double t, dou
     if (n == 0) n = 1;
     const double tEnd = t + H;
 
-    double x[NX], xs[NX], k1[NX], k2[NX], k3[NX], k4[NX]; /* NX > 0 here (model.h) */
+    double x[NX];
     modelGetContinuousStates(comp, x);
     for (size_t i = 0; i < n; i++) {
-        const double t0 = t + (double)i * h;
         const double t1 = (i + 1 == n) ? tEnd : t + (double)(i + 1) * h;
-        const double dt = t1 - t0;
-        Status status = derivativesAt(comp, t0, x, k1);
-        if (status > Warning) return status;
-        for (size_t j = 0; j < NX; j++) xs[j] = x[j] + 0.5 * dt * k1[j];
-        if ((status = derivativesAt(comp, t0 + 0.5 * dt, xs, k2)) > Warning) return status;
-        for (size_t j = 0; j < NX; j++) xs[j] = x[j] + 0.5 * dt * k2[j];
-        if ((status = derivativesAt(comp, t0 + 0.5 * dt, xs, k3)) > Warning) return status;
-        for (size_t j = 0; j < NX; j++) xs[j] = x[j] + dt * k3[j];
-        if ((status = derivativesAt(comp, t1, xs, k4)) > Warning) return status;
-        for (size_t j = 0; j < NX; j++) {
-            x[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
-            if (!isfinite(x[j])) {
-                logError(comp, "%s: state \"%s\" became %g at t = %.9g s: the integration failed.", function,
-                         MODEL_VARIABLES[modelStateValueReference(j)].name, x[j], t1);
-                return Error;
-            }
-        }
-        comp->s.time = t1;
-        modelSetContinuousStates(comp, x);
-        modelAfterSubstep(comp);
-        modelGetContinuousStates(comp, x); /* after the projection */
+        double t0 = t + (double)i * h;
+        do { /* once, or in pieces that end at the event times inside the substep */
+            double tb = t1;
+#if MODEL_TIME_EVENTS
+            const double event = modelNextEventTime(comp, t0);
+            if (event < tb) tb = event;
+#endif
+            const Status status = rk4Step(comp, function, t0, tb, x);
+            if (status > Warning) return status;
+            t0 = tb;
+        } while (t0 < t1);
     }
     return OK;
 }

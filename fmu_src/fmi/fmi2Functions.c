@@ -301,13 +301,14 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
         logError(COMP, "fmi2NewDiscreteStates: null eventInfo.");
         return fmi2Error;
     }
-    /* no discrete states and no time or state events: the iteration ends at once */
+    /* no state events and discrete variables that follow from time: the iteration ends at once */
+    bool defined;
+    eventUpdate(COMP, &defined, &eventInfo->nextEventTime);
     eventInfo->newDiscreteStatesNeeded = fmi2False;
     eventInfo->terminateSimulation = fmi2False;
     eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
     eventInfo->valuesOfContinuousStatesChanged = fmi2False;
-    eventInfo->nextEventTimeDefined = fmi2False;
-    eventInfo->nextEventTime = 0.0;
+    eventInfo->nextEventTimeDefined = defined ? fmi2True : fmi2False;
     return fmi2OK;
 }
 

@@ -503,12 +503,15 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
                                     fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
     GUARD("fmi3UpdateDiscreteStates", EventMode);
+    bool defined;
+    double next;
+    eventUpdate(COMP, &defined, &next);
     if (discreteStatesNeedUpdate) *discreteStatesNeedUpdate = false;
     if (terminateSimulation) *terminateSimulation = false;
     if (nominalsOfContinuousStatesChanged) *nominalsOfContinuousStatesChanged = false;
     if (valuesOfContinuousStatesChanged) *valuesOfContinuousStatesChanged = false;
-    if (nextEventTimeDefined) *nextEventTimeDefined = false;
-    if (nextEventTime) *nextEventTime = 0.0;
+    if (nextEventTimeDefined) *nextEventTimeDefined = defined;
+    if (nextEventTime) *nextEventTime = next;
     return fmi3OK;
 }
 

@@ -561,3 +561,17 @@ Status setTimeChecked(ModelInstance *comp, const char *function, double time) {
 }
 
 #endif
+
+/* event mode (the front ends allow it in Model Exchange only) */
+void eventUpdate(ModelInstance *comp, bool *nextEventTimeDefined, double *nextEventTime) {
+#if MODEL_TIME_EVENTS
+    modelUpdateDiscreteStates(comp);
+    comp->s.valuesValid = false;
+    const double next = modelNextEventTime(comp, comp->s.time);
+#else
+    (void)comp;
+    const double next = INFINITY;
+#endif
+    *nextEventTimeDefined = isfinite(next);
+    *nextEventTime = isfinite(next) ? next : 0.0;
+}

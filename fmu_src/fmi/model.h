@@ -31,7 +31,11 @@
  *   MODEL_WORKSPACE_MEMORY the model allocates memory in its ModelWorkspace (with
  *                          comp->allocate) and releases it in modelReleaseWorkspace;
  *   MODEL_CHECK_STATE      a deserialized FMU state is checked by modelCheckState
- *                          before it can be set.
+ *                          before it can be set;
+ *   MODEL_TIME_EVENTS      the model's discrete variables change at times it knows in
+ *                          advance (modelNextEventTime, modelUpdateDiscreteStates): a
+ *                          Co-Simulation substep that would pass such a time ends there,
+ *                          and Model Exchange reports it as the next time event.
  * Without continuous states (NX == 0) a model does its own step and has no Model
  * Exchange interface.
  */
@@ -110,6 +114,9 @@ typedef struct {
 #endif
 #ifndef MODEL_CHECK_STATE
 #define MODEL_CHECK_STATE 0
+#endif
+#ifndef MODEL_TIME_EVENTS
+#define MODEL_TIME_EVENTS 0
 #endif
 #if NX == 0 && (MODEL_EXCHANGE || !MODEL_DISCRETE_STEP)
 #error "a model without continuous states (NX 0) needs MODEL_DISCRETE_STEP 1 and MODEL_EXCHANGE 0"
@@ -211,11 +218,15 @@ Status setContinuousStatesChecked(ModelInstance *comp, const char *function, con
 Status getDerivativesChecked(ModelInstance *comp, const char *function, double dx[], size_t nx);
 Status getNominalsChecked(ModelInstance *comp, const char *function, double nominals[], size_t nx);
 Status setTimeChecked(ModelInstance *comp, const char *function, double time);
+/* Event mode of Model Exchange: the discrete variables at the current time (MODEL_TIME_EVENTS) and the
+ * next time event (*defined false: none). */
+void eventUpdate(ModelInstance *comp, bool *nextEventTimeDefined, double *nextEventTime);
 
 /* Co-Simulation (cosimulation.c): checks the step against the instance's
  * time, then integrates [t, t + h] with classic RK4 substeps of
  * modelSolverStepSize() (the last substep is shorter when h is not a
- * multiple of it) or, with MODEL_DISCRETE_STEP, calls modelDoStep; the
+ * multiple of it; with MODEL_TIME_EVENTS a substep is split at an event
+ * time inside it) or, with MODEL_DISCRETE_STEP, calls modelDoStep; the
  * instance's time is t + h after a successful step. */
 Status doStep(ModelInstance *comp, const char *function, double currentCommunicationPoint,
               double communicationStepSize);
@@ -273,5 +284,15 @@ void modelAfterSubstep(ModelInstance *comp);
 
 /* Internal integrator step of Co-Simulation (s); not needed with MODEL_DISCRETE_STEP. */
 double modelSolverStepSize(const ModelInstance *comp);
+
+/* MODEL_TIME_EVENTS only: the earliest time > t at which the model's discrete variables change
+ * (INFINITY: none); a function of t and the parameters only. */
+double modelNextEventTime(const ModelInstance *comp, double t);
+/* MODEL_TIME_EVENTS only: the discrete variables that hold from the current time on (what is due
+ * at comp->s.time); called at the end of every Co-Simulation RK4 substep and in Model Exchange
+ * event mode (fmi2NewDiscreteStates, fmi3UpdateDiscreteStates). Between two calls the derivatives
+ * use the values it set, so a substep that ends at an event time sees the values before it. Their
+ * values at the start are the model's business (modelExitInitialization). */
+void modelUpdateDiscreteStates(ModelInstance *comp);
 
 #endif
