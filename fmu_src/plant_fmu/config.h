@@ -15,9 +15,12 @@
 #include "satdyn.h"
 #include "variables.h"
 
+/* wheel.ok[k] changes at wheel.fail_time[k]: substeps are split there, Model Exchange gets time events */
+#define MODEL_TIME_EVENTS 1
+
 /* Everything that makes up the FMU state; plain and pointer-free (a memcpy copies it). */
 typedef struct {
-    double real[N_VARIABLES];    /* every Float64 variable, indexed by value reference */
+    double real[N_VARIABLES];    /* every Float64 variable, indexed by value reference (wheel.ok included) */
     bool boolean[N_VARIABLES];   /* every Boolean variable, indexed by value reference */
     double joint_time;           /* time at which the joint inputs q, qd hold (origin of the extrapolation) */
     bool model_ready;            /* `model` is built from the current parameter values */

@@ -199,6 +199,8 @@ def _dependencies(s: Scalar, sc: list[Scalar]) -> list[Scalar] | None:
         return None
     if g.depends == "self":
         return [s]
+    if g.depends == "none":
+        return []
     return [x for x in sc if x.group is not None and x.group.c == g.depends]
 
 

@@ -13,12 +13,18 @@
  *     frame); force R sum f_i u_i, torque R sum r_i x f_i u_i (Eq. 26);
  *   - wheels: tau_k = clamp(wheel.tau[k], +-tau_max_k), and 0 while
  *     |Omega_k| >= speed_max_k with tau_k speeding the wheel up further (the speed
- *     can pass the limit by at most tau_max h / J in one substep); J_k dOmega_k/dt
- *     = tau_k, the base receives -R sum tau_k a_k and, through the core, the
- *     gyroscopic torque -w x (R h_w) with h_w = sum J_k Omega_k a_k;
+ *     can pass the limit by at most tau_max h / J in one substep), and 0 once the
+ *     wheel has failed (wheel.ok[k] = 0); J_k dOmega_k/dt = tau_k, the base
+ *     receives -R sum tau_k a_k and, through the core, the gyroscopic torque
+ *     -w x (R h_w) with h_w = sum J_k Omega_k a_k (a failed wheel's spin included);
  *   - disturbance: dist.F/T plus, if dist.builtin, d0 + d1 sin(2 pi t / period);
  *   - base acceleration from the core: H acc = wrench_ext - bias (composite
  *     inertia of the whole system about the base CoM, Newton-Euler bias).
+ *
+ * wheel.ok[k] is a discrete variable (MODEL_TIME_EVENTS): 0 from t >= wheel.fail_time[k]
+ * on, set at the start, at the end of every Co-Simulation substep and in Model Exchange
+ * event mode, never inside a substep, so that the substep ending at the fail time
+ * integrates the working wheel and the one starting there the failed one.
  */
 #include <math.h>
 #include <stdio.h>
@@ -192,13 +198,29 @@ static bool initializing(const ModelInstance *comp) {
     return comp->s.state == Instantiated || comp->s.state == InitializationMode;
 }
 
-/* Before the end of initialization the states follow the parameters. */
+/* wheel.ok: a wheel has failed from its fail time on */
+void modelUpdateDiscreteStates(ModelInstance *comp) {
+    for (int k = 0; k < N_WHEEL_OK; k++) V(VR_WHEEL_OK + k) = comp->s.time >= V(VR_WHEEL_FAIL_TIME + k) ? 0.0 : 1.0;
+}
+
+/* the next fail time after t */
+double modelNextEventTime(const ModelInstance *comp, double t) {
+    double next = INFINITY;
+    for (int k = 0; k < N_WHEEL_FAIL_TIME; k++) {
+        const double fail = comp->s.data.real[VR_WHEEL_FAIL_TIME + k];
+        if (fail > t && fail < next) next = fail;
+    }
+    return next;
+}
+
+/* Before the end of initialization the states follow the parameters (and wheel.ok the start time). */
 static Status sync_initial(ModelInstance *comp) {
     if (!initializing(comp)) return OK;
     if (prepare_model(comp) > Warning) return Error;
     double x[NX];
     initial_state_vector(comp, x);
     modelSetContinuousStates(comp, x);
+    modelUpdateDiscreteStates(comp);
     return OK;
 }
 
@@ -334,6 +356,7 @@ static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
         double tau = V(VR_WHEEL_TAU + k);
         tau = tau < -tmax ? -tmax : (tau > tmax ? tmax : tau);
         if ((speed >= smax && tau > 0.0) || (speed <= -smax && tau < 0.0)) tau = 0.0;
+        if (V(VR_WHEEL_OK + k) == 0.0) tau = 0.0; /* failed: no motor torque */
         V(VR_WHEEL_TAU_APPLIED + k) = tau;
         V(VR_DER_WHEEL_SPEED + k) = tau / J;
         const double *a = D->wheel_axis[k];

@@ -29,13 +29,26 @@ stated in the description):
 ``thruster.*``                ``r[i,1..3]`` position, ``u[i,1..3]`` force direction (base
                               frame), ``Fmax[i]``; input ``F[i]``, output ``F_applied[i]``
 ``wheel.*``                   ``axis[k,1..3]``, ``J[k]``, ``tau_max[k]``, ``speed_max[k]``,
-                              ``speed0[k]``; input ``tau[k]``; outputs ``tau_applied[k]``,
-                              ``speed[k]``
+                              ``speed0[k]``, ``fail_time[k]``; input ``tau[k]``; outputs
+                              ``tau_applied[k]``, ``speed[k]``, ``ok[k]``
 ``dist.*``                    built-in profile d0 + d1 sin(2 pi t / period): ``builtin``,
                               ``period``, ``F0``, ``F1``, ``T0``, ``T1``; inputs ``F``, ``T``;
                               outputs ``F_applied``, ``T_applied`` (total applied)
 ``solver.h``                  RK4 substep of Co-Simulation
 ============================  ============================================================
+
+Reaction-wheel failure: from t >= ``wheel.fail_time[k]`` on, wheel k's motor gives no torque
+whatever is commanded (``wheel.tau_applied[k]`` = 0); the wheel spins on freely at the speed it
+had, its spin momentum still part of the system's. ``wheel.ok[k]`` (Real, discrete) is 1.0 while
+the wheel works and 0.0 from its fail time on, so at a communication point t it is 0 exactly when
+t >= fail_time. The fail time's default is :data:`WHEEL_NEVER` = 1e300 s ("never": a finite
+sentinel, because the SSP author and the modelDescription writer accept finite numbers only); a
+fail time at or before the start time means failed from the start; NaN and +-inf are refused like
+every non-finite value (``fmi2SetReal: parameter "wheel.fail_time[2]" = nan is not a finite
+number``). Co-Simulation splits the RK4 substep at a fail time that falls inside it, so the result
+does not depend on where the failure falls among the substeps; Model Exchange reports the next
+fail time as a time event. The two groups are last in the table, so that the value references of
+every other variable are those of the plant without them.
 
 Not variables of the plant: the box sizes (drawing only), joint limits and
 the mission and controller sections (the controller's business), the
@@ -116,8 +129,9 @@ class Group:
     derivative_of: str | None = None
     state: bool = False
     nominal: float | None = None
-    depends: str | None = None   # outputs: "self" (a state output), or the `c` of a state group it is computed
-                                 # from; None: may depend on every input (direct feedthrough)
+    depends: str | None = None   # outputs: "self" (a state output), the `c` of a state group it is computed
+                                 # from, or "none" (a function of time and parameters only); None: may depend
+                                 # on every input (direct feedthrough)
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -150,6 +164,9 @@ def _inertia6(matrix) -> list[float]:
 
 IDX = lambda n: tuple(range(1, n + 1))  # noqa: E731  1-based labels
 INERTIA = tuple(INERTIA_COMPONENTS)
+
+#: the default of ``wheel.fail_time[k]``: the wheel never fails (s)
+WHEEL_NEVER = 1e300
 
 
 def _body(prefix: str, c: str, what: str, core: str, get, n: int | None = None, com: bool = True) -> list[Group]:
@@ -370,6 +387,16 @@ TABLE: list[Group] = [
          lambda p: list(p.disturbance.torque_d0)),
     _vec("dist.T1[{0}]", "DIST_T1", "built-in disturbance torque, sine amplitude, inertial", "N.m",
          lambda p: list(p.disturbance.torque_d1)),
+    # ---------------------------------------------------------------- reaction-wheel failure (last: the value
+    # references above are those of the plant without it)
+    Group("wheel.fail_time[{0}]", "WHEEL_FAIL_TIME", "parameter", "fixed",
+          "time from which reaction wheel k has failed: its motor torque is 0 whatever wheel.tau[k] commands "
+          "and the wheel spins on freely (1e300: never; at or before the start time: failed from the start)",
+          "s", dims=(IDX(4),), start=lambda p: [WHEEL_NEVER] * len(p.wheels)),
+    Group("wheel.ok[{0}]", "WHEEL_OK", "output", "discrete",
+          "1 while reaction wheel k works, 0 from wheel.fail_time[k] on: a 0/1 flag, Real so that every "
+          "importer can connect it to the controller's Real input of the same name",
+          dims=(IDX(4),), initial="calculated", depends="none"),
 ]
 
 MODEL_NAME = "CombinedSystem"
@@ -381,6 +408,8 @@ DESCRIPTION = (
     "of the joint inputs from the step's start (q + qd s + qdd s^2/2, qd + qdd s, constant qdd); a joint "
     "input left unset continues that extrapolation. Thrust, wheel torque and the extra disturbance are held "
     "over the step; the base pose, twist and wheel speeds are integrated with RK4 substeps of solver.h. "
+    "Reaction wheel k gets no motor torque from wheel.fail_time[k] on (a substep is split there; in Model "
+    "Exchange it is a time event) and spins on freely; wheel.ok[k] says whether it works. "
     "Model Exchange: states base.r, base.quat, base.v, base.w, wheel.speed.")
 
 
