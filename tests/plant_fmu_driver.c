@@ -3,10 +3,10 @@
  * dlopens the binary and runs, twice, a Co-Simulation instance through
  * instantiate / initialise / N steps (inputs set and outputs read at every
  * step, FMU state got, serialized, restored and freed, one rejected NaN
- * input) / terminate / free, and a Model Exchange instance through a few
- * derivative evaluations.
+ * input, reaction wheel 1 failing inside a step) / terminate / free, and a
+ * Model Exchange instance through a few derivative evaluations.
  *
- * usage: plant_fmu_driver BINARY GUID VR_THRUST1 VR_QDD1 VR_BASE_R1 VR_SOLVER_H STEPS
+ * usage: plant_fmu_driver BINARY GUID VR_THRUST1 VR_QDD1 VR_BASE_R1 VR_SOLVER_H STEPS VR_FAIL_TIME1
  * exit status 0 when every call behaved as expected.
  */
 #include <math.h>
@@ -14,8 +14,9 @@
 #include "fmi2_host.h"
 
 int main(int argc, char **argv) {
-    if (argc != 8) {
-        fprintf(stderr, "usage: %s BINARY GUID VR_THRUST1 VR_QDD1 VR_BASE_R1 VR_SOLVER_H STEPS\n", argv[0]);
+    if (argc != 9) {
+        fprintf(stderr, "usage: %s BINARY GUID VR_THRUST1 VR_QDD1 VR_BASE_R1 VR_SOLVER_H STEPS VR_FAIL_TIME1\n",
+                argv[0]);
         return 2;
     }
     const fmi2ValueReference vr_thrust = (fmi2ValueReference)atoi(argv[3]);
@@ -23,6 +24,7 @@ int main(int argc, char **argv) {
     const fmi2ValueReference vr_r = (fmi2ValueReference)atoi(argv[5]);
     const fmi2ValueReference vr_h = (fmi2ValueReference)atoi(argv[6]);
     const int steps = atoi(argv[7]);
+    const fmi2ValueReference vr_fail = (fmi2ValueReference)atoi(argv[8]);
     void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
     if (!lib) {
         fprintf(stderr, "dlopen: %s\n", dlerror());
@@ -54,10 +56,11 @@ int main(int argc, char **argv) {
     for (int loop = 0; loop < 2; loop++) {
         fmi2Component c = fmi2Instantiate("cs", fmi2CoSimulation, argv[2], "", &callbacks, fmi2False, fmi2False);
         if (!c) return 1;
-        const double h = 1e-3;
+        const double h = 1e-3, fail = (0.25 * steps + 0.37) * h; /* inside a substep: it is split there */
         CHECK(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
         CHECK(fmi2EnterInitializationMode(c));
         CHECK(fmi2SetReal(c, &vr_h, 1, &h));
+        CHECK(fmi2SetReal(c, &vr_fail, 1, &fail));
         CHECK(fmi2ExitInitializationMode(c));
         double t = 0.0, r[3];
         const fmi2ValueReference vr_rs[3] = {vr_r, vr_r + 1, vr_r + 2};

@@ -85,10 +85,7 @@ class Plant:
             self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
         if self.me:
-            if self.fmi3:
-                self.fmu.updateDiscreteStates()
-            else:
-                self.fmu.newDiscreteStates()
+            self.next_event = self.update_discrete_states()
             self.fmu.enterContinuousTimeMode()
 
     def free(self):
@@ -138,6 +135,11 @@ class Plant:
         else:
             self.fmu.getDerivatives(dx, self.nx)
         return np.array(dx)
+
+    def update_discrete_states(self) -> float | None:
+        """In event mode: fmi2NewDiscreteStates / fmi3UpdateDiscreteStates; the next time event (None: none)."""
+        info = (self.fmu.updateDiscreteStates if self.fmi3 else self.fmu.newDiscreteStates)()
+        return info[5] if info[4] else None
 
     # FMU state ---------------------------------------------------------------
     def get_state(self):

@@ -16,14 +16,17 @@ from satfmu.fmu_src.fmu_build import fmi_headers_dir
 
 START = {"thruster.F[1]": 1.2, "thruster.F[9]": 0.7, "wheel.tau[3]": 0.4, "armA.qd[2]": 0.01,
          "armA.qdd[4]": 0.003, "armB.qdd[3]": -0.002, "base.w0[1]": 0.001}
+#: wheel 3 (driven) fails inside a solver substep, wheel 1 (idle) on a communication point
+FAILURE = {**START, "wheel.tau[1]": -0.3, "wheel.fail_time[3]": 0.7345678, "wheel.fail_time[1]": 1.5}
 OUTPUTS = (names("base.r", 3) + names("base.euler", 3) + names("base.v", 3) + names("base.w", 3)
-           + names("target.r", 3) + names("reaction.T", 3) + names("momentum.L", 3) + names("wheel.speed", 4))
+           + names("target.r", 3) + names("reaction.T", 3) + names("momentum.L", 3) + names("wheel.speed", 4)
+           + names("wheel.ok", 4) + names("wheel.tau_applied", 4))
 H = 0.01
 STEPS = 200
 
 
-def fmpy_run(fmu) -> np.ndarray:
-    p = Plant(fmu, start=START)
+def fmpy_run(fmu, start=START) -> np.ndarray:
+    p = Plant(fmu, start=start)
     rows = []
     for _ in range(STEPS):
         p.step(H)
@@ -32,7 +35,8 @@ def fmpy_run(fmu) -> np.ndarray:
     return np.array(rows)
 
 
-def test_libcosim_runs_the_fmi2_fmu_like_fmpy(plant_fmus):
+@pytest.mark.parametrize("start", [START, FAILURE], ids=["nominal", "wheel failures"])
+def test_libcosim_runs_the_fmi2_fmu_like_fmpy(plant_fmus, start):
     pytest.importorskip("libcosimpy")
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimObserver import CosimObserver
@@ -41,7 +45,7 @@ def test_libcosim_runs_the_fmi2_fmu_like_fmpy(plant_fmus):
     execution = CosimExecution.from_step_size(round(H * 1e9))           # libcosim counts nanoseconds
     index = execution.add_local_slave(CosimLocalSlave(fmu_path=str(plant_fmus[2]), instance_name="plant"))
     refs = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
-    for name, value in START.items():
+    for name, value in start.items():
         assert execution.real_initial_value(index, refs[name], value)
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
@@ -51,11 +55,17 @@ def test_libcosim_runs_the_fmi2_fmu_like_fmpy(plant_fmus):
         rows.append(observer.last_real_values(index, [refs[n] for n in OUTPUTS]))
     assert execution.status().current_time == STEPS * round(H * 1e9)
     libcosim = np.array(rows)
-    reference = fmpy_run(plant_fmus[2])
+    reference = fmpy_run(plant_fmus[2], start)
     scale = np.maximum(np.abs(reference).max(axis=0), 1e-300)
     print("largest relative difference libcosim - fmpy:", np.max(np.abs(libcosim - reference) / scale))
     assert np.max(np.abs(libcosim - reference) / scale) <= 1e-12
     assert np.abs(reference[-1, :3]).max() > 1e-5          # the base did move
+    ok = reference[:, [OUTPUTS.index(n) for n in names("wheel.ok", 4)]]
+    t = H * np.arange(1, STEPS + 1)
+    fail = np.array([start.get(f"wheel.fail_time[{k}]", np.inf) for k in range(1, 5)])
+    # the failures happened (where t >= fail_time within round-off of the accumulated time) in both importers
+    assert np.array_equal(ok == 0.0, t[:, None] >= fail - 1e-12)
+    np.testing.assert_array_equal(libcosim[:, -8:], reference[:, -8:])
 
 
 def test_valgrind_finds_no_leak_or_invalid_access(plant_fmus, tmp_path):
@@ -66,13 +76,14 @@ def test_valgrind_finds_no_leak_or_invalid_access(plant_fmus, tmp_path):
     shutil.unpack_archive(plant_fmus[2], tmp_path / "fmu", "zip")
     (binary,) = (tmp_path / "fmu" / "binaries").rglob("*.so")
     p = Plant(plant_fmus[2], initialize=False)
-    vr = {n: str(p.vars[n].valueReference) for n in ("thruster.F[1]", "armA.qdd[1]", "base.r[1]", "solver.h")}
+    vr = {n: str(p.vars[n].valueReference)
+          for n in ("thruster.F[1]", "armA.qdd[1]", "base.r[1]", "solver.h", "wheel.fail_time[1]")}
     guid = p.md.guid
     p.free()
     cmd = ["valgrind", "--error-exitcode=99", "--leak-check=full", "--show-leak-kinds=all",
            "--errors-for-leak-kinds=definite,indirect,possible", "--track-origins=yes",
            str(driver), str(binary), guid, vr["thruster.F[1]"], vr["armA.qdd[1]"], vr["base.r[1]"],
-           vr["solver.h"], "1000"]
+           vr["solver.h"], "1000", vr["wheel.fail_time[1]"]]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-4000:]
     assert "ERROR SUMMARY: 0 errors" in run.stderr
