@@ -8,15 +8,22 @@ base state at time t to the actuator commands and the planned joint motion
 are thin wrappers around it, and tests close the loop on it directly.
 
 One step at time t (architecture.md, data flow step 2):
-1. the planned joint motion q, qd, qdd at t (linear between plan samples);
-   the measured base state: the plant's outputs, or, with sensor noise, bias or
-   delay set, what :class:`~.sensor.Sensor` makes of them;
-2. the errors e_p = r - r_d, e_o = euler - euler_d and their rates v, w;
-3. method 1 (FF+PD): feedforward = the arms' wrench on the base from the
-   internal model's Newton-Euler recursion (Eq. 20), limited (Eq. 30);
-   methods 2 (PD) and 3 (Backstepping): no feedforward;
-4. the commanded inertial wrench (Eq. 21-22, or §8.5 for Backstepping);
-5. rotated into the base frame and allocated to thrusters and wheels (Eq. 23-29).
+1. the measured base state: the plant's outputs, or, with sensor noise, bias or
+   delay set, what :class:`~.sensor.Sensor` makes of them; with ff.base_accel = 1
+   its acceleration estimated from the measured rates
+   (:class:`~.sensor.AccelerationEstimate`);
+2. the joint command: the planned joint motion q, qd, qdd at t (linear between
+   plan samples), or with arm.tracking = 1 at t_c = t + arm.lead periods, solved
+   again for the measured base carried forward to t_c (:mod:`.tracking`); the
+   planned target pose at that instant;
+3. the errors e_p = r - r_d, e_o = euler - euler_d and their rates v, w;
+4. method 1 (FF+PD): feedforward = the arms' wrench on the base from the
+   internal model's Newton-Euler recursion (Eq. 20) for the joint command and
+   the base's motion, limited (Eq. 30); methods 2 (PD) and 3 (Backstepping): none;
+5. the commanded inertial wrench (Eq. 21-22; Backstepping: §8.5 for position,
+   the nonlinear attitude law :func:`~.laws.backstepping_torque`);
+6. rotated into the base frame and allocated to thrusters and wheels around the
+   failed wheel, set (wheel.failed) or reported by the plant (wheel.ok) (Eq. 23-29).
 """
 from __future__ import annotations
 
@@ -31,12 +38,14 @@ from ..plant.rotations import euler_xyz_to_matrix
 from .allocation import AllocationError, Allocator
 from .ik import CoreKinematics, DualArmIK
 from .internal_model import InternalModel
-from .laws import BACKSTEPPING, FF_PD, backstepping_gains, control_wrench, pd_gains, saturate
+from .laws import (BACKSTEPPING, FF_PD, backstepping_gains, backstepping_torque, control_wrench, pd_gains,
+                   saturate)
 from .planning import Plan, plan_mission, quintic
-from .sensor import Sensor
+from .sensor import AccelerationEstimate, Sensor
 # the settings live in settings.py (no SciPy there); re-exported for the callers of this module
-from .settings import (MAX_SENSOR_DELAY, MODEL_ERROR_FIELDS, SENSOR_FIELDS, ControllerSettings,  # noqa: F401
-                       SettingsError, _vec)
+from .settings import (ACCEL_ESTIMATED, MAX_SENSOR_DELAY, MODEL_ERROR_FIELDS, SENSOR_FIELDS,  # noqa: F401
+                       TRACK_COMPENSATED, ControllerSettings, SettingsError, _vec)
+from .tracking import CompensatedTracking, predict_base
 
 
 # ------------------------------------------------------------------------------------------
@@ -106,6 +115,7 @@ class BaseController:
             self.allocator = Allocator(self.params, int(settings.wheel_failed))
         except AllocationError as exc:
             raise SettingsError(str(exc)) from None
+        self._allocators = {self.allocator.failed_wheel: self.allocator}   # per failed wheel, made on use
         s = settings
         m_b, J_b = self.params.base.mass, self.params.base.inertia
         if int(s.method) == BACKSTEPPING:
@@ -127,6 +137,13 @@ class BaseController:
         #: the base-state measurement (None: the plant's outputs are used as they are)
         self.sensor: Sensor | None = s.sensor()
         self._measured = np.zeros(12)
+        #: the base acceleration the feedforward uses (None: zero)
+        self.accel: AccelerationEstimate | None = (AccelerationEstimate(s.ff_accel_tau)
+                                                   if int(s.ff_base_accel) == ACCEL_ESTIMATED else None)
+        self._zero_accel = np.zeros(6)
+        self.tracking: CompensatedTracking | None = None
+        #: arms whose joints the last step could not solve for the measured base pose (arm.tracking = 1)
+        self.failed_arms = 0
         n_a = len(self.params.arm_a.joints)
         self.outputs = ControllerOutputs(len(self.params.thrusters), len(self.params.wheels),
                                          n_a, self.params.arm_b.n_active)
@@ -142,31 +159,68 @@ class BaseController:
                                           self.settings.model_error())
         if self.plan is None:
             self.plan = planned_mission(self.settings, self.model, self.internal.core)
+        if int(self.settings.arm_tracking) == TRACK_COMPENSATED and self.tracking is None:
+            p = self.params.mission
+            self.tracking = CompensatedTracking(self.model, self.internal.core,
+                                                np.concatenate([p.arm_a_initial, p.arm_b_initial]), self.plan,
+                                                self.mission, float(self.settings.control_period))
         return self.plan
 
-    def step(self, t: float, r, euler, v, w, commit: bool = True) -> ControllerOutputs:
-        """Outputs for time t from the base position, X-Y-Z Euler angles, velocity and angular
-        velocity (inertial) that the plant outputs. Held by the caller over the control step.
+    def failed_wheel(self, wheel_ok) -> int:
+        """The wheel to allocate around: wheel.failed if set, else the first of wheels 1..3 whose flag
+        is below 0.5 (if its backup allocation exists), else 0 (satctl_failed_wheel)."""
+        set_ = int(self.settings.wheel_failed)
+        if set_ or wheel_ok is None:
+            return set_
+        for k in range(3):
+            if not wheel_ok[k] >= 0.5:
+                return k + 1 if self._allocator(k + 1) is not None else 0
+        return 0
 
-        With a sensor (noise, bias, delay) the law sees its measurement; each call is one control
-        period of the sensor unless ``commit`` is False (same outputs, sensor not advanced)."""
-        out = self.outputs
+    def _allocator(self, failed: int) -> Allocator | None:
+        if failed not in self._allocators:
+            try:
+                self._allocators[failed] = Allocator(self.params, failed)
+            except AllocationError:
+                self._allocators[failed] = None
+        return self._allocators[failed]
+
+    def step(self, t: float, r, euler, v, w, commit: bool = True, wheel_ok=None) -> ControllerOutputs:
+        """Outputs for time t from the base position, X-Y-Z Euler angles, velocity and angular
+        velocity (inertial) that the plant outputs, and its wheel.ok flags (None: all working).
+        Held by the caller over the control step.
+
+        With a sensor (noise, bias, delay) or an acceleration estimate, each call is one control
+        period of them unless ``commit`` is False (same outputs, nothing advanced)."""
+        out, s = self.outputs, self.settings
         if self.sensor is not None:
             m = self._measured
             np.concatenate((r, euler, v, w), out=m)
             m = self.sensor.measure(m, commit)
             r, euler, v, w = m[0:3], m[3:6], m[6:9], m[9:12]
-        self.plan.joints_at(t, out.q, out.qd, out.qdd)
+        r, euler, v, w = (np.asarray(a, dtype=float) for a in (r, euler, v, w))
+        accel = (self.accel.estimate(t, np.concatenate((v, w)), commit) if self.accel is not None
+                 else self._zero_accel)
         R = euler_xyz_to_matrix(euler)
+        r_c, R_c, t_c = r, R, t                            # the base and instant the joint command is for
+        if self.tracking is not None:
+            t_c = t + int(s.arm_lead) * float(s.control_period)
+            r_c, R_c = predict_base(r, R, v, w, accel, t_c - t)
+        self.plan.joints_at(t_c, out.q, out.qd, out.qdd)
+        tau = quintic(t_c / self.mission.tf)[0]            # the planned target (Eq. 16-17)
+        np.add(self._X0, self._dX * tau, out=out.target)
+        self.failed_arms = 0
+        if self.tracking is not None:
+            self.failed_arms = self.tracking.joints(t, t_c, r, R, v, w, accel, out.q, out.qd, out.qdd)
         x = self._errors                                   # [e_p; e_o; de_p = v; de_o ~ w]
         np.concatenate((r, euler, v, w), out=x)
         np.subtract(x[:6], self._pose_des, out=x[:6])
         if self.method == FF_PD:
-            ff = self.internal.feedforward(r, R, v, w, out.q, out.qd, out.qdd)
+            ff = self.internal.feedforward(r_c, R_c, v, w, out.q, out.qd, out.qdd, accel)
             saturate(ff, self._ff_lower, self._ff_upper, out.ff)               # Eq. 30
         u = control_wrench(self._G, x, out.ff, out.cmd)                        # Eq. 21-22
+        if self.method == BACKSTEPPING:                    # attitude on the nonlinear kinematics
+            u[3:] = backstepping_torque(euler, w, self._pose_des[3:], self.params.base.inertia, s.c1_o, s.c2_o)
         body = u.reshape(2, 3) @ R                         # rows: R^T F_c, R^T T_c (base frame {0})
-        self.allocator.allocate(body[0], body[1], out.thrust, out.wheel_tau)
-        s = quintic(t / self.mission.tf)[0]                # the planned target (Eq. 16-17)
-        np.add(self._X0, self._dX * s, out=out.target)
+        self._allocator(self.failed_wheel(wheel_ok)).allocate(body[0], body[1], out.thrust, out.wheel_tau)
         return out

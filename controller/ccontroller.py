@@ -27,6 +27,8 @@ from .planning import Plan, PlanningError, central_differences
 from .settings import SENSOR_FIELDS, ControllerSettings, SettingsError
 
 NTHR, NWHEEL, NMEAS = 12, 4, 12
+#: the step's inputs: the measured base state x[12], then the plant's wheel.ok[1..4] flags
+NINPUTS = NMEAS + NWHEEL
 MAX_DELAY = 1000
 MSG_LEN = 1024
 
@@ -73,6 +75,8 @@ class SatctlSettings(ctypes.Structure):
         ("sensor_std", _d * NMEAS), ("sensor_bias", _d * NMEAS),
         ("sensor_delay", _i32),
         ("sensor_seed", _i32),
+        ("arm_tracking", _i32), ("arm_lead", _i32), ("ff_base_accel", _i32),
+        ("ff_accel_tau", _d),
     ]
 
 
@@ -96,6 +100,10 @@ class SatctlSensor(ctypes.Structure):
         ("head", _i32),
         ("count", _i32),
         ("samples", ctypes.c_int64),
+        ("rate_prev", _d * 6),
+        ("time_prev", _d),
+        ("accel", _d * 6),
+        ("rates_held", _i32),
     ]
 
 
@@ -112,14 +120,16 @@ _SIGNATURES = {
     "satctl_solve_pose": (ctypes.c_int, [_vp, _vp, _vp, _vp, _vp, _vp, ctypes.c_char_p, ctypes.c_size_t]),
     "satctl_joints_at": (None, [_vp, _vp, ctypes.c_double, _vp, _vp, _vp]),
     "satctl_quintic": (None, [ctypes.c_double, _vp]),
-    "satctl_feedforward": (None, [_vp] * 7),
+    "satctl_feedforward": (None, [_vp] * 8),
     "satctl_law": (None, [_vp] * 4),
-    "satctl_allocate": (None, [_vp] * 6),
+    "satctl_allocate": (None, [_vp, ctypes.c_int] + [_vp] * 5),
+    "satctl_failed_wheel": (ctypes.c_int, [_vp, _vp]),
+    "satctl_backstepping_torque": (None, [_vp] * 4),
     "satctl_sensor_reset": (None, [_vp, _vp]),
     "satctl_sensor_measure": (None, [_vp, _vp, _vp, ctypes.c_int, _vp]),
     "satctl_sensor_active": (ctypes.c_int, [_vp]),
     "satctl_sensor_check": (ctypes.c_int, [_vp, _vp, ctypes.c_char_p, ctypes.c_size_t]),
-    "satctl_step": (None, [_vp, _vp, _vp, _vp, ctypes.c_double, _vp, ctypes.c_int, _vp]),
+    "satctl_step": (ctypes.c_int, [_vp, _vp, _vp, _vp, ctypes.c_double, _vp, _vp, ctypes.c_int, _vp]),
     "satctl_rotation_error": (None, [_vp, _vp, _vp]),
     "satctl_rng_seed": (None, [_vp, ctypes.c_uint64]),
     "satctl_rng_next": (ctypes.c_uint64, [_vp]),
@@ -210,7 +220,7 @@ def _c_array(x, n: int) -> list[float]:
 
 _SCALARS = {"kp_bar_p": "kp_bar_p", "kd_bar_p": "kd_bar_p", "kp_bar_o": "kp_bar_o", "kd_bar_o": "kd_bar_o",
             "c1_p": "c1_p", "c2_p": "c2_p", "c1_o": "c1_o", "c2_o": "c2_o", "uncertainty": "uncertainty",
-            "ff_limit_force": "ff_limit_F", "ff_limit_torque": "ff_limit_T", "control_period": "plan_dt", "tf": "tf",
+            "ff_limit_force": "ff_limit_F", "ff_limit_torque": "ff_limit_T", "control_period": "plan_dt", "tf": "tf", "ff_accel_tau": "ff_accel_tau",
             "base_mass_error": "base_mass_error", "base_inertia_error": "base_inertia_error",
             "target_mass_error": "target_mass_error", "target_inertia_error": "target_inertia_error",
             "arm_b_cross_mass_error": "arm_b_cross_mass_error",
@@ -233,6 +243,9 @@ def settings_struct(settings: ControllerSettings) -> SatctlSettings:
         s.wheel_failed = _c_int(settings.wheel_failed)
         s.sensor_delay = _c_int(settings.sensor_delay)
         s.sensor_seed = _c_int(settings.sensor_seed)
+        s.arm_tracking = _c_int(settings.arm_tracking)
+        s.arm_lead = _c_int(settings.arm_lead)
+        s.ff_base_accel = _c_int(settings.ff_base_accel)
         for py, c in _SCALARS.items():
             setattr(s, c, _c_float(getattr(settings, py)))
         for py, (c, n) in _VECTORS.items():
@@ -295,9 +308,12 @@ class NativeController:
         self._m, self._d = ctypes.addressof(self._model), ctypes.addressof(self._data)
         self._s, self._o = ctypes.addressof(self._sensor), ctypes.addressof(self.outputs.struct)
         self._qp = None
-        self._x = np.zeros(NMEAS)
-        self._xa, self._xp = self._x, self._x.ctypes.data
+        self._x = np.zeros(NINPUTS)
+        self._x[NMEAS:] = 1.0
+        self._xa, self._xp, self._okp = self._x, self._x.ctypes.data, self._x.ctypes.data + 8 * NMEAS
         self._c_step = lib.satctl_step
+        #: arms whose joints the last step could not solve for the measured base pose (arm.tracking = 1)
+        self.failed_arms = 0
         self.reset_sensor()
 
     @property
@@ -334,30 +350,33 @@ class NativeController:
         return X0 + (Xf - X0) * s[:, None]
 
     # ------------------------------------------------------------------ one step
-    def step(self, t: float, r, euler, v, w, commit: bool = True) -> NativeOutputs:
+    def step(self, t: float, r, euler, v, w, commit: bool = True, wheel_ok=None) -> NativeOutputs:
         """As BaseController.step: the outputs for time t from the plant's base position, X-Y-Z Euler
-        angles, velocity and angular velocity."""
+        angles, velocity and angular velocity, and its wheel.ok flags (None: all wheels working)."""
         x = self._x
         x[0:3], x[3:6], x[6:9], x[9:12] = r, euler, v, w
+        x[NMEAS:] = 1.0 if wheel_ok is None else wheel_ok
         return self.step_x(t, x, commit)
 
     def step_x(self, t: float, x: np.ndarray, commit: bool = True) -> NativeOutputs:
-        """step with the 12 inputs [r, euler, v, w] in one float64 C-contiguous array (its address is
-        cached while the same array is passed)."""
+        """step with the inputs in one float64 C-contiguous array: the 12 numbers [r, euler, v, w], or
+        16 with the wheel.ok[1..4] flags after them (its address is cached while the same array is
+        passed)."""
         if x is not self._xa:
             self._bind_input(x)
         qp = self._qp
         if qp is None:
             raise RuntimeError("NativeController.step before initialize(): there is no plan yet")
-        self._c_step(self._m, self._d, qp, self._s, t, self._xp, commit, self._o)
+        self.failed_arms = self._c_step(self._m, self._d, qp, self._s, t, self._xp, self._okp, commit, self._o)
         return self.outputs
 
     def _bind_input(self, x: np.ndarray) -> None:
-        if not (isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape == (NMEAS,)
+        if not (isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape in ((NMEAS,), (NINPUTS,))
                 and x.flags.c_contiguous):
-            raise TypeError(f"step_x: x must be a C-contiguous float64 array of {NMEAS} numbers, got "
+            raise TypeError(f"step_x: x must be a C-contiguous float64 array of {NMEAS} or {NINPUTS} numbers, got "
                             f"{type(x).__name__} {getattr(x, 'dtype', '')} {getattr(x, 'shape', '')}")
         self._xa, self._xp = x, x.ctypes.data
+        self._okp = x.ctypes.data + 8 * NMEAS if x.shape == (NINPUTS,) else None
 
     # ------------------------------------------------------------------ sensor
     def reset_sensor(self) -> None:
@@ -400,14 +419,16 @@ class NativeController:
         self._lib.satctl_joints_at(self._m, self._qp, t, q.ctypes.data, qd.ctypes.data, qdd.ctypes.data)
         return q, qd, qdd
 
-    def feedforward(self, r, R, v, w, q, qd, qdd) -> np.ndarray:
+    def feedforward(self, r, R, v, w, q, qd, qdd, accel=None) -> np.ndarray:
         """The feedforward before the limiter (Eq. 20), as InternalModel.feedforward."""
         b = SatBase()
         b.r[:], b.v[:], b.w[:] = [float(x) for x in r], [float(x) for x in v], [float(x) for x in w]
         b.R[:] = [float(x) for x in np.asarray(R, dtype=float).ravel()]
         args = [np.ascontiguousarray(a, dtype=float) for a in (q, qd, qdd)]
+        acc = None if accel is None else np.ascontiguousarray(accel, dtype=float)
         ff = np.empty(6)
-        self._lib.satctl_feedforward(self._m, self._d, ctypes.byref(b), *(a.ctypes.data for a in args), ff.ctypes.data)
+        self._lib.satctl_feedforward(self._m, self._d, ctypes.byref(b), None if acc is None else acc.ctypes.data,
+                                     *(a.ctypes.data for a in args), ff.ctypes.data)
         return ff
 
     def law(self, errors, ff_limited) -> np.ndarray:
@@ -417,14 +438,31 @@ class NativeController:
         self._lib.satctl_law(self._m, e.ctypes.data, f.ctypes.data, u.ctypes.data)
         return u
 
-    def allocate(self, F0, T0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(thrust, wheel_tau, tau_thr) for the body wrench, as Allocator.allocate."""
+    def allocate(self, F0, T0, failed: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(thrust, wheel_tau, tau_thr) for the body wrench, as Allocator.allocate, with wheel ``failed``
+        out of use (None: wheel.failed)."""
         F0 = np.ascontiguousarray(F0, dtype=float)
         T0 = np.ascontiguousarray(T0, dtype=float)
         thrust, wheel, tau = np.empty(NTHR), np.empty(NWHEEL), np.empty(3)
-        self._lib.satctl_allocate(self._m, F0.ctypes.data, T0.ctypes.data, thrust.ctypes.data, wheel.ctypes.data,
-                                  tau.ctypes.data)
+        which = int(self.settings.wheel_failed) if failed is None else int(failed)
+        self._lib.satctl_allocate(self._m, which, F0.ctypes.data, T0.ctypes.data, thrust.ctypes.data,
+                                  wheel.ctypes.data, tau.ctypes.data)
         return thrust, wheel, tau
+
+    def failed_wheel(self, wheel_ok) -> int:
+        """The wheel the step allocates around for the plant's wheel.ok flags (satctl_failed_wheel)."""
+        ok = np.ascontiguousarray(wheel_ok, dtype=float)
+        if ok.shape != (NWHEEL,):
+            raise ValueError(f"wheel_ok: expected {NWHEEL} flags, got shape {ok.shape}")
+        return int(self._lib.satctl_failed_wheel(self._m, ok.ctypes.data))
+
+    def backstepping_torque(self, euler, w) -> np.ndarray:
+        """The Backstepping attitude torque (satctl_backstepping_torque), as laws.backstepping_torque."""
+        e = np.ascontiguousarray(euler, dtype=float)
+        w = np.ascontiguousarray(w, dtype=float)
+        T = np.empty(3)
+        self._lib.satctl_backstepping_torque(self._m, e.ctypes.data, w.ctypes.data, T.ctypes.data)
+        return T
 
     def measure(self, x, commit: bool = True) -> np.ndarray:
         """The measurement the law uses (satctl_sensor_measure), as sensor.Sensor.measure."""
@@ -467,5 +505,5 @@ class NativeRng:
         return z
 
 
-__all__ = ["NativeController", "NativeOutputs", "NativeRng", "SatctlRobot", "SatctlSettings", "SatctlOutputs",
+__all__ = ["NINPUTS", "NativeController", "NativeOutputs", "NativeRng", "SatctlRobot", "SatctlSettings", "SatctlOutputs",
            "SatctlSensor", "load_controller_library", "robot_struct", "settings_struct", "quintic", "rotation_error"]

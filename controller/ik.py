@@ -105,7 +105,13 @@ def _min_norm_step(J: np.ndarray, e: np.ndarray, q: np.ndarray, q_rest: np.ndarr
     return J.T @ y - d
 
 
-def _perpendicular_basis(x: np.ndarray) -> np.ndarray:
+def axis_task_rows(U: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """(2, 3): the rates of Arm-b's axis task u_i . x per angular velocity of the optical axis x:
+    d(u . x)/dt = u . (w x x) = (x cross u) . w, and x cross u = -u skew(x) as a row."""
+    return -(U @ skew(x))
+
+
+def perpendicular_basis(x: np.ndarray) -> np.ndarray:
     """(2, 3): two orthonormal vectors perpendicular to the unit vector x."""
     helper = (1.0, 0.0, 0.0) if abs(x[0]) < 0.9 else (0.0, 1.0, 0.0)
     u1 = cross(x, helper)
@@ -163,7 +169,7 @@ class DualArmIK:
         """Arm-b's 10 active joints putting the monitoring point at p_d with its optical
         axis along x_d = R_d[:, 0] (5-DoF task), closest to the rest posture."""
         q17 = self.q_rest.copy()
-        U = _perpendicular_basis(R_d[:, 0])   # the axis task: u_i . x = 0 (i = 1, 2) with x . x_d > 0
+        U = perpendicular_basis(R_d[:, 0])   # the axis task: u_i . x = 0 (i = 1, 2) with x . x_d > 0
         e = np.empty(5)
         J5 = np.empty((5, self.model.n_q - N_ARM_A))
 
@@ -175,9 +181,8 @@ class DualArmIK:
                 raise IKError(f"{what}: the optical axis turned away from the desired direction")
             e[:3] = p_d - p
             e[3:] = -(U @ x)
-            # d(u . x)/dq = u . (J_w x x) = (x cross u) . J_w, and x cross u = -u skew(x) as a row
             J5[:3] = J[:3]
-            J5[3:] = -(U @ skew(x)) @ J[3:]
+            J5[3:] = axis_task_rows(U, x) @ J[3:]
             return e, J5
 
         return self._iterate(residual, np.array(q_guess, dtype=float), self.q_rest[N_ARM_A:], what)

@@ -118,6 +118,8 @@ class InternalModel:
         self._zero_acc = np.zeros(6)
         self._wrench = np.zeros(6)
 
-    def feedforward(self, r, R, v, w, q, qd, qdd) -> np.ndarray:
-        """[F_ff; T_ff]: the arms' wrench on the base at zero base acceleration (Eq. 20). A view, reused."""
-        return self.core.reaction_wrench_at(r, R, v, w, q, qd, qdd, self._zero_acc, out=self._wrench)
+    def feedforward(self, r, R, v, w, q, qd, qdd, accel=None) -> np.ndarray:
+        """[F_ff; T_ff]: the arms' wrench on the base moving at (v, w) with acceleration accel = [a; alpha]
+        (None: zero) (Eq. 20). A view, reused."""
+        acc = self._zero_acc if accel is None else accel
+        return self.core.reaction_wrench_at(r, R, v, w, q, qd, qdd, acc, out=self._wrench)

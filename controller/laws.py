@@ -10,9 +10,12 @@ de_p = v_b and de_o ~ w_b (small angles).
   with (F_ff, T_ff) the wrench both arms exert on the base (Eq. 20) and sat the
   per-axis limiter of Eq. 30.
 * PD: the same without feedforward.
-* Backstepping (§8.5), per channel of M e'' = u + delta: z1 = e,
-  alpha = -c1 z1, z2 = de - alpha, u = -M [(1 + c1 c2) e + (c1 + c2) de], no
-  feedforward, M = m_b I3 (position) or J_b (attitude).
+* Backstepping (§8.5), no feedforward. Position, per channel of m_b e'' = u + delta:
+  z1 = e, alpha = -c1 z1, z2 = de - alpha, u = -m_b [(1 + c1 c2) e + (c1 + c2) de]
+  (exact for the double integrator). Attitude on the nonlinear kinematics
+  w = E(euler) d(euler)/dt of the X-Y-Z Euler angles (:func:`backstepping_torque`;
+  controller/README.md derives it); at small angles it is the linear law with
+  M = J_b, which :func:`backstepping_gains` gives (the linearisation analysis uses).
 
 Gains (§8.2, the paper's rule of Section 4.3.2): Kp_p = m_b kp_bar_p I3,
 Kd_p = m_b kd_bar_p I3, Kp_o = kp_bar_o J_b, Kd_o = kd_bar_o J_b, with the
@@ -22,6 +25,7 @@ controller's internal model, i.e. the feedforward; see internal_model.py).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,3 +82,36 @@ def control_wrench(G: np.ndarray, errors: np.ndarray, ff_limited: np.ndarray, ou
     np.matmul(G, errors, out=out)
     np.add(out, ff_limited, out=out)
     return np.negative(out, out=out)
+
+
+def euler_rate_matrix(euler) -> np.ndarray:
+    """E with w = E d(euler)/dt: the inertial angular velocity of R = Rx(a) Ry(b) Rz(c)."""
+    ca, sa, cb, sb = math.cos(euler[0]), math.sin(euler[0]), math.cos(euler[1]), math.sin(euler[1])
+    return np.array([[1.0, 0.0, sb], [0.0, ca, -sa * cb], [0.0, sa, ca * cb]])
+
+
+def backstepping_torque(euler, w, euler_des, J_b, c1: float, c2: float) -> np.ndarray:
+    """Backstepping attitude torque (inertial, about the base CoM) on the nonlinear kinematics.
+
+    z1 = euler - euler_des, de = E^-1 w, virtual angular velocity alpha = -c1 E z1, z2 = w - alpha;
+    the wanted dw/dt = dalpha/dt - c2 z2 - E^-T z1 with dalpha/dt = -c1 (dE/dt z1 + E de) makes
+    V = (|z1|^2 + |z2|^2)/2 decrease as -c1 |z1|^2 - c2 |z2|^2 for the base alone, whose torque is
+    T = M dw/dt + w x (M w), M = R J_b R^T. Undefined at theta = +-90 deg (E singular).
+    """
+    from ..plant.rotations import euler_xyz_to_matrix
+
+    euler = np.asarray(euler, dtype=float)
+    w = np.asarray(w, dtype=float)
+    ca, sa, cb, sb = math.cos(euler[0]), math.sin(euler[0]), math.cos(euler[1]), math.sin(euler[1])
+    E = euler_rate_matrix(euler)
+    z1 = euler - np.asarray(euler_des, dtype=float)
+    de = np.linalg.solve(E, w)
+    z2 = w + c1 * (E @ z1)
+    da, db = de[0], de[1]
+    Ed = np.array([[0.0, 0.0, cb * db],
+                   [0.0, -sa * da, -ca * cb * da + sa * sb * db],
+                   [0.0, ca * da, -sa * cb * da - ca * sb * db]])
+    wd = -c1 * (Ed @ z1 + E @ de) - c2 * z2 - np.linalg.solve(E.T, z1)
+    R = euler_xyz_to_matrix(euler)
+    M = R @ np.asarray(J_b, dtype=float) @ R.T
+    return M @ wd + np.cross(w, M @ w)

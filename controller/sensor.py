@@ -168,3 +168,40 @@ def sensor_for(std, bias, delay: int, seed: int) -> Sensor | None:
     if not np.any(std != 0.0) and not np.any(bias != 0.0) and int(delay) == 0:
         return None
     return Sensor(std, bias, delay, seed)
+
+
+class AccelerationEstimate:
+    """The base's acceleration [a; alpha] (inertial) from the measured velocities [v; w]: the
+    backward difference with the last committed step, low-pass filtered,
+
+        raw = (rate_k - rate_(k-1)) / (t_k - t_(k-1)),   est_k = est_(k-1) + f (raw - est_(k-1)),
+        f = dt / (tau + dt),
+
+    starting at zero; the held estimate when there is no difference to take (the first step, or a
+    step not after the last one). It lags the true acceleration by about half a period plus tau.
+    """
+
+    def __init__(self, tau: float):
+        self.tau = float(tau)
+        self.reset()
+
+    def reset(self) -> None:
+        self.rate_prev = np.zeros(6)
+        self.time_prev = 0.0
+        self.accel = np.zeros(6)
+        self.rates_held = False
+
+    def estimate(self, t: float, rate: np.ndarray, commit: bool = True) -> np.ndarray:
+        """The estimate at t from the measured [v; w] (6 numbers); ``commit`` stores them."""
+        dt = t - self.time_prev
+        if self.rates_held and dt > 0.0:
+            f = dt / (self.tau + dt)
+            accel = self.accel + f * ((np.asarray(rate, dtype=float) - self.rate_prev) / dt - self.accel)
+        else:
+            accel = self.accel.copy()
+        if commit:
+            self.accel = accel
+            self.rate_prev = np.array(rate, dtype=float)
+            self.time_prev = float(t)
+            self.rates_held = True
+        return accel

@@ -46,6 +46,16 @@ MODEL_ERROR_FIELDS = {
 SENSOR_FIELDS = tuple((f"sensor_{q}_std", f"sensor_{q}_bias") for q in SENSOR_QUANTITIES)
 #: the largest sensor delay accepted, in control periods
 MAX_SENSOR_DELAY = 1000
+#: the largest arm.lead accepted, in control periods
+MAX_ARM_LEAD = 100
+#: arm.tracking: follow the plan, or solve the joints again for the measured base pose
+TRACK_PLANNED, TRACK_COMPENSATED = 0, 1
+#: ff.base_accel: zero base acceleration in the feedforward, or the estimated one
+ACCEL_ZERO, ACCEL_ESTIMATED = 0, 1
+
+
+def _is_int(x) -> bool:
+    return not isinstance(x, bool) and isinstance(x, (int, np.integer))
 
 
 @dataclass
@@ -97,6 +107,14 @@ class ControllerSettings:
     sensor_w_bias: np.ndarray = _zeros(3)
     sensor_delay: int = 0
     sensor_seed: int = 0
+    # arm tracking: 0 = the joints follow the plan made for the desired base pose (the paper's), 1 = solved
+    # again every step for the measured base pose carried forward by arm_lead control periods (tracking.py)
+    arm_tracking: int = TRACK_PLANNED
+    arm_lead: int = 1
+    # base acceleration in the feedforward: 0 = zero, 1 = estimated from the measured velocities
+    # (differences filtered with the time constant ff_accel_tau; sensor.AccelerationEstimate)
+    ff_base_accel: int = ACCEL_ZERO
+    ff_accel_tau: float = 0.05
 
     #: FMU variable name of each setting (for messages and for the FMU's variable table)
     FMU_NAMES = {
@@ -114,6 +132,8 @@ class ControllerSettings:
         **{f: f"model.{body}.{kind}_error" for f, (body, kind) in MODEL_ERROR_FIELDS.items()},
         **{f: f"sensor.{f[len('sensor_'):]}" for pair in SENSOR_FIELDS for f in pair},
         "sensor_delay": "sensor.delay", "sensor_seed": "sensor.seed",
+        "arm_tracking": "arm.tracking", "arm_lead": "arm.lead",
+        "ff_base_accel": "ff.base_accel", "ff_accel_tau": "ff.accel_tau",
     }
 
     @classmethod
@@ -191,6 +211,19 @@ class ControllerSettings:
         seed = self.sensor_seed
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) <= 2**31 - 1:
             raise SettingsError(f"{n['sensor_seed']} = {seed!r}: must be an integer in 0..2147483647")
+        if not _is_int(self.arm_tracking) or int(self.arm_tracking) not in (TRACK_PLANNED, TRACK_COMPENSATED):
+            raise SettingsError(f"{n['arm_tracking']} = {self.arm_tracking!r}: must be 0 (the joints follow the plan) "
+                                f"or 1 (solved again for the measured base pose every step)")
+        if not _is_int(self.arm_lead) or not 0 <= int(self.arm_lead) <= MAX_ARM_LEAD:
+            raise SettingsError(f"{n['arm_lead']} = {self.arm_lead!r}: must be a whole number of control periods "
+                                f"in 0..{MAX_ARM_LEAD}")
+        if not _is_int(self.ff_base_accel) or int(self.ff_base_accel) not in (ACCEL_ZERO, ACCEL_ESTIMATED):
+            raise SettingsError(f"{n['ff_base_accel']} = {self.ff_base_accel!r}: must be 0 (zero base acceleration) "
+                                f"or 1 (estimated from the measured velocities)")
+        tau = self.ff_accel_tau
+        if isinstance(tau, bool) or not isinstance(tau, (int, float, np.floating)) or not math.isfinite(tau) \
+                or tau < 0:
+            raise SettingsError(f"{n['ff_accel_tau']} = {tau!r}: must be finite and >= 0")
 
     def model_error(self) -> ModelError:
         """The per-body errors of the internal model (names of internal_model.body_names)."""

@@ -187,7 +187,8 @@ def test_same_variables_as_the_pythonfmu_fmu(fmus, python_fmus, version):
     assert native[[r[0] for r in native].index("gain.pos.kp_bar")][5] == settings.kp_bar_p   # exact here
     types = {row[0]: row[3] for row in native}
     assert {types[n] for n in INTEGERS} == {"Integer" if version == 2 else "Int32"}
-    assert INTEGERS == {"method", "wheel.failed", "sensor.delay", "sensor.seed"}
+    assert INTEGERS == {"method", "wheel.failed", "sensor.delay", "sensor.seed", "arm.tracking", "arm.lead",
+                        "ff.base_accel"}
     md = read_model_description(str(fmus[version]))
     assert md.modelExchange is None and md.coSimulation.canGetAndSetFMUstate
     assert md.defaultExperiment.stopTime == "60.0" and md.defaultExperiment.stepSize == "0.01"

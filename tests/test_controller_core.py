@@ -357,7 +357,7 @@ def test_sensor_sequence_is_the_python_sensor_bit_for_bit(params):
         if j == 150:
             saved = native.sensor_state(), ref.get_state()
             assert words(saved[0]) == saved[1]["rng"]
-            assert saved[1]["samples"] == int.from_bytes(saved[0][-8:], sys.byteorder, signed=True)
+            assert saved[1]["samples"] == cc.SatctlSensor.from_buffer_copy(saved[0]).samples
     # restore the state after step 150 in both and replay the rest
     native.set_sensor_state(saved[0])
     ref.set_state(saved[1])
@@ -399,20 +399,35 @@ STEP_CASES = {
                               sensor_r_std=np.full(3, 1e-5), sensor_euler_std=np.full(3, 2e-5),
                               sensor_v_std=np.full(3, 1e-6), sensor_w_std=np.full(3, 1e-6),
                               sensor_r_bias=np.array([1e-5, 0.0, -1e-5])),
+    "FF+PD estimated acceleration": dict(method=FF_PD, ff_base_accel=1, ff_accel_tau=0.02),
+    "Backstepping, wheel 3 reported failed": dict(method=BACKSTEPPING),
 }
+#: compensated tracking: both controllers solve the IK at every step (test_compensated_step_sequence)
+COMPENSATED_CASES = {
+    "FF+PD compensated": dict(method=FF_PD, arm_tracking=1),
+    "PD compensated, lead 3": dict(method=PD, arm_tracking=1, arm_lead=3),
+    "FF+PD compensated, estimated acceleration, sensor": dict(method=FF_PD, arm_tracking=1, ff_base_accel=1,
+                                                              ff_accel_tau=0.0, sensor_delay=1,
+                                                              sensor_w_std=np.full(3, 1e-6)),
+}
+#: cases whose plant reports wheel flags: (step from which the wheel is reported failed, wheel 1..4)
+WHEEL_REPORTS = {"Backstepping, wheel 3 reported failed": (120, 3), "FF+PD compensated": (200, 4),
+                 "PD compensated, lead 3": (50, 1)}
 
 
 def run_steps(py, native, x, h=0.007):
     """Both controllers over len(x) steps from t = 0 (every 5th step without commit; the native one
-    alternately through step and step_x); the outputs as arrays per output name."""
+    alternately through step and step_x); x: 12 measured numbers per step, or 16 with the wheel.ok
+    flags; the outputs as arrays per output name."""
     ref = {k: [] for k in OUTPUTS}
     got = {k: [] for k in OUTPUTS}
     for j in range(len(x)):
         t, commit = h * j, j % 5 != 2
-        o = py.step(t, x[j, 0:3], x[j, 3:6], x[j, 6:9], x[j, 9:12], commit)
+        ok = x[j, 12:] if x.shape[1] > 12 else None
+        o = py.step(t, x[j, 0:3], x[j, 3:6], x[j, 6:9], x[j, 9:12], commit, ok)
         for k in OUTPUTS:
             ref[k].append(getattr(o, k).copy())
-        o = native.step(t, x[j, 0:3], x[j, 3:6], x[j, 6:9], x[j, 9:12], commit) if j % 2 \
+        o = native.step(t, x[j, 0:3], x[j, 3:6], x[j, 6:9], x[j, 9:12], commit, ok) if j % 2 \
             else native.step_x(t, x[j].copy(), commit)
         for k in OUTPUTS:
             got[k].append(getattr(o, k).copy())
@@ -448,8 +463,7 @@ def test_step_sequence_is_the_base_controller(params, case):
     s = ControllerSettings.from_parameters(params, **STEP_CASES[case])
     native = NativeController(s, params)
     native.initialize()
-    rng = np.random.default_rng(12)
-    x = rng.normal(0, 1, (286, 12)) * np.repeat([1e-4, 2e-4, 1e-5, 3e-5], 3)
+    x = measured_states(286, case)
 
     py = BaseController(s, params)
     py.initialize()
@@ -476,6 +490,55 @@ def test_step_sequence_is_the_base_controller(params, case):
         assert not np.any(got["ff"])
     if "limited" in case:   # the limiter acted
         assert np.max(np.abs(got["ff"][:, :3])) == 0.05 or np.max(np.abs(got["ff"][:, 3:])) == 0.1
+
+
+def measured_states(n, case=None):
+    rng = np.random.default_rng(12)
+    x = rng.normal(0, 1, (n, 12)) * np.repeat([1e-4, 2e-4, 1e-5, 3e-5], 3)
+    if case in WHEEL_REPORTS:
+        first, wheel = WHEEL_REPORTS[case]
+        ok = np.ones((len(x), 4))
+        ok[first:, wheel - 1] = 0.0
+        x = np.hstack([x, ok])
+    return x
+
+
+@pytest.mark.parametrize("case", list(COMPENSATED_CASES))
+def test_compensated_step_sequence_is_the_base_controller(params, case):
+    """Compensated tracking, the same plan in both: each controller solves the IK at three instants
+    per step by its own Newton iterations, which stop at the same fixed point to a few ulp (the task
+    residual is evaluated to ~1 ulp of the 5 m tip positions): q and the target to 1e-12 relative; qd and
+    qdd, central differences of those solutions over 10 ms, to 8 ulp of the largest angle per solution
+    (x 2 per difference; / 2h and / h^2); the feedforward, linear in qdd (and in qd through small
+    Coriolis terms), to twice the bound the qdd difference gives through the internal model's
+    d ff / d qdd (its largest row sum, computed here), the law's wrench and the allocation in turn."""
+    s = ControllerSettings.from_parameters(params, **COMPENSATED_CASES[case])
+    native = NativeController(s, params)
+    native.initialize()
+    py = BaseController(s, params)
+    py.plan = native.plan
+    py.initialize()
+    x = measured_states(286, case)
+    got, ref = run_steps(py, native, x)
+    err = relative_errors(got, ref)
+    assert err["q"] <= 1e-12 and err["target"] <= 1e-12, err
+    h = s.control_period
+    ulp_q = 8 * EPS * np.max(np.abs(ref["q"]))
+    dqd = np.max(np.abs(got["qd"] - ref["qd"]))
+    dqdd = np.max(np.abs(got["qdd"] - ref["qdd"]))
+    assert dqd <= 2 * 2 * ulp_q / (2 * h) and dqdd <= 2 * 4 * ulp_q / h ** 2, (dqd, dqdd, ulp_q)
+    q0, _, _ = native.joints_at(0.0)
+    zero = np.zeros(17)
+    base = (np.zeros(3), np.eye(3), np.zeros(3), np.zeros(3))
+    A = np.array([native.feedforward(*base, q0, zero, e) - native.feedforward(*base, q0, zero, zero)
+                  for e in np.eye(17)]).T                    # d ff / d qdd (6 x 17)
+    bound = 2 * np.max(np.sum(np.abs(A), axis=1)) * 2 * 4 * ulp_q / h ** 2
+    assert np.max(np.abs(got["ff"] - ref["ff"])) <= bound + 1e-15
+    G = np.max(np.abs(got["cmd"] - ref["cmd"])), np.max(np.abs(got["thrust"] - ref["thrust"]))
+    assert max(G) <= 4 * bound + 1e-14 * np.max(np.abs(ref["cmd"])), (G, bound)
+    print(f"{case}: q {err['q']:.1e}, qd {dqd:.1e} rad/s, qdd {dqdd:.1e} rad/s2, ff {err['ff']:.1e} "
+          f"(bound {bound:.1e} N / N m)")
+    assert native.failed_arms == 0 and py.failed_arms == 0
 
 
 def test_outputs_are_views_on_the_c_struct(native):
@@ -516,6 +579,8 @@ BAD_SETTINGS = [
     dict(sensor_delay=1001), dict(sensor_delay=-1), dict(sensor_seed=-5), dict(kp_bar_o=123456789.123),
     dict(c1_o=-5e-324), dict(kd_bar_p=-0.1), dict(c2_p=-2.5e-07), dict(kp_bar_o=-1e15), dict(kp_bar_o=-1.5e16),
     dict(control_period=1e-5, target_mass_error=-2.0),   # the C-only plan-size check comes after Python's
+    dict(arm_tracking=2), dict(arm_tracking=-1), dict(arm_lead=101), dict(arm_lead=-1), dict(ff_base_accel=2),
+    dict(ff_accel_tau=-0.01), dict(ff_accel_tau=float("nan")), dict(ff_accel_tau=float("inf")),
 ]
 
 

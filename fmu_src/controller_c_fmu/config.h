@@ -3,7 +3,7 @@
  * (fmu_src/fmi/model.h) needs to know about this model.
  *
  * A sampled controller: no continuous states, its own Co-Simulation step,
- * Int32 parameters (method, wheel.failed, sensor.delay, sensor.seed), no
+ * Int32 parameters (method, wheel.failed, sensor.delay, sensor.seed, arm.*, ...), no
  * Model Exchange interface, and the plan (the joint angles of both arms at
  * every control period) on the heap of the workspace.
  *
@@ -39,7 +39,8 @@ typedef struct {
     bool model_ready;           /* `settings`, `model` and `sensor` are made from the current parameter values */
     satctl_settings settings;   /* from the parameter values (settings_from_values) */
     satctl_model model;         /* the controller's constant model (satctl_init) */
-    satctl_sensor sensor;       /* noise stream and delay line of the measurement */
+    satctl_sensor sensor;       /* noise stream and delay line of the measurement, acceleration estimate */
+    bool tracking_warned;       /* the run has logged a step whose compensated joints fell back to the plan */
 } ModelData;
 
 /* Scratch memory and the plan, never part of the FMU state. */

@@ -89,12 +89,15 @@ def variables(params) -> list[fg.Variable]:
 
 
 def inputs_block(rows: list[fg.Variable]) -> int:
-    """The first value reference of the 12 inputs, which must be the measured state x[12] in order."""
+    """The first value reference of the inputs, which must be satctl_step's x[12] (the measured state)
+    and wheel_ok[4] (the plant's wheel flags) in order, one block."""
     table = [(r, v) for r, v in zip(rows[1:], VARIABLES) if v.causality == "input"]
     first = table[0][0].vr
-    if [v.index for _, v in table] != list(range(ccontroller.NMEAS)) \
-            or [r.vr for r, _ in table] != list(range(first, first + ccontroller.NMEAS)):
-        raise GenerateError("the inputs must be base.r, base.euler, base.v, base.w in one block (satctl's x[12])")
+    n = ccontroller.NINPUTS
+    if [v.index for _, v in table] != list(range(n)) or [r.vr for r, _ in table] != list(range(first, first + n)) \
+            or not all(v.name.startswith("wheel.ok[") for _, v in table[ccontroller.NMEAS:]):
+        raise GenerateError("the inputs must be base.r, base.euler, base.v, base.w (satctl's x[12]) and then "
+                            "wheel.ok[1..4], in one block")
     return first
 
 
@@ -199,8 +202,9 @@ def c_header(params, salt: bytes = b"") -> str:
            f'#define MODEL_IDENTIFIER "{MODEL_NAME}"',
            f'#define INSTANTIATION_TOKEN "{instantiation_token(params, salt)}"',
            f"#define N_VARIABLES {len(rows)}", "",
-           "/* the measured base state x[12] = base.r, base.euler, base.v, base.w */",
-           f"#define VR_INPUTS {first_input}", "",
+           "/* the measured base state x[12] = base.r, base.euler, base.v, base.w, then wheel.ok[1..4] */",
+           f"#define VR_INPUTS {first_input}",
+           f"#define VR_WHEEL_OK {first_input + ccontroller.NMEAS}", "",
            *fg.c_variable_table(rows), "", "/* start values (0 where the variable has none) */",
            *fg.c_start_float64(rows), *fg.c_start_sparse(rows, "Int32"), "",
            "/* the controller's settings from the parameter values, indexed by value reference */",

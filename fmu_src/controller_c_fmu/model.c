@@ -16,7 +16,10 @@
  *   - during initialisation the outputs are those of the first step, from the
  *     inputs as they are, without advancing the sensor;
  *   - doStep(t, h) computes the outputs for [t, t + h] from the inputs at t
- *     (one control period of the sensor) and holds them until the next step.
+ *     (one control period of the sensor) and holds them until the next step;
+ *   - with arm.tracking = 1, a step whose joints cannot be solved for the
+ *     measured base pose lets those arms follow the plan, with one warning
+ *     per run in the log.
  * Non-finite inputs never reach the controller: the generic layer refuses
  * them, naming the variable.
  */
@@ -38,6 +41,7 @@ void modelSetStartValues(ModelInstance *comp) {
     memcpy(D->real, START_FLOAT64, sizeof(D->real));
     memcpy(D->int32, START_INT32, sizeof(D->int32));
     D->model_ready = false;
+    D->tracking_warned = false;
 }
 
 double modelGetFloat64(const ModelInstance *comp, ValueReference vr) { return comp->s.data.real[vr]; }
@@ -71,6 +75,7 @@ static Status prepare_model(ModelInstance *comp) {
         return Error;
     }
     satctl_sensor_reset(&D->model, &D->sensor);
+    D->tracking_warned = false;
     D->model_ready = true;
     return OK;
 }
@@ -114,8 +119,17 @@ static Status ensure_plan(ModelInstance *comp) {
 static Status control_step(ModelInstance *comp, double t, int commit) {
     if (prepare_model(comp) > Warning || ensure_plan(comp) > Warning) return Error;
     satctl_outputs out;
-    satctl_step(&D->model, &W->data, W->plan, &D->sensor, t, &D->real[VR_INPUTS], commit, &out);
+    const int failed_arms =
+        satctl_step(&D->model, &W->data, W->plan, &D->sensor, t, &D->real[VR_INPUTS], &D->real[VR_WHEEL_OK], commit,
+                    &out);
     values_from_outputs(D->real, &out);
+    if (failed_arms && commit && !D->tracking_warned) {
+        /* the step still has outputs: those arms follow the plan; said once per run */
+        logWarning(comp, "at t = %.9g s the joints of %d arm(s) could not be solved for the measured base pose "
+                       "(arm.tracking = 1): they follow the plan made for the desired pose until they can be "
+                       "solved again.", t, failed_arms);
+        D->tracking_warned = true;
+    }
     return OK;
 }
 

@@ -58,7 +58,10 @@ class BaseController(Fmi2Slave):
         self._instance.bind(self.vars, Real, "Real")
 
     def do_step(self, current_time, step_size):
-        return self._instance.do_step(current_time, step_size)
+        self._instance.do_step(current_time, step_size)
+        for message in self._instance.take_warnings():
+            self.log(message, Fmi2Status.warning)
+        return True
 
     # pythonfmu's get_real / set_real call one Python getter / setter per variable; these read and
     # write the instance's output and input vectors at once (runtime.ControllerInstance.get_values)

@@ -65,6 +65,8 @@ class BaseController(Fmi3Slave):
 
     def do_step(self, current_time, step_size):
         self._instance.do_step(current_time, step_size)
+        for message in self._instance.take_warnings():
+            self.log(message, Fmi3Status.warning)
         return _STEP_RESULT
 
     # pythonfmu3's get_float64 / set_float64 call one Python getter / setter per variable; these read

@@ -157,6 +157,8 @@ class ControllerInstance:
         self.phase = "instantiated"      # -> "initialization" -> "stepping"
         self._dirty = True
         self._unchecked = True           # inputs changed since they were last found finite
+        self.warnings: list[str] = []    # for the FMU's logger (take_warnings)
+        self._tracking_warned = False
         # vectorised access (bind): value reference -> kind and position, the last requests' plans
         self._kind = np.full(0, _UNKNOWN, dtype=np.int8)
         self._pos = np.zeros(0, dtype=np.intp)
@@ -371,6 +373,7 @@ class ControllerInstance:
         except (SettingsError, PlanningError) as exc:
             raise FmuError(f"initialisation failed: {exc}") from None
         self.controller = controller
+        self._tracking_warned = False
         self.outputs = _flat(controller.outputs.struct)
         self._built_for = wanted
 
@@ -391,8 +394,18 @@ class ControllerInstance:
             raise FmuError(f"communication point t = {t!r}: must be finite")
         self._check_inputs(t)
         self.controller.step_x(t, self.inputs)
+        if self.controller.failed_arms and not self._tracking_warned:
+            self._tracking_warned = True
+            self.warnings.append(f"at t = {t:.9g} s the joints of {self.controller.failed_arms} arm(s) could not be "
+                                 f"solved for the measured base pose (arm.tracking = 1): they follow the plan "
+                                 f"made for the desired pose until they can be solved again.")
         self.time = t + h
         return True
+
+    def take_warnings(self) -> list[str]:
+        """The warnings the last calls raised for the FMU's logger (each said once per run), cleared."""
+        out, self.warnings = self.warnings, []
+        return out
 
     # ------------------------------------------------------------------ FMU state
     def get_state(self) -> "FmuState":

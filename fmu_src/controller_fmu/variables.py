@@ -57,6 +57,17 @@ _PARAMETERS = (
     ("sensor_delay", "Integer", "", "measurement delay in control periods: the controller uses the measurement "
      "of k periods ago (0 = none)"),
     ("sensor_seed", "Integer", "", "seed of the measurement noise stream (the same seed gives the same noise)"),
+    # arm tracking (controller/tracking.py) and the base acceleration in the feedforward (sensor.py)
+    ("arm_tracking", "Integer", "", "arm tracking: 0 = the joints follow the plan made for the desired base pose, "
+     "1 = compensated: solved again every step for the measured base pose, so that the target follows its "
+     "planned inertial trajectory"),
+    ("arm_lead", "Integer", "", "compensated tracking: the joint command computed at t is for t + arm.lead control "
+     "periods, the base carried forward to then (1 for a Jacobi master, 0 for Gauss-Seidel with the controller "
+     "first)"),
+    ("ff_base_accel", "Integer", "", "base acceleration in the feedforward: 0 = zero, 1 = estimated from the "
+     "measured velocities (filtered differences, one period late)"),
+    ("ff_accel_tau", "Real", "s", "time constant of the low-pass filter of the estimated base acceleration "
+     "(ff.base_accel = 1; 0 = unfiltered differences)"),
 )
 
 #: inputs: (prefix, count, unit, description)
@@ -65,6 +76,8 @@ _INPUTS = (
     ("base.euler", 3, "rad", "measured base attitude, X-Y-Z Euler angles"),
     ("base.v", 3, "m/s", "measured base CoM velocity (inertial)"),
     ("base.w", 3, "rad/s", "measured base angular velocity (inertial)"),
+    ("wheel.ok", 4, "1", "reaction wheel k works (1) or has failed (0), from the plant: a failed wheel 1..3 "
+     "switches the allocation to the backup wheel 4 (unless wheel.failed is set); unconnected = 1"),
 )
 
 #: outputs: (prefix, ControllerOutputs attribute, first index, count, unit, description)
@@ -95,7 +108,7 @@ def input_starts(params) -> np.ndarray:
     """Start values of the inputs (in table order): the base's initial state of the parameter set."""
     b = params.base
     x = np.concatenate([b.initial_position, b.initial_euler_xyz, b.initial_velocity,
-                        b.initial_angular_velocity]).astype(float)
+                        b.initial_angular_velocity, np.ones(len(params.wheels))]).astype(float)
     if len(x) != N_INPUTS:
         raise RuntimeError(f"the parameter set's initial base state has {len(x)} numbers, the FMU {N_INPUTS} inputs")
     return x
@@ -129,9 +142,11 @@ def _build() -> tuple[Variable, ...]:
                 out.append(Variable(f"{name}[{i + 1}]", "parameter", typ, unit, desc, fld, i))
         else:
             out.append(Variable(name, "parameter", typ, unit, desc, fld, None))
-    for k, (prefix, n, unit, desc) in enumerate(_INPUTS):
+    first = 0
+    for prefix, n, unit, desc in _INPUTS:
         for i in range(n):
-            out.append(Variable(f"{prefix}[{i + 1}]", "input", "Real", unit, desc, "inputs", 3 * k + i))
+            out.append(Variable(f"{prefix}[{i + 1}]", "input", "Real", unit, desc, "inputs", first + i))
+        first += n
     for prefix, attr, first, n, unit, desc in _OUTPUTS:
         for i in range(n):
             out.append(Variable(f"{prefix}[{i + 1}]", "output", "Real", unit, desc, attr, first + i))

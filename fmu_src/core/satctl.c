@@ -361,6 +361,17 @@ static int ctl_validate_settings(ctl_msgbuf *mb, const satctl_settings *s)
                         (int)s->sensor_delay, SATCTL_MAX_DELAY);
     if (s->sensor_seed < 0)
         return ctl_fail(mb, "sensor.seed = %d: must be an integer in 0..2147483647", (int)s->sensor_seed);
+    if (s->arm_tracking != SATCTL_TRACK_PLANNED && s->arm_tracking != SATCTL_TRACK_COMPENSATED)
+        return ctl_fail(mb, "arm.tracking = %d: must be 0 (the joints follow the plan) or 1 (solved again for the "
+                            "measured base pose every step)", (int)s->arm_tracking);
+    if (s->arm_lead < 0 || s->arm_lead > SATCTL_MAX_LEAD)
+        return ctl_fail(mb, "arm.lead = %d: must be a whole number of control periods in 0..%d", (int)s->arm_lead,
+                        SATCTL_MAX_LEAD);
+    if (s->ff_base_accel != SATCTL_ACCEL_ZERO && s->ff_base_accel != SATCTL_ACCEL_ESTIMATED)
+        return ctl_fail(mb, "ff.base_accel = %d: must be 0 (zero base acceleration) or 1 (estimated from the "
+                            "measured velocities)", (int)s->ff_base_accel);
+    if (!(isfinite(s->ff_accel_tau) && s->ff_accel_tau >= 0.0))
+        return ctl_fail(mb, "ff.accel_tau = %s: must be finite and >= 0", ctl_repr(s->ff_accel_tau).s);
     /* beyond the reference's checks (after them, so that both name the same first bad variable): */
     /* the plan's size (satctl.h SATCTL_MAX_SAMPLES) */
     const double k_end = ceil(s->tf / s->plan_dt - 1e-9);
@@ -439,32 +450,38 @@ static int ctl_init_allocation(ctl_msgbuf *mb, satctl_model *m, const satctl_rob
     }
     if (failed < 0 || failed > 3)
         return ctl_fail(mb, "wheel.failed = %d: must be 0 (none) or the failed wheel 1, 2 or 3", failed);
-    m->n_working = 3;
-    if (failed == 0) {
-        for (int k = 0; k < 3; ++k)
-            m->working[k] = k;
-    } else {
-        int n = 0;
-        for (int k = 0; k < 3; ++k)
-            if (k != failed - 1)
-                m->working[n++] = k;
-        m->working[n] = 3;
+    for (int c = 0; c < 4; ++c) {   /* c: the failed wheel, 0 = none */
+        int32_t *working = m->working[c];
+        if (c == 0) {
+            for (int k = 0; k < 3; ++k)
+                working[k] = k;
+        } else {
+            int n = 0;
+            for (int k = 0; k < 3; ++k)
+                if (k != c - 1)
+                    working[n++] = k;
+            working[n] = 3;
+        }
+        double A[9];   /* columns: axes of the working wheels */
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j)
+                A[3 * i + j] = r->wheel_axis[working[j]][i];
+        const double det = ctl_det3(A);
+        m->backup_ok[c] = fabs(det) >= 1e-6;
+        if (!m->backup_ok[c]) {
+            if (c == failed)
+                return ctl_fail(mb, "wheel.failed = %d: the working wheels' axes do not span 3-D", failed);
+            continue;
+        }
+        /* wheel.tau(working) = -A^-1 tau_RW (Eq. 28-29): the adjugate over the determinant */
+        const double adj[9] = {
+            A[4] * A[8] - A[5] * A[7], A[2] * A[7] - A[1] * A[8], A[1] * A[5] - A[2] * A[4],
+            A[5] * A[6] - A[3] * A[8], A[0] * A[8] - A[2] * A[6], A[2] * A[3] - A[0] * A[5],
+            A[3] * A[7] - A[4] * A[6], A[1] * A[6] - A[0] * A[7], A[0] * A[4] - A[1] * A[3],
+        };
+        for (int i = 0; i < 9; ++i)
+            m->wheel_map[c][i] = -(adj[i] / det);
     }
-    double A[9];   /* columns: axes of the working wheels */
-    for (int i = 0; i < 3; ++i)
-        for (int c = 0; c < 3; ++c)
-            A[3 * i + c] = r->wheel_axis[m->working[c]][i];
-    const double det = ctl_det3(A);
-    if (!(fabs(det) >= 1e-6))
-        return ctl_fail(mb, "wheel.failed = %d: the working wheels' axes do not span 3-D", failed);
-    /* wheel.tau(working) = -A^-1 tau_RW (Eq. 28-29): the adjugate over the determinant */
-    const double adj[9] = {
-        A[4] * A[8] - A[5] * A[7], A[2] * A[7] - A[1] * A[8], A[1] * A[5] - A[2] * A[4],
-        A[5] * A[6] - A[3] * A[8], A[0] * A[8] - A[2] * A[6], A[2] * A[3] - A[0] * A[5],
-        A[3] * A[7] - A[4] * A[6], A[1] * A[6] - A[0] * A[7], A[0] * A[4] - A[1] * A[3],
-    };
-    for (int i = 0; i < 9; ++i)
-        m->wheel_map[i] = -(adj[i] / det);
     return 0;
 }
 
@@ -509,6 +526,7 @@ SATCTL_API int satctl_init(satctl_model *model, const satctl_robot *robot, const
     /* gains (laws.py pd_gains / backstepping_gains) on the nominal base mass and inertia */
     const double m_b = robot->model.base.mass;
     const double *J_b = robot->model.base.inertia;
+    memcpy(model->inertia_b, J_b, sizeof model->inertia_b);
     double kp_p, kd_p, kp_o, kd_o;
     if (s->method == SATCTL_BACKSTEPPING) {
         kp_p = m_b * (1.0 + s->c1_p * s->c2_p);
@@ -567,6 +585,7 @@ SATCTL_API int satctl_init(satctl_model *model, const satctl_robot *robot, const
     }
     model->noisy = noisy;
     model->sensor_on = noisy || biased || s->sensor_delay > 0;
+    model->stateful = model->sensor_on || s->ff_base_accel == SATCTL_ACCEL_ESTIMATED;
     return 0;
 }
 
@@ -735,12 +754,13 @@ static void ctl_perpendicular_basis(const double x[3], double U[6])
     ctl_cross(x, u1, U + 3);
 }
 
-static void ctl_ik_setup(ctl_ik *ik, const satctl_model *model, satctl_data *data, int arm)
+/* One arm's IK problem for the base pose `base` (NULL: the desired pose the plan is made for). */
+static void ctl_ik_setup(ctl_ik *ik, const satctl_model *model, satctl_data *data, int arm, const sat_base *base)
 {
     ik->model = model;
     ik->data = data;
-    memcpy(ik->base.r, model->settings.base_des_r, sizeof ik->base.r);
-    memcpy(ik->base.R, model->base_des_R, sizeof ik->base.R);
+    memcpy(ik->base.r, base ? base->r : model->settings.base_des_r, sizeof ik->base.r);
+    memcpy(ik->base.R, base ? base->R : model->base_des_R, sizeof ik->base.R);
     memset(ik->base.v, 0, sizeof ik->base.v);
     memset(ik->base.w, 0, sizeof ik->base.w);
     ik->arm = arm;
@@ -750,30 +770,45 @@ static void ctl_ik_setup(ctl_ik *ik, const satctl_model *model, satctl_data *dat
     memcpy(ik->q17, model->q_rest, sizeof ik->q17);
 }
 
+/* One arm's desired tip for the target pose X (planning.py desired_tips, §6.1): T_I7,d = T_It T_t7
+ * (Arm-a), T_Im,d = T_It T_tm (Arm-b, with the basis of its axis task) */
+static void ctl_ik_target(ctl_ik *ik, const double X[6])
+{
+    double R_It[9], t[3];
+    ctl_euler_zyx(X + 3, R_It);
+    ctl_matmul(R_It, ik->arm ? ik->model->R_tm : ik->model->R_t7, ik->Rd);
+    ctl_matvec(R_It, ik->arm ? ik->model->p_tm : ik->model->p_t7, t);
+    for (int i = 0; i < 3; ++i)
+        ik->pd[i] = X[i] + t[i];
+    if (ik->arm) {
+        const double xd[3] = {ik->Rd[0], ik->Rd[3], ik->Rd[6]};
+        ctl_perpendicular_basis(xd, ik->U);   /* the axis task: u_i . x = 0 with x . x_d > 0 */
+    }
+}
+
+/* ik.py DualArmIK.solve_arm_a / solve_arm_b: one arm's joints (into q17 at its offset) */
+static int ctl_solve_arm(ctl_ik *ik, const double X[6], const double guess[SAT_NQ], double q[SAT_NQ],
+                         long *iterations, ctl_msgbuf *mb)
+{
+    ctl_ik_target(ik, X);
+    double qa[CTL_MAXN];
+    memcpy(qa, guess + ik->offset, (size_t)ik->n * sizeof(double));
+    if (ctl_iterate(ik, qa, iterations, mb))
+        return 1;
+    memcpy(q + ik->offset, qa, (size_t)ik->n * sizeof(double));
+    return 0;
+}
+
 /* ik.py DualArmIK.solve_pose with planning.py desired_tips (§6.1) */
 static int ctl_solve_pose(const satctl_model *model, satctl_data *data, const double X[6], const double guess[SAT_NQ],
                           double q[SAT_NQ], long *iterations, long sample, ctl_msgbuf *mb)
 {
-    double R_It[9];
-    ctl_euler_zyx(X + 3, R_It);
     for (int arm = 0; arm < 2; ++arm) {
         ctl_ik ik;
-        ctl_ik_setup(&ik, model, data, arm);
+        ctl_ik_setup(&ik, model, data, arm, NULL);
         ik.sample = sample;
-        double t[3];
-        ctl_matmul(R_It, arm ? model->R_tm : model->R_t7, ik.Rd);   /* T_I7,d = T_It T_t7, T_Im,d = T_It T_tm */
-        ctl_matvec(R_It, arm ? model->p_tm : model->p_t7, t);
-        for (int i = 0; i < 3; ++i)
-            ik.pd[i] = X[i] + t[i];
-        if (arm) {
-            const double xd[3] = {ik.Rd[0], ik.Rd[3], ik.Rd[6]};
-            ctl_perpendicular_basis(xd, ik.U);   /* the axis task: u_i . x = 0 with x . x_d > 0 */
-        }
-        double qa[CTL_MAXN];
-        memcpy(qa, guess + ik.offset, (size_t)ik.n * sizeof(double));
-        if (ctl_iterate(&ik, qa, iterations, mb))
+        if (ctl_solve_arm(&ik, X, guess, q, iterations, mb))
             return 1;
-        memcpy(q + ik.offset, qa, (size_t)ik.n * sizeof(double));
     }
     return 0;
 }
@@ -933,11 +968,11 @@ SATCTL_API void satctl_joints_at(const satctl_model *model, const double *q_plan
  * ====================================================================== */
 
 SATCTL_API void satctl_feedforward(const satctl_model *model, satctl_data *data, const sat_base *base,
-                                   const double q[SAT_NQ], const double qd[SAT_NQ], const double qdd[SAT_NQ],
-                                   double ff[6])
+                                   const double accel[6], const double q[SAT_NQ], const double qd[SAT_NQ],
+                                   const double qdd[SAT_NQ], double ff[6])
 {
-    /* the arms' wrench on the base at the desired (zero) base acceleration */
-    sat_reaction_wrench(&model->internal, &data->dyn, base, NULL, q, qd, qdd, ff);
+    /* the arms' wrench on the base moving with `base` at acceleration accel */
+    sat_reaction_wrench(&model->internal, &data->dyn, base, accel, q, qd, qdd, ff);
 }
 
 SATCTL_API void satctl_law(const satctl_model *model, const double errors[12], const double ff_limited[6],
@@ -954,9 +989,24 @@ SATCTL_API void satctl_law(const satctl_model *model, const double errors[12], c
     }
 }
 
-SATCTL_API void satctl_allocate(const satctl_model *model, const double F0[3], const double T0[3],
+SATCTL_API int satctl_failed_wheel(const satctl_model *model, const double wheel_ok[SATCTL_NWHEEL])
+{
+    const int set = (int)model->settings.wheel_failed;
+    if (set != 0 || wheel_ok == NULL)
+        return set;
+    for (int k = 0; k < 3; ++k)
+        if (!(wheel_ok[k] >= 0.5))   /* a NaN flag counts as failed */
+            return model->backup_ok[k + 1] ? k + 1 : 0;
+    return 0;
+}
+
+SATCTL_API void satctl_allocate(const satctl_model *model, int failed, const double F0[3], const double T0[3],
                                 double thrust[SATCTL_NTHR], double wheel_tau[SATCTL_NWHEEL], double tau_thr[3])
 {
+    if (failed < 0 || failed > 3 || !model->backup_ok[failed])
+        failed = (int)model->settings.wheel_failed;
+    const int32_t *working = model->working[failed];
+    const double *map = model->wheel_map[failed];
     for (int i = 0; i < SATCTL_NTHR; ++i)
         thrust[i] = 0.0;
     for (int k = 0; k < 3; ++k) {   /* Eq. 23-25: F0_k >= 0 fires the +k thruster with F0_k, else the -k one */
@@ -976,8 +1026,7 @@ SATCTL_API void satctl_allocate(const satctl_model *model, const double F0[3], c
     for (int k = 0; k < SATCTL_NWHEEL; ++k)
         wheel_tau[k] = 0.0;
     for (int r = 0; r < 3; ++r)      /* Eq. 28-29: wheel.tau(working) = -A^-1 tau_RW */
-        wheel_tau[model->working[r]] = model->wheel_map[3 * r] * rw[0] + model->wheel_map[3 * r + 1] * rw[1]
-                                     + model->wheel_map[3 * r + 2] * rw[2];
+        wheel_tau[working[r]] = map[3 * r] * rw[0] + map[3 * r + 1] * rw[1] + map[3 * r + 2] * rw[2];
     if (tau_thr != NULL)
         memcpy(tau_thr, tau, sizeof tau);
 }
@@ -1055,6 +1104,10 @@ SATCTL_API void satctl_sensor_reset(const satctl_model *model, satctl_sensor *se
     sensor->head = 0;
     sensor->count = 0;
     sensor->samples = 0;
+    for (int i = 0; i < 6; ++i)
+        sensor->rate_prev[i] = sensor->accel[i] = 0.0;
+    sensor->time_prev = 0.0;
+    sensor->rates_held = 0;
 }
 
 SATCTL_API void satctl_sensor_measure(const satctl_model *model, satctl_sensor *sensor, const double x[SATCTL_NMEAS],
@@ -1089,7 +1142,7 @@ SATCTL_API void satctl_sensor_measure(const satctl_model *model, satctl_sensor *
     memcpy(used, out, sizeof out);
 }
 
-SATCTL_API int satctl_sensor_active(const satctl_model *model) { return model->sensor_on; }
+SATCTL_API int satctl_sensor_active(const satctl_model *model) { return model->stateful; }
 
 SATCTL_API int satctl_sensor_check(const satctl_model *model, const satctl_sensor *sensor, char *msg, size_t msg_len)
 {
@@ -1108,32 +1161,236 @@ SATCTL_API int satctl_sensor_check(const satctl_model *model, const satctl_senso
         return ctl_fail(&mb, "sensor state: the random generator's state is all zero");
     if (sensor->samples < 0)
         return ctl_fail(&mb, "sensor state: %lld samples", (long long)sensor->samples);
+    for (int i = 0; i < 6; ++i)
+        if (!isfinite(sensor->rate_prev[i]) || !isfinite(sensor->accel[i]))
+            return ctl_fail(&mb, "sensor state: the base acceleration estimate is not finite");
+    if (!isfinite(sensor->time_prev) || (sensor->rates_held != 0 && sensor->rates_held != 1))
+        return ctl_fail(&mb, "sensor state: the last measured rates are not valid (time %s, flag %d)",
+                        ctl_repr(sensor->time_prev).s, (int)sensor->rates_held);
     return 0;
+}
+
+/* ======================================================================
+ * Backstepping on the nonlinear attitude kinematics (controller/laws.py backstepping_torque)
+ * ====================================================================== */
+
+/* out = M^-1 b for the 3x3 M (adjugate over determinant; M = E(euler), det = cos(theta)) */
+static void ctl_solve3(const double M[9], const double b[3], double out[3])
+{
+    const double adj[9] = {
+        M[4] * M[8] - M[5] * M[7], M[2] * M[7] - M[1] * M[8], M[1] * M[5] - M[2] * M[4],
+        M[5] * M[6] - M[3] * M[8], M[0] * M[8] - M[2] * M[6], M[2] * M[3] - M[0] * M[5],
+        M[3] * M[7] - M[4] * M[6], M[1] * M[6] - M[0] * M[7], M[0] * M[4] - M[1] * M[3],
+    };
+    const double det = ctl_det3(M);
+    double t[3];
+    ctl_matvec(adj, b, t);
+    for (int i = 0; i < 3; ++i)
+        out[i] = t[i] / det;
+}
+
+SATCTL_API void satctl_backstepping_torque(const satctl_model *model, const double euler[3], const double w[3],
+                                           double T[3])
+{
+    const satctl_settings *s = &model->settings;
+    const double c1 = s->c1_o, c2 = s->c2_o;
+    const double ca = cos(euler[0]), sa = sin(euler[0]), cb = cos(euler[1]), sb = sin(euler[1]);
+    /* w = E de (inertial angular velocity of R = Rx(a) Ry(b) Rz(c)) */
+    const double E[9] = {1.0, 0.0, sb, 0.0, ca, -sa * cb, 0.0, sa, ca * cb};
+    double z1[3], de[3], Ez1[3], z2[3];
+    for (int i = 0; i < 3; ++i)
+        z1[i] = euler[i] - s->base_des_euler[i];
+    ctl_solve3(E, w, de);                                   /* de = E^-1 w */
+    ctl_matvec(E, z1, Ez1);
+    for (int i = 0; i < 3; ++i)
+        z2[i] = w[i] + c1 * Ez1[i];                         /* z2 = w - alpha, alpha = -c1 E z1 */
+    const double da = de[0], db = de[1];
+    const double Ed[9] = {0.0, 0.0, cb * db,                /* dE/dt */
+                          0.0, -sa * da, -ca * cb * da + sa * sb * db,
+                          0.0, ca * da, -sa * cb * da - ca * sb * db};
+    double Edz1[3], Ede[3], Et[9], ETz1[3];
+    ctl_matvec(Ed, z1, Edz1);
+    ctl_matvec(E, de, Ede);
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            Et[3 * i + j] = E[3 * j + i];
+    ctl_solve3(Et, z1, ETz1);                               /* E^-T z1 */
+    double wd[3];                                           /* dw/dt wanted: dalpha/dt - c2 z2 - E^-T z1 */
+    for (int i = 0; i < 3; ++i)
+        wd[i] = -c1 * (Edz1[i] + Ede[i]) - c2 * z2[i] - ETz1[i];
+    /* T = M wd + w x (M w), M = R J_b R^T: the base alone as a rigid body (its nominal inertia) */
+    double R[9], RJ[9], M[9], Mwd[3], Mw[3], g[3];
+    ctl_euler_xyz(euler, R);
+    ctl_matmul(R, model->inertia_b, RJ);
+    ctl_matmul_bt(RJ, R, M);
+    ctl_matvec(M, wd, Mwd);
+    ctl_matvec(M, w, Mw);
+    ctl_cross(w, Mw, g);
+    for (int i = 0; i < 3; ++i)
+        T[i] = Mwd[i] + g[i];
+}
+
+/* ======================================================================
+ * Compensated arm tracking (controller/tracking.py)
+ * ====================================================================== */
+
+/* R_out = exp(skew(w) dt) R (Rodrigues; the base turning at the inertial rate w for dt, dt of either sign) */
+static void ctl_rotate(const double R[9], const double w[3], double dt, double R_out[9])
+{
+    const double n = sqrt(ctl_dot(w, w, 3));
+    const double angle = n * dt;
+    if (!(n > 0.0) || dt == 0.0) {
+        memcpy(R_out, R, 9 * sizeof(double));
+        return;
+    }
+    const double k[3] = {w[0] / n, w[1] / n, w[2] / n};
+    const double K[9] = {0.0, -k[2], k[1], k[2], 0.0, -k[0], -k[1], k[0], 0.0};
+    double K2[9], Q[9];
+    ctl_matmul(K, K, K2);
+    const double sn = sin(angle), cs = 1.0 - cos(angle);
+    for (int i = 0; i < 9; ++i)
+        Q[i] = (i % 4 == 0 ? 1.0 : 0.0) + sn * K[i] + cs * K2[i];
+    ctl_matmul(Q, R, R_out);
+}
+
+/* The base at t + s predicted from its measured state at t: r + v s + a s^2 / 2 and the attitude
+ * turned by w s + alpha s^2 / 2 (accel = [a; alpha], NULL: zero). */
+static void ctl_predict_base(const sat_base *b, const double accel[6], double s, sat_base *out)
+{
+    double phi_rate[3];
+    for (int i = 0; i < 3; ++i) {
+        const double a = accel ? accel[i] : 0.0, al = accel ? accel[3 + i] : 0.0;
+        out->r[i] = b->r[i] + s * (b->v[i] + 0.5 * s * a);
+        phi_rate[i] = b->w[i] + 0.5 * s * al;
+        out->v[i] = b->v[i];
+        out->w[i] = b->w[i];
+    }
+    ctl_rotate(b->R, phi_rate, s, out->R);
+}
+
+/* The joint command of compensated tracking (controller/tracking.py): both arms solved for the
+ * target's plan X(t_c + k h), k = -1, 0, 1, with the base predicted to each of those instants from
+ * its measurement at t (ctl_predict_base, s = t_c - t + k h), warm-started from the plan shifted by
+ * the correction at t_c; q at t_c, qd and qdd its central differences, as the plan's. q, qd, qdd: the
+ * plan at t_c on entry. An arm whose IK fails at any of the three instants follows the plan.
+ * Returns the number of such arms. */
+static int ctl_compensate(const satctl_model *model, satctl_data *data, const double *q_plan, double t,
+                          double t_c, const sat_base *base, const double accel[6], double q[SAT_NQ],
+                          double qd[SAT_NQ], double qdd[SAT_NQ])
+{
+    const double h = model->settings.plan_dt;
+    double qk[3][SAT_NQ], guess[SAT_NQ], q_p[SAT_NQ], qd_p[SAT_NQ], qdd_p[SAT_NQ];
+    for (int k = 0; k < 3; ++k)
+        memcpy(qk[k], q, sizeof qk[k]);
+    int failed = 0;
+    for (int arm = 0; arm < 2; ++arm) {
+        const int o = arm ? SAT_NA : 0, n = arm ? SAT_NB : SAT_NA;
+        int ok = 1;
+        for (int k = 0; k < 3 && ok; ++k) {   /* t_c first, then t_c - h and t_c + h */
+            const int slot = k == 0 ? 1 : (k == 1 ? 0 : 2);
+            const double tk = t_c + (double)(slot - 1) * h;
+            double X[6], sv[3];
+            satctl_quintic(tk / model->settings.tf, sv);
+            for (int i = 0; i < 6; ++i)
+                X[i] = model->X0[i] + model->dX[i] * sv[0];
+            if (slot == 1) {
+                memcpy(guess, q, sizeof guess);
+            } else {   /* the plan there plus the correction found at t_c */
+                satctl_joints_at(model, q_plan, tk, q_p, qd_p, qdd_p);
+                for (int j = 0; j < SAT_NQ; ++j)
+                    guess[j] = q_p[j] + (qk[1][j] - q[j]);
+            }
+            sat_base bk;
+            ctl_predict_base(base, accel, tk - t, &bk);
+            ctl_ik ik;
+            ctl_msgbuf none = {NULL, 0};
+            long it = 0;
+            ctl_ik_setup(&ik, model, data, arm, &bk);
+            ik.sample = -1;
+            ok = ctl_solve_arm(&ik, X, guess, qk[slot], &it, &none) == 0;
+        }
+        if (!ok) {
+            ++failed;
+            continue;
+        }
+        for (int j = o; j < o + n; ++j) {   /* planning.py central_differences */
+            qd[j] = (qk[2][j] - qk[0][j]) / (2.0 * h);
+            qdd[j] = (qk[2][j] - 2.0 * qk[1][j] + qk[0][j]) / (h * h);
+            q[j] = qk[1][j];
+        }
+    }
+    return failed;
+}
+
+/* ======================================================================
+ * The base acceleration estimate (ff.base_accel = 1; controller/sensor.py AccelerationEstimate)
+ * ====================================================================== */
+
+/* [a; alpha] at t from the measured rates [v; w]: the difference with the last committed rates,
+ * low-pass filtered (time constant ff.accel_tau); the held estimate when there is no difference
+ * to take (the first step, or t not after the last one). commit stores the rates and the estimate. */
+static void ctl_estimate_accel(const satctl_model *model, satctl_sensor *sensor, double t, const double rate[6],
+                               int commit, double accel[6])
+{
+    const double dt = t - sensor->time_prev;
+    if (sensor->rates_held && dt > 0.0) {
+        const double alpha = dt / (model->settings.ff_accel_tau + dt);
+        for (int i = 0; i < 6; ++i) {
+            const double raw = (rate[i] - sensor->rate_prev[i]) / dt;
+            accel[i] = sensor->accel[i] + alpha * (raw - sensor->accel[i]);
+        }
+    } else {
+        memcpy(accel, sensor->accel, 6 * sizeof(double));
+    }
+    if (commit) {
+        memcpy(sensor->accel, accel, 6 * sizeof(double));
+        memcpy(sensor->rate_prev, rate, 6 * sizeof(double));
+        sensor->time_prev = t;
+        sensor->rates_held = 1;
+    }
 }
 
 /* ======================================================================
  * One control step (controller/base_controller.py BaseController.step)
  * ====================================================================== */
 
-SATCTL_API void satctl_step(const satctl_model *model, satctl_data *data, const double *q_plan,
-                            satctl_sensor *sensor, double t, const double x[SATCTL_NMEAS], int commit,
-                            satctl_outputs *out)
+SATCTL_API int satctl_step(const satctl_model *model, satctl_data *data, const double *q_plan,
+                           satctl_sensor *sensor, double t, const double x[SATCTL_NMEAS],
+                           const double wheel_ok[SATCTL_NWHEEL], int commit, satctl_outputs *out)
 {
+    const satctl_settings *st = &model->settings;
     double y[SATCTL_NMEAS];
     satctl_sensor_measure(model, sensor, x, commit, y);
-    satctl_joints_at(model, q_plan, t, out->q, out->qd, out->qdd);
+    double accel[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};   /* the base acceleration the feedforward uses */
+    if (st->ff_base_accel == SATCTL_ACCEL_ESTIMATED)
+        ctl_estimate_accel(model, sensor, t, y + 6, commit, accel);
     sat_base b;
     memcpy(b.r, y, sizeof b.r);
     ctl_euler_xyz(y + 3, b.R);
     memcpy(b.v, y + 6, sizeof b.v);
     memcpy(b.w, y + 9, sizeof b.w);
+    /* the joint command: the plan at t, or, compensated, for the measured base carried to t + lead */
+    int failed_arms = 0;
+    sat_base bc = b;                /* the base the command is for */
+    double tc = t;
+    if (st->arm_tracking == SATCTL_TRACK_COMPENSATED) {
+        tc = t + (double)st->arm_lead * st->plan_dt;
+        ctl_predict_base(&b, st->ff_base_accel == SATCTL_ACCEL_ESTIMATED ? accel : NULL, tc - t, &bc);
+    }
+    satctl_joints_at(model, q_plan, tc, out->q, out->qd, out->qdd);
+    double s[3];                    /* the planned target at tc (Eq. 16-17) */
+    satctl_quintic(tc / st->tf, s);
+    for (int i = 0; i < 6; ++i)
+        out->target[i] = model->X0[i] + model->dX[i] * s[0];
+    if (st->arm_tracking == SATCTL_TRACK_COMPENSATED)
+        failed_arms = ctl_compensate(model, data, q_plan, t, tc, &b, accel, out->q, out->qd, out->qdd);
     double e[12];                   /* [e_p; e_o; de_p = v; de_o ~ w] */
     for (int i = 0; i < 6; ++i)
         e[i] = y[i] - model->pose_des[i];
     memcpy(e + 6, y + 6, 6 * sizeof(double));
-    if (model->settings.method == SATCTL_FF_PD) {
+    if (st->method == SATCTL_FF_PD) {
         double ff[6];
-        satctl_feedforward(model, data, &b, out->q, out->qd, out->qdd, ff);
+        satctl_feedforward(model, data, &bc, accel, out->q, out->qd, out->qdd, ff);   /* Eq. 20 */
         for (int i = 0; i < 6; ++i) {   /* Eq. 30: each component clipped (NaN passes, as numpy) */
             const double lo = -model->ff_limit[i], hi = model->ff_limit[i];
             const double v = ff[i] < lo ? lo : ff[i];
@@ -1144,14 +1401,13 @@ SATCTL_API void satctl_step(const satctl_model *model, satctl_data *data, const 
             out->ff[i] = 0.0;
     }
     satctl_law(model, e, out->ff, out->cmd);                  /* Eq. 21-22 */
+    if (st->method == SATCTL_BACKSTEPPING)                    /* attitude on the nonlinear kinematics */
+        satctl_backstepping_torque(model, y + 3, y + 9, out->cmd + 3);
     double F0[3], T0[3];            /* base frame {0}: R^T F_c, R^T T_c */
     for (int j = 0; j < 3; ++j) {
         F0[j] = out->cmd[0] * b.R[j] + out->cmd[1] * b.R[3 + j] + out->cmd[2] * b.R[6 + j];
         T0[j] = out->cmd[3] * b.R[j] + out->cmd[4] * b.R[3 + j] + out->cmd[5] * b.R[6 + j];
     }
-    satctl_allocate(model, F0, T0, out->thrust, out->wheel_tau, NULL);
-    double s[3];                    /* the planned target (Eq. 16-17) */
-    satctl_quintic(t / model->settings.tf, s);
-    for (int i = 0; i < 6; ++i)
-        out->target[i] = model->X0[i] + model->dX[i] * s[0];
+    satctl_allocate(model, satctl_failed_wheel(model, wheel_ok), F0, T0, out->thrust, out->wheel_tau, NULL);
+    return failed_arms;
 }

@@ -10,13 +10,19 @@
  *     (paper Eq. 16-17), the desired tips of both arms, inverse kinematics of
  *     both arms at every sample of the control period (controller/ik.py), rates
  *     and accelerations by central differences;
- *   - one control step (controller/base_controller.py): the planned joint
- *     motion at t, the measured base state (sensor: white noise, bias, delay;
- *     controller/sensor.py), the Newton-Euler feedforward of the internal
- *     (perturbed) model (Eq. 20) and its limiter (Eq. 30), FF+PD (Eq. 21-22),
- *     PD or Backstepping (controller/laws.py), the rotation into the base frame
- *     and the thruster / wheel allocation with the failed-wheel case (Eq. 23-29,
- *     controller/allocation.py), the planned target pose.
+ *   - one control step (controller/base_controller.py): the joint command
+ *     at t (the plan, arm.tracking = 0), or at t + arm.lead control periods
+ *     solved again for the measured base pose carried forward to then
+ *     (arm.tracking = 1; controller/tracking.py); the measured base state
+ *     (sensor: white noise, bias, delay; controller/sensor.py) and, with
+ *     ff.base_accel = 1, its acceleration estimated from filtered differences;
+ *     the Newton-Euler feedforward of the internal (perturbed) model (Eq. 20)
+ *     and its limiter (Eq. 30), FF+PD (Eq. 21-22), PD or Backstepping (position
+ *     linear, attitude on the nonlinear Euler-angle kinematics;
+ *     controller/laws.py), the rotation into the base frame and the thruster /
+ *     wheel allocation around the failed wheel, set or reported by the plant's
+ *     wheel.ok flags (Eq. 23-29, controller/allocation.py), the planned target
+ *     pose the joint command is for.
  *
  * Pure C11 + libm; no allocation, no global or static mutable state. As in
  * satdyn, the constant model (satctl_model, built once by satctl_init), the
@@ -65,6 +71,12 @@
 
 /* control laws (FMU parameter `method`) */
 enum { SATCTL_FF_PD = 1, SATCTL_PD = 2, SATCTL_BACKSTEPPING = 3 };
+/* arm tracking (arm.tracking): the joints follow the plan made for the desired base pose, or
+ * are solved again every step for the measured (predicted) base pose */
+enum { SATCTL_TRACK_PLANNED = 0, SATCTL_TRACK_COMPENSATED = 1 };
+/* base acceleration in the feedforward (ff.base_accel): zero, or estimated from the measured velocities */
+enum { SATCTL_ACCEL_ZERO = 0, SATCTL_ACCEL_ESTIMATED = 1 };
+#define SATCTL_MAX_LEAD 100       /* largest arm.lead, control periods */
 
 /* The robot as the controller knows it: the nominal parameter set (the
  * internal model scales its masses and inertias by the settings' errors) and
@@ -107,6 +119,10 @@ typedef struct {
     double sensor_bias[SATCTL_NMEAS];
     int32_t sensor_delay;                          /* sensor.delay, 0..SATCTL_MAX_DELAY control periods */
     int32_t sensor_seed;                           /* sensor.seed, 0..2^31-1 */
+    int32_t arm_tracking;                          /* arm.tracking: SATCTL_TRACK_PLANNED or SATCTL_TRACK_COMPENSATED */
+    int32_t arm_lead;                              /* arm.lead: control periods the joint command leads t (compensated) */
+    int32_t ff_base_accel;                         /* ff.base_accel: SATCTL_ACCEL_ZERO or SATCTL_ACCEL_ESTIMATED */
+    double ff_accel_tau;                           /* ff.accel_tau: time constant of the acceleration filter (s) */
 } satctl_settings;
 
 /* What one step computes (the FMU's outputs). */
@@ -126,7 +142,8 @@ typedef struct {
     uint64_t s[4];
 } satctl_rng;
 
-/* Run-time state of the measurement (part of an FMU state). */
+/* Run-time state of the measurement (part of an FMU state): the sensor's noise stream and delay
+ * line, and the estimate of the base acceleration (ff.base_accel = 1). */
 typedef struct {
     satctl_rng rng;
     double noise[SATCTL_NMEAS];                    /* the next draw, n_j */
@@ -134,6 +151,10 @@ typedef struct {
     int32_t head;                                  /* index of the oldest entry */
     int32_t count;                                 /* entries held, <= delay */
     int64_t samples;                               /* committed measurements since the reset */
+    double rate_prev[6];                           /* measured [v; w] of the last committed step */
+    double time_prev;                              /* its time */
+    double accel[6];                               /* filtered estimate [a; alpha] (inertial) */
+    int32_t rates_held;                            /* rate_prev holds a measurement */
 } satctl_sensor;
 
 /* The constant model: settings, internal model, gains, allocation, mission.
@@ -146,6 +167,7 @@ typedef struct {
     int32_t noisy;                     /* any std != 0 */
     double gain_e[6][6];               /* u = -(ff + gain_e e + gain_de de): Kp_p, Kp_o blocks */
     double gain_de[6][6];              /* Kd_p, Kd_o blocks */
+    double inertia_b[9];               /* nominal base inertia J_b (Backstepping's M) */
     double pose_des[6];                /* base_des.r, base_des.euler */
     double base_des_R[9];
     double ff_limit[6];
@@ -156,9 +178,10 @@ typedef struct {
     double joint_limit[SAT_NQ];
     int32_t pair_plus[3], pair_minus[3];   /* 0-based thruster index firing along +k / -k */
     double lever[SATCTL_NTHR][3];      /* r_i x u_i (Eq. 26) */
-    int32_t n_working;                 /* 3 */
-    int32_t working[3];                /* 0-based working wheels */
-    double wheel_map[9];               /* wheel.tau(working) = wheel_map tau_RW (row-major) */
+    int32_t working[4][3];             /* per failed wheel 0 (none) .. 3: the 0-based working wheels */
+    double wheel_map[4][9];            /* wheel.tau(working) = wheel_map tau_RW (row-major), per failed wheel */
+    int32_t backup_ok[4];              /* that failure case has a working allocation (its axes span 3-D) */
+    int32_t stateful;                  /* the run-time state is used (sensor_on or an acceleration estimate) */
 } satctl_model;
 
 /* Workspace. */
@@ -201,19 +224,30 @@ SATCTL_API void satctl_joints_at(const satctl_model *model, const double *q_plan
 /* s(tau), ds/dtau, d2s/dtau2 of the quintic (Eq. 16-17), clamped outside [0, 1]. */
 SATCTL_API void satctl_quintic(double tau, double s[3]);
 
-/* Feedforward before the limiter: the arms' wrench on the base at zero base
- * acceleration (Eq. 20), from the internal model. */
+/* Feedforward before the limiter: the arms' wrench on the base (Eq. 20) from the internal model,
+ * the base moving with `base` (pose, twist) at acceleration accel = [a; alpha] (NULL: zero). */
 SATCTL_API void satctl_feedforward(const satctl_model *model, satctl_data *data, const sat_base *base,
-                                   const double q[SAT_NQ], const double qd[SAT_NQ], const double qdd[SAT_NQ],
-                                   double ff[6]);
+                                   const double accel[6], const double q[SAT_NQ], const double qd[SAT_NQ],
+                                   const double qdd[SAT_NQ], double ff[6]);
 
 /* Commanded inertial wrench u = -(ff_limited + G [e_p; e_o; de_p; de_o]) of the model's law. */
 SATCTL_API void satctl_law(const satctl_model *model, const double errors[12], const double ff_limited[6],
                            double u[6]);
 
-/* Thrusts and wheel motor torques for the body-frame wrench (F0, T0); returns tau_thr (Eq. 26) if not NULL. */
-SATCTL_API void satctl_allocate(const satctl_model *model, const double F0[3], const double T0[3],
+/* Thrusts and wheel motor torques for the body-frame wrench (F0, T0) with wheel `failed` (0: none,
+ * 1..3: that wheel, the backup wheel 4 takes over) out of use; returns tau_thr (Eq. 26) if not NULL.
+ * A `failed` out of 0..3, or one whose working wheels do not span 3-D, allocates as wheel.failed. */
+SATCTL_API void satctl_allocate(const satctl_model *model, int failed, const double F0[3], const double T0[3],
                                 double thrust[SATCTL_NTHR], double wheel_tau[SATCTL_NWHEEL], double tau_thr[3]);
+
+/* The wheel the step allocates around: wheel.failed if set, else the first of wheels 1..3 whose
+ * wheel_ok[k] < 0.5 (wheel_ok: the plant's wheel.ok[1..4] flags, 1 = working; NULL = all working). */
+SATCTL_API int satctl_failed_wheel(const satctl_model *model, const double wheel_ok[SATCTL_NWHEEL]);
+
+/* Backstepping attitude torque (inertial, about the base CoM) on the nonlinear attitude kinematics:
+ * w = E(euler) d(euler)/dt (X-Y-Z Euler angles), M = R J_b R^T; controller/README.md derives it. */
+SATCTL_API void satctl_backstepping_torque(const satctl_model *model, const double euler[3], const double w[3],
+                                           double T[3]);
 
 /* The sensor back at the start of the run: fresh stream from sensor.seed, empty delay line. */
 SATCTL_API void satctl_sensor_reset(const satctl_model *model, satctl_sensor *sensor);
@@ -223,8 +257,8 @@ SATCTL_API void satctl_sensor_reset(const satctl_model *model, satctl_sensor *se
 SATCTL_API void satctl_sensor_measure(const satctl_model *model, satctl_sensor *sensor, const double x[SATCTL_NMEAS],
                                       int commit, double used[SATCTL_NMEAS]);
 
-/* Whether the model has a sensor at all (any noise, bias or delay); without one, `used` is x
- * and the sensor state is never read or written (the pointer may then be NULL). */
+/* Whether the run-time state is used at all (any noise, bias or delay, or ff.base_accel = 1);
+ * without it, `used` is x and the sensor state is never read or written (the pointer may then be NULL). */
 SATCTL_API int satctl_sensor_active(const satctl_model *model);
 
 /* Checks that a sensor state (e.g. restored from an FMU state's bytes) fits the model: delay
@@ -233,10 +267,12 @@ SATCTL_API int satctl_sensor_active(const satctl_model *model);
  * unknown origin with this first. */
 SATCTL_API int satctl_sensor_check(const satctl_model *model, const satctl_sensor *sensor, char *msg, size_t msg_len);
 
-/* One control step at time t from the plant's outputs x (see the file comment). */
-SATCTL_API void satctl_step(const satctl_model *model, satctl_data *data, const double *q_plan,
-                            satctl_sensor *sensor, double t, const double x[SATCTL_NMEAS], int commit,
-                            satctl_outputs *out);
+/* One control step at time t from the plant's outputs x and wheel flags wheel_ok (NULL: all
+ * working; see the file comment). Returns 0, or, with arm.tracking = 1, the number of arms (1, 2)
+ * whose joints could not be solved for the measured base pose at this step: those follow the plan. */
+SATCTL_API int satctl_step(const satctl_model *model, satctl_data *data, const double *q_plan,
+                           satctl_sensor *sensor, double t, const double x[SATCTL_NMEAS],
+                           const double wheel_ok[SATCTL_NWHEEL], int commit, satctl_outputs *out);
 
 /* Rotation vector (axis * angle, inertial axes) taking R_desired to R_actual: the IK's orientation
  * residual (plant/rotations.py rotation_error). */
