@@ -1,14 +1,17 @@
 """``satfmu paper``: the paper's simulation study, end to end.
 
 1. builds the FMUs and the .ssp if needed (``satfmu build`` is idempotent);
-2. runs the three controllers on the nominal model and FF+PD with model
-   uncertainty 2, 5, 10, 15 % (the study cases of :mod:`satfmu.ssp.cases`);
+2. runs the study cases of :mod:`satfmu.ssp.cases`: the three controllers on the nominal model,
+   FF+PD with model uncertainty 2, 5, 10, 15 %, the three controllers with compensated arm
+   tracking, FF+PD with the estimated base acceleration, FF+PD with wheel 1 failing at 20 s;
 3. runs the communication-step study (FF+PD and PD at h = 40, 20, 10, 5, 2 ms);
 4. runs Table 4's three cases again with the other controller FMU (native C / Python) and
    compares the tables digit for digit (``controller_check.json``);
 5. writes ``metrics.json`` (object ``cases`` keyed by case name), ``table4.md``,
-   ``table5.md``, ``step_study.md``, the figures of the paper (Figs. 13-23) and the target error
-   split into its parts (``target_error_parts.png``), and
+   ``table4b.md`` (compensated arm tracking, the feedforward with the estimated base acceleration,
+   the wheel failure), ``table5.md``, ``step_study.md``, the figures of the paper (Figs. 13-23), the
+   target error split into its parts (``target_error_parts.png``, ``target_error_parts_comp.png``),
+   the wheel failure's transient (``wheel_failure.png``), and
    the linear-analysis report (``analysis/analysis.html``), all indexed in
    ``index.md``.
 
@@ -26,8 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from satfmu.ssp.cases import CONTROLLER_LABELS, CONTROLLERS, DEFAULT_CONTROLLER, METHOD_LABELS, STUDY_CASES, \
-    UNCERTAINTIES, Case
+from satfmu.ssp.cases import ACCEL_CASE, CONTROLLER_LABELS, CONTROLLERS, DEFAULT_CONTROLLER, METHOD_LABELS, \
+    STUDY_CASES, UNCERTAINTIES, WHEEL_FAILURE_CASE, Case
 from satfmu.ssp.master import ALGORITHMS, MasterError
 from satfmu.ssp.results import TARGET_ERROR_PART_LABELS, TARGET_ERROR_PARTS
 
@@ -73,11 +76,27 @@ def _fmt(values, digits=4) -> str:
     return ", ".join(f"{v:.{digits}g}" if v is not None else "-" for v in values)
 
 
+def improvement_table(title: str, by_method: dict, ref: dict) -> list[str]:
+    """Markdown lines: FF+PD's improvement over PD and Backstepping per quantity and axis, ours beside the
+    paper's; ``by_method``: metrics of "ffpd", "pd" and "backstepping"."""
+    lines = ["", title, "", "| vs | quantity | ours | paper |", "|---|---|---|---|"]
+    paper_key = {"base_pos_max_mm": "base_pos", "base_att_max_deg": "base_att",
+                 "target_pos_max_mm": "target_pos", "target_att_max_deg": "target_att"}
+    for other, pkey in (("pd", "improvement_vs_pd_pct"), ("backstepping", "improvement_vs_backstepping_pct")):
+        for key, label in QUANTITIES:
+            ours = improvement_pct(in_table_order(key, by_method["ffpd"][key]),
+                                   in_table_order(key, by_method[other][key]))
+            lines.append(f"| {METHOD_LABELS[other]} | {label} | {_fmt(ours, 3)} | "
+                         f"{_fmt(ref['paper'][pkey][paper_key[key]], 4)} |")
+    return lines
+
+
 def table4(metrics: dict, ref: dict) -> str:
     paper, pred = ref["paper"]["table4"], ref["prediction"]["table4"]
     lines = ["# Table 4: maximum base deviations and target tracking errors (x, y, z)", "",
              "Signed extremes over the 60 s mission. *ours*: this co-simulation; *prediction*: the reference "
-             "model's linearised simulation (reference-model.md §9.5); *paper*: Hu et al., Table 4. "
+             "parameter set's linearised simulation, made when the set was designed (paper_reference.json); "
+             "*paper*: Hu et al., Table 4. "
              "Compare magnitudes: signs follow the disturbance's sign, which the paper does not give.", ""]
     lines += ["| method | quantity | ours | prediction | paper |", "|---|---|---|---|---|"]
     for method in TABLE4_CASES:
@@ -106,18 +125,12 @@ def table4(metrics: dict, ref: dict) -> str:
                      for k in TARGET_ERROR_PARTS]
             lines.append(f"| {METHOD_LABELS[method]} | {label} | {_fmt(in_table_order(key, m.get(key)))} | "
                          f"{' | '.join(cells)} | {_fmt(paper[method][PAPER_KEYS[key]])} |")
-    lines += ["", "## Improvement of FF+PD (%, per axis x, y, z: (|other| - |FF+PD|) / |other|)", "",
-              "| vs | quantity | ours | paper |", "|---|---|---|---|"]
-    paper_key = {"base_pos_max_mm": "base_pos", "base_att_max_deg": "base_att",
-                 "target_pos_max_mm": "target_pos", "target_att_max_deg": "target_att"}
-    for other, pkey in (("pd", "improvement_vs_pd_pct"), ("backstepping", "improvement_vs_backstepping_pct")):
-        for key, label in QUANTITIES:
-            ours = improvement_pct(in_table_order(key, metrics["ffpd"][key]), in_table_order(key, metrics[other][key]))
-            lines.append(f"| {METHOD_LABELS[other]} | {label} | {_fmt(ours, 3)} | "
-                         f"{_fmt(ref['paper'][pkey][paper_key[key]], 4)} |")
+    lines += improvement_table("## Improvement of FF+PD (%, per axis x, y, z: (|other| - |FF+PD|) / |other|)",
+                               {m: metrics[m] for m in TABLE4_CASES}, ref)
     lines += ["", "The base's small rotation moves the target through a ~4.6 m lever arm, so our target errors "
-              "are mm-sized, larger than the paper's; reference-model.md §11.1 explains why the paper's figure "
-              "cannot be this quantity. The base columns are the reproducible ones.", ""]
+              "are mm-sized, larger than the paper's, whose target errors (1.6x its base errors on every axis) cannot "
+              "be this quantity; table4b.md shows the compensated arm tracking that removes it. The base columns are "
+              "the reproducible ones.", ""]
     return "\n".join(lines)
 
 
@@ -126,7 +139,8 @@ def table5(metrics: dict, ref: dict) -> str:
     bounds = ref["paper"]["uncertainty_15pct_upper_bounds"]
     lines = ["# Table 5: FF+PD with model uncertainty of the controller's internal model", "",
              "Masses and inertias of the controller's model scaled by (1 + u); the plant keeps the true values. "
-             "*prediction*: reference-model.md §9.5 (all parameters off by ±u, worst sign).", "",
+             "*prediction*: the parameter set's linearised simulation (all parameters off by ±u, worst sign; "
+             "paper_reference.json).", "",
              "| u | base position (mm) | prediction | base attitude (deg) | prediction | target position (mm) | "
              "target attitude (deg; Z-Y-X Euler phi, theta, psi) |", "|---|---|---|---|---|---|---|"]
     for u in (0.0,) + tuple(UNCERTAINTIES):
@@ -142,6 +156,75 @@ def table5(metrics: dict, ref: dict) -> str:
               f"{max(abs(v) for v in m15['base_pos_max_mm']):.4g}), base attitude < {bounds['base_att_deg_lt']} deg "
               f"(ours: {max(abs(v) for v in m15['base_att_max_deg']):.4g}).", ""]
     return "\n".join(lines)
+
+
+def _largest(values) -> float:
+    return max(abs(v) for v in values)
+
+
+def _change_pct(a: list, b: list) -> str:
+    """Per axis, 100 (|a| - |b|) / |b|: how much a differs from b."""
+    return ", ".join(f"{100.0 * (abs(x) - abs(y)) / abs(y):+.2f}" if y else "-" for x, y in zip(a, b))
+
+
+def table4b(metrics: dict, ref: dict) -> str:
+    """Table 4b: the controllers with compensated arm tracking beside Table 4's planned mode; the FF+PD
+    feedforward with the estimated base acceleration; FF+PD with a reaction wheel failing in the plant."""
+    paper = ref["paper"]["table4"]
+    lines = ["# Table 4b: compensated arm tracking (x, y, z)", "",
+             "*planned*: Table 4, the joints follow the plan made for the desired base pose (the paper's "
+             "mechanism). *compensated* (`arm.tracking = 1`): the controller solves both arms' joints again every "
+             "control step for the measured base pose carried one step forward (`arm.lead = 1`, the Jacobi "
+             "master's delay), so that the target follows its planned inertial path whatever the base does. "
+             "Target errors against the plan the joints follow at the same instant (ssp/results.py `plan_rows`); "
+             "target attitude as Z-Y-X Euler angles printed in x, y, z order (phi, theta, psi). "
+             "*paper*: Hu et al., Table 4.", "",
+             "| method | quantity | planned | compensated | change (%) | paper |", "|---|---|---|---|---|---|"]
+    for method in TABLE4_CASES:
+        plan, comp = metrics[method], metrics.get(Case(method, compensated=True).name)
+        if comp is None:
+            continue
+        for key, label in QUANTITIES:
+            a, b = in_table_order(key, plan.get(key)), in_table_order(key, comp.get(key))
+            change = _change_pct(b, a) if key in dict(BASE_QUANTITIES) and a and b else "-"
+            lines.append(f"| {METHOD_LABELS[method]} | {label} | {_fmt(a)} | {_fmt(b)} | {change} | "
+                         f"{_fmt(paper[method][PAPER_KEYS[key]])} |")
+    comp = {m: metrics.get(Case(m, compensated=True).name) for m in TABLE4_CASES}
+    if all(comp.values()):
+        lines += improvement_table("## Improvement of FF+PD, compensated (%, per axis x, y, z)", comp, ref)
+        lines += ["", "Compensation takes the base rotation out of the target error (the lever arm), so the "
+                  "target errors become those of the arms' tracking of their own command: nanometres here, "
+                  "where the plant's joints follow the command exactly. The paper's target errors (1.6x its base "
+                  "errors on every axis) are neither this nor the planned mode's lever-arm error; the base columns "
+                  "stay the comparable ones, and compensation leaves them as they were."]
+    accel = metrics.get(ACCEL_CASE.name)
+    if accel is not None:
+        m = metrics["ffpd"]
+        lines += ["", "## FF+PD with the estimated base acceleration in the feedforward", "",
+                  "`ff.base_accel = 1`: the Newton-Euler feedforward gets the base acceleration estimated from the "
+                  "measured velocities (differences over one period, low-pass filtered with `ff.accel_tau`) instead "
+                  "of zero, so it cancels the arms' inertial reaction to the base's own motion as well: the loop the "
+                  "PD closes is the base alone (m_b, J_b), its design model, instead of the base carrying the arms "
+                  "and the target (up to ~9 J_b about y and z).", "",
+                  "| quantity | zero acceleration (Table 4) | estimated acceleration | change (%) |", "|---|---|---|---|"]
+        for key, label in BASE_QUANTITIES:
+            lines.append(f"| {label} | {_fmt(m[key])} | {_fmt(accel[key])} | {_change_pct(accel[key], m[key])} |")
+    fail = metrics.get(WHEEL_FAILURE_CASE.name)
+    if fail is not None:
+        m = metrics["ffpd"]
+        wheel, t = WHEEL_FAILURE_CASE.wheel_failure
+        ratio = max(_largest(fail[k]) / _largest(m[k]) for k, _ in BASE_QUANTITIES)
+        lines += ["", f"## FF+PD with reaction wheel {wheel} failing at {t:g} s", "",
+                  f"The plant's `wheel.fail_time[{wheel}] = {t:g}`: from then on the wheel gets no motor torque and "
+                  f"spins on freely; the plant's `wheel.ok[{wheel}]` goes to 0, the controller sees it at its next "
+                  f"step and allocates the torque to the two healthy axis wheels and the oblique backup wheel 4.",
+                  "", "| quantity | nominal | wheel failure | change (%) |", "|---|---|---|---|"]
+        for key, label in BASE_QUANTITIES + (("peak_wheel_torque_Nm", "peak wheel torque (N m)"),):
+            a, b = m.get(key), fail.get(key)
+            a, b = (a if isinstance(a, list) else [a]), (b if isinstance(b, list) else [b])
+            lines.append(f"| {label} | {_fmt(a)} | {_fmt(b)} | {_change_pct(b, a)} |")
+        lines += ["", f"Largest base error of the failed run: {ratio:.3g}x the nominal run's."]
+    return "\n".join(lines) + "\n"
 
 
 def step_table(study: dict) -> str:
@@ -219,7 +302,7 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
             continue
         if h == step:
             results[case.name], metrics[case.name] = res, m
-        if step_study and case.method in study and case.uncertainty == 0.0:
+        if step_study and case.method in study and case == Case(case.method):
             study[case.method].append((h, m))
     for rows in study.values():
         rows.sort(key=lambda r: -r[0])
@@ -235,6 +318,8 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
                                             "step_study": {k: [{"step_s": h, **m} for h, m in v]
                                                            for k, v in study.items()}}, indent=2) + "\n")
     files["table4"].write_text(table4(metrics, ref))
+    files["table4b"] = out / "table4b.md"
+    files["table4b"].write_text(table4b(metrics, ref))
     files["table5"].write_text(table5(metrics, ref))
     if step_study:
         files["step_study"] = out / "step_study.md"
@@ -250,6 +335,12 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
     files["fig18"] = figs.fig_control(results["ffpd"], fig / "fig18_control.png")
     files["target_error_parts"] = figs.fig_target_error_parts(results["ffpd"], fig / "target_error_parts.png",
                                                               title=METHOD_LABELS["ffpd"])
+    comp = Case("ffpd", compensated=True).name
+    files["target_error_parts_comp"] = figs.fig_target_error_parts(results[comp], fig / "target_error_parts_comp.png",
+                                                                   title=Case("ffpd", compensated=True).label)
+    wheel, t_fail = WHEEL_FAILURE_CASE.wheel_failure
+    files["wheel_failure"] = figs.fig_wheel_failure(results[WHEEL_FAILURE_CASE.name], results["ffpd"], wheel, t_fail,
+                                                    fig / "wheel_failure.png")
     sweep = {Case("ffpd", u).name: results[Case("ffpd", u).name] for u in (0.0,) + tuple(UNCERTAINTIES)}
     sweep_labels = {Case("ffpd", u).name: f"FF+PD, u = {u * 100:g} %" for u in (0.0,) + tuple(UNCERTAINTIES)}
     files["table5_fig"] = figs.fig_base_deviation(sweep, sweep_labels, fig / "table5_uncertainty_base_deviation.png")

@@ -165,6 +165,30 @@ def fig_control(result, path) -> Path:
     return _save(fig, path)
 
 
+def fig_wheel_failure(failed, nominal, wheel: int, t_fail: float, path, window: float = 10.0) -> Path:
+    """The wheel failure's transient: the plant's applied wheel torques and wheel speeds over the mission,
+    and the base attitude of the failed run minus the nominal one around the failure (``window`` s each
+    side), the failure marked."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    t = failed.time
+    for k in range(4):
+        axes[0].plot(t, failed[f"plant.wheel.tau_applied[{k + 1}]"], lw=1, label=f"wheel {k + 1}")
+        axes[1].plot(t, failed[f"plant.wheel.speed[{k + 1}]"], lw=1, label=f"wheel {k + 1}")
+    n = min(len(failed), len(nominal))
+    e_f, e_n = base_deviation(failed)[1][:n], base_deviation(nominal)[1][:n]
+    near = np.abs(t[:n] - t_fail) <= window
+    for i, a in enumerate(AXES):
+        axes[2].plot(t[:n][near], (e_f - e_n)[near, i] * 3600.0, lw=1, label=f"about {a}_I")
+    axes[0].set(xlabel="t (s)", ylabel="N m", title=f"applied wheel motor torques (wheel {wheel} fails)")
+    axes[1].set(xlabel="t (s)", ylabel="rad/s", title="wheel speeds relative to the base")
+    axes[2].set(xlabel="t (s)", ylabel="arcsec", title="base attitude: failed minus nominal run")
+    for ax in axes:
+        ax.axvline(t_fail, color="k", lw=0.8, ls="--")
+        ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
 def snapshot_samples(result, times=(0, 12, 24, 36, 48, 60)):
     """(t, r_base, R_base, q) at the given times from a result (base from the plant, joints from the plan)."""
     out = []

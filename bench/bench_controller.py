@@ -11,7 +11,7 @@ Prints
   its ratio to the Python time;
 * the controller FMU's wall time per doStep (FMI 2.0 and 3.0) with FF+PD, through
   ctypes with prebuilt arrays, at communication points along the mission, and the
-  full importer cycle per step (12 inputs set, doStep, 79 outputs read);
+  full importer cycle per step (16 inputs set, doStep, 79 outputs read);
   goal: doStep under 100 microseconds, Newton-Euler feedforward included.
 
     .venv/bin/python bench/bench_controller.py [--build-dir build] [--repeat 3] [--steps 6000] [--no-fmu]
@@ -40,10 +40,12 @@ OUTPUTS = [v.name for v in VARIABLES if v.causality == "output"]
 
 
 def base_state(n_steps: int) -> np.ndarray:
-    """(n_steps, 12) measured base states of plausible size (sub-mm, sub-mrad), varying smoothly."""
+    """(n_steps, 16) controller inputs: measured base states of plausible size (sub-mm, sub-mrad),
+    varying smoothly, then the four wheel.ok flags (all wheels working)."""
     t = H * np.arange(n_steps)[:, None]
     s = np.sin(0.7 * t + np.arange(12)[None, :])
-    return s * np.r_[[1e-4] * 3, [2e-4] * 3, [1e-5] * 3, [3e-5] * 3]
+    x = s * np.r_[[1e-4] * 3, [2e-4] * 3, [1e-5] * 3, [3e-5] * 3]
+    return np.hstack([x, np.ones((n_steps, len(INPUTS) - 12))])
 
 
 def planning_time(repeat: int) -> list[float]:
@@ -77,12 +79,12 @@ def native_planning_time(repeat: int) -> list[float]:
     return times
 
 
-def native_step(method: int, states: np.ndarray, repeat: int = 3) -> float:
+def native_step(method: int, states: np.ndarray, repeat: int = 3, **settings) -> float:
     """Mean time of NativeController.step_x over the states (one input array, as an FMU passes it);
     the best of ``repeat`` passes."""
-    c = NativeController(bc.ControllerSettings.from_parameters(method=method))
+    c = NativeController(bc.ControllerSettings.from_parameters(method=method, **settings))
     c.initialize()
-    x = np.empty(12)
+    x = np.empty(states.shape[1])
     rows = [np.ascontiguousarray(r) for r in states]
     best = float("inf")
     for _ in range(repeat):
@@ -199,6 +201,12 @@ def main() -> None:
         t = native_step(method, states)
         print(f"    {name:<13} {1e6 * t:8.2f} us   Python / C = {py_steps[method] / t:5.1f}"
               f"   {'met' if t < 8e-6 else 'NOT met'}")
+    planned = native_step(1, states)
+    print("  FF+PD variants, step_x (ratio to the planned FF+PD step):")
+    for label, extra in (("compensated arm tracking", dict(arm_tracking=1)),
+                         ("estimated base acceleration", dict(ff_base_accel=1))):
+        t = native_step(1, states, **extra)
+        print(f"    {label:<28} {1e6 * t:8.2f} us   x {t / planned:5.1f}")
     if args.no_fmu:
         return
 

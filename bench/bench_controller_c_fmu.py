@@ -4,7 +4,7 @@
 Prints, per FMI version,
 * initialisation: instantiate to the end of exitInitializationMode (satctl_init and the C plan of
   the mission);
-* one control step as an importer does it: the 12 inputs set, doStep, the 79 outputs read, through
+* one control step as an importer does it: the 16 inputs set, doStep, the 79 outputs read, through
   fmpy's low-level fmi2SetReal / fmi2DoStep / fmi2GetReal (fmi3SetFloat64 / fmi3DoStep /
   fmi3GetFloat64) with prebuilt ctypes arrays; goal: at most 10 us;
 * the same through the bare ctypes function pointers (without fmpy's call wrapper), and doStep alone;
@@ -96,15 +96,15 @@ class Instance:
 
 
 #: (label, bare ctypes pointers instead of fmpy's methods, inputs and outputs too)
-FIGURES = (("fmpy low-level: 12 inputs set, doStep, 79 outputs read", False, True),
-           ("bare ctypes pointers: 12 inputs set, doStep, 79 outputs read", True, True),
+FIGURES = (("fmpy low-level: 16 inputs set, doStep, 79 outputs read", False, True),
+           ("bare ctypes pointers: 16 inputs set, doStep, 79 outputs read", True, True),
            ("bare ctypes pointers: doStep only", True, False))
 
 
 def native_step(states: np.ndarray) -> float:
     c = NativeController(ControllerSettings.from_parameters())
     c.initialize()
-    x = np.zeros(12)
+    x = np.zeros(states.shape[1])
     t0 = time.perf_counter()
     for n, row in enumerate(states):
         x[:] = row

@@ -1,4 +1,4 @@
-"""Benchmark of the pythonfmu controller FMUs' per-step cost as a master sees it: set the 12 inputs,
+"""Benchmark of the pythonfmu controller FMUs' per-step cost as a master sees it: set the 16 inputs,
 doStep, get every output, through fmpy's low-level FMI functions (ctypes, arrays built once).
 
 Prints, for BaseController.fmu (FMI 2.0) and BaseController_fmi3.fmu (FMI 3.0), the per-step time of
@@ -28,8 +28,10 @@ NAMES = {2: "BaseController.fmu", 3: "BaseController_fmi3.fmu"}
 
 
 def base_states(n: int) -> np.ndarray:
+    """Measured base states and the four wheel.ok flags (all working), one row per step."""
     t = H * np.arange(n)[:, None]
-    return np.sin(0.7 * t + np.arange(12)[None, :]) * np.r_[[1e-4] * 3, [2e-4] * 3, [1e-5] * 3, [3e-5] * 3]
+    x = np.sin(0.7 * t + np.arange(12)[None, :]) * np.r_[[1e-4] * 3, [2e-4] * 3, [1e-5] * 3, [3e-5] * 3]
+    return np.hstack([x, np.ones((n, 4))])
 
 
 def cycle_times(path: Path, version: int, states: np.ndarray) -> dict[str, float]:
@@ -123,7 +125,7 @@ def main() -> None:
         print(f"{'built' if rebuilt else 'up to date'}: {path}")
     states = base_states(args.steps)
     fmu_dir = args.build_dir / "fmus"
-    print(f"\nper step (us, median of {args.repeat} runs of {args.steps} steps, FF+PD): set 12 inputs + doStep "
+    print(f"\nper step (us, median of {args.repeat} runs of {args.steps} steps, FF+PD): set 16 inputs + doStep "
           f"+ get all outputs, fmpy's ctypes functions with prebuilt arrays; goal cycle < 40 us")
     header = f"  {'FMU':<38} {'set':>7} {'doStep':>8} {'get':>7} {'cycle':>8}"
     print(header + ("   baseline cycle   ratio" if args.baseline else ""))

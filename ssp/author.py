@@ -10,7 +10,8 @@ Written for the weakest importer (libcosim, fmpy.ssp, OMSimulator), see architec
   a controller input;
 * exactly one parameter binding per component, on the component (libcosim applies only the first
   binding of a component and ignores system-level bindings), from an ``.ssv`` file under
-  ``resources/``: ``plant_nominal.ssv`` (the reference parameter set) and ``controller_<case>.ssv``;
+  ``resources/``: ``plant_nominal.ssv`` (the reference parameter set; ``plant_<case>.ssv`` with the
+  case's changes for a case that changes the plant, e.g. a wheel failure) and ``controller_<case>.ssv``;
 * every study case its own variant per controller FMU and FMI version (:mod:`.cases`):
   ``<case>_c.ssd`` / ``<case>_c_fmi3.ssd`` (native controller), ``<case>.ssd`` / ``<case>_fmi3.ssd``
   (Python controller) at the root of the package, ``SystemStructure.ssd`` being the nominal FF+PD
@@ -307,7 +308,7 @@ def build_ssp(build_dir: str | Path = "build", fmu_dir: str | Path | None = None
             plant_sets[key] = name + ".ssv"
             files[f"resources/{name}.ssv"] = _bytes(
                 _ssv(name, plant_values, "the reference parameter set (plant/reference_model.json)"), name)
-        plant_ssv = plant_sets[key]
+        nominal_ssv = plant_sets[key]
         nominal_controller = fmu_parameter_values(controller)
         if controller_set is None:
             controller_set = (controller.path.name, nominal_controller)
@@ -324,6 +325,20 @@ def build_ssp(build_dir: str | Path = "build", fmu_dir: str | Path | None = None
                     values[pname] = (kind, value)
                 files[ssv_name] = _bytes(_ssv(case.parameter_set, values,
                                               f"controller of case {case.name}: {case.label}"), ssv_name)
+            plant_ssv = nominal_ssv
+            if case.plant_values():     # the case's plant set: the nominal values with its changes
+                plant_ssv = case.plant_parameter_set + nominal_ssv.removesuffix(".ssv").removeprefix("plant_nominal") \
+                    + ".ssv"
+                if f"resources/{plant_ssv}" not in files:
+                    values = dict(plant_values)
+                    for pname, (kind, value) in case.plant_values().items():
+                        if pname not in values:
+                            raise AuthoringError(f"{plant.path.name}: no parameter {pname!r} to make the case "
+                                                 f"{case.name}")
+                        values[pname] = (kind, value)
+                    files[f"resources/{plant_ssv}"] = _bytes(
+                        _ssv(plant_ssv.removesuffix(".ssv"), values, f"plant of case {case.name}: {case.label}"),
+                        plant_ssv)
             variant = case.variant(fmi, impl)
             ssd = _bytes(_ssd(case, fmi, impl, plant, controller, wiring, plant_ssv, stop_time, step), variant)
             files[variant] = ssd

@@ -2,8 +2,11 @@
 
 A case is one controller (``method`` of the BaseController FMU: 1 FF+PD, 2 PD, 3 Backstepping)
 with one model uncertainty of the controller's internal model (``model.uncertainty``, a fraction;
-the plant always keeps the true values). Each case is its own variant of the SSP package, per
-controller FMU and FMI version:
+the plant always keeps the true values), the arm tracking (``arm.tracking``: 0 the joints follow
+the plan, the paper's mechanism; 1 compensated, names ending ``_comp``), the base acceleration in
+the feedforward (``ff.base_accel``: 0 zero, 1 estimated, ``_accel``) and, optionally, a reaction
+wheel that fails in the plant (``wheel.fail_time[k]``, names ending ``_wheelfail``). Each case is
+its own variant of the SSP package, per controller FMU and FMI version:
 
 | controller FMU | FMI 2.0 | FMI 3.0 |
 | --- | --- | --- |
@@ -11,8 +14,9 @@ controller FMU and FMI version:
 | Python (``BaseController*.fmu``, pythonfmu) | ``<case>.ssd`` | ``<case>_fmi3.ssd`` |
 
 with its own controller parameter set ``controller_<case>.ssv`` (the same for both controllers:
-they have the same parameters); ``SystemStructure.ssd`` is the nominal case ``ffpd`` with the
-default controller (:data:`DEFAULT_CONTROLLER`) and the FMI 2 FMUs.
+they have the same parameters) and the plant's ``plant_nominal.ssv``, or ``plant_<case>.ssv`` for a
+case that changes plant parameters (the wheel failure); ``SystemStructure.ssd`` is the nominal case
+``ffpd`` with the default controller (:data:`DEFAULT_CONTROLLER`) and the FMI 2 FMUs.
 """
 from __future__ import annotations
 
@@ -24,6 +28,8 @@ METHOD_LABELS = {"ffpd": "FF+PD", "pd": "PD", "backstepping": "Backstepping"}
 
 #: model uncertainties of the paper's Table 5 study, applied to FF+PD
 UNCERTAINTIES = (0.02, 0.05, 0.10, 0.15)
+#: the study's wheel failure: (wheel, time in s) - wheel 1 (about x0) fails a third into the mission
+WHEEL_FAILURE = (1, 20.0)
 
 PLANT = "plant"
 CONTROLLER = "controller"
@@ -45,6 +51,9 @@ CONTROLLER_FMUS = {("python", 2): "BaseController.fmu", ("python", 3): "BaseCont
 class Case:
     method: str           # ffpd | pd | backstepping
     uncertainty: float = 0.0
+    compensated: bool = False                       # arm.tracking = 1
+    estimated_accel: bool = False                   # ff.base_accel = 1
+    wheel_failure: tuple[int, float] | None = None  # (wheel 1..4, time): the plant's wheel.fail_time[wheel]
 
     def __post_init__(self):
         if self.method not in METHODS:
@@ -52,12 +61,24 @@ class Case:
         if not 0.0 <= self.uncertainty < 1.0:
             raise ValueError(f"model uncertainty must be a fraction in [0, 1), e.g. 0.05 for 5 %, "
                              f"got {self.uncertainty!r}")
+        if self.wheel_failure is not None:
+            wheel, t = self.wheel_failure
+            if wheel not in (1, 2, 3, 4) or not t >= 0.0:
+                raise ValueError(f"wheel failure {self.wheel_failure!r}: expected (wheel 1..4, time >= 0 s)")
 
     @property
     def name(self) -> str:
-        if self.uncertainty == 0.0:
-            return self.method
-        return f"{self.method}_u{round(self.uncertainty * 100):02d}"
+        name = self.method
+        if self.uncertainty != 0.0:
+            name += f"_u{round(self.uncertainty * 100):02d}"
+        if self.compensated:
+            name += "_comp"
+        if self.estimated_accel:
+            name += "_accel"
+        if self.wheel_failure is not None:
+            name += "_wheelfail" if self.wheel_failure == WHEEL_FAILURE else \
+                f"_wheel{self.wheel_failure[0]}fail{self.wheel_failure[1]:g}s"
+        return name
 
     @property
     def method_id(self) -> int:
@@ -68,6 +89,12 @@ class Case:
         text = METHOD_LABELS[self.method]
         if self.uncertainty:
             text += f", model uncertainty {self.uncertainty * 100:g} %"
+        if self.compensated:
+            text += ", compensated arm tracking"
+        if self.estimated_accel:
+            text += ", feedforward with the estimated base acceleration"
+        if self.wheel_failure is not None:
+            text += f", wheel {self.wheel_failure[0]} fails at {self.wheel_failure[1]:g} s"
         return text
 
     def variant(self, fmi: int = 2, controller: str = DEFAULT_CONTROLLER) -> str:
@@ -80,9 +107,26 @@ class Case:
     def parameter_set(self) -> str:
         return f"controller_{self.name}"
 
+    @property
+    def plant_parameter_set(self) -> str:
+        """The plant's parameter set: the nominal one unless the case changes plant parameters."""
+        return f"plant_{self.name}" if self.plant_values() else "plant_nominal"
+
     def controller_values(self) -> dict[str, tuple[str, object]]:
         """The controller parameters that make this case: name -> (SSP type, value)."""
-        return {"method": ("Integer", self.method_id), "model.uncertainty": ("Real", self.uncertainty)}
+        values = {"method": ("Integer", self.method_id), "model.uncertainty": ("Real", self.uncertainty)}
+        if self.compensated:
+            values["arm.tracking"] = ("Integer", 1)
+        if self.estimated_accel:
+            values["ff.base_accel"] = ("Integer", 1)
+        return values
+
+    def plant_values(self) -> dict[str, tuple[str, object]]:
+        """The plant parameters this case changes from the reference set: name -> (SSP type, value)."""
+        if self.wheel_failure is None:
+            return {}
+        wheel, t = self.wheel_failure
+        return {f"wheel.fail_time[{wheel}]": ("Real", float(t))}
 
 
 def check_fmi(fmi: int) -> int:
@@ -98,8 +142,14 @@ def check_controller(controller: str) -> str:
     return controller
 
 
-#: the paper's study, in the order of its tables: nominal controllers, then the uncertainty sweep
-STUDY_CASES = tuple([Case(m) for m in METHODS] + [Case("ffpd", u) for u in UNCERTAINTIES])
+#: the paper's study, in the order of its tables: nominal controllers, the uncertainty sweep (Table 5),
+#: the controllers with compensated arm tracking (Table 4b), FF+PD with the estimated base acceleration
+#: in its feedforward, FF+PD with a wheel failing in the plant
+COMPENSATED_CASES = tuple(Case(m, compensated=True) for m in METHODS)
+ACCEL_CASE = Case("ffpd", estimated_accel=True)
+WHEEL_FAILURE_CASE = Case("ffpd", wheel_failure=WHEEL_FAILURE)
+STUDY_CASES = tuple([Case(m) for m in METHODS] + [Case("ffpd", u) for u in UNCERTAINTIES]
+                    + list(COMPENSATED_CASES) + [ACCEL_CASE, WHEEL_FAILURE_CASE])
 NOMINAL = STUDY_CASES[0]
 
 

@@ -26,6 +26,18 @@ def _fraction(text: str) -> float:
     return x
 
 
+def _wheel_failure(text: str) -> tuple[int, float]:
+    """K@T: wheel K (1..4) fails at T seconds."""
+    wheel, sep, when = text.partition("@")
+    try:
+        k, t = int(wheel), float(when)
+    except ValueError:
+        k, t = 0, float("nan")
+    if not sep or k not in (1, 2, 3, 4) or not (t >= 0.0 and t < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected K@T, wheel K in 1..4 failing at T >= 0 s (e.g. 1@20), got {text!r}")
+    return k, t
+
+
 def add_controller_option(p: argparse.ArgumentParser, default: str | None = "") -> None:
     """``--controller c|python``: which controller FMU runs (the commands that co-simulate share it).
     ``default``: "" = the project's default controller; None = unset (a campaign file decides)."""
@@ -50,7 +62,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .reader import SSPError
     from .run import default_build_dir, run_case
 
-    case = Case(args.method, args.uncertainty)
+    case = Case(args.method, args.uncertainty, compensated=args.tracking == "compensated",
+                estimated_accel=args.base_accel == "estimated", wheel_failure=args.wheel_fail)
     out = args.out if args.out is not None else default_build_dir() / "runs"
     stem = args.name or f"{case.name}_{args.controller}_{args.master.replace('-', '_')}_fmi{args.fmi}"
     try:
@@ -95,6 +108,16 @@ def register_run(sub) -> None:
                         "(default ffpd)")
     p.add_argument("--uncertainty", type=_fraction, default=0.0, metavar="U",
                    help="model uncertainty of the controller's internal model, a fraction (0.05 = 5 %%; default 0)")
+    p.add_argument("--tracking", choices=("planned", "compensated"), default="planned",
+                   help="arm tracking: planned = the joints follow the plan made for the desired base pose (the "
+                        "paper's); compensated = solved again every step for the measured base pose, so that the "
+                        "target follows its planned inertial path (default planned)")
+    p.add_argument("--base-accel", choices=("zero", "estimated"), default="zero",
+                   help="base acceleration in the FF+PD feedforward: zero, or estimated from the measured "
+                        "velocities (default zero)")
+    p.add_argument("--wheel-fail", type=_wheel_failure, default=None, metavar="K@T",
+                   help="reaction wheel K (1..4) fails in the plant at T s (e.g. 1@20); the controller switches "
+                        "to the backup wheel 4 when it sees the plant's wheel.ok[K] go to 0")
     p.add_argument("--master", choices=list(ALGORITHMS), default="jacobi",
                    help="Jacobi (both FMUs step from the same values) or Gauss-Seidel (controller first, the plant "
                         "sees its fresh outputs); default jacobi")

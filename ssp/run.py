@@ -12,11 +12,12 @@ parameter ``model.uncertainty`` overridden.
 """
 from __future__ import annotations
 
+import dataclasses
 import os
 from pathlib import Path
 
 from .author import PACKAGE_NAME
-from .cases import CONTROLLER, DEFAULT_CONTROLLER, Case, case_by_name, check_controller, check_fmi
+from .cases import CONTROLLER, DEFAULT_CONTROLLER, PLANT, Case, case_by_name, check_controller, check_fmi
 from .master import Master, MasterError
 from .reader import list_variants, read_ssp
 from .results import Result
@@ -42,7 +43,7 @@ def as_case(case: Case | str, uncertainty: float | None = None) -> Case:
     else:
         base = case_by_name(case)
     if uncertainty is not None:
-        base = Case(base.method, float(uncertainty))
+        base = dataclasses.replace(base, uncertainty=float(uncertainty))
     return base
 
 
@@ -66,9 +67,13 @@ def load_case(case: Case | str, fmi: int = 2, ssp: str | Path | None = None,
                                 f"(variants: {', '.join(variants)}); a package from before the native controller "
                                 f"FMU? run `satfmu build`")
     system = read_ssp(ssp, nominal)
-    for name, (kind, value) in c.controller_values().items():
-        system.set_parameter(CONTROLLER, name, value, kind, origin=f"case {c.name}")
-    system.variant = f"{nominal} + model.uncertainty = {c.uncertainty!r}"
+    changed = []
+    for component, values in ((CONTROLLER, c.controller_values()), (PLANT, c.plant_values())):
+        for name, (kind, value) in values.items():
+            system.set_parameter(component, name, value, kind, origin=f"case {c.name}")
+            if (component, name) != (CONTROLLER, "method"):
+                changed.append(f"{name} = {value!r}")
+    system.variant = f"{nominal} + " + ", ".join(changed)
     return system
 
 

@@ -40,8 +40,8 @@ def _runs(ssp, fmi: int, controller: str) -> dict:
     out = {}
     with Master(load_case("ffpd", fmi=fmi, ssp=ssp, controller=controller)) as m:
         for case in STUDY_CASES:
-            parameters = {"controller.method": case.method_id, "controller.model.uncertainty": case.uncertainty,
-                          **SENSOR}
+            parameters = {**{f"controller.{k}": v for k, (_, v) in case.controller_values().items()},
+                          **{f"plant.{k}": v for k, (_, v) in case.plant_values().items()}, **SENSOR}
             out[case.name] = m.run(parameters=parameters, progress=False)
     return out
 

@@ -66,7 +66,10 @@ def test_the_maxima_converge_as_the_step_shrinks(study):
 def test_the_study_writes_its_tables_and_figures(study):
     out, metrics = study
     doc = json.loads((out / "metrics.json").read_text())
-    assert set(doc["cases"]) == {"ffpd", "pd", "backstepping", "ffpd_u02", "ffpd_u05", "ffpd_u10", "ffpd_u15"}
+    assert set(doc["cases"]) == {"ffpd", "pd", "backstepping", "ffpd_u02", "ffpd_u05", "ffpd_u10", "ffpd_u15",
+                                 "ffpd_comp", "pd_comp", "backstepping_comp", "ffpd_accel", "ffpd_wheelfail"}
+    for name, m in doc["cases"].items():
+        assert set(m) == set(doc["cases"]["ffpd"]), name
     assert "| FF+PD | base position (mm) |" in (out / "table4.md").read_text()
     assert "| FF+PD | target position error (mm) | " in (out / "table4.md").read_text()
     assert "| 15 % |" in (out / "table5.md").read_text()
@@ -75,11 +78,60 @@ def test_the_study_writes_its_tables_and_figures(study):
         # the base starts at the desired pose, so the translation part's extremes are the base's
         assert m["target_error_parts"]["base_translation_mm"] == pytest.approx(m["base_pos_max_mm"], abs=1e-12)
     pngs = sorted((out / "figures").glob("*.png"))
-    assert (out / "figures" / "target_error_parts.png") in pngs
-    assert len(pngs) == 8
+    for name in ("target_error_parts.png", "target_error_parts_comp.png", "wheel_failure.png"):
+        assert (out / "figures" / name) in pngs
+    assert len(pngs) == 10
+    t4b = (out / "table4b.md").read_text()
+    assert "| FF+PD | base position (mm) |" in t4b and "## FF+PD with reaction wheel 1 failing at 20 s" in t4b
     for png in pngs:
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
     assert (out / "runs" / "ffpd.csv").exists() and (out / "index.md").exists()
+
+
+def test_compensated_tracking_puts_the_target_on_its_plan_and_keeps_the_base(study):
+    """Table 4b: FF+PD with compensated arm tracking keeps the target centroid within 0.1 mm of its plan on
+    every axis (the paper's own figure; the planned mode's lever arm gives millimetres) with the base
+    errors within 10 % of the planned mode's; the ordering FF+PD < Backstepping < PD holds on every base
+    axis, as in Table 4."""
+    _, m = study
+    comp = {c: f"{c}_comp" for c in ("ffpd", "pd", "backstepping")}
+    assert np.all(_mag(m, comp["ffpd"], "target_pos_max_mm") < 0.1)
+    assert np.max(_mag(m, "ffpd", "target_pos_max_mm")) > 1.0       # what compensation removes
+    for c, name in comp.items():
+        for key in BASE:
+            ratio = _mag(m, name, key) / _mag(m, c, key)
+            print(f"{name} {key}: {ratio}")
+            assert np.all(np.abs(ratio - 1.0) <= 0.10), (name, key, ratio)
+    for key in BASE:
+        ffpd, pd, bs = (_mag(m, comp[c], key) for c in ("ffpd", "pd", "backstepping"))
+        assert np.all(ffpd < bs) and np.all(bs < pd), key
+
+
+def test_the_wheel_failure_case_completes_with_the_backup_wheel(study):
+    """Wheel 1 fails in the plant at 20 s: the mission completes, the base errors stay within 3x the
+    nominal FF+PD's, and the plant has applied no torque to wheel 1 after 20 s while the backup wheel 4,
+    idle before, takes over."""
+    out, m = study
+    assert m["ffpd_wheelfail"]["end_time_s"] == pytest.approx(60.0)
+    for key in BASE:
+        assert np.all(_mag(m, "ffpd_wheelfail", key) <= 3.0 * np.max(_mag(m, "ffpd", key))), key
+    from satfmu.ssp.results import read_csv
+    r = read_csv(out / "runs" / "ffpd_wheelfail.csv")
+    after, before = r.time >= 20.0, r.time < 20.0
+    assert np.all(r["plant.wheel.tau_applied[1]"][after] == 0.0)
+    assert np.all(r["plant.wheel.ok[1]"][after] == 0.0) and np.all(r["plant.wheel.ok[1]"][before] == 1.0)
+    assert np.all(r["plant.wheel.tau_applied[4]"][before] == 0.0)
+    assert np.max(np.abs(r["plant.wheel.tau_applied[4]"][after])) > 0.1
+
+
+def test_the_estimated_base_acceleration_changes_ffpd_by_at_most_ten_percent(study):
+    """FF+PD with the base acceleration estimated in the feedforward closes the loop on the base alone;
+    the reference model (§8.1) puts the change of the FF+PD base errors at <= 10 %."""
+    _, m = study
+    for key in BASE:
+        ratio = _mag(m, "ffpd_accel", key) / _mag(m, "ffpd", key)
+        print(key, ratio)
+        assert np.all(np.abs(ratio - 1.0) <= 0.10), (key, ratio)
 
 
 def _made_up_metrics() -> dict:

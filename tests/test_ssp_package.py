@@ -38,7 +38,9 @@ def test_every_file_validates_against_the_ssp_1_0_schemas(ssp, archive):
     assert validate_ssp(ssp) == []
     # SystemStructure.ssd + one variant per case, FMI version and controller FMU
     assert sum(n.endswith(".ssd") for n in archive) == 1 + 2 * len(CONTROLLERS) * len(STUDY_CASES)
-    assert sum(n.endswith(".ssv") for n in archive) == 1 + len(STUDY_CASES)
+    # plant_nominal.ssv, a controller set per case, a plant set per case that changes the plant
+    assert sum(n.endswith(".ssv") for n in archive) == 1 + len(STUDY_CASES) + sum(bool(c.plant_values())
+                                                                              for c in STUDY_CASES)
 
 
 def test_one_variant_per_case_fmi_version_and_controller(ssp, archive):
@@ -131,7 +133,8 @@ def test_controller_parameter_sets_select_each_case(archive, case):
     from satfmu.fmu_src.controller_fmu.variables import VARIABLES
 
     settings = ControllerSettings.from_parameters(load_parameters(), method=case.method_id,
-                                                  uncertainty=case.uncertainty)
+                                                  uncertainty=case.uncertainty, arm_tracking=int(case.compensated),
+                                                  ff_base_accel=int(case.estimated_accel))
     root = _xml(archive, f"resources/{case.parameter_set}.ssv")
     got = {p.get("name"): float(p[0].get("value")) for p in root.findall("ssv:Parameters/ssv:Parameter", NS)}
     params = [v for v in VARIABLES if v.causality == "parameter"]
@@ -144,12 +147,34 @@ def test_controller_parameter_sets_select_each_case(archive, case):
     assert got["method"] == case.method_id and got["model.uncertainty"] == case.uncertainty
 
 
+def test_the_wheel_failure_case_has_its_own_plant_set(archive):
+    """plant_ffpd_wheelfail.ssv is plant_nominal.ssv with wheel 1 failing at 20 s; its variants bind it,
+    every other case the nominal set; the plant's wheel.ok outputs feed the controller's inputs."""
+    def values(name):
+        root = _xml(archive, f"resources/{name}.ssv")
+        return {p.get("name"): p[0].get("value") for p in root.findall("ssv:Parameters/ssv:Parameter", NS)}
+    nominal, failed = values("plant_nominal"), values("plant_ffpd_wheelfail")
+    assert {k for k in nominal if nominal[k] != failed[k]} == {"wheel.fail_time[1]"}
+    assert float(failed["wheel.fail_time[1]"]) == 20.0 and float(nominal["wheel.fail_time[1]"]) >= 1e300
+    for case in STUDY_CASES:
+        root = _xml(archive, case.variant(2, "c"))
+        sources = {b.get("source") for b in root.iter("{*}ParameterBinding")}
+        plant_set = "plant_ffpd_wheelfail" if case.name == "ffpd_wheelfail" else "plant_nominal"
+        assert f"resources/{plant_set}.ssv" in sources, case.name
+        ends = {(c.get("startElement"), c.get("startConnector"), c.get("endElement"))
+                for c in root.iter("{*}Connection")}
+        assert {("plant", f"wheel.ok[{k}]", "controller") for k in (1, 2, 3, 4)} <= ends
+
+
 def test_the_reader_applies_the_case_bindings(ssp):
     for case, impl in ((c, i) for c in STUDY_CASES for i in CONTROLLERS):
         for fmi in (2, 3):
             system = read_ssp(ssp, case.variant(fmi, impl))
             ctrl = system.component("controller").parameters
             assert ctrl["method"].value == case.method_id and ctrl["model.uncertainty"].value == case.uncertainty
+            assert ctrl["arm.tracking"].value == int(case.compensated)
+            plant_changes = {k: system.component("plant").parameters[k].value for k in case.plant_values()}
+            assert plant_changes == {k: v for k, (_, v) in case.plant_values().items()}
             assert len(system.component("plant").parameters) > 100
             assert system.warnings == []
             assert system.step_size == load_parameters().controller.control_period
