@@ -38,6 +38,8 @@ SENSOR = {**{f"sensor.r_std[{i}]": 2e-5 for i in (1, 2, 3)}, **{f"sensor.w_std[{
 BIAS_DELAY = {"sensor.r_bias[1]": 5e-6, "sensor.v_bias[3]": -1e-6, "sensor.delay": 3}
 #: other settings: PD with a failed wheel and a wrong internal model
 OTHER = {"method": 2, "wheel.failed": 2, "model.uncertainty": 0.05, "model.armA.mass_error[3]": 0.1}
+#: compensated arm tracking with the estimated base acceleration (run-time state beyond the sensor)
+COMPENSATED = {"arm.tracking": 1, "ff.base_accel": 1, "ff.accel_tau": 0.02}
 
 
 @pytest.fixture(scope="module")
@@ -93,11 +95,17 @@ def fails(call) -> FMICallException:
     return info.value
 
 
-def base_states(n: int, t0: float = 0.0) -> np.ndarray:
-    """A plausible measured base state per step (sub-millimetre, sub-milliradian, varying)."""
+def base_states(n: int, t0: float = 0.0, wheel_fails: tuple[int, int] | None = None) -> np.ndarray:
+    """A plausible measured base state per step (sub-millimetre, sub-milliradian, varying); with
+    ``wheel_fails`` = (wheel, step) also the four wheel.ok inputs, that wheel failed from that step on."""
     t = t0 + H * np.arange(n)[:, None]
     s = np.sin(0.7 * t + np.arange(12))
-    return np.hstack([1e-4 * s[:, :3], 2e-4 * s[:, 3:6], 1e-5 * s[:, 6:9], 3e-5 * s[:, 9:]])
+    x = np.hstack([1e-4 * s[:, :3], 2e-4 * s[:, 3:6], 1e-5 * s[:, 6:9], 3e-5 * s[:, 9:]])
+    if wheel_fails is None:
+        return x
+    ok = np.ones((n, 4))
+    ok[wheel_fails[1]:, wheel_fails[0] - 1] = 0.0
+    return np.hstack([x, ok])
 
 
 def settings_of(params, values: dict) -> ControllerSettings:
@@ -118,7 +126,8 @@ def output_row(outputs) -> np.ndarray:
 
 
 def reference_run(controller, xs, t0: float = 0.0, commit: bool = True) -> np.ndarray:
-    return np.array([output_row(controller.step(t0 + k * H, x[0:3], x[3:6], x[6:9], x[9:12], commit))
+    return np.array([output_row(controller.step(t0 + k * H, x[0:3], x[3:6], x[6:9], x[9:12], commit,
+                                                x[12:] if len(x) > 12 else None))
                      for k, x in enumerate(xs)])
 
 
@@ -199,7 +208,9 @@ def test_same_variables_as_the_pythonfmu_fmu(fmus, python_fmus, version):
 # ----------------------------------------------------------------------------------------------
 
 CASES = {"ffpd": {}, "pd": {"method": 2}, "backstepping": {"method": 3}, "ffpd_sensor": SENSOR,
-         "other": {**OTHER, **BIAS_DELAY}}
+         "other": {**OTHER, **BIAS_DELAY}, "compensated": COMPENSATED, "wheel_fails": {}}
+#: cases whose inputs carry wheel.ok flags: (wheel, step from which it is reported failed)
+WHEEL_FAILS = {"wheel_fails": (2, 40)}
 
 
 @pytest.mark.parametrize("version", [2, 3])
@@ -210,7 +221,7 @@ def test_outputs_are_those_of_the_c_binding_bit_for_bit(fmus, params, version, c
     step's outputs, the sensor not advanced) and after every step."""
     values = CASES[case]
     for t0, n in ((0.0, 300), (20.0, 100)):
-        xs = base_states(n, t0)
+        xs = base_states(n, t0, WHEEL_FAILS.get(case))
         ref = NativeController(settings_of(params, values), params)
         ref.initialize()
         c = Controller(fmus[version], start={**values, **dict(zip(INPUTS, xs[0]))}, start_time=t0)
@@ -358,13 +369,15 @@ def test_there_is_no_model_exchange_interface(fmus, version):
 # FMU state
 # ----------------------------------------------------------------------------------------------
 
+@pytest.mark.parametrize("start", [SENSOR, {**SENSOR, **COMPENSATED}], ids=["sensor", "sensor+compensated"])
 @pytest.mark.parametrize("version", [2, 3])
-def test_fmu_state_round_trip_continues_bit_identically(fmus, version):
+def test_fmu_state_round_trip_continues_bit_identically(fmus, version, start):
     """get state, step, set state, step again: bit-identical, with the sensor's noise stream and delay
-    line; a serialized state restored into an instance set up with other parameters (another law,
-    mission duration and seed: another plan) holds the same outputs and continues identically."""
+    line (and the base acceleration estimate); a serialized state restored into an instance set up with
+    other parameters (another law, mission duration and seed: another plan) holds the same outputs and
+    continues identically."""
     xs = base_states(100)
-    a = Controller(fmus[version], start=SENSOR)
+    a = Controller(fmus[version], start=start)
     a.run(xs[:50])
     held = a.get(OUTPUTS)
     state = a.get_state()

@@ -101,9 +101,17 @@ def test_fmi2_and_fmi3_fmus_give_the_same_run(ssp, ffpd_run):
 _LIBCOSIM_SCRIPT = """
 import sys, numpy as np
 from satfmu.ssp.libcosim import run_libcosim
-r = run_libcosim(sys.argv[1], "SystemStructure.ssd", step=0.01, stop=float(sys.argv[2]), record=sys.argv[4:])
+r = run_libcosim(sys.argv[1], sys.argv[4], step=0.01, stop=float(sys.argv[2]), record=sys.argv[5:])
 np.savez(sys.argv[3], time=r.time, data=r.data)
 """
+
+
+def _libcosim(ssp, variant: str, stop: float, names: list, tmp_path):
+    out = tmp_path / "libcosim.npz"
+    proc = subprocess.run([sys.executable, "-c", _LIBCOSIM_SCRIPT, str(ssp), str(stop), str(out), variant, *names],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, f"libcosim failed (exit {proc.returncode}):\n{proc.stderr[-3000:]}"
+    return np.load(out)
 
 
 def test_libcosim_runs_the_same_package_to_the_same_base_trace(ssp, ffpd_run, tmp_path):
@@ -113,15 +121,34 @@ def test_libcosim_runs_the_same_package_to_the_same_base_trace(ssp, ffpd_run, tm
     the one-step-delay difference between Jacobi and Gauss-Seidel (~4e-3), so a different coupling
     would fail it. Run in a subprocess: libcosim aborts the process on a fatal FMU error."""
     names = [f"plant.base.r[{i}]" for i in (1, 2, 3)] + [f"plant.base.euler[{i}]" for i in (1, 2, 3)]
-    out = tmp_path / "libcosim.npz"
-    proc = subprocess.run([sys.executable, "-c", _LIBCOSIM_SCRIPT, str(ssp), "2.0", str(out), *names],
-                          capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, f"libcosim failed (exit {proc.returncode}):\n{proc.stderr[-3000:]}"
-    lc = np.load(out)
+    lc = _libcosim(ssp, "SystemStructure.ssd", 2.0, names, tmp_path)
     np.testing.assert_allclose(lc["time"], ffpd_run.time, rtol=0, atol=1e-12)
     ours = np.column_stack([ffpd_run[n] for n in names])
     scale = np.max(np.abs(ours), axis=0)
     assert np.all(np.max(np.abs(lc["data"] - ours), axis=0) <= 1e-9 * scale)
+
+
+@pytest.mark.parametrize("case, stop", [("ffpd_wheelfail", 21.0), ("ffpd_comp", 2.0)])
+def test_libcosim_runs_the_wheel_failure_and_compensated_variants_as_we_do(ssp, tmp_path, case, stop):
+    """The native controller's variants as libcosim reads them: the wheel failure (the plant's own
+    parameter set, wheel.ok connected to the controller: wheel 1 off and the backup wheel 4 on from
+    20 s) and compensated tracking (the target on its plan) give our master's traces: base and target
+    to the tolerance of the test above; the wheel torques to 1e-7 of their size, since compensated
+    tracking takes qdd as second differences of IK solutions over h^2 = 1e-4 s^2, which turns the
+    round-off of the inputs into ~1e-8 of the feedforward (measured 7e-9)."""
+    names = [f"plant.base.r[{i}]" for i in (1, 2, 3)] + [f"plant.base.euler[{i}]" for i in (1, 2, 3)] \
+        + [f"plant.wheel.tau_applied[{k}]" for k in (1, 4)] + [f"plant.target.r[{i}]" for i in (1, 2, 3)]
+    ours = run_case(case, ssp=ssp, stop=stop, progress=False)
+    lc = _libcosim(ssp, f"{case}_c.ssd", stop, names, tmp_path)
+    np.testing.assert_allclose(lc["time"], ours.time, rtol=0, atol=1e-12)
+    mine = np.column_stack([ours[n] for n in names])
+    scale = np.maximum(np.max(np.abs(mine), axis=0), 1e-300)
+    rtol = np.array([1e-7 if "wheel" in n else 1e-9 for n in names])
+    assert np.all(np.max(np.abs(lc["data"] - mine), axis=0) <= rtol * scale)
+    if case == "ffpd_wheelfail":
+        after = ours.time >= 20.0
+        assert np.all(ours["plant.wheel.tau_applied[1]"][after] == 0.0)
+        assert np.any(ours["plant.wheel.tau_applied[4]"][after] != 0.0)
 
 
 def test_an_fmu_error_stops_the_run_with_message_and_partial_csv(ssp, tmp_path):
