@@ -98,6 +98,9 @@ class Plant:
     def set(self, values: dict):
         reals = {k: v for k, v in values.items() if self.vars[k].type in ("Real", "Float64")}
         bools = {k: v for k, v in values.items() if self.vars[k].type == "Boolean"}
+        ints = {k: v for k, v in values.items() if self.vars[k].type in ("Integer", "Int32")}
+        if ints:
+            (self.fmu.setInt32 if self.fmi3 else self.fmu.setInteger)(self.vr(list(ints)), [int(v) for v in ints.values()])
         if reals:
             vrs, vals = self.vr(list(reals)), [float(v) for v in reals.values()]
             (self.fmu.setFloat64 if self.fmi3 else self.fmu.setReal)(vrs, vals)

@@ -34,10 +34,17 @@
  *                          before it can be set;
  *   MODEL_TIME_EVENTS      the model's discrete variables change at times it knows in
  *                          advance (modelNextEventTime, modelUpdateDiscreteStates): a
- *                          Co-Simulation substep that would pass such a time ends there,
+ *                          Co-Simulation step that would pass such a time ends there,
  *                          and Model Exchange reports it as the next time event.
  * Without continuous states (NX == 0) a model does its own step and has no Model
  * Exchange interface.
+ *
+ * Co-Simulation integrates the continuous states with the method the model's
+ * modelSolverSettings names: fixed-step classic RK4 (substeps of h) or an
+ * embedded Runge-Kutta pair with error control (Bogacki-Shampine 3(2),
+ * RK4(3), Dormand-Prince 5(4); rtol, atol). Steps never cross a communication point
+ * (the inputs jump there); the adaptive step size the controller proposes
+ * carries over to the next communication step and is part of the FMU state.
  */
 #ifndef FMI_MODEL_H
 #define FMI_MODEL_H
@@ -122,12 +129,37 @@ typedef struct {
 #error "a model without continuous states (NX 0) needs MODEL_DISCRETE_STEP 1 and MODEL_EXCHANGE 0"
 #endif
 
+/* Co-Simulation integration methods (modelSolverSettings). */
+typedef enum {
+    SolverRK4 = 0,  /* classic fourth-order Runge-Kutta, fixed substeps of h */
+    SolverBS32 = 1, /* Bogacki-Shampine 3(2), error-controlled */
+    SolverRK43 = 2, /* classic RK4 with a third-order estimate from the derivative at the new point */
+    SolverDP54 = 3  /* Dormand-Prince 5(4), error-controlled */
+} SolverMethod;
+#define N_SOLVER_METHODS 4
+
+typedef struct {
+    int method;  /* SolverMethod */
+    double h;    /* RK4 substep (s) */
+    double rtol; /* adaptive methods: relative tolerance of every state */
+    double atol; /* adaptive methods: absolute tolerance, in units of each state's nominal */
+} SolverSettings;
+
+/* What the Co-Simulation integrator carries from one communication step to the next (FMU state). */
+typedef struct {
+    double h;           /* adaptive methods: the step size the controller proposes next (0: none yet) */
+    double steps;       /* accepted steps (RK4: substeps or their pieces) since the start */
+    double rejected;    /* rejected steps since the start */
+    double evaluations; /* derivative evaluations of the integrator since the start */
+} SolverState;
+
 /* The part of an instance that is its FMU state: pointer-free, so that a
  * copy (memcpy) is a complete snapshot and serialization is that copy. */
 typedef struct {
     double time;
     ModelState state;
     bool valuesValid; /* model's computed variables are up to date */
+    SolverState solver;
     ModelData data;
 } InstanceState;
 
@@ -223,11 +255,12 @@ Status setTimeChecked(ModelInstance *comp, const char *function, double time);
 void eventUpdate(ModelInstance *comp, bool *nextEventTimeDefined, double *nextEventTime);
 
 /* Co-Simulation (cosimulation.c): checks the step against the instance's
- * time, then integrates [t, t + h] with classic RK4 substeps of
- * modelSolverStepSize() (the last substep is shorter when h is not a
- * multiple of it; with MODEL_TIME_EVENTS a substep is split at an event
- * time inside it) or, with MODEL_DISCRETE_STEP, calls modelDoStep; the
- * instance's time is t + h after a successful step. */
+ * time, then integrates [t, t + h] with the method of modelSolverSettings():
+ * classic RK4 substeps of its h (the last substep is shorter when the
+ * communication step is not a multiple of it) or an error-controlled embedded
+ * pair that ends its last step on t + h; with MODEL_TIME_EVENTS a step ends
+ * at an event time inside it. With MODEL_DISCRETE_STEP it calls modelDoStep
+ * instead. The instance's time is t + h after a successful step. */
 Status doStep(ModelInstance *comp, const char *function, double currentCommunicationPoint,
               double communicationStepSize);
 
@@ -277,21 +310,22 @@ ValueReference modelStateValueReference(size_t i);
 /* Nominal magnitude of each state (for an importer's error control). */
 double modelStateNominal(size_t i);
 
-/* After each Co-Simulation RK4 substep: a chance to project the states (e.g. normalise a
+/* After each accepted Co-Simulation step (RK4 substep): a chance to project the states (e.g. normalise a
  * quaternion). Not called in Model Exchange, where the importer owns the state vector. Not
  * needed with MODEL_DISCRETE_STEP. */
 void modelAfterSubstep(ModelInstance *comp);
 
-/* Internal integrator step of Co-Simulation (s); not needed with MODEL_DISCRETE_STEP. */
-double modelSolverStepSize(const ModelInstance *comp);
+/* The Co-Simulation integrator's method and its step size or tolerances (checked by the model, e.g. in
+ * modelExitInitialization); not needed with MODEL_DISCRETE_STEP. */
+void modelSolverSettings(const ModelInstance *comp, SolverSettings *settings);
 
 /* MODEL_TIME_EVENTS only: the earliest time > t at which the model's discrete variables change
  * (INFINITY: none); a function of t and the parameters only. */
 double modelNextEventTime(const ModelInstance *comp, double t);
 /* MODEL_TIME_EVENTS only: the discrete variables that hold from the current time on (what is due
- * at comp->s.time); called at the end of every Co-Simulation RK4 substep and in Model Exchange
+ * at comp->s.time); called at the end of every accepted Co-Simulation step and in Model Exchange
  * event mode (fmi2NewDiscreteStates, fmi3UpdateDiscreteStates). Between two calls the derivatives
- * use the values it set, so a substep that ends at an event time sees the values before it. Their
+ * use the values it set, so a step that ends at an event time sees the values before it. Their
  * values at the start are the model's business (modelExitInitialization). */
 void modelUpdateDiscreteStates(ModelInstance *comp);
 

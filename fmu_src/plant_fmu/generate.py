@@ -40,6 +40,8 @@ def _starts(group: vt.Group, params) -> list:
     value = group.start(params)
     if group.type == "Boolean":
         return [bool(value)]
+    if group.type == "Int32":
+        return [int(value)]
     arr = np.asarray(value, dtype=float)
     if arr.shape != group.shape:
         raise ValueError(f"{group.name}: start values of shape {arr.shape}, the group has shape {group.shape}")
@@ -167,7 +169,8 @@ def c_header(params, salt: bytes = b"") -> str:
         out.append(f"#define VR_{g.c} {first[g.c]}")
         out.append(f"#define N_{g.c} {g.size}")
     out += ["", *fg.c_variable_table(rows), "", "/* start values (0 where the variable has none) */",
-            *fg.c_start_float64(rows), *fg.c_start_sparse(rows, "Boolean")]
+            *fg.c_start_float64(rows), *fg.c_start_sparse(rows, "Boolean"),
+            *fg.c_start_sparse(rows, "Int32")]
     out += ["", "/* the continuous state vector: value references of states and derivatives */",
             "static const ValueReference STATE_VRS[NX] = {" + ", ".join(str(s.vr) for s in states) + "};",
             "static const ValueReference DERIVATIVE_VRS[NX] = {" + ", ".join(str(s.vr) for s in ders) + "};",

@@ -104,6 +104,7 @@ static void rotate_to_inertial(const double R[9], const double v[3], double out[
 void modelSetStartValues(ModelInstance *comp) {
     memcpy(D->real, START_FLOAT64, sizeof(D->real));
     memcpy(D->boolean, START_BOOLEAN, sizeof(D->boolean));
+    memcpy(D->int32, START_INT32, sizeof(D->int32));
     D->joint_time = 0.0;
     D->model_ready = false;
 }
@@ -139,6 +140,30 @@ static Status require_positive(ModelInstance *comp, ValueReference vr) {
     return Error;
 }
 
+/* The Co-Simulation integrator's settings (fmu_src/fmi/cosimulation.c). */
+static Status check_solver(ModelInstance *comp) {
+    const int32_t method = D->int32[VR_SOLVER_METHOD];
+    if (method < 0 || method >= N_SOLVER_METHODS) {
+        logError(comp, "invalid parameter: solver.method = %d: must be 0 (RK4, fixed substeps of solver.h), "
+                 "1 (Bogacki-Shampine 3(2)), 2 (RK4(3)) or 3 (Dormand-Prince 5(4)).", (int)method);
+        return Error;
+    }
+    const double rtol = V(VR_SOLVER_RTOL);
+    if (!(rtol >= SOLVER_RTOL_MIN && rtol < 1.0)) {
+        logError(comp, "invalid parameter: solver.rtol = %g: must be >= %g (the states' round-off) and < 1.", rtol,
+                 SOLVER_RTOL_MIN);
+        return Error;
+    }
+    return require_positive(comp, VR_SOLVER_ATOL);
+}
+
+void modelSolverSettings(const ModelInstance *comp, SolverSettings *settings) {
+    settings->method = comp->s.data.int32[VR_SOLVER_METHOD];
+    settings->h = comp->s.data.real[VR_SOLVER_H];
+    settings->rtol = comp->s.data.real[VR_SOLVER_RTOL];
+    settings->atol = comp->s.data.real[VR_SOLVER_ATOL];
+}
+
 /* Copies the unit direction of the 3-vector at vr into out (a direction must not be near zero). */
 static Status require_direction(ModelInstance *comp, ValueReference vr, const char *what, double out[3]) {
     const double *v = &V(vr);
@@ -155,7 +180,9 @@ static Status require_direction(ModelInstance *comp, ValueReference vr, const ch
 /* Validates every parameter and builds the core model. */
 static Status prepare_model(ModelInstance *comp) {
     if (D->model_ready) return OK;
-    if (require_positive(comp, VR_SOLVER_H) > Warning || require_positive(comp, VR_DIST_PERIOD) > Warning) return Error;
+    if (require_positive(comp, VR_SOLVER_H) > Warning || check_solver(comp) > Warning ||
+        require_positive(comp, VR_DIST_PERIOD) > Warning)
+        return Error;
     for (int i = 0; i < N_THRUSTER_FMAX; i++) {
         if (require_positive(comp, VR_THRUSTER_FMAX + i) > Warning) return Error;
         if (require_direction(comp, VR_THRUSTER_U + 3 * i, "thrust", D->thruster_u[i]) > Warning) return Error;
@@ -232,9 +259,24 @@ Status modelExitInitialization(ModelInstance *comp) {
 /* variables                                                           */
 /* ------------------------------------------------------------------ */
 
-double modelGetFloat64(const ModelInstance *comp, ValueReference vr) { return comp->s.data.real[vr]; }
+double modelGetFloat64(const ModelInstance *comp, ValueReference vr) {
+    switch (vr) { /* the integrator's counters live in the generic part of the FMU state */
+        case VR_SOLVER_STEPS: return comp->s.solver.steps;
+        case VR_SOLVER_REJECTED: return comp->s.solver.rejected;
+        case VR_SOLVER_EVALUATIONS: return comp->s.solver.evaluations;
+        default: return comp->s.data.real[vr];
+    }
+}
 
 bool modelGetBoolean(const ModelInstance *comp, ValueReference vr) { return comp->s.data.boolean[vr]; }
+
+int32_t modelGetInt32(const ModelInstance *comp, ValueReference vr) { return comp->s.data.int32[vr]; }
+
+Status modelSetInt32(ModelInstance *comp, ValueReference vr, int32_t value) {
+    if (MODEL_VARIABLES[vr].causality == CausalityParameter) D->model_ready = false;
+    D->int32[vr] = value;
+    return OK;
+}
 
 #define JOINT_FIRST VR_ARMA_Q
 #define JOINT_END (VR_ARMB_QDD + N_ARMB_QDD)
@@ -298,8 +340,6 @@ void modelSetContinuousStates(ModelInstance *comp, const double x[]) {
 ValueReference modelStateValueReference(size_t i) { return STATE_VRS[i]; }
 
 double modelStateNominal(size_t i) { return STATE_NOMINALS[i]; }
-
-double modelSolverStepSize(const ModelInstance *comp) { return comp->s.data.real[VR_SOLVER_H]; }
 
 void modelAfterSubstep(ModelInstance *comp) {
     double *q = &V(VR_BASE_QUAT);

@@ -168,6 +168,14 @@ INERTIA = tuple(INERTIA_COMPONENTS)
 #: the default of ``wheel.fail_time[k]``: the wheel never fails (s)
 WHEEL_NEVER = 1e300
 
+#: ``solver.method`` values
+SOLVER_RK4, SOLVER_BS32, SOLVER_RK43, SOLVER_DP54 = 0, 1, 2, 3
+#: the defaults of the Co-Simulation integration (bench/bench_work_precision.py)
+SOLVER_METHOD_DEFAULT = SOLVER_RK4
+SOLVER_H_DEFAULT = 1e-3
+SOLVER_RTOL_DEFAULT = 1e-10
+SOLVER_ATOL_DEFAULT = 1e-10
+
 
 def _body(prefix: str, c: str, what: str, core: str, get, n: int | None = None, com: bool = True) -> list[Group]:
     """mass, com[1..3] and inertia.* of one body (or of n bodies: ``prefix`` then holds ``[{0}]``)."""
@@ -311,8 +319,8 @@ TABLE: list[Group] = [
           "N.m"),
     # ---------------------------------------------------------------- parameters: solver and initial state
     Group("solver.h", "SOLVER_H", "parameter", "fixed",
-          "RK4 substep of Co-Simulation (a communication step that is not a multiple ends with a shorter "
-          "substep)", "s", start=lambda p: 1e-3),
+          "RK4 substep of Co-Simulation, solver.method 0 (a communication step that is not a multiple ends "
+          "with a shorter substep)", "s", start=lambda p: SOLVER_H_DEFAULT),
     _vec("base.r0[{0}]", "BASE_R0", "initial base CoM position, inertial frame", "m",
          lambda p: list(p.base.initial_position)),
     _vec("base.euler0[{0}]", "BASE_EULER0", "initial base attitude, X-Y-Z Euler angles", "rad",
@@ -397,6 +405,26 @@ TABLE: list[Group] = [
           "1 while reaction wheel k works, 0 from wheel.fail_time[k] on: a 0/1 flag, Real so that every "
           "importer can connect it to the controller's Real input of the same name",
           dims=(IDX(4),), initial="calculated", depends="none"),
+    # ---------------------------------------------------------------- Co-Simulation integration (last as well)
+    Group("solver.method", "SOLVER_METHOD", "parameter", "fixed",
+          "Co-Simulation integration: 0 classic RK4 with fixed substeps of solver.h; error-controlled by "
+          "solver.rtol and solver.atol: 1 Bogacki-Shampine 3(2), 2 RK4(3) (classic RK4, third-order estimate), "
+          "3 Dormand-Prince 5(4)",
+          type="Int32", start=lambda p: SOLVER_METHOD_DEFAULT),
+    Group("solver.rtol", "SOLVER_RTOL", "parameter", "fixed",
+          "relative tolerance of the error-controlled methods (every state; >= 1e-14)",
+          start=lambda p: SOLVER_RTOL_DEFAULT),
+    Group("solver.atol", "SOLVER_ATOL", "parameter", "fixed",
+          "absolute tolerance of the error-controlled methods, in units of each state's nominal (base.r 1 m, "
+          "base.quat 1, base.v 0.01 m/s, base.w 0.01 rad/s, wheel.speed 100 rad/s)",
+          start=lambda p: SOLVER_ATOL_DEFAULT),
+    Group("solver.steps", "SOLVER_STEPS", "local", "discrete",
+          "accepted Co-Simulation integration steps since the start (RK4: substeps and their pieces)",
+          initial="calculated"),
+    Group("solver.rejected", "SOLVER_REJECTED", "local", "discrete",
+          "steps the error control rejected since the start", initial="calculated"),
+    Group("solver.evaluations", "SOLVER_EVALUATIONS", "local", "discrete",
+          "derivative evaluations of the Co-Simulation integrator since the start", initial="calculated"),
 ]
 
 MODEL_NAME = "CombinedSystem"
