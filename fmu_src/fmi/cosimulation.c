@@ -209,9 +209,10 @@ static Status integrateAdaptive(ModelInstance *comp, const char *function, doubl
         t1 = stepEnd(comp, t0, t1);
         const bool shortened = t1 < t0 + h;
         const double dt = t1 - t0;
-        if (!(dt > 16.0 * DBL_EPSILON * fmax(1.0, fabs(t0))) || (attempts += 1.0) > MAX_SUBSTEPS) {
+        /* the controller's step size must stay above round-off (a piece up to an event or the end may not) */
+        if (!(h > 16.0 * DBL_EPSILON * fmax(1.0, fabs(t0))) || (attempts += 1.0) > MAX_SUBSTEPS) {
             logError(comp, "%s: %s cannot meet rtol = %g, atol = %g at t = %.9g s (step size %g after %.0f steps).",
-                     function, tab->name, rtol, atol, t0, dt, attempts);
+                     function, tab->name, rtol, atol, t0, h, attempts);
             return Error;
         }
         Status status;

@@ -171,7 +171,7 @@ WHEEL_NEVER = 1e300
 #: ``solver.method`` values
 SOLVER_RK4, SOLVER_BS32, SOLVER_RK43, SOLVER_DP54 = 0, 1, 2, 3
 #: the defaults of the Co-Simulation integration (bench/bench_work_precision.py)
-SOLVER_METHOD_DEFAULT = SOLVER_RK4
+SOLVER_METHOD_DEFAULT = SOLVER_RK43
 SOLVER_H_DEFAULT = 1e-3
 SOLVER_RTOL_DEFAULT = 1e-10
 SOLVER_ATOL_DEFAULT = 1e-10
