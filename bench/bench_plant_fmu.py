@@ -1,11 +1,13 @@
 """Benchmark of the CombinedSystem plant FMU (FMI 2.0 and 3.0 Co-Simulation, Model Exchange).
 
 Prints, for the 60 s mission length at the communication step h = 10 ms and
-solver.h = 1 ms (RK4, so 4 base-forward-dynamics calls per substep):
+the plant's default integration (solver.method, solver.rtol, solver.atol; see
+bench/bench_work_precision.py for the other methods):
 * simulated seconds per wall-clock second with the importer's work of a real
   master: all 51 joint inputs set and 25 outputs read at every step (through
   fmpy's low-level fmi2*/fmi3* functions with prebuilt ctypes arrays);
-* the same with doStep alone, and the cost per RK4 substep;
+* the same with doStep alone, the cost per communication step and the derivative
+  evaluations (base forward dynamics) per step (the plant's solver.evaluations);
 * one Model Exchange derivative evaluation (fmi2GetDerivatives).
 
 The joint inputs follow a smooth motion of a few degrees (periods 5-12 s); the
@@ -26,6 +28,7 @@ from fmpy.fmi2 import FMU2Model, FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
 from satfmu.fmu_src.plant_fmu.build import FMU_NAMES, build
+from satfmu.fmu_src.plant_fmu.variables import SOLVER_ATOL_DEFAULT, SOLVER_METHOD_DEFAULT, SOLVER_RTOL_DEFAULT
 from satfmu.plant import load_parameters
 
 H = 0.01
@@ -64,8 +67,8 @@ def open_fmu(path: Path, cls):
     return fmu, vr
 
 
-def run_cs(path: Path, version: int, n_steps: int, inputs: np.ndarray | None) -> float:
-    """Wall time of n_steps communication steps (inputs None: doStep only)."""
+def run_cs(path: Path, version: int, n_steps: int, inputs: np.ndarray | None) -> tuple[float, float]:
+    """Wall time of n_steps communication steps (inputs None: doStep only) and the derivative evaluations."""
     fmu, vr = open_fmu(path, FMU2Slave if version == 2 else FMU3Slave)
     fmu.instantiate()
     if version == 2:
@@ -101,9 +104,10 @@ def run_cs(path: Path, version: int, n_steps: int, inputs: np.ndarray | None) ->
             else:
                 get_(c, out_vr, n_out, out_val, n_out)
     wall = time.perf_counter() - t0
+    (evaluations,) = (fmu.getReal if version == 2 else fmu.getFloat64)([vr["solver.evaluations"]])
     fmu.terminate()
     fmu.freeInstance()
-    return wall
+    return wall, evaluations
 
 
 def derivative_call(path: Path, n_calls: int = 20000) -> float:
@@ -137,16 +141,16 @@ def main() -> None:
         print(f"{'built' if rebuilt else 'up to date'}: {path}")
     n_steps = round(args.seconds / H)
     inputs = joint_inputs(n_steps)
-    substeps = n_steps * round(H / 1e-3)
-    print(f"\n{args.seconds:g} s simulated, h = {H * 1e3:g} ms, solver.h = 1 ms ({substeps} RK4 substeps, "
-          f"{4 * substeps} base forward dynamics), best of {args.repeat}")
-    print(f"{'FMU':<28} {'case':<34} {'wall (s)':>9} {'sim-s / wall-s':>15} {'us / substep':>13}")
+    print(f"\n{args.seconds:g} s simulated, h = {H * 1e3:g} ms ({n_steps} steps), default integration "
+          f"(solver.method {SOLVER_METHOD_DEFAULT}, rtol {SOLVER_RTOL_DEFAULT:g}, atol {SOLVER_ATOL_DEFAULT:g}), "
+          f"best of {args.repeat}")
+    print(f"{'FMU':<28} {'case':<34} {'wall (s)':>9} {'sim-s / wall-s':>15} {'us / step':>10} {'evals / step':>13}")
     for version in (2, 3):
         path = args.build_dir / "fmus" / FMU_NAMES[version]
         for label, data in (("51 inputs set + 25 outputs read", inputs), ("doStep only", None)):
-            wall = min(run_cs(path, version, n_steps, data) for _ in range(args.repeat))
+            wall, evaluations = min(run_cs(path, version, n_steps, data) for _ in range(args.repeat))
             print(f"{path.name:<28} {label:<34} {wall:9.3f} {args.seconds / wall:15.1f} "
-                  f"{1e6 * wall / substeps:13.2f}")
+                  f"{1e6 * wall / n_steps:10.2f} {evaluations / n_steps:13.2f}")
     d = min(derivative_call(args.build_dir / "fmus" / FMU_NAMES[2]) for _ in range(args.repeat))
     print(f"\nModel Exchange: one fmi2GetDerivatives call (through ctypes) {d * 1e6:.2f} us")
 

@@ -13,7 +13,7 @@
  *     frame); force R sum f_i u_i, torque R sum r_i x f_i u_i (Eq. 26);
  *   - wheels: tau_k = clamp(wheel.tau[k], +-tau_max_k), and 0 while
  *     |Omega_k| >= speed_max_k with tau_k speeding the wheel up further (the speed
- *     can pass the limit by at most tau_max h / J in one substep), and 0 once the
+ *     can pass the limit by at most tau_max h / J in one integration step), and 0 once the
  *     wheel has failed (wheel.ok[k] = 0); J_k dOmega_k/dt = tau_k, the base
  *     receives -R sum tau_k a_k and, through the core, the gyroscopic torque
  *     -w x (R h_w) with h_w = sum J_k Omega_k a_k (a failed wheel's spin included);
@@ -22,8 +22,8 @@
  *     inertia of the whole system about the base CoM, Newton-Euler bias).
  *
  * wheel.ok[k] is a discrete variable (MODEL_TIME_EVENTS): 0 from t >= wheel.fail_time[k]
- * on, set at the start, at the end of every Co-Simulation substep and in Model Exchange
- * event mode, never inside a substep, so that the substep ending at the fail time
+ * on, set at the start, at the end of every accepted Co-Simulation step and in Model Exchange
+ * event mode, never inside a step, so that the step ending at the fail time
  * integrates the working wheel and the one starting there the failed one.
  */
 #include <math.h>

@@ -34,8 +34,26 @@ stated in the description):
 ``dist.*``                    built-in profile d0 + d1 sin(2 pi t / period): ``builtin``,
                               ``period``, ``F0``, ``F1``, ``T0``, ``T1``; inputs ``F``, ``T``;
                               outputs ``F_applied``, ``T_applied`` (total applied)
-``solver.h``                  RK4 substep of Co-Simulation
+``solver.*``                  Co-Simulation integration: ``method`` (Int32; 0 fixed-step RK4 with
+                              substeps ``h``; error-controlled by ``rtol`` and ``atol``: 1
+                              Bogacki-Shampine 3(2), 2 RK4(3), the default, 3 Dormand-Prince 5(4)),
+                              ``h``, ``rtol``, ``atol``; counters ``steps``, ``rejected``,
+                              ``evaluations`` (local)
 ============================  ============================================================
+
+Co-Simulation integration: the default, RK4(3), is classic RK4 whose step is accepted when the
+difference to a third-order solution (h (k4 - k5) / 6, k5 the derivative at the new point) is within
+``atol`` x nominal + ``rtol`` |x| for every state (the nominals: base.r 1 m, base.quat 1, base.v and
+base.w 0.01, wheel.speed 100 rad/s); rtol = atol = 1e-10. No step crosses a communication point: the
+inputs are sampled there (thrust, wheel torque and the extra disturbance held, the joint motion the
+second-order extrapolation of q, qd, qdd from the time they were given, so the right-hand side is smooth
+inside a communication step and jumps at its ends), so every communication step starts from a derivative
+with its own inputs and its last step ends on it; the step size the error control proposes carries over
+to the next communication step (it is part of the FMU state; reset forgets it). On the 60 s mission that
+is one step of five derivative evaluations per 10 ms step, within 1e-15 m / 1e-15 rad of a 0.1 ms RK4
+run; where the motion is faster the steps shrink by themselves (bench/bench_work_precision.py). A step
+also ends at a wheel fail time inside it. Model Exchange ignores these parameters: the importer
+integrates.
 
 Reaction-wheel failure: from t >= ``wheel.fail_time[k]`` on, wheel k's motor gives no torque
 whatever is commanded (``wheel.tau_applied[k]`` = 0); the wheel spins on freely at the speed it
@@ -45,7 +63,7 @@ t >= fail_time. The fail time's default is :data:`WHEEL_NEVER` = 1e300 s ("never
 sentinel, because the SSP author and the modelDescription writer accept finite numbers only); a
 fail time at or before the start time means failed from the start; NaN and +-inf are refused like
 every non-finite value (``fmi2SetReal: parameter "wheel.fail_time[2]" = nan is not a finite
-number``). Co-Simulation splits the RK4 substep at a fail time that falls inside it, so the result
+number``). Co-Simulation splits the integration step at a fail time that falls inside it, so the result
 does not depend on where the failure falls among the substeps; Model Exchange reports the next
 fail time as a time event. The two groups are last in the table, so that the value references of
 every other variable are those of the plant without them.
@@ -435,8 +453,10 @@ DESCRIPTION = (
     "joint motion. Within a communication step [t, t+h] the joint motion is the second-order extrapolation "
     "of the joint inputs from the step's start (q + qd s + qdd s^2/2, qd + qdd s, constant qdd); a joint "
     "input left unset continues that extrapolation. Thrust, wheel torque and the extra disturbance are held "
-    "over the step; the base pose, twist and wheel speeds are integrated with RK4 substeps of solver.h. "
-    "Reaction wheel k gets no motor torque from wheel.fail_time[k] on (a substep is split there; in Model "
+    "over the step; the base pose, twist and wheel speeds are integrated by solver.method: error-controlled "
+    "RK4(3) by default (solver.rtol, solver.atol; no step crosses a communication point), Bogacki-Shampine "
+    "3(2), Dormand-Prince 5(4), or fixed RK4 substeps of solver.h. "
+    "Reaction wheel k gets no motor torque from wheel.fail_time[k] on (a step is split there; in Model "
     "Exchange it is a time event) and spins on freely; wheel.ok[k] says whether it works. "
     "Model Exchange: states base.r, base.quat, base.v, base.w, wheel.speed.")
 
