@@ -14,22 +14,29 @@ point at t_0. Row k of the result holds every Real output read at t_k.
 
 The hot loop uses arrays built once: the output values of all components live in one float64
 vector whose slices fmi2GetReal / fmi3GetFloat64 fill directly, input values are gathered from it
-by index (or passed as a slice when they are contiguous), and the FMI functions are called
-through ctypes prototypes taking plain addresses. A status above Warning or a non-finite output
-stops the run with a :class:`MasterError` that names the component, the variable (when it is
-known), the time and the FMI status, and carries the partial :class:`Result`.
+by index (or passed as a slice when they are contiguous). The loop itself runs in C
+(``master_loop.c``, compiled on first use into the build folder's ``lib/``): one call per chunk of
+steps calls the FMUs' set, doStep and get functions through their addresses and records the rows,
+so a communication step costs the FMUs' time plus well under a microsecond; between chunks Python
+updates the progress bar and sees Ctrl-C. ``loop="python"`` (or ``SATFMU_MASTER_LOOP=python``)
+runs the same loop in Python through ctypes prototypes; both give the same result bit for bit.
+A status above Warning or a non-finite output stops the run with a :class:`MasterError` that
+names the component, the variable (when it is known), the time and the FMI status, and carries
+the partial :class:`Result`.
 """
 from __future__ import annotations
 
 import ctypes
 import math
+import os
 import shutil
+import threading
 import signal
 import tempfile
 import time as _time
 import weakref
 from collections import deque
-from ctypes import CFUNCTYPE, c_bool, c_double, c_int, c_size_t, c_uint32, c_void_p
+from ctypes import CFUNCTYPE, c_bool, c_double, c_int, c_int32, c_int64, c_size_t, c_uint32, c_void_p
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable
@@ -41,6 +48,8 @@ from .results import Result
 from .system import SystemDescription
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
+#: the hot loop: "c" (master_loop.c) or "python"
+LOOPS = ("c", "python")
 _STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 
 
@@ -113,6 +122,70 @@ def _fmi2_callbacks(env: int):
 # one component
 # --------------------------------------------------------------------------
 
+# --------------------------------------------------------------------------
+# the hot loop in C (master_loop.c)
+# --------------------------------------------------------------------------
+
+class _KernelSlot(ctypes.Structure):
+    """master_loop.c sm_slot."""
+    _fields_ = [("fmi", c_int32), ("in_mode", c_int32), ("instance", c_void_p), ("set_fn", c_void_p),
+                ("get_fn", c_void_p), ("step_fn", c_void_p), ("n_in", c_int64), ("n_out", c_int64),
+                ("in_vr", c_void_p), ("in_src", c_void_p), ("in_fac", c_void_p), ("in_off", c_void_p),
+                ("in_buf", c_void_p), ("in_first", c_int64), ("out_vr", c_void_p), ("out0", c_int64),
+                ("step_s", c_double), ("io_s", c_double)]
+
+
+class _KernelFailure(ctypes.Structure):
+    """master_loop.c sm_failure."""
+    _fields_ = [("k", c_int64), ("slot", c_int32), ("kind", c_int32), ("status", c_int32), ("nonfinite", c_int32),
+                ("t", c_double)]
+
+
+_IN_NONE, _IN_CONTIGUOUS, _IN_GATHER, _IN_TRANSFORM = range(4)
+_KERNEL_KINDS = {1: "set", 2: "step", 3: "get", 4: "terminate"}
+_KERNEL = {}
+_KERNEL_LOCK = threading.Lock()
+_KERNEL_SOURCE = Path(__file__).with_name("master_loop.c")
+
+
+def kernel_library() -> ctypes.CDLL:
+    """master_loop.c as a shared library, compiled into ``<build>/lib`` when missing or older than
+    its source (the project's compiler driver, fmu_src/cc.py), loaded once per process."""
+    from satfmu.fmu_src.cc import compile_shared, needs_rebuild
+    from satfmu.plant.cdynamics import build_dir
+
+    with _KERNEL_LOCK:
+        path = build_dir() / "lib" / "libsatmaster.so"
+        lib = _KERNEL.get(path)
+        if lib is None:
+            if needs_rebuild(path, (_KERNEL_SOURCE,)):
+                compile_shared([_KERNEL_SOURCE], path, extra_flags=["-fvisibility=hidden"], libraries=())
+            lib = ctypes.CDLL(str(path))
+            lib.sm_run.restype = c_int
+            lib.sm_run.argtypes = [c_void_p, c_int32, c_void_p, c_double, c_double, c_int64, c_int64, c_int32,
+                                   c_void_p, c_int64, c_void_p, c_void_p]
+            for name, cls in (("sm_slot_size", _KernelSlot), ("sm_failure_size", _KernelFailure)):
+                getattr(lib, name).restype = c_size_t
+                if getattr(lib, name)() != ctypes.sizeof(cls):
+                    raise RuntimeError(f"{path}: {name[:-5]} is {getattr(lib, name)()} bytes in C but "
+                                       f"{ctypes.sizeof(cls)} in {__name__}: rebuild it")
+            _KERNEL[path] = lib
+        return lib
+
+
+def _call_text(s: "_Slot", kind: str, t: float, h: float, nonfinite: bool = False) -> str:
+    """The failing call as the error message names it."""
+    if kind == "set":
+        name = "fmi2SetReal" if s.fmi == 2 else "fmi3SetFloat64"
+        if nonfinite:
+            return f"{name} (inputs after the connections' linear transformation)"
+        return f"{name} of the inputs at t = {t:.6g} s"
+    if kind == "get":
+        return f"{'fmi2GetReal' if s.fmi == 2 else 'fmi3GetFloat64'} of the outputs at t = {t:.6g} s"
+    text = f"fmi{s.fmi}DoStep(t = {t:.6g} s, h = {h:.6g} s)"
+    return text + " asked to terminate the simulation" if kind == "terminate" else text
+
+
 _P_RW2 = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p)
 _P_STEP2 = CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
 _P_RW3 = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p, c_size_t)
@@ -152,6 +225,7 @@ class _Slot:
     push: Callable = None
     step: Callable = None
     pull: Callable = None
+    kernel: Any = None                  # the _KernelSlot of master_loop.c
     calls_s: float = 0.0                # wall time inside set/get calls
     step_s: float = 0.0                 # wall time inside doStep
 
@@ -175,11 +249,17 @@ class Master:
     """
 
     def __init__(self, system: SystemDescription, order: Iterable[str] | None = None,
-                 record: Iterable[str] | None = None, debug_logging: bool = False):
+                 record: Iterable[str] | None = None, debug_logging: bool = False, loop: str | None = None):
         from fmpy import extract, read_model_description
 
         self.system = system
         self.debug_logging = debug_logging
+        loop = loop if loop is not None else os.environ.get("SATFMU_MASTER_LOOP", "c")
+        if loop not in LOOPS:
+            raise MasterError(f"unknown master loop {loop!r} (choose {' or '.join(LOOPS)}; "
+                              f"SATFMU_MASTER_LOOP may set it)")
+        self.loop = loop
+        self._kernel = kernel_library() if loop == "c" else None
         names = [c.name for c in system.components]
         order = list(order) if order is not None else names
         if sorted(order) != sorted(names):
@@ -348,7 +428,7 @@ class Master:
                 st = step_(inst, t, h, 1)
                 s.step_s += clock() - t0
                 if st > 1:
-                    raise _Failure(s, "step", f"fmi2DoStep(t = {t:.6g} s, h = {h:.6g} s)", st, t)
+                    raise _Failure(s, "step", _call_text(s, "step", t, h), st, t)
         else:
             set_ = _raw(s.fmu, "fmi3SetFloat64", _P_RW3)
             get_ = _raw(s.fmu, "fmi3GetFloat64", _P_RW3)
@@ -370,13 +450,9 @@ class Master:
                 st = step_(inst, t, h, True, a_event, a_term, a_early, a_last)
                 s.step_s += clock() - t0
                 if st > 1:
-                    raise _Failure(s, "step", f"fmi3DoStep(t = {t:.6g} s, h = {h:.6g} s)", st, t)
+                    raise _Failure(s, "step", _call_text(s, "step", t, h), st, t)
                 if flags[1]:
-                    raise _Failure(s, "step", f"fmi3DoStep(t = {t:.6g} s, h = {h:.6g} s) asked to terminate "
-                                              f"the simulation", st, t)
-
-        set_name = "fmi2SetReal" if fmi == 2 else "fmi3SetFloat64"
-        get_name = "fmi2GetReal" if fmi == 2 else "fmi3GetFloat64"
+                    raise _Failure(s, "step", _call_text(s, "terminate", t, h), st, t)
 
         def push(t):
             if not n_in:
@@ -387,13 +463,12 @@ class Master:
                     np.multiply(buf, fac, out=buf)
                     np.add(buf, off, out=buf)
                     if buf.dot(buf_zero) != 0.0:
-                        raise _Failure(s, "set", f"{set_name} (inputs after the connections' linear "
-                                                 f"transformation)", None, t, nonfinite=True)
+                        raise _Failure(s, "set", _call_text(s, "set", t, 0.0, True), None, t, nonfinite=True)
             t0 = clock()
             st = do_set()
             s.calls_s += clock() - t0
             if st > 1:
-                raise _Failure(s, "set", f"{set_name} of the inputs at t = {t:.6g} s", st, t)
+                raise _Failure(s, "set", _call_text(s, "set", t, 0.0), st, t)
 
         def pull(t):
             if not n_out:
@@ -402,12 +477,22 @@ class Master:
             st = do_get()
             s.calls_s += clock() - t0
             if st > 1:
-                raise _Failure(s, "get", f"{get_name} of the outputs at t = {t:.6g} s", st, t)
+                raise _Failure(s, "get", _call_text(s, "get", t, 0.0), st, t)
             if out_view.dot(out_zero) != 0.0:      # NaN or Inf anywhere gives NaN, finite values 0
-                raise _Failure(s, "get", f"{get_name} of the outputs at t = {t:.6g} s", st, t, nonfinite=True)
+                raise _Failure(s, "get", _call_text(s, "get", t, 0.0), st, t, nonfinite=True)
 
         s.push, s.step, s.pull = push, step, pull
         s.input_values = (lambda: v[src] if contiguous else buf[:n_in])
+        # the same component for master_loop.c
+        src64 = src.astype(np.int64)
+        s._keep += (src64, fac, off)
+        s.kernel = _KernelSlot(
+            fmi=fmi, in_mode=(_IN_NONE if not n_in else _IN_CONTIGUOUS if contiguous else
+                              _IN_TRANSFORM if transform else _IN_GATHER),
+            instance=inst, set_fn=ctypes.cast(set_, c_void_p).value, get_fn=ctypes.cast(get_, c_void_p).value,
+            step_fn=ctypes.cast(step_, c_void_p).value, n_in=n_in, n_out=n_out, in_vr=in_vr_addr,
+            in_src=src64.ctypes.data, in_fac=fac.ctypes.data, in_off=off.ctypes.data, in_buf=buf.ctypes.data,
+            in_first=int(src[0]) if contiguous else 0, out_vr=out_vr_addr, out0=s.out0)
 
     def _set_parameters(self, s: _Slot, overrides: dict) -> None:
         values = dict(s.parameters)
@@ -529,21 +614,18 @@ class Master:
         return Result(times, list(self.columns), rows, info)
 
     def _loop(self, rows, n, t0, h, gauss_seidel, progress, description) -> int:
-        from tqdm import tqdm
-
+        if self._kernel is not None:
+            return self._loop_c(rows, n, t0, h, gauss_seidel, progress, description)
         slots = self._slots
         pushes = [s.push for s in slots]
         steps = [s.step for s in slots]
         pulls = [s.pull for s in slots]
         v = self._v
         record = self._record
-        chunk = max(1, min(n // 100, 1000))
-        bar = tqdm(total=n, unit="step", desc=description, delay=1.0, leave=False,
-                   disable=(progress is False), mininterval=0.5)
+        bar = _progress_bar(n, progress, description)
         self._k = 0
         try:
-            for k0 in range(0, n, chunk):
-                k1 = min(n, k0 + chunk)
+            for k0, k1 in _chunks(n):
                 for k in range(k0, k1):
                     self._k = k
                     t = t0 + k * h
@@ -567,6 +649,44 @@ class Master:
                 bar.update(k1 - k0)
         finally:
             bar.close()
+        return n
+
+    def _loop_c(self, rows, n, t0, h, gauss_seidel, progress, description) -> int:
+        """The loop of :meth:`_loop` in master_loop.c, one call per chunk of steps."""
+        slots = self._slots
+        arr = (_KernelSlot * len(slots))()
+        for i, s in enumerate(slots):
+            arr[i] = s.kernel
+            arr[i].step_s = arr[i].io_s = 0.0
+        failure = _KernelFailure()
+        record = self._record
+        rec = None if record is None else np.ascontiguousarray(record, dtype=np.int64)
+        n_cols = rows.shape[1]
+        if not (rows.flags.c_contiguous and rows.dtype == np.float64):
+            raise MasterError("internal: the result rows must be a C-contiguous float64 array")
+        run = self._kernel.sm_run
+        args = (ctypes.addressof(arr), len(slots), self._v.ctypes.data, t0, h)
+        tail = (int(gauss_seidel), rows.ctypes.data, n_cols, None if rec is None else rec.ctypes.data,
+                ctypes.addressof(failure))
+        bar = _progress_bar(n, progress, description)
+        self._k = 0
+        try:
+            for k0, k1 in _chunks(n):
+                self._k = k0
+                if run(*args, k0, k1, *tail):
+                    self._k = int(failure.k)
+                    s = slots[failure.slot]
+                    kind = _KERNEL_KINDS[failure.kind]
+                    status = None if failure.status < 0 else int(failure.status)
+                    raise _Failure(s, "step" if kind == "terminate" else kind,
+                                   _call_text(s, kind, failure.t, h, bool(failure.nonfinite)), status, failure.t,
+                                   nonfinite=bool(failure.nonfinite))
+                bar.update(k1 - k0)
+        finally:
+            bar.close()
+            for i, s in enumerate(slots):
+                s.step_s += arr[i].step_s
+                s.calls_s += arr[i].io_s
         return n
 
     def _exchange(self, t: float) -> None:
@@ -655,14 +775,12 @@ class Master:
             self._instantiate(s)
 
     def _free(self, s: _Slot) -> None:
+        fmu, s.fmu, s.instance, s.state = s.fmu, None, None, "none"    # forgotten first: never freed twice
         try:
-            s.fmu.freeInstance()
+            fmu.freeInstance()
         except Exception:
             pass
         _LOGS.pop(s.env, None)
-        s.fmu = None
-        s.instance = None
-        s.state = "none"
 
     def _overrides(self, parameters: dict) -> dict:
         from .system import Parameter
@@ -689,16 +807,19 @@ class Master:
         return d
 
     def close(self) -> None:
-        """Free every instance and the extracted FMUs (the master cannot run afterwards)."""
-        for s in self._slots:
-            if s.fmu is not None:
-                if s.state in ("initialising", "stepping"):
-                    try:
-                        s.fmu.terminate()
-                    except Exception:
-                        pass
-                self._free(s)
-        self._finalizer()
+        """Free every instance and the extracted FMUs (the master cannot run afterwards). A Ctrl-C
+        meanwhile is raised once everything is freed (an instance left half-freed by an interrupt
+        would be freed a second time at exit)."""
+        with _HeldInterrupts():
+            for s in self._slots:
+                if s.fmu is not None:
+                    if s.state in ("initialising", "stepping"):
+                        try:
+                            s.fmu.terminate()
+                        except Exception:
+                            pass
+                    self._free(s)
+            self._finalizer()
 
     def __enter__(self) -> "Master":
         return self
@@ -707,14 +828,28 @@ class Master:
         self.close()
 
 
+def _chunks(n: int) -> list[tuple[int, int]]:
+    """The hot loop's chunks of steps (k0, k1): about a hundred, at most 1000 steps each; between two
+    the progress bar moves and Python sees Ctrl-C."""
+    chunk = max(1, min(n // 100, 1000))
+    return [(k0, min(n, k0 + chunk)) for k0 in range(0, n, chunk)]
+
+
+def _progress_bar(n: int, progress: bool | None, description: str):
+    from tqdm import tqdm
+
+    return tqdm(total=n, unit="step", desc=description, delay=1.0, leave=False, disable=(progress is False),
+                mininterval=0.5)
+
+
 def _cleanup(slots: list, tmp: str) -> None:
     for s in slots:
         if s.fmu is not None:
+            fmu, s.fmu = s.fmu, None
             try:
-                s.fmu.freeInstance()
+                fmu.freeInstance()
             except Exception:
                 pass
-            s.fmu = None
             _LOGS.pop(s.env, None)
     shutil.rmtree(tmp, ignore_errors=True)
 

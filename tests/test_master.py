@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from satfmu.ssp import Master, MasterError, read_csv, read_ssp, run_system
+from satfmu.ssp.master import LOOPS
 from satfmu.ssp.system import Component, Connection, SystemDescription
 
 from ssp_helpers import binding, exact_position, oscillator_system, ssd, synthetic_fmus, write_package
@@ -22,9 +23,21 @@ def _system(stop=5.0, step=0.01, factor_F=None):
                              cons, 0.0, stop, step)
 
 
+@pytest.fixture(scope="module", params=LOOPS)
+def loop(request):
+    """Every test here runs with both hot loops of the master: master_loop.c and the Python one."""
+    return request.param
+
+
+@pytest.fixture(autouse=True)
+def _loop_for_run_system(loop, monkeypatch):
+    monkeypatch.setenv("SATFMU_MASTER_LOOP", loop)
+
+
 @pytest.fixture(scope="module")
-def master():
-    with Master(_system()) as m:
+def master(loop):
+    with Master(_system(), loop=loop) as m:
+        assert m.loop == loop
         yield m
 
 
@@ -144,3 +157,8 @@ def test_fmi_accessors_follow_each_versions_type_names():
     assert accessor(fmu, 3, "UInt64", "set") == "setUInt64"
     with pytest.raises(KeyError):
         accessor(fmu, 2, "Float64", "get")
+
+
+def test_an_unknown_loop_is_refused():
+    with pytest.raises(MasterError, match="unknown master loop 'fortran'"):
+        Master(_system(), loop="fortran")

@@ -98,6 +98,22 @@ def test_fmi2_and_fmi3_fmus_give_the_same_run(ssp, ffpd_run):
     np.testing.assert_allclose(r3.data, ffpd_run.data, rtol=1e-12, atol=1e-15)
 
 
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_the_c_and_the_python_loop_give_the_same_run_bit_for_bit(ssp, fmi):
+    """The hot loop in C (master_loop.c) and in Python call the same FMU functions with the same
+    values in the same order: every recorded output of 1 s of the mission is the same double, with
+    Jacobi and Gauss-Seidel, FMI 2 and 3, the native and the Python controller FMU."""
+    for controller in ("c", "python"):
+        system = load_case("ffpd_comp", fmi=fmi, ssp=ssp, controller=controller)
+        runs = {}
+        for loop in ("c", "python"):
+            with Master(system, loop=loop) as m:
+                runs[loop] = [m.run(stop_time=1.0, algorithm=a, progress=False) for a in ("jacobi", "gauss-seidel")]
+        for a, b in zip(runs["c"], runs["python"]):
+            assert a.columns == b.columns and np.array_equal(a.time, b.time)
+            assert np.array_equal(a.data, b.data), (controller, fmi)
+
+
 _LIBCOSIM_SCRIPT = """
 import sys, numpy as np
 from satfmu.ssp.libcosim import run_libcosim
