@@ -544,6 +544,13 @@ class Master:
         if n < 1 or abs(t0 + n * h - tend) > 1e-9 * max(1.0, abs(tend)):
             raise MasterError(f"stop time {tend!r} s minus start time {t0!r} s is not a whole number of steps "
                               f"of {h!r} s")
+        size = (n + 1) * len(self.columns) * 8
+        limit = _result_limit()
+        if size > limit:
+            raise MasterError(f"{n} steps of {h!r} s from {t0!r} to {tend!r} s would hold {size / 2**30:.3g} GiB of "
+                              f"results ({len(self.columns)} recorded outputs per row), more than the limit of "
+                              f"{limit / 2**30:.3g} GiB (SATFMU_MAX_RESULT_GB): take a larger step, a shorter run or "
+                              f"record fewer outputs")
         overrides = self._overrides(parameters or {})
         gauss_seidel = algorithm == "gauss-seidel"
         slots = self._slots
@@ -826,6 +833,22 @@ class Master:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+#: the largest result a run may hold in memory unless SATFMU_MAX_RESULT_GB says otherwise (GiB)
+DEFAULT_MAX_RESULT_GB = 4.0
+
+
+def _result_limit() -> float:
+    """Bytes a run's result may take: SATFMU_MAX_RESULT_GB (GiB) or :data:`DEFAULT_MAX_RESULT_GB`."""
+    text = os.environ.get("SATFMU_MAX_RESULT_GB")
+    try:
+        gb = float(text) if text else DEFAULT_MAX_RESULT_GB
+    except ValueError:
+        raise MasterError(f"SATFMU_MAX_RESULT_GB = {text!r}: expected a number of GiB") from None
+    if not gb > 0:
+        raise MasterError(f"SATFMU_MAX_RESULT_GB = {text!r}: must be > 0")
+    return gb * 2**30
 
 
 def _chunks(n: int) -> list[tuple[int, int]]:

@@ -162,3 +162,17 @@ def test_fmi_accessors_follow_each_versions_type_names():
 def test_an_unknown_loop_is_refused():
     with pytest.raises(MasterError, match="unknown master loop 'fortran'"):
         Master(_system(), loop="fortran")
+
+
+def test_a_result_too_large_for_memory_is_refused_before_the_run(master, monkeypatch):
+    """`run --step 1e-7` used to preallocate 671 GiB and die with MemoryError: the result's size is
+    checked against SATFMU_MAX_RESULT_GB (4 GiB by default) first, with a message that says why."""
+    with pytest.raises(MasterError, match=r"would hold .* GiB of results .* more than the limit of 4 GiB"):
+        master.run(stop_time=60.0, step=1e-7, progress=False)
+    monkeypatch.setenv("SATFMU_MAX_RESULT_GB", "5e-6")          # ~5 KiB: 101 rows of 3 doubles (2.4 KiB) pass
+    assert master.run(stop_time=1.0, step=0.01, progress=False).completed
+    with pytest.raises(MasterError, match="more than the limit"):
+        master.run(stop_time=10.0, step=0.01, progress=False)
+    monkeypatch.setenv("SATFMU_MAX_RESULT_GB", "lots")
+    with pytest.raises(MasterError, match="SATFMU_MAX_RESULT_GB = 'lots'"):
+        master.run(stop_time=1.0, step=0.01, progress=False)
