@@ -12,9 +12,11 @@ object holds the same quantity in radians under the name without ``_deg``.
 """
 from __future__ import annotations
 
+import codecs
 import dataclasses
 import json
 import math
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,6 +27,21 @@ REFERENCE_FILE = Path(__file__).with_name("reference_model.json")
 
 #: relative tolerance of the inertia checks (symmetry, triangle inequality)
 INERTIA_RTOL = 1e-9
+
+#: physical range of every mass, kg: from a 1 mg part (the reference's smallest, a serpentine cross,
+#: is 20 g) to 1e9 kg, far beyond any spacecraft (the ISS is 4.2e5 kg). Outside it the composite
+#: inertia loses its digits (1e-308 kg divides by zero in `satfmu analyze`, 1e308 kg overflows).
+MASS_RANGE = (1e-6, 1e9)
+#: physical range of every principal moment of inertia (and of a wheel's axial inertia), kg m^2: a
+#: 1 mg body with a 1 mm radius of gyration (1e-12; the reference's smallest is 2e-6) to a 1e9 kg
+#: body with a 1 km radius of gyration (1e15).
+INERTIA_RANGE = (1e-12, 1e15)
+
+#: the largest parameter or campaign file read, bytes (the reference set is ~12 kB): a device such
+#: as /dev/zero or a wrong file is refused after this many bytes, never read to its end
+MAX_FILE_BYTES = 4 * 2**20
+#: the deepest nesting of arrays and objects in a file (the reference set nests 4 deep)
+MAX_NESTING = 32
 
 
 class ParameterError(ValueError):
@@ -37,10 +54,42 @@ class ParameterError(ValueError):
 
 def _finite(value: Any, path: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ParameterError(f"{path}: expected a number, got {value!r}")
+        raise ParameterError(f"{path}: expected a number, got {_short(value)}")
+    if isinstance(value, int) and not _fits_float(value):
+        raise ParameterError(f"{path}: integer of {_digits(value)} digits is beyond the float range "
+                             f"(|x| <= {sys.float_info.max:.3g})")
     if not math.isfinite(value):
         raise ParameterError(f"{path}: must be finite, got {value!r}")
     return float(value)
+
+
+def _fits_float(value: int) -> bool:
+    try:
+        float(value)
+    except OverflowError:
+        return False
+    return True
+
+
+def _digits(value: int) -> int:
+    """The number of decimal digits of ``value`` (estimated past 4000: str() refuses 4300 digits)."""
+    if abs(value).bit_length() < 13000:
+        return len(str(abs(value)))
+    return math.floor(abs(value).bit_length() * math.log10(2)) + 1
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    """``repr(value)`` cut to ``limit`` characters: an error message stays one readable line."""
+    if isinstance(value, int) and not isinstance(value, bool) and not _fits_float(value):
+        return f"an integer of {_digits(value)} digits"
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + " ..."
+
+
+def _in_range(x: float, path: str, what: str, unit: str, lo_hi: tuple[float, float]) -> None:
+    lo, hi = lo_hi
+    if not lo <= x <= hi:
+        raise ParameterError(f"{path}: {what} {x:.6g} {unit} is outside the physical range {lo:g} .. {hi:g} {unit}")
 
 
 def _array(value: Any, path: str, shape: tuple[int, ...]) -> np.ndarray:
@@ -65,9 +114,13 @@ def _check_inertia(value: Any, path: str) -> np.ndarray:
     scale = float(np.max(np.abs(inertia)))
     if scale == 0.0 or np.max(np.abs(inertia - inertia.T)) > INERTIA_RTOL * scale:
         raise ParameterError(f"{path}: inertia tensor must be symmetric and non-zero, got {inertia.tolist()}")
+    if scale > INERTIA_RANGE[1]:   # before the eigenvalues: entries near the float range overflow them
+        _in_range(scale, path, "inertia entry of magnitude", "kg m^2", INERTIA_RANGE)
     eig = np.linalg.eigvalsh(inertia)
     if eig[0] <= 0.0:
         raise ParameterError(f"{path}: inertia tensor must be positive definite, eigenvalues {eig.tolist()}")
+    for e in (eig[0], eig[2]):
+        _in_range(float(e), path, "principal moment", "kg m^2", INERTIA_RANGE)
     # principal moments of a physical body: each at most the sum of the other two
     if eig[2] > (eig[0] + eig[1]) * (1.0 + INERTIA_RTOL):
         raise ParameterError(
@@ -101,6 +154,13 @@ def _convert(kind: str, value: Any, path: str) -> Any:
         x = _finite(value, path)
         if (kind == "positive" and x <= 0.0) or (kind == "nonnegative" and x < 0.0):
             raise ParameterError(f"{path}: must be {'>' if kind == 'positive' else '>='} 0, got {x!r}")
+        return x
+    if kind in ("mass", "moment"):   # a positive number within its physical range
+        x = _convert("positive", value, path)
+        if kind == "mass":
+            _in_range(x, path, "mass", "kg", MASS_RANGE)
+        else:
+            _in_range(x, path, "moment of inertia", "kg m^2", INERTIA_RANGE)
         return x
     if kind == "angle":
         return math.radians(_finite(value, path))
@@ -145,7 +205,7 @@ def _build(cls: type, obj: Any, path: str) -> Any:
     keys = {f.metadata.get("key") or f.name: f for f in fields}
     unknown = sorted(set(obj) - set(keys))
     if unknown:
-        raise ParameterError(f"{path + '.' if path else ''}{unknown[0]}: unknown key (expected one of {sorted(keys)})")
+        raise ParameterError(f"{_field_path(path, unknown[0])}: unknown key (expected one of {sorted(keys)})")
     values = {}
     for key, f in keys.items():
         sub = f"{path}.{key}" if path else key
@@ -178,7 +238,7 @@ def _build(cls: type, obj: Any, path: str) -> Any:
 @dataclass(frozen=True)
 class Body:
     """A rigid body: mass, CoM in its frame, inertia about the CoM in its frame."""
-    mass: float = _param("positive")
+    mass: float = _param("mass")
     com: np.ndarray = _param("vec3")
     inertia: np.ndarray = _param("inertia")
 
@@ -199,7 +259,7 @@ class ArmAJoint(DHRow):
 
 @dataclass(frozen=True)
 class Base:
-    mass: float = _param("positive")
+    mass: float = _param("mass")
     inertia: np.ndarray = _param("inertia")
     box_size: np.ndarray = _param("vec3")
     initial_position: np.ndarray = _param("vec3")
@@ -255,7 +315,7 @@ class ArmB:
 
 @dataclass(frozen=True)
 class Target:
-    mass: float = _param("positive")
+    mass: float = _param("mass")
     inertia: np.ndarray = _param("inertia")
     box_size: np.ndarray = _param("vec3")
     centroid_in_frame7: np.ndarray = _param("vec3")
@@ -288,7 +348,7 @@ class Thruster:
 @dataclass(frozen=True)
 class Wheel:
     axis: np.ndarray = _param("unit3")
-    inertia: float = _param("positive")
+    inertia: float = _param("moment")
     max_torque: float = _param("positive")
     max_speed: float = _param("positive")
     initial_speed: float = _param("number")
@@ -378,20 +438,144 @@ def _check_cross_references(p: Parameters) -> None:
         raise ParameterError(f"wheels: expected 4 reaction wheels (3 orthogonal + 1 backup), got {len(p.wheels)}")
 
 
+# --------------------------------------------------------------------------
+# reading a file: bounded, UTF-8, strict JSON (also the Monte Carlo campaign files)
+# --------------------------------------------------------------------------
+
+def read_text_file(path: str | Path, what: str, error: type[Exception] = ParameterError) -> str:
+    """The text of ``path`` as UTF-8 (a UTF-8 byte-order mark is dropped), at most :data:`MAX_FILE_BYTES`.
+
+    Every problem raises ``error("<path>: <problem>")``: missing, a directory, unreadable, too large,
+    binary (NUL bytes), UTF-16/32 or another encoding than UTF-8 (with the line and column)."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+    except FileNotFoundError:
+        raise error(f"{path}: no such {what}") from None
+    except IsADirectoryError:
+        raise error(f"{path}: is a directory, not a {what}") from None
+    except OSError as exc:
+        raise error(f"{path}: cannot read the {what} ({exc.strerror or exc})") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise error(f"{path}: larger than {MAX_FILE_BYTES // 2**20} MiB, not a {what}")
+    for bom, name in ((codecs.BOM_UTF32_LE, "UTF-32"), (codecs.BOM_UTF32_BE, "UTF-32"),
+                      (codecs.BOM_UTF16_LE, "UTF-16"), (codecs.BOM_UTF16_BE, "UTF-16")):
+        if data.startswith(bom):
+            raise error(f"{path}: {name} text (byte-order mark); a {what} is UTF-8: save it as UTF-8")
+    if data.startswith(codecs.BOM_UTF8):
+        data = data[len(codecs.BOM_UTF8):]
+    nul = data.find(b"\0")
+    if nul >= 0:
+        line, col = _line_col(data, nul)
+        raise error(f"{path}: line {line}, column {col}: NUL byte: binary data or UTF-16/32 text, not a "
+                    f"UTF-8 {what}")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line, col = _line_col(data, exc.start)
+        raise error(f"{path}: line {line}, column {col}: byte 0x{data[exc.start]:02x} is not UTF-8 (Latin-1 or "
+                    f"another encoding?); a {what} is UTF-8: save it as UTF-8") from None
+
+
+def _line_col(data: bytes, offset: int) -> tuple[int, int]:
+    line_start = data.rfind(b"\n", 0, offset) + 1
+    return data.count(b"\n", 0, offset) + 1, offset - line_start + 1
+
+
+class _Duplicated(dict):
+    """An object of the file that gives a key more than once (refused with its path by :func:`check_tree`)."""
+    duplicate: str = ""
+
+
+def _pairs(pairs: list) -> dict:
+    d = {}
+    for key, value in pairs:
+        if key in d:
+            d = _Duplicated(d)
+            d.duplicate = key
+        d[key] = value
+    return d
+
+
+def _field_path(parent: str, key: str | int) -> str:
+    if isinstance(key, int):
+        return f"{parent}[{key}]"
+    plain = key.isidentifier()
+    return (f"{parent}.{key}" if parent else key) if plain else f"{parent}[{json.dumps(key)}]"
+
+
+def check_tree(value: Any, error: type[Exception] = ParameterError, path: str = "", depth: int = 0) -> None:
+    """Refuse what :func:`json.loads` lets through: a key given twice, an integer beyond the float range,
+    nesting deeper than :data:`MAX_NESTING`; ``error("<field>: <problem>")``."""
+    where = path or "the top level"
+    if depth > MAX_NESTING:
+        raise error(f"{where}: arrays and objects nested deeper than {MAX_NESTING} levels")
+    if isinstance(value, dict):
+        if isinstance(value, _Duplicated):
+            raise error(f"{_field_path(path, value.duplicate)}: duplicate key (each key is given once)")
+        for key, item in value.items():
+            check_tree(item, error, _field_path(path, key), depth + 1)
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            check_tree(item, error, _field_path(path, i), depth + 1)
+    elif isinstance(value, _HugeInt) or (isinstance(value, int) and not _fits_float(value)):
+        digits = value.digits if isinstance(value, _HugeInt) else _digits(value)
+        raise error(f"{where}: integer of {digits} digits is beyond the float range "
+                    f"(|x| <= {sys.float_info.max:.3g})")
+
+
+class _HugeInt:
+    """An integer of the file past the float range, kept as its digit count (refused by :func:`check_tree`)."""
+    def __init__(self, digits: int):
+        self.digits = digits
+
+
+def _parse_int(text: str) -> int | _HugeInt:
+    if len(text) > 320:   # past the float range (309 digits); int() refuses more than 4300 digits
+        return _HugeInt(len(text.lstrip("-")))
+    return int(text)
+
+
+def parse_json(text: str, where: str, error: type[Exception] = ParameterError) -> Any:
+    """Strict JSON: duplicate keys, integers beyond the float range and deep nesting refused, the
+    message ``<where>: <field>: <problem>``."""
+    try:
+        data = json.loads(text, object_pairs_hook=_pairs, parse_int=_parse_int)
+    except json.JSONDecodeError as exc:
+        raise error(f"{where}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise error(f"{where}: arrays and objects nested deeper than {MAX_NESTING} levels") from None
+    try:
+        check_tree(data, error)
+    except error as exc:
+        raise error(f"{where}: {exc}") from None
+    return data
+
+
+def read_json_file(path: str | Path, what: str, error: type[Exception] = ParameterError) -> Any:
+    """:func:`read_text_file` then :func:`parse_json`."""
+    return parse_json(read_text_file(path, what, error), str(path), error)
+
+
 def load_parameters(source: str | Path | dict | None = None) -> Parameters:
-    """Load and validate a parameter set (path, parsed dict, or the reference set if None)."""
+    """Load and validate a parameter set (path, parsed dict, or the reference set if None).
+
+    A file's problems (reading, encoding, JSON, a duplicate key, a bad value) raise
+    :class:`ParameterError` ``"<file>: <field>: <problem>"``; a dict's ``"<field>: <problem>"``."""
     if source is None:
         source = REFERENCE_FILE
     if isinstance(source, (str, Path)):
         path = Path(source)
+        data = read_json_file(path, "parameter file")
         try:
-            data = json.loads(path.read_text())
-        except FileNotFoundError:
-            raise ParameterError(f"{path}: no such parameter file") from None
-        except json.JSONDecodeError as exc:
-            raise ParameterError(f"{path}: not valid JSON ({exc})") from None
-    else:
-        data = source
+            return _validate(data)
+        except ParameterError as exc:
+            raise ParameterError(f"{path}: {exc}") from None
+    return _validate(source)
+
+
+def _validate(data: Any) -> Parameters:
     params = _build(Parameters, data, "")
     _check_cross_references(params)
     return params

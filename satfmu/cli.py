@@ -14,7 +14,7 @@ def _cmd_model(args: argparse.Namespace) -> int:
     try:
         model = build_model(load_parameters(args.params))
     except ParameterError as exc:
-        print(f"satfmu model: bad parameter file: {exc}", file=sys.stderr)
+        print(f"satfmu model: {exc}", file=sys.stderr)
         return 2
     s = summary(model)
     if args.json:
@@ -62,10 +62,33 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class _Terminate:
+    """SIGTERM as an interrupt: the commands clean up as after Ctrl-C (temporary folders, partial
+    results) and :func:`main` returns 143 instead of 130."""
+
+    def __init__(self):
+        self.received = False
+
+    def __call__(self, signum, frame):
+        self.received = True
+        raise KeyboardInterrupt
+
+
+def _stopped(command: str, term: _Terminate) -> int:
+    print(f"{command}: {'terminated' if term.received else 'interrupted'}", file=sys.stderr)
+    return 143 if term.received else 130
+
+
 def main(argv: list[str] | None = None) -> int:
     import os
+    import signal
 
     command = "satfmu"
+    term, previous = _Terminate(), None
+    try:
+        previous = signal.signal(signal.SIGTERM, term)
+    except ValueError:      # not the main thread: SIGTERM keeps its action
+        pass
     try:   # Ctrl-C while the commands are imported and registered is an interrupt too
         args = build_parser().parse_args(argv)
         command = f"satfmu {args.command}"
@@ -74,17 +97,18 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
     except KeyboardInterrupt:
-        print(f"{command}: interrupted", file=sys.stderr)
-        return 130
+        return _stopped(command, term)
     except Exception as exc:   # an interrupt that an extension module's import turned into an ImportError
         if not isinstance(exc.__cause__ or exc.__context__, KeyboardInterrupt):
             raise
-        print(f"{command}: interrupted", file=sys.stderr)
-        return 130
+        return _stopped(command, term)
     finally:
-        if argv is None:   # the `satfmu` program: its work is done, the status stands - a Ctrl-C while
-            import signal  # the interpreter shuts down (default action restored) must not kill it
+        if argv is None:   # the `satfmu` program: its work is done, the status stands - a Ctrl-C or
+            # SIGTERM while the interpreter shuts down (default action restored) must not kill it
             signal.signal(signal.SIGINT, signal.SIG_IGN)
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        elif previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":
