@@ -19,13 +19,16 @@ says, and the warnings are kept in ``SystemDescription.warnings``.
 """
 from __future__ import annotations
 
+import dataclasses
 import functools
+import os
 import shutil
 import tempfile
 import urllib.parse
 import urllib.request
 import weakref
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -48,32 +51,167 @@ class SSPError(ValueError):
 # package access
 # --------------------------------------------------------------------------
 
-class _Workdir:
-    """An extracted .ssp; removed when the last description that uses it is gone."""
+#: set to "1" to let URIs reach FMUs and parameter files outside the package (read_ssp(allow_external=True))
+ALLOW_EXTERNAL_ENV = "SATFMU_SSP_ALLOW_EXTERNAL"
+#: raises the package limits, e.g. "total=2G,member=1G,ratio=500,members=50000,xml=256M"
+LIMITS_ENV = "SATFMU_SSP_LIMITS"
+_XML_SUFFIXES = (".ssd", ".ssv", ".ssm", ".ssb", ".xml")
+_UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30}
 
-    def __init__(self, archive: Path):
+
+@dataclass(frozen=True)
+class PackageLimits:
+    """What one archive (the .ssp, and each FMU inside it, which the master extracts) may hold.
+
+    The study's package holds 69 members, 4 MiB uncompressed, the largest FMU 0.8 MiB, ratios up
+    to 16 (its .ssd files); an FMU's members compress at most 12:1. Raise the limits with the
+    environment variable ``SATFMU_SSP_LIMITS`` ("total=2G,member=1G,ratio=500") or the ``limits``
+    argument of :func:`read_ssp`.
+    """
+    total: int = 512 * 2**20      # uncompressed bytes of all members
+    member: int = 256 * 2**20     # uncompressed bytes of one member
+    xml: int = 64 * 2**20         # one XML document (.ssd, .ssv, .ssm, .ssb, modelDescription.xml)
+    ratio: float = 100.0          # uncompressed / compressed size of a member larger than 1 MiB
+    members: int = 10_000         # number of members
+
+    @classmethod
+    def from_env(cls) -> "PackageLimits":
+        spec = os.environ.get(LIMITS_ENV, "").strip()
+        if not spec:
+            return cls()
+        values: dict[str, Any] = {}
+        for item in spec.split(","):
+            key, _, text = item.strip().partition("=")
+            key, text = key.strip(), text.strip().upper().removesuffix("IB").removesuffix("B")
+            try:
+                if key == "ratio":
+                    values[key] = float(text)
+                elif key in ("total", "member", "xml", "members"):
+                    unit = text[-1:] if text[-1:] in _UNITS else ""
+                    values[key] = int(float(text[:len(text) - len(unit)]) * _UNITS[unit])
+                else:
+                    raise ValueError(key)
+                if not values[key] > 0:
+                    raise ValueError(text)
+            except (ValueError, IndexError):
+                raise SSPError(f"{LIMITS_ENV}={spec!r}: expected comma-separated total=, member=, xml= (bytes, "
+                               f"K/M/G suffixes), ratio= and members= with positive values; {item!r} is not "
+                               "one") from None
+        return cls(**values)
+
+
+def _mib(n: float) -> str:
+    return f"{n / 2**20:.1f} MiB"
+
+
+def check_archive(zf: zipfile.ZipFile, label: str, limits: PackageLimits | None = None) -> list[zipfile.ZipInfo]:
+    """The members of an archive, after checking their names (relative, no ``..``) and the limits."""
+    limits = limits or PackageLimits.from_env()
+    hint = f"(raise it with {LIMITS_ENV})"
+    infos = zf.infolist()
+    if len(infos) > limits.members:
+        raise SSPError(f"{label}: {len(infos)} members, more than the limit of {limits.members} {hint}")
+    total = 0
+    for info in infos:
+        name = info.filename
+        parts = name.replace("\\", "/").split("/")
+        if name.startswith(("/", "\\")) or ".." in parts or "\0" in name or parts[0][1:2] == ":":
+            raise SSPError(f"{label}: member {name!r} would be extracted outside the package folder")
+        size = info.file_size
+        if size > limits.member:
+            raise SSPError(f"{label}: member {name!r} expands to {_mib(size)}, more than the per-member "
+                           f"limit of {_mib(limits.member)} {hint}")
+        if name.lower().endswith(_XML_SUFFIXES) and size > limits.xml:
+            raise SSPError(f"{label}: XML document {name!r} expands to {_mib(size)}, more than the limit of "
+                           f"{_mib(limits.xml)} {hint}")
+        if size > 2**20 and size > limits.ratio * max(info.compress_size, 1):
+            raise SSPError(f"{label}: member {name!r} expands {size / max(info.compress_size, 1):.0f}-fold "
+                           f"({_mib(info.compress_size)} to {_mib(size)}), more than the compression-ratio "
+                           f"limit of {limits.ratio:g} {hint}")
+        total += size
+        if total > limits.total:
+            raise SSPError(f"{label}: the members expand to more than the limit of {_mib(limits.total)} in all "
+                           f"{hint}")
+    return infos
+
+
+class _Workdir:
+    """An extracted .ssp in a private folder (mkdtemp, 0700); removed when the last description that
+    uses it is gone (or at exit), and at once if the extraction fails."""
+
+    def __init__(self, archive: Path, limits: PackageLimits):
         self.path = Path(tempfile.mkdtemp(prefix="satfmu_ssp_"))
         self._finalizer = weakref.finalize(self, shutil.rmtree, str(self.path), True)
         try:
             with zipfile.ZipFile(archive) as zf:
-                zf.extractall(self.path)
-        except (zipfile.BadZipFile, OSError) as exc:
+                for info in check_archive(zf, str(archive), limits):
+                    self._extract(zf, info, archive)
+        except (zipfile.BadZipFile, OSError, EOFError, zlib.error, NotImplementedError) as exc:
             self._finalizer()
             raise SSPError(f"{archive}: not a readable SSP archive ({exc})") from None
+        except BaseException:
+            self._finalizer()
+            raise
+
+    def _extract(self, zf: zipfile.ZipFile, info: zipfile.ZipInfo, archive: Path) -> None:
+        target = self.path.joinpath(*[p for p in info.filename.replace("\\", "/").split("/") if p])
+        if info.is_dir():
+            target.mkdir(parents=True, exist_ok=True)
+            return
+        target.parent.mkdir(parents=True, exist_ok=True)
+        written = 0
+        with zf.open(info) as src, open(target, "wb") as dst:
+            while chunk := src.read(2**20):
+                written += len(chunk)
+                if written > info.file_size:   # zipfile stops at the declared size; never trust it alone
+                    raise SSPError(f"{archive}: member {info.filename!r} holds more than the "
+                                   f"{info.file_size} bytes its header declares")
+                dst.write(chunk)
+
+    def close(self) -> None:
+        self._finalizer()
 
 
-def _package_root(path: Path) -> tuple[Path, Any]:
+#: one extraction per package file (path, modification time, size) while anything uses it
+_EXTRACTED: "weakref.WeakValueDictionary[tuple, _Workdir]" = weakref.WeakValueDictionary()
+
+
+def _package_root(path: Path, limits: PackageLimits | None = None) -> tuple[Path, Any]:
     """(directory holding the SSD files, object keeping it alive)."""
     if not path.exists():
         raise SSPError(f"{path}: no such file or directory")
     if path.is_dir():
-        return path, None
+        return path.resolve(), None
     if path.suffix == ".ssp" or zipfile.is_zipfile(path):
-        work = _Workdir(path)
-        return work.path, work
+        st = path.stat()
+        key = (str(path.resolve()), st.st_mtime_ns, st.st_size)
+        work = _EXTRACTED.get(key)
+        if work is None:
+            work = _Workdir(path, limits or PackageLimits.from_env())
+            _EXTRACTED[key] = work
+        return work.path.resolve(), work
     if path.suffix == ".ssd":
-        return path.parent, None
+        return path.parent.resolve(), None
     raise SSPError(f"{path}: expected an .ssp archive, an extracted package directory or an .ssd file")
+
+
+class Package:
+    """An opened package (``with open_package(path) as pkg``): an archive stays extracted, once, for
+    every :func:`read_ssp` of it until the package and the descriptions read from it are gone."""
+
+    def __init__(self, path: Path, limits: PackageLimits | None = None):
+        self.path = path
+        self.root, self._keep = _package_root(path, limits)
+
+    def __enter__(self) -> "Package":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._keep = None
+
+
+def open_package(path: str | Path, limits: PackageLimits | None = None) -> Package:
+    return Package(Path(path), limits)
 
 
 def list_variants(path: str | Path) -> list[str]:
@@ -92,11 +230,18 @@ def list_variants(path: str | Path) -> list[str]:
     return sorted(names, key=lambda n: (n != DEFAULT_VARIANT, n))
 
 
-def _parse(path: Path, validate: bool) -> etree._Element:
+#: no entity expansion, no DTD or network access: SSP documents need none of them
+_PARSER = etree.XMLParser(resolve_entities=False, load_dtd=False, no_network=True, huge_tree=False)
+
+
+def _parse(path: Path, validate: bool, limits: PackageLimits) -> etree._Element:
     if not path.is_file():
         raise SSPError(f"{path}: no such file")
+    if path.stat().st_size > limits.xml:
+        raise SSPError(f"{path}: {_mib(path.stat().st_size)}, more than the limit of {_mib(limits.xml)} for an XML "
+                       f"document (raise it with {LIMITS_ENV})")
     try:
-        root = etree.parse(str(path)).getroot()
+        root = etree.parse(str(path), _PARSER).getroot()
     except etree.XMLSyntaxError as exc:
         raise SSPError(f"{path}: not well-formed XML ({exc})") from None
     if validate:
@@ -106,16 +251,30 @@ def _parse(path: Path, validate: bool) -> etree._Element:
     return root
 
 
-def _resolve_uri(base_dir: Path, uri: str, what: str) -> Path:
+@dataclass(frozen=True)
+class _Ctx:
+    """Where URIs of one SSD resolve: its folder, inside the package root unless external files are allowed."""
+    ssd_dir: Path
+    root: Path
+    allow_external: bool
+    limits: PackageLimits
+
+
+def _resolve_uri(ctx: _Ctx, uri: str, what: str) -> Path:
     parts = urllib.parse.urlparse(uri)
     if parts.fragment:
         raise SSPError(f"{what}: {uri!r}: references into other SSD/SSP files (fragment identifiers) "
                        "are not supported")
     if parts.scheme == "file":
-        return Path(urllib.request.url2pathname(parts.path))
-    if parts.scheme:
+        path = Path(urllib.request.url2pathname(parts.path)).resolve()
+    elif parts.scheme:
         raise SSPError(f"{what}: {uri!r}: only relative URIs and file: URIs are supported")
-    return (base_dir / urllib.parse.unquote(parts.path)).resolve()
+    else:
+        path = (ctx.ssd_dir / urllib.parse.unquote(parts.path)).resolve()
+    if not ctx.allow_external and not path.is_relative_to(ctx.root):
+        raise SSPError(f"{what}: {uri!r} points outside the package ({path}); refused unless external files "
+                       f"are allowed (read_ssp(..., allow_external=True) or {ALLOW_EXTERNAL_ENV}=1)")
+    return path
 
 
 # --------------------------------------------------------------------------
@@ -251,7 +410,7 @@ def _apply_mapping(p: Parameter, mapping: dict[str, _MappingEntry]) -> Parameter
     return Parameter(entry.target, p.type, value, p.origin + f", mapped {p.name} -> {entry.target}")
 
 
-def _bindings(elem: etree._Element, ssd_dir: Path, validate: bool, label: str) -> list[Parameter]:
+def _bindings(elem: etree._Element, ctx: _Ctx, validate: bool, label: str) -> list[Parameter]:
     """The values of every ParameterBinding of an element, in document order, names prefixed and mapped."""
     out: list[Parameter] = []
     for b in elem.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS):
@@ -259,16 +418,16 @@ def _bindings(elem: etree._Element, ssd_dir: Path, validate: bool, label: str) -
         if btype != "application/x-ssp-parameter-set":
             raise SSPError(f"{label}: parameter binding of type {btype!r} is not supported")
 
-        def base_for(node: etree._Element) -> Path:
+        def base_for(node: etree._Element) -> _Ctx:
             if node.get("sourceBase", "SSD") == "component":
                 raise SSPError(f"{label}: parameter sources inside the component (sourceBase='component') "
                                "are not supported")
-            return ssd_dir
+            return ctx
 
         source = b.get("source")
         if source:
             path = _resolve_uri(base_for(b), source, label)
-            root = _parse(path, validate)
+            root = _parse(path, validate, ctx.limits)
             if etree.QName(root).localname != "ParameterSet":
                 raise SSPError(f"{path}: expected an ssv:ParameterSet document")
             params = _parameter_set(root, source)
@@ -289,7 +448,7 @@ def _bindings(elem: etree._Element, ssd_dir: Path, validate: bool, label: str) -
             msource = m.get("source")
             if msource:
                 mpath = _resolve_uri(base_for(m), msource, label)
-                mroot = _parse(mpath, validate)
+                mroot = _parse(mpath, validate, ctx.limits)
                 mapping = _mapping(mroot, msource)
             else:
                 inline_m = m.find("ssm:ParameterMapping", NS)
@@ -339,12 +498,12 @@ def _connectors(elem: etree._Element) -> dict[str, Connector]:
     return out
 
 
-def _walk(system: etree._Element, path: str, depth: int, ssd_dir: Path, tree: _Tree, validate: bool,
+def _walk(system: etree._Element, path: str, depth: int, ctx: _Ctx, tree: _Tree, validate: bool,
           label: str) -> None:
     for name, con in _connectors(system).items():
         tree.nodes[(path, name)] = _Node(path, name, con.kind, False)
     order = len(tree.values)
-    for p in _bindings(system, ssd_dir, validate, f"{label}: system {path or system.get('name')!r}"):
+    for p in _bindings(system, ctx, validate, f"{label}: system {path or system.get('name')!r}"):
         # system-level names are relative to this system: prepend its path
         tree.values.append((depth, order, Parameter(_join(path, p.name), p.type, p.value, p.origin)))
         order += 1
@@ -353,11 +512,11 @@ def _walk(system: etree._Element, path: str, depth: int, ssd_dir: Path, tree: _T
         if not isinstance(elem.tag, str):
             continue
         tag = etree.QName(elem).localname
-        full = _join(path, elem.get("name"))
+        full = _join(path, _element_name(elem, tag, path, label))
         if tag == "System":
-            _walk(elem, full, depth + 1, ssd_dir, tree, validate, label)
+            _walk(elem, full, depth + 1, ctx, tree, validate, label)
         elif tag == "Component":
-            _component(elem, full, depth + 1, ssd_dir, tree, validate, label)
+            _component(elem, full, depth + 1, ctx, tree, validate, label)
         else:
             tree.warnings.append(f"{label}: {tag} {full!r} is not supported and was ignored")
     for c in system.findall("ssd:Connections/ssd:Connection", NS):
@@ -367,6 +526,7 @@ def _walk(system: etree._Element, path: str, depth: int, ssd_dir: Path, tree: _T
             if end not in tree.nodes:
                 raise SSPError(f"{label}: connection {a[0]}.{a[1]} -> {b[0]}.{b[1]}: "
                                f"{end[0] or 'the system'} has no connector {end[1]!r}")
+        _check_direction(tree.nodes[a], tree.nodes[b], path, label)
         factor, offset = 1.0, 0.0
         lin = c.find("ssc:LinearTransformation", NS)
         if lin is None:
@@ -383,15 +543,58 @@ def _walk(system: etree._Element, path: str, depth: int, ssd_dir: Path, tree: _T
         tree.edges.setdefault(b, []).append((a, factor, offset))
 
 
-def _component(elem: etree._Element, full: str, depth: int, ssd_dir: Path, tree: _Tree, validate: bool,
+def _element_name(elem: etree._Element, tag: str, path: str, label: str) -> str:
+    """An element's name, refused if a folder named after it would leave its parent ("", ".", "..",
+    separators, control characters): hosts (our master among them) extract each FMU into a folder
+    named after its component."""
+    name = elem.get("name") or ""
+    if name.strip() in ("", ".", "..") or any(ch in name for ch in "/\\") or any(ord(ch) < 32 for ch in name):
+        where = f" in {path!r}" if path else ""
+        raise SSPError(f"{label}: {tag} name {name!r}{where} is not allowed (empty, '.', '..', path separators "
+                       "and control characters could place files outside their folder)")
+    return name
+
+
+_SOURCE_KINDS = ("output", "calculatedParameter")
+
+
+def _role(node: _Node, path: str) -> str | None:
+    """"source" or "sink" of a connector in a connection of system `path`; None for inout. A system's
+    own input is a source inside it, its output a sink."""
+    if node.kind == "inout":
+        return None
+    source = node.kind in _SOURCE_KINDS
+    if not node.is_component and node.owner == path:
+        source = not source
+    return "source" if source else "sink"
+
+
+def _check_direction(a: _Node, b: _Node, path: str, label: str) -> None:
+    ra, rb = _role(a, path), _role(b, path)
+    if ra is not None and ra == rb:
+        def desc(n: _Node) -> str:
+            own = " (the system's own)" if not n.is_component and n.owner == path else ""
+            return f"{_join(n.owner, n.name)} is {n.kind}{own}"
+        what = "data sources (outputs)" if ra == "source" else "data sinks (inputs)"
+        raise SSPError(f"{label}: connection {_join(a.owner, a.name)} -> {_join(b.owner, b.name)}: both ends are "
+                       f"{what}: {desc(a)}, {desc(b)}; a connection joins an output to an input")
+
+
+
+def _component(elem: etree._Element, full: str, depth: int, ctx: _Ctx, tree: _Tree, validate: bool,
                label: str) -> None:
     ctype = elem.get("type", "application/x-fmu-sharedlibrary")
     if ctype != "application/x-fmu-sharedlibrary":
         raise SSPError(f"{label}: component {full!r} of type {ctype!r}: only FMU components are supported")
     source = elem.get("source")
-    path = _resolve_uri(ssd_dir, source, f"{label}: component {full!r}")
+    path = _resolve_uri(ctx, source, f"{label}: component {full!r}")
     if not path.is_file():
         raise SSPError(f"{label}: component {full!r}: FMU {source!r} not found")
+    try:    # the master extracts the FMU: the package limits hold for it too
+        with zipfile.ZipFile(path) as zf:
+            check_archive(zf, f"{label}: component {full!r}: FMU {source!r}", ctx.limits)
+    except (zipfile.BadZipFile, OSError) as exc:
+        raise SSPError(f"{label}: component {full!r}: FMU {source!r} is not a readable FMU archive ({exc})") from None
     connectors = _connectors(elem)
     hint = None
     for ann in elem.findall("ssd:Annotations/ssc:Annotation", NS):
@@ -404,9 +607,33 @@ def _component(elem: etree._Element, full: str, depth: int, ssd_dir: Path, tree:
     for name, con in connectors.items():
         tree.nodes[(full, name)] = _Node(full, name, con.kind, True)
     order = len(tree.values)
-    for p in _bindings(elem, ssd_dir, validate, f"{label}: component {full!r}"):
+    for p in _bindings(elem, ctx, validate, f"{label}: component {full!r}"):
         tree.values.append((depth, order, Parameter(_join(full, p.name), p.type, p.value, p.origin)))
         order += 1
+
+
+_CAUSALITY_ROLE = {"output": "source", "calculatedParameter": "source", "input": "sink", "parameter": "sink",
+                   "structuralParameter": "sink"}
+
+
+def _check_connectors(comp: Component, variables: dict[str, _Var], tree: _Tree, label: str) -> None:
+    """Every connector of a component against the FMU's variable of its name: the same type and a
+    kind that matches the causality (errors); a connector the FMU lacks is an error when connected."""
+    for cname, con in comp.connectors.items():
+        where = f"{label}: component {comp.name!r}: connector {cname!r}"
+        var = variables.get(cname)
+        if var is None:
+            if (comp.name, cname) in tree.edges:
+                raise SSPError(f"{where} is connected but {comp.path.name} has no variable {cname!r}")
+            tree.warnings.append(f"{where}: {comp.path.name} has no variable {cname!r}; the connector is unused")
+            continue
+        if con.type is not None and con.type != var.type and (con.type, var.type) != ("Integer", "Enumeration"):
+            raise SSPError(f"{where} is typed {con.type}, the FMU's variable {cname!r} is {var.type}")
+        role = _role(_Node(comp.name, cname, con.kind, True), "")
+        if role is not None and _CAUSALITY_ROLE.get(var.causality) not in (None, role):
+            raise SSPError(f"{where} is of kind {con.kind}, the FMU's variable {cname!r} has causality "
+                           f"{var.causality}")
+
 
 
 def _trace_sources(tree: _Tree, start: tuple[str, str]) -> tuple[list, list]:
@@ -437,24 +664,45 @@ def _trace_sources(tree: _Tree, start: tuple[str, str]) -> tuple[list, list]:
     return sources, open_ends
 
 
-def read_ssp(path: str | Path, variant: str | None = None, validate: bool = True) -> SystemDescription:
-    """Read one variant (default SystemStructure.ssd) of an .ssp archive, a package directory or an .ssd."""
+def read_ssp(path: str | Path, variant: str | None = None, validate: bool = True,
+             allow_external: bool | None = None, limits: PackageLimits | None = None) -> SystemDescription:
+    """Read one variant (default SystemStructure.ssd) of an .ssp archive, a package directory or an .ssd.
+
+    An archive is extracted once into a private folder while descriptions read from it live (every
+    variant shares it), after checking its members against ``limits`` (default
+    :meth:`PackageLimits.from_env`). URIs (FMUs, parameter files) must stay inside the package unless
+    ``allow_external`` (default: environment variable ``SATFMU_SSP_ALLOW_EXTERNAL=1``).
+    """
     path = Path(path)
-    root_dir, keep = _package_root(path)
+    limits = limits or PackageLimits.from_env()
+    if allow_external is None:
+        allow_external = os.environ.get(ALLOW_EXTERNAL_ENV, "") not in ("", "0")
+    root_dir, keep = _package_root(path, limits)
+    try:
+        desc = _read(path, root_dir, variant, validate, _Ctx(root_dir, root_dir, allow_external, limits))
+    except BaseException:
+        del keep        # a failed read leaves no extraction behind (the traceback keeps no reference)
+        raise
+    desc.workdir = keep
+    return desc
+
+
+def _read(path: Path, root_dir: Path, variant: str | None, validate: bool, ctx: _Ctx) -> SystemDescription:
     if path.is_file() and path.suffix == ".ssd" and variant is None:
-        ssd_path = path
+        ssd_path = path.resolve()
     else:
         name = variant or DEFAULT_VARIANT
         ssd_path = root_dir / name
-        if not ssd_path.is_file():
+        if "/" in name or "\\" in name or not ssd_path.is_file():
             raise SSPError(f"{path}: no variant {name!r} (variants: {', '.join(list_variants(path))})")
+    ctx = dataclasses.replace(ctx, ssd_dir=ssd_path.parent)
     label = ssd_path.name
-    root = _parse(ssd_path, validate)
+    root = _parse(ssd_path, validate, ctx.limits)
     if etree.QName(root).localname != "SystemStructureDescription":
         raise SSPError(f"{ssd_path}: expected an ssd:SystemStructureDescription document")
     system = root.find("ssd:System", NS)
     tree = _Tree()
-    _walk(system, "", 0, ssd_path.parent, tree, validate, label)
+    _walk(system, "", 0, ctx, tree, validate, label)
 
     # connections in data-flow direction, through sub-system connectors
     connections, system_inputs = [], {}
@@ -475,6 +723,8 @@ def read_ssp(path: str | Path, variant: str | None = None, validate: bool = True
     # parameter values: deepest level first, so enclosing systems override (SSP 1.0 precedence)
     by_name = {c.name: c for c in tree.components}
     variables = {c.name: fmu_variables(c.path) for c in tree.components}
+    for comp in tree.components:
+        _check_connectors(comp, variables[comp.name], tree, label)
     for _, _, p in sorted(tree.values, key=lambda x: (-x[0], x[1])):
         targets = []
         if p.name in system_inputs:
@@ -515,7 +765,7 @@ def read_ssp(path: str | Path, variant: str | None = None, validate: bool = True
         if fsm is not None:
             step = float(fsm.get("stepSize"))
     desc = SystemDescription(root.get("name"), tree.components, connections, start, stop, step,
-                             path, ssd_path.name, tree.warnings, keep)
+                             path, ssd_path.name, tree.warnings)
     try:
         desc.check()
     except SystemDescriptionError as exc:
