@@ -107,12 +107,14 @@ void modelSetStartValues(ModelInstance *comp) {
     memcpy(D->int32, START_INT32, sizeof(D->int32));
     D->joint_time = 0.0;
     D->model_ready = false;
+    D->eval_valid = false;
 }
 
 void modelEnterInitialization(ModelInstance *comp, double startTime) {
     /* joint inputs given before or during initialization hold at the start time */
     D->joint_time = startTime;
     D->model_ready = false;
+    D->eval_valid = false;
 }
 
 /* The core names fields as sat_params does (e.g. "arm_a_link[3].mass"); say the variable's name. */
@@ -227,7 +229,11 @@ static bool initializing(const ModelInstance *comp) {
 
 /* wheel.ok: a wheel has failed from its fail time on */
 void modelUpdateDiscreteStates(ModelInstance *comp) {
-    for (int k = 0; k < N_WHEEL_OK; k++) V(VR_WHEEL_OK + k) = comp->s.time >= V(VR_WHEEL_FAIL_TIME + k) ? 0.0 : 1.0;
+    for (int k = 0; k < N_WHEEL_OK; k++) {
+        const double ok = comp->s.time >= V(VR_WHEEL_FAIL_TIME + k) ? 0.0 : 1.0;
+        if (V(VR_WHEEL_OK + k) != ok) D->eval_valid = false; /* the derivatives change with it */
+        V(VR_WHEEL_OK + k) = ok;
+    }
 }
 
 /* the next fail time after t */
@@ -273,6 +279,7 @@ bool modelGetBoolean(const ModelInstance *comp, ValueReference vr) { return comp
 int32_t modelGetInt32(const ModelInstance *comp, ValueReference vr) { return comp->s.data.int32[vr]; }
 
 Status modelSetInt32(ModelInstance *comp, ValueReference vr, int32_t value) {
+    D->eval_valid = false;
     if (MODEL_VARIABLES[vr].causality == CausalityParameter) D->model_ready = false;
     D->int32[vr] = value;
     return OK;
@@ -298,6 +305,7 @@ static void joint_motion(const ModelInstance *comp, double q[SAT_NQ], double qd[
 }
 
 Status modelSetFloat64(ModelInstance *comp, ValueReference vr, double value) {
+    D->eval_valid = false;
     if (vr >= JOINT_FIRST && vr < JOINT_END && !initializing(comp) && comp->s.time != D->joint_time) {
         /* a new joint input at a later time: continue every joint's extrapolation up to now first */
         double q[SAT_NQ], qd[SAT_NQ], qdd[SAT_NQ];
@@ -316,6 +324,7 @@ Status modelSetFloat64(ModelInstance *comp, ValueReference vr, double value) {
 }
 
 Status modelSetBoolean(ModelInstance *comp, ValueReference vr, bool value) {
+    D->eval_valid = false;
     if (MODEL_VARIABLES[vr].causality == CausalityParameter) D->model_ready = false;
     D->boolean[vr] = value;
     return OK;
@@ -347,17 +356,9 @@ void modelAfterSubstep(ModelInstance *comp) {
     for (int j = 0; j < 4; j++) q[j] /= n;
 }
 
-typedef struct {
-    sat_base base;
-    double q[SAT_NQ], qd[SAT_NQ], qdd[SAT_NQ];
-    double h_wheels[3];    /* base frame */
-    double control[6];     /* actuator wrench, inertial, about the base CoM */
-    double disturbance[6]; /* inertial */
-    double acc[6];
-} Evaluation;
-
 /* Everything at the current time and state; writes the derivatives and the applied actuator values. */
 static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
+    D->eval_valid = false;
     if (prepare_model(comp) > Warning) return Error;
     const double *quat = &V(VR_BASE_QUAT);
     const double qn = sqrt(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3]);
@@ -437,37 +438,63 @@ static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
             return Error;
         }
     }
+    memcpy(e->reaction, sat_data_reaction(&comp->work.data), sizeof(e->reaction));
     return OK;
+}
+
+/* The continuous states as evaluate_plant reads them. */
+static void state_values(const ModelInstance *comp, double x[NX]) {
+    for (int i = 0; i < NX; i++) x[i] = comp->s.data.real[STATE_VRS[i]];
+}
+
+/* The evaluation at the current time, states, inputs and parameters (NULL: it failed, logged). The last one
+ * is reused when it was made at exactly this time and these states (bit for bit) and nothing else it reads
+ * has changed since (eval_valid, cleared by every set and every change of wheel.ok); its derivatives and
+ * applied values are still in the variables. The FSAL stage of the Co-Simulation methods evaluates the
+ * end of a step with the inputs of the step, so the outputs read after a doStep need no new evaluation
+ * (unless the quaternion projection or an event changed something there). PLANT_NO_EVAL_REUSE: always a
+ * new evaluation (the tests' reference build). */
+static const Evaluation *evaluation(ModelInstance *comp) {
+    double x[NX];
+    state_values(comp, x);
+#ifndef PLANT_NO_EVAL_REUSE
+    if (D->eval_valid && memcmp(&D->eval_time, &comp->s.time, sizeof(double)) == 0 &&
+        memcmp(D->eval_x, x, sizeof(x)) == 0)
+        return &D->eval;
+#endif
+    if (evaluate_plant(comp, &D->eval) > Warning) return NULL;
+    D->eval_time = comp->s.time;
+    memcpy(D->eval_x, x, sizeof(x));
+    D->eval_valid = true;
+    return &D->eval;
 }
 
 Status modelGetDerivatives(ModelInstance *comp, double dx[]) {
     if (sync_initial(comp) > Warning) return Error;
-    Evaluation e;
-    if (evaluate_plant(comp, &e) > Warning) return Error;
+    if (!evaluation(comp)) return Error;
     for (int i = 0; i < NX; i++) dx[i] = V(DERIVATIVE_VRS[i]);
     return OK;
 }
 
 Status modelCalculateValues(ModelInstance *comp) {
     if (sync_initial(comp) > Warning) return Error;
-    Evaluation e;
-    if (evaluate_plant(comp, &e) > Warning) return Error;
-    const double *reaction = sat_data_reaction(&comp->work.data);
+    const Evaluation *e = evaluation(comp);
+    if (!e) return Error;
     for (int j = 0; j < 3; j++) {
-        V(VR_REACTION_F + j) = reaction[j];
-        V(VR_REACTION_T + j) = reaction[3 + j];
-        V(VR_CONTROL_F + j) = e.control[j];
-        V(VR_CONTROL_T + j) = e.control[3 + j];
-        V(VR_DIST_F_APPLIED + j) = e.disturbance[j];
-        V(VR_DIST_T_APPLIED + j) = e.disturbance[3 + j];
+        V(VR_REACTION_F + j) = e->reaction[j];
+        V(VR_REACTION_T + j) = e->reaction[3 + j];
+        V(VR_CONTROL_F + j) = e->control[j];
+        V(VR_CONTROL_T + j) = e->control[3 + j];
+        V(VR_DIST_F_APPLIED + j) = e->disturbance[j];
+        V(VR_DIST_T_APPLIED + j) = e->disturbance[3 + j];
     }
-    matrix_to_euler_xyz(e.base.R, &V(VR_BASE_EULER));
+    matrix_to_euler_xyz(e->base.R, &V(VR_BASE_EULER));
     double p[3], Rt[9];
-    sat_target_pose(&D->model, &comp->work.data, &e.base, e.q, p, Rt);
+    sat_target_pose(&D->model, &comp->work.data, &e->base, e->q, p, Rt);
     for (int j = 0; j < 3; j++) V(VR_TARGET_R + j) = p[j];
     matrix_to_euler_zyx(Rt, &V(VR_TARGET_EULER));
-    sat_momentum(&D->model, &comp->work.data, &e.base, e.q, e.qd, e.h_wheels, &V(VR_MOMENTUM_P),
+    sat_momentum(&D->model, &comp->work.data, &e->base, e->q, e->qd, e->h_wheels, &V(VR_MOMENTUM_P),
                  &V(VR_MOMENTUM_L));
-    sat_center_of_mass(&D->model, &comp->work.data, &e.base, e.q, &V(VR_SYSTEM_COM));
+    sat_center_of_mass(&D->model, &comp->work.data, &e->base, e->q, &V(VR_SYSTEM_COM));
     return OK;
 }
