@@ -38,6 +38,16 @@ def _wheel_failure(text: str) -> tuple[int, float]:
     return k, t
 
 
+def _stem(text: str) -> str:
+    """--name: a plain file name, so that the results stay in --out."""
+    from .results import OutputError, check_stem
+
+    try:
+        return check_stem(text)
+    except OutputError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def add_controller_option(p: argparse.ArgumentParser, default: str | None = "") -> None:
     """``--controller c|python``: which controller FMU runs (the commands that co-simulate share it).
     ``default``: "" = the project's default controller; None = unset (a campaign file decides)."""
@@ -77,9 +87,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"satfmu run: partial results ({len(err.result)} rows) written to {out / (stem + '.csv')} "
               f"and {out / (stem + '_metrics.json')}", file=sys.stderr)
         return 1
-    except (FileNotFoundError, SSPError, ValueError) as exc:
+    except (FileNotFoundError, SSPError, ValueError) as exc:   # OutputError too: --out unusable or busy
         print(f"satfmu run: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        print(f"satfmu run: cannot write the results in {out}: {exc}", file=sys.stderr)
+        return 1
     m = result.metrics()
     print(f"{case.label}: {args.controller} controller, {m['master']} master, h = {m['step_s']:g} s, "
           f"FMI {m['fmi_version']}, "
@@ -128,7 +141,11 @@ def register_run(sub) -> None:
     p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the FMUs (default 2)")
     add_controller_option(p)
     p.add_argument("--out", type=Path, default=None, metavar="DIR", help="output directory (default build/runs)")
-    p.add_argument("--name", default=None, help="file name stem (default <case>_<controller>_<master>_fmi<N>)")
+    p.add_argument("--name", type=_stem, default=None,
+                   help="file name stem, a plain name (default <case>_<controller>_<master>_fmi<N>). While the "
+                        "run works it holds <out>/<name>.lock (a second run of that name is refused) and the "
+                        "earlier results of that name are removed; an interrupted run (Ctrl-C, SIGTERM) writes "
+                        "what it has as <name>.partial.csv and <name>.partial_metrics.json")
     p.add_argument("--ssp", type=Path, default=None,
                    help="the SSP package (default build/ssp/Transposition.ssp)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

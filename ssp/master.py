@@ -29,6 +29,7 @@ from __future__ import annotations
 import ctypes
 import math
 import os
+import re
 import shutil
 import threading
 import signal
@@ -264,7 +265,7 @@ class Master:
         order = list(order) if order is not None else names
         if sorted(order) != sorted(names):
             raise MasterError(f"order {order} must list every component exactly once: {names}")
-        self._tmp = Path(tempfile.mkdtemp(prefix="satfmu_master_"))
+        self._tmp = private_tmp("master")
         self._slots: list[_Slot] = []
         self._finalizer = weakref.finalize(self, _cleanup, self._slots, str(self._tmp))
         by_name = {c.name: c for c in system.components}
@@ -601,6 +602,13 @@ class Master:
             for s in slots:
                 self._call(s, f"fmi{s.fmi}Terminate", s.fmu.terminate, tend)
                 s.state = "terminated"
+        except KeyboardInterrupt as exc:     # Ctrl-C / SIGTERM: the rows complete so far go with it
+            if last_row < n and self._k is not None:
+                last_row = self._k
+            info.update(self._timing(wall0, None, n))
+            info.update(completed=False, interrupted=True)
+            exc.result = Result(times[:last_row + 1], list(self.columns), rows[:last_row + 1], info)
+            raise
         except (_Failure, MasterError) as exc:
             for s in slots:
                 if s.state != "terminated":
@@ -865,6 +873,58 @@ def _progress_bar(n: int, progress: bool | None, description: str):
                 mininterval=0.5)
 
 
+#: a private temporary folder: satfmu_<kind>_pid<pid>-<mkdtemp's letters, digits, _>
+_PRIVATE_TMP = re.compile(r"satfmu_[a-z]+_pid(\d+)-[a-z0-9_]+")
+_SWEPT: set = set()
+
+
+def private_tmp(kind: str) -> Path:
+    """A new private temporary folder (mkdtemp: mode 0700) named after this process,
+    ``satfmu_<kind>_pid<pid>-...``; the first one of a process in a temp dir sweeps the folders
+    that killed processes left there (:func:`sweep_stale_tmp`)."""
+    root = tempfile.gettempdir()
+    if root not in _SWEPT:
+        _SWEPT.add(root)
+        sweep_stale_tmp(root)
+    return Path(tempfile.mkdtemp(prefix=f"satfmu_{kind}_pid{os.getpid()}-", dir=root))
+
+
+def sweep_stale_tmp(root: str | Path | None = None) -> list[Path]:
+    """Remove the ``satfmu_<kind>_pid<N>-*`` folders of ``root`` (default the temp dir) that belong
+    to this user and whose process N is gone (killed: SIGKILL, a crash). Returns them."""
+    root = Path(root if root is not None else tempfile.gettempdir())
+    removed = []
+    try:
+        entries = list(os.scandir(root))
+    except OSError:
+        return removed
+    for e in entries:
+        m = _PRIVATE_TMP.fullmatch(e.name)
+        if m is None:
+            continue
+        try:
+            st = e.stat(follow_symlinks=False)
+        except OSError:
+            continue
+        if not e.is_dir(follow_symlinks=False) or st.st_uid != os.getuid() or _alive(int(m.group(1))):
+            continue
+        shutil.rmtree(e.path, ignore_errors=True)
+        removed.append(Path(e.path))
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    if pid <= 0 or pid == os.getpid():
+        return pid > 0
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:          # another user's process: alive
+        return True
+    return True
+
+
 def _cleanup(slots: list, tmp: str) -> None:
     for s in slots:
         if s.fmu is not None:
@@ -881,32 +941,37 @@ class _HeldInterrupts:
     """Ctrl-C while an FMU is loaded and instantiated is recorded and raised afterwards: a Python FMU
     cannot protect itself before its first line runs (pythonfmu imports its module), a failed import
     fails the instantiation, and pythonfmu3 (FMI 3) then crashes the process. Main thread only. An
-    FMU that wrapped this handler meanwhile keeps its wrapper, which then reaches the previous one."""
+    FMU that wrapped this handler meanwhile keeps its wrapper, which then reaches the previous one.
+    SIGTERM likewise when a Python handler takes it (``satfmu`` turns it into an interrupt): its
+    handler runs afterwards."""
 
     def __enter__(self):
-        self.held, self.previous, self.active = [], None, True
-        try:
-            previous = signal.getsignal(signal.SIGINT)
-            if callable(previous):
-                signal.signal(signal.SIGINT, self._handle)
-                self.previous = previous
-        except ValueError:
-            pass
+        self.held, self.previous, self.active = [], {}, True
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            try:
+                previous = signal.getsignal(signum)
+                if callable(previous):
+                    signal.signal(signum, self._handle)
+                    self.previous[signum] = previous
+            except ValueError:
+                pass
         return self
 
     def _handle(self, signum, frame):
         if self.active:
             self.held.append(signum)
             return None
-        return self.previous(signum, frame)
+        return self.previous[signum](signum, frame)
 
     def __exit__(self, *exc) -> None:
         self.active = False
-        if self.previous is not None:
-            if signal.getsignal(signal.SIGINT) == self._handle:
-                signal.signal(signal.SIGINT, self.previous)
-            if self.held:
-                raise KeyboardInterrupt
+        for signum, previous in self.previous.items():
+            if signal.getsignal(signum) == self._handle:
+                signal.signal(signum, previous)
+        if signal.SIGINT in self.held:
+            raise KeyboardInterrupt
+        if self.held:
+            self.previous[self.held[0]](self.held[0], None)
 
 
 def _reraise_interrupt(s: _Slot) -> None:

@@ -29,8 +29,11 @@ splits its position error into base translation, base rotation and arm tracking.
 """
 from __future__ import annotations
 
+import fcntl
+import glob
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -79,20 +82,136 @@ class Result:
         return compute_metrics(self)
 
     def write_csv(self, path: str | Path) -> Path:
+        """The time series as CSV, written to a temporary name beside ``path`` and renamed: a reader
+        sees the whole file or none."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         table = np.column_stack([self.time, self.data]) if len(self.time) else np.zeros((0, 1 + len(self.columns)))
         header = ",".join(["time"] + self.columns)
-        np.savetxt(path, table, delimiter=",", header=header, comments="", fmt="%.12g")
+        with _replacing(path) as f:
+            np.savetxt(f, table, delimiter=",", header=header, comments="", fmt="%.12g")
         return path
 
-    def write(self, out_dir: str | Path, stem: str = "run") -> tuple[Path, Path]:
-        """``<stem>.csv`` (time series) and ``<stem>_metrics.json`` in ``out_dir``."""
-        out_dir = Path(out_dir)
-        csv = self.write_csv(out_dir / f"{stem}.csv")
-        js = out_dir / f"{stem}_metrics.json"
-        js.write_text(json.dumps(self.metrics(), indent=2, allow_nan=False, default=_json_default) + "\n")
+    def write(self, out_dir: str | Path, stem: str = "run", partial: bool = False) -> tuple[Path, Path]:
+        """``<stem>.csv`` (time series) and ``<stem>_metrics.json`` in ``out_dir``; with ``partial``
+        (an interrupted run) ``<stem>.partial.csv`` and ``<stem>.partial_metrics.json``."""
+        csv, js = result_paths(out_dir, stem, partial)
+        metrics = json.dumps(self.metrics(), indent=2, allow_nan=False, default=_json_default) + "\n"
+        self.write_csv(csv)
+        with _replacing(js) as f:
+            f.write(metrics)
         return csv, js
+
+
+class OutputError(ValueError):
+    """The results cannot be written where asked: not a directory, not writable, busy."""
+
+
+def check_stem(stem: str) -> str:
+    """A file name stem for the results: a plain name, so that they stay in the output directory."""
+    bad = not stem or stem in (".", "..") or "\0" in stem or any(
+        sep and sep in stem for sep in ("/", os.sep, os.altsep))
+    if bad:
+        raise OutputError(f"{stem!r}: the results' name must be a plain file name (no directory, not "
+                          f"'.' or '..'): they go into the output directory")
+    return stem
+
+
+def result_paths(out_dir: str | Path, stem: str, partial: bool = False) -> tuple[Path, Path]:
+    """The CSV and metrics files of ``stem`` in ``out_dir`` (``<stem>.partial.*`` for an interrupted run)."""
+    base = check_stem(stem) + (".partial" if partial else "")
+    return Path(out_dir) / f"{base}.csv", Path(out_dir) / f"{base}_metrics.json"
+
+
+class _replacing:
+    """A text file written under a temporary name in the same directory, renamed to ``path`` when
+    complete; removed if writing fails."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        self.tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+
+    def __enter__(self):
+        self.f = open(self.tmp, "w")
+        return self.f
+
+    def __exit__(self, kind, *exc) -> None:
+        try:
+            self.f.close()
+            if kind is None:
+                os.replace(self.tmp, self.path)
+        finally:
+            if kind is not None or self.tmp.exists():
+                self.tmp.unlink(missing_ok=True)
+
+
+def check_output_dir(out_dir: str | Path) -> Path:
+    """``out_dir``, created if missing; OutputError if it is not a directory one can write in."""
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise OutputError(f"{out}: not a directory (a file is in the way)") from None
+    except NotADirectoryError:
+        raise OutputError(f"{out}: cannot create the output directory: a parent is a file") from None
+    except OSError as exc:
+        raise OutputError(f"{out}: cannot create the output directory ({exc.strerror})") from None
+    if not out.is_dir():
+        raise OutputError(f"{out}: not a directory")
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise OutputError(f"{out}: the output directory is not writable")
+    return out
+
+
+class OutputLock:
+    """Held while one run writes ``stem``'s results in ``out_dir``: ``<stem>.lock`` there, locked
+    (flock, released by the system if the process dies) and holding the pid. Taking it checks the
+    directory (:func:`check_output_dir`, and a file created in it), refuses with OutputError while
+    another process holds it, and removes the files of an earlier run of the same name (complete,
+    partial, and temporary files a killed writer left): whatever carries ``stem`` afterwards is this
+    run's. Released (file removed) on exit; a lock file a killed run left is taken over."""
+
+    def __init__(self, out_dir: str | Path, stem: str):
+        self.out, self.stem = Path(out_dir), check_stem(stem)
+        self.path = self.out / f"{stem}.lock"
+        self.fd = None
+
+    def __enter__(self) -> "OutputLock":
+        check_output_dir(self.out)
+        while self.fd is None:
+            try:
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            except OSError as exc:
+                raise OutputError(f"{self.out}: cannot write in the output directory ({exc.strerror})") from None
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                holder = os.read(fd, 200).decode("utf-8", "replace").strip() or "another process"
+                os.close(fd)
+                raise OutputError(f"{self.out / self.stem}: another run ({holder}) is writing these results; "
+                                  f"wait for it or choose another --name") from None
+            try:                 # its previous holder may have removed it between our open and flock
+                same = os.stat(self.path).st_ino == os.fstat(fd).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                self.fd = fd
+            else:
+                os.close(fd)
+        os.ftruncate(self.fd, 0)
+        os.write(self.fd, f"satfmu pid {os.getpid()}\n".encode())
+        for partial in (False, True):
+            for path in result_paths(self.out, self.stem, partial):
+                path.unlink(missing_ok=True)
+                for tmp in self.out.glob(glob.escape(f".{path.name}.") + "*.tmp"):
+                    tmp.unlink(missing_ok=True)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        fd, self.fd = self.fd, None
+        if fd is not None:
+            self.path.unlink(missing_ok=True)
+            os.close(fd)
 
 
 def read_csv(path: str | Path) -> Result:

@@ -12,15 +12,19 @@ parameter ``model.uncertainty`` overridden.
 """
 from __future__ import annotations
 
+import atexit
+import contextlib
 import dataclasses
 import os
+import shutil
+import tempfile
 from pathlib import Path
 
 from .author import PACKAGE_NAME
 from .cases import CONTROLLER, DEFAULT_CONTROLLER, PLANT, Case, case_by_name, check_controller, check_fmi
-from .master import Master, MasterError
+from .master import Master, MasterError, _HeldInterrupts, private_tmp
 from .reader import list_variants, read_ssp
-from .results import Result
+from .results import OutputLock, Result
 from .system import SystemDescription
 
 
@@ -60,13 +64,13 @@ def load_case(case: Case | str, fmi: int = 2, ssp: str | Path | None = None,
     variants = list_variants(ssp)
     wanted = c.variant(fmi, controller)
     if wanted in variants:
-        return read_ssp(ssp, wanted)
+        return _read_private(ssp, wanted)
     nominal = Case(c.method).variant(fmi, controller)
     if nominal not in variants:
         raise FileNotFoundError(f"{ssp}: no variant {wanted} nor {nominal} "
                                 f"(variants: {', '.join(variants)}); a package from before the native controller "
                                 f"FMU? run `satfmu build`")
-    system = read_ssp(ssp, nominal)
+    system = _read_private(ssp, nominal)
     changed = []
     for component, values in ((CONTROLLER, c.controller_values()), (PLANT, c.plant_values())):
         for name, (kind, value) in values.items():
@@ -75,6 +79,31 @@ def load_case(case: Case | str, fmi: int = 2, ssp: str | Path | None = None,
                 changed.append(f"{name} = {value!r}")
     system.variant = f"{nominal} + " + ", ".join(changed)
     return system
+
+
+def _read_private(ssp: Path, variant: str) -> SystemDescription:
+    """read_ssp with the package extracted inside this process's private folder (:func:`_ssp_tmp`).
+    (The reader's own folder carries no pid: the temp dir is redirected while it reads; one
+    process-wide folder, since the reader shares one extraction between descriptions.)"""
+    saved = tempfile.tempdir
+    tempfile.tempdir = _ssp_tmp()
+    try:
+        return read_ssp(ssp, variant)
+    finally:
+        tempfile.tempdir = saved
+
+
+_SSP_TMP: list = []
+
+
+def _ssp_tmp() -> str:
+    """``satfmu_ssp_pid<pid>-*`` (:func:`~satfmu.ssp.master.private_tmp`: a killed process's is swept by
+    the next), made on first use and removed at exit - normal, error, Ctrl-C or SIGTERM under ``satfmu``."""
+    if not _SSP_TMP or not os.path.isdir(_SSP_TMP[0]):
+        path = str(private_tmp("ssp"))
+        atexit.register(shutil.rmtree, path, True)
+        _SSP_TMP[:] = [path]
+    return _SSP_TMP[0]
 
 
 def run_case(case: Case | str = "ffpd", *, uncertainty: float | None = None, fmi: int = 2,
@@ -101,19 +130,34 @@ def run_system(system: SystemDescription, *, master: str = "jacobi", step: float
                parameters: dict | None = None, progress: bool | None = None, info: dict | None = None,
                description: str = "co-simulation") -> Result:
     """Run any system description once; with ``out``, write ``<stem>.csv`` and ``<stem>_metrics.json``,
-    also (partially) when the run stops early, before the MasterError is re-raised."""
+    also (partially) when the run stops early, before the MasterError is re-raised. An interrupted run
+    (Ctrl-C, SIGTERM under ``satfmu``) writes what it has as ``<stem>.partial.csv`` and
+    ``<stem>.partial_metrics.json`` before the KeyboardInterrupt goes on.
+
+    With ``out``, the run holds ``<out>/<stem>.lock`` (:class:`~satfmu.ssp.results.OutputLock`): the
+    directory is checked writable before anything runs, a second run of the same name meanwhile is
+    refused (OutputError), and the earlier files of that name are removed when the run starts."""
     info = info or {}
-    with Master(system) as m:
-        try:
-            result = m.run(stop_time=stop, step=step, algorithm=master, parameters=parameters,
-                           progress=progress, description=description)
-        except MasterError as err:
-            if err.result is not None:
-                err.result.info.update(info)
-                if out is not None:
-                    err.result.write(out, stem)
-            raise
-    result.info.update(info)
-    if out is not None:
-        result.write(out, stem)
+    with OutputLock(out, stem) if out is not None else contextlib.nullcontext():
+        with Master(system) as m:
+            try:
+                result = m.run(stop_time=stop, step=step, algorithm=master, parameters=parameters,
+                               progress=progress, description=description)
+            except MasterError as err:
+                if err.result is not None:
+                    err.result.info.update(info)
+                    if out is not None:
+                        err.result.write(out, stem)
+                raise
+            except KeyboardInterrupt as exc:
+                partial = getattr(exc, "result", None)
+                if partial is not None and out is not None:
+                    partial.info.update(info)
+                    with _HeldInterrupts():       # a second signal waits until they are written
+                        partial.write(out, stem, partial=True)
+                raise
+        result.info.update(info)
+        if out is not None:
+            with _HeldInterrupts():               # the run is complete: its results are written first
+                result.write(out, stem)
     return result
