@@ -35,7 +35,7 @@ from typing import Any
 
 from lxml import etree
 
-from .schema import NS, validate_tree
+from .schema import NS, PARSER, validate_tree
 from .system import Component, Connection, Connector, Parameter, SystemDescription, SystemDescriptionError
 
 DEFAULT_VARIANT = "SystemStructure.ssd"
@@ -101,7 +101,10 @@ class PackageLimits:
 
 
 def _mib(n: float) -> str:
-    return f"{n / 2**20:.1f} MiB"
+    for unit, scale in (("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if n >= scale:
+            return f"{n / scale:.1f} {unit}"
+    return f"{n:.0f} bytes"
 
 
 def check_archive(zf: zipfile.ZipFile, label: str, limits: PackageLimits | None = None) -> list[zipfile.ZipInfo]:
@@ -230,10 +233,6 @@ def list_variants(path: str | Path) -> list[str]:
     return sorted(names, key=lambda n: (n != DEFAULT_VARIANT, n))
 
 
-#: no entity expansion, no DTD or network access: SSP documents need none of them
-_PARSER = etree.XMLParser(resolve_entities=False, load_dtd=False, no_network=True, huge_tree=False)
-
-
 def _parse(path: Path, validate: bool, limits: PackageLimits) -> etree._Element:
     if not path.is_file():
         raise SSPError(f"{path}: no such file")
@@ -241,7 +240,7 @@ def _parse(path: Path, validate: bool, limits: PackageLimits) -> etree._Element:
         raise SSPError(f"{path}: {_mib(path.stat().st_size)}, more than the limit of {_mib(limits.xml)} for an XML "
                        f"document (raise it with {LIMITS_ENV})")
     try:
-        root = etree.parse(str(path), _PARSER).getroot()
+        root = etree.parse(str(path), PARSER).getroot()
     except etree.XMLSyntaxError as exc:
         raise SSPError(f"{path}: not well-formed XML ({exc})") from None
     if validate:

@@ -57,28 +57,48 @@ def validate_ssp(path: str | Path) -> list[str]:
         if not (path / "SystemStructure.ssd").is_file():
             problems.append(f"{path}: no SystemStructure.ssd")
         for f in files:
-            problems += _validate_bytes(f.read_bytes(), str(f.relative_to(path)))
+            problems += _validate_file(f, str(f.relative_to(path)))
     elif path.suffix == ".ssp":
+        from .reader import SSPError, check_archive
+
         try:
             zf = zipfile.ZipFile(path)
         except (zipfile.BadZipFile, FileNotFoundError) as exc:
             return [f"{path}: not a readable SSP archive ({exc})"]
         with zf:
+            try:    # the package limits before reading any member into memory
+                check_archive(zf, str(path))
+            except SSPError as exc:
+                return [str(exc)]
             names = zf.namelist()
             if "SystemStructure.ssd" not in names:
                 problems.append(f"{path}: no SystemStructure.ssd at the root of the archive")
             for name in sorted(n for n in names if Path(n).suffix in suffixes):
                 problems += _validate_bytes(zf.read(name), name)
     elif path.suffix in suffixes:
-        problems += _validate_bytes(path.read_bytes(), str(path))
+        problems += _validate_file(path, str(path))
     else:
         problems.append(f"{path}: expected an .ssp archive, a directory or an .ssd/.ssv/.ssm file")
     return problems
 
 
+def _validate_file(path: Path, label: str) -> list[str]:
+    from .reader import LIMITS_ENV, PackageLimits
+
+    limit = PackageLimits.from_env().xml
+    if path.stat().st_size > limit:
+        return [f"{label}: {path.stat().st_size} bytes, more than the limit of {limit} for an XML document "
+                f"(raise it with {LIMITS_ENV})"]
+    return _validate_bytes(path.read_bytes(), label)
+
+
+#: no entity expansion, no DTD or network access: SSP documents need none of them
+PARSER = etree.XMLParser(resolve_entities=False, load_dtd=False, no_network=True, huge_tree=False)
+
+
 def _validate_bytes(data: bytes, label: str) -> list[str]:
     try:
-        root = etree.fromstring(data)
+        root = etree.fromstring(data, PARSER)
     except etree.XMLSyntaxError as exc:
         return [f"{label}: not well-formed XML ({exc})"]
     return validate_tree(root, label)

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .master import Master, MasterError
-from .reader import DEFAULT_VARIANT, SSPError, list_variants, read_ssp
+from .reader import DEFAULT_VARIANT, SSPError, list_variants, open_package, read_ssp
 from .schema import validate_ssp
 from .system import Component, SystemDescription
 
@@ -77,12 +77,24 @@ def validate_package(path: Path, stop: float = 1.0, step: float | None = None,
     report = Report(path)
     schema = validate_ssp(path)
     report.add("SSP 1.0 schemas (SystemStructureDescription, ParameterValues, ParameterMapping)", schema)
-    try:
+    try:   # extracted once (limits checked first) for every variant; removed when validation ends
+        package = open_package(path)
         variants = list_variants(path)
     except SSPError as exc:
         report.add("package", [str(exc)])
         return report
-    systems, problems, warnings = {}, [], []
+    systems: dict[str, SystemDescription] = {}
+    try:
+        with package:
+            _check_variants(report, path, variants, systems, stop, step, all_variants)
+    finally:
+        systems.clear()
+    return report
+
+
+def _check_variants(report: Report, path: Path, variants: list[str], systems: dict[str, SystemDescription],
+                    stop: float, step: float | None, all_variants: bool) -> None:
+    problems, warnings = [], []
     for v in variants:
         try:
             systems[v] = read_ssp(path, v, validate=False)
@@ -104,7 +116,6 @@ def validate_package(path: Path, stop: float = 1.0, step: float | None = None,
         if v in systems:
             probs, detail = _short_run(systems[v], stop, step)
             report.add(f"short co-simulation of {v}", probs, detail)
-    return report
 
 
 def validate_fmu_file(path: Path, stop: float = 0.1, step: float | None = None) -> Report:

@@ -204,3 +204,18 @@ def transposition_package(plant_fmus: dict) -> Path:
     """The study's .ssp built from the session's plant FMUs and freshly built controller FMUs, native
     and Python (once)."""
     return _transposition_package(str(Path(plant_fmus[2]).parent))
+
+
+def add_members(path: Path, members: dict[str, "bytes | int"], level: int = 1) -> Path:
+    """Append members to an archive: bytes as they are, an int as that many zero bytes (streamed,
+    deflated: a compression bomb without holding it in memory)."""
+    with zipfile.ZipFile(path, "a", zipfile.ZIP_DEFLATED, compresslevel=level) as zf:
+        for name, data in members.items():
+            if isinstance(data, bytes):
+                zf.writestr(name, data)
+                continue
+            with zf.open(name, "w", force_zip64=True) as f:
+                chunk = bytes(2**24)
+                for start in range(0, data, len(chunk)):
+                    f.write(chunk[:min(len(chunk), data - start)])
+    return path
