@@ -75,6 +75,10 @@ class MasterError(RuntimeError):
         self.result = result
 
 
+class MasterTimeout(MasterError):
+    """A run took longer than the ``timeout`` it was given; ``.result`` holds the steps done."""
+
+
 class _Failure(Exception):
     """Raised inside the hot loop; turned into a MasterError with the partial result."""
 
@@ -521,13 +525,19 @@ class Master:
 
     def run(self, stop_time: float | None = None, step: float | None = None, algorithm: str = "jacobi",
             start_time: float | None = None, parameters: dict | None = None, progress: bool | None = None,
-            description: str = "co-simulation") -> Result:
+            description: str = "co-simulation", timeout: float | None = None) -> Result:
         """Run from ``start_time`` to ``stop_time`` (defaults: the SSD's default experiment) with step ``step``.
 
         ``parameters`` overrides values for this run: ``{"controller.model.uncertainty": 0.05}``.
+        ``timeout``: wall-clock seconds after which the run stops (checked between chunks of about a
+        hundredth of the run) with a :class:`MasterTimeout`.
         Returns the :class:`Result`; raises :class:`MasterError` (with ``.result``) if the run stops early.
         """
         wall0 = _time.perf_counter()
+        if timeout is not None and not (isinstance(timeout, (int, float)) and timeout > 0):
+            raise MasterError(f"timeout = {timeout!r}: must be a number of seconds > 0")
+        self._deadline = None if timeout is None else wall0 + float(timeout)
+        self._timeout = timeout
         if algorithm not in ALGORITHMS:
             raise MasterError(f"unknown master algorithm {algorithm!r} (choose {' or '.join(ALGORITHMS)})")
         t0 = self.system.start_time if start_time is None else float(start_time)
@@ -619,6 +629,8 @@ class Master:
                 err = self._describe(exc)
             else:
                 err = exc
+                if isinstance(exc, MasterTimeout):
+                    last_row = self._k
             info.update(self._timing(wall0, None, n))
             info.update(completed=False, error=str(err))
             err.result = Result(times[:last_row + 1], list(self.columns), rows[:last_row + 1], info)
@@ -662,6 +674,7 @@ class Master:
                     else:
                         np.take(v, record, out=rows[k + 1])
                 bar.update(k1 - k0)
+                self._check_deadline(k1, t0 + k1 * h)
         finally:
             bar.close()
         return n
@@ -697,12 +710,20 @@ class Master:
                                    _call_text(s, kind, failure.t, h, bool(failure.nonfinite)), status, failure.t,
                                    nonfinite=bool(failure.nonfinite))
                 bar.update(k1 - k0)
+                self._check_deadline(k1, t0 + k1 * h)
         finally:
             bar.close()
             for i, s in enumerate(slots):
                 s.step_s += arr[i].step_s
                 s.calls_s += arr[i].io_s
         return n
+
+    def _check_deadline(self, k: int, t: float) -> None:
+        """After step k - 1 (rows 0 .. k written): stop if the run's timeout has passed."""
+        if self._deadline is not None and _time.perf_counter() > self._deadline:
+            self._k = k
+            raise MasterTimeout(f"the run did not finish within its timeout of {self._timeout:g} s: stopped at "
+                                f"t = {t:.6g} s after {k} steps", time=t)
 
     def _exchange(self, t: float) -> None:
         """Outputs to inputs at one instant: read everything, then two passes in component order."""

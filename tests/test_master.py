@@ -176,3 +176,18 @@ def test_a_result_too_large_for_memory_is_refused_before_the_run(master, monkeyp
     monkeypatch.setenv("SATFMU_MAX_RESULT_GB", "lots")
     with pytest.raises(MasterError, match="SATFMU_MAX_RESULT_GB = 'lots'"):
         master.run(stop_time=1.0, step=0.01, progress=False)
+
+
+def test_a_run_past_its_timeout_stops_with_the_steps_it_did(master):
+    """timeout: checked between chunks of about a hundredth of the run; a 500 s run cannot end within
+    0.05 s of wall time, so it stops with MasterTimeout and a partial result of whole steps; a bad
+    timeout is refused before anything runs."""
+    from satfmu.ssp.master import MasterTimeout
+
+    with pytest.raises(MasterTimeout, match="did not finish within its timeout of 0.05 s") as info:
+        master.run(stop_time=500.0, step=0.01, progress=False, timeout=0.05)
+    r = info.value.result
+    assert 1 < len(r) < 50001 and np.all(np.isfinite(r.data)) and r.info["completed"] is False
+    assert master.run(stop_time=1.0, step=0.01, progress=False, timeout=60.0).completed
+    with pytest.raises(MasterError, match="timeout = -1"):
+        master.run(stop_time=1.0, step=0.01, progress=False, timeout=-1)
