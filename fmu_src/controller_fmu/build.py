@@ -19,6 +19,14 @@ pythonfmu 0.7.0 writes an FMI 2 modelDescription without
 ``ModelStructure/InitialUnknowns`` and without units; :func:`fix_fmi2_model_description`
 adds both, and every FMU must pass ``fmpy.validation.validate_fmu``.
 
+Builds are deterministic (:func:`_finish_fmu`): pythonfmu stamps the modelDescription with a
+``uuid1()`` guid / instantiationToken (clock and MAC address) and the build time, and zips its
+staging folder in directory order with the source files' times and modes. The archive is
+rewritten: the token is a hash of the FMU's content (:func:`content_token`: every file and the
+modelDescription without the token and the date), ``generationDateAndTime`` is
+``SOURCE_DATE_EPOCH`` if set, else the zip epoch (:func:`generation_date`), the entries are
+sorted, with one fixed time stamp and modes 0644 (0755 for shared libraries), and no ``.pyc``.
+
 The binary of a pythonfmu FMU is not linked against libpython: in a Python host
 (fmpy, libcosimpy) it runs in the host's interpreter; a native tool must
 preload libpython (controller/README.md).
@@ -26,13 +34,18 @@ preload libpython (controller/README.md).
 from __future__ import annotations
 
 import hashlib
+import os
+import re
 import shutil
 import sys
 import tempfile
 import zipfile
 from pathlib import Path
+from datetime import datetime, timezone
 from xml.etree import ElementTree as ET
 
+from ..fmu_build import ZIP_DATE
+from ..fmu_generate import instantiation_token
 from .variables import UNITS, VARIABLES
 
 HERE = Path(__file__).resolve().parent
@@ -160,20 +173,90 @@ def fix_fmi2_model_description(xml: bytes) -> bytes:
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
 
 
-def _finish_fmu(fmu: Path, platform_dir: str, fix_model_description=None) -> None:
+#: the attribute of the modelDescription's root that pythonfmu fills with uuid1(), per FMI version
+TOKEN_ATTRIBUTE = {2: "guid", 3: "instantiationToken"}
+_SHARED_LIBRARY = (".so", ".dll", ".dylib")
+
+
+def generation_date() -> str:
+    """The FMUs' ``generationDateAndTime``: ``SOURCE_DATE_EPOCH`` (seconds, reproducible-builds.org)
+    if set, else the time stamp of the archive entries (1980-01-01, the zip epoch); never the clock."""
+    epoch = os.environ.get("SOURCE_DATE_EPOCH", "").strip()
+    if epoch:
+        try:
+            when = datetime.fromtimestamp(int(epoch), tz=timezone.utc)
+        except (ValueError, OverflowError, OSError) as exc:
+            raise ControllerBuildError(f"SOURCE_DATE_EPOCH={epoch!r} is not a time in seconds since 1970") from exc
+    else:
+        when = datetime(*ZIP_DATE, tzinfo=timezone.utc)
+    return when.strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def set_root_attributes(xml: bytes, values: dict[str, str]) -> bytes:
+    """Replace the values of existing attributes of the modelDescription's root element (the
+    rest of the document byte for byte)."""
+    root = re.search(rb"<fmiModelDescription\b[^>]*>", xml)
+    if root is None:
+        raise ControllerBuildError("modelDescription.xml has no fmiModelDescription element")
+    tag = root.group()
+    for name, value in values.items():
+        tag, n = re.subn(rb'(\s' + re.escape(name.encode()) + rb'=)"[^"]*"',
+                         lambda m: m.group(1) + b'"' + value.encode() + b'"', tag)
+        if n != 1:
+            raise ControllerBuildError(f"the fmiModelDescription element has {n} {name!r} attributes, not 1")
+    return xml[:root.start()] + tag + xml[root.end():]
+
+
+def content_token(files: dict[str, bytes], fmi_version: int) -> str:
+    """The FMU's guid / instantiationToken: a GUID from a hash of every file of the FMU (name and
+    bytes: the slave, the bundled sources and parameter set, the compiled core, pythonfmu's files
+    and binary) and of the modelDescription (the variable table, start values, units, capabilities)
+    with the token and the generation date left out. A change of content gives a new token; a
+    rebuild of the same content the same one."""
+    h = hashlib.sha256(f"satfmu pythonfmu FMI {fmi_version}\0".encode())
+    for name in sorted(files):
+        data = files[name]
+        if name == "modelDescription.xml":
+            data = set_root_attributes(data, {TOKEN_ATTRIBUTE[fmi_version]: "", "generationDateAndTime": ""})
+        h.update(name.encode() + b"\0" + len(data).to_bytes(8, "little") + data)
+    return instantiation_token(h.digest(), ())
+
+
+def write_archive(files: dict[str, bytes], output: Path) -> None:
+    """Zip ``files`` deterministically into ``output``, like the C FMUs (fmu_build.write_fmu_archive):
+    sorted names, the fixed time stamp ZIP_DATE, Unix modes 0644 (0755 for shared libraries), deflated."""
+    tmp = output.with_suffix(".tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
+        for name in sorted(files):
+            info = zipfile.ZipInfo(name, date_time=ZIP_DATE)
+            info.create_system = 3                        # Unix, whatever the building platform
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = (0o755 if name.endswith(_SHARED_LIBRARY) else 0o644) << 16
+            dst.writestr(info, files[name])
+    tmp.replace(output)
+
+
+def _finish_fmu(fmu: Path, platform_dir: str, fmi_version: int, fix_model_description=None) -> None:
     """Rewrite the built FMU: keep only this platform's binary (the bundled C core is compiled for
-    this platform alone) and, if given, transform modelDescription.xml."""
-    tmp = fmu.with_suffix(".tmp")
-    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as dst:
+    this platform alone), transform modelDescription.xml if asked, stamp it with the content token
+    and the fixed generation date, and write a deterministic archive (:func:`write_archive`)."""
+    files = {}
+    with zipfile.ZipFile(fmu) as src:
         for item in src.infolist():
             parts = item.filename.split("/")
+            if item.is_dir() or "__pycache__" in parts or item.filename.endswith((".pyc", ".pyo")):
+                continue
             if parts[0] == "binaries" and len(parts) > 2 and parts[1] != platform_dir:
                 continue
-            data = src.read(item.filename)
-            if item.filename == "modelDescription.xml" and fix_model_description is not None:
-                data = fix_model_description(data)
-            dst.writestr(item, data)
-    tmp.replace(fmu)
+            files[item.filename] = src.read(item.filename)
+    xml = files["modelDescription.xml"]
+    if fix_model_description is not None:
+        xml = fix_model_description(xml)
+    files["modelDescription.xml"] = xml
+    token = content_token(files, fmi_version)
+    files["modelDescription.xml"] = set_root_attributes(
+        xml, {TOKEN_ATTRIBUTE[fmi_version]: token, "generationDateAndTime": generation_date()})
+    write_archive(files, fmu)
 
 
 def _forget_modules(prefix: str) -> None:
@@ -219,7 +302,7 @@ def build_controller_fmu(fmi_version: int, out_dir: str | Path | None = None) ->
         finally:
             sys.path[:] = path_before
             _forget_modules(module)
-        _finish_fmu(built, get_platform(), fix_fmi2_model_description if fmi_version == 2 else None)
+        _finish_fmu(built, get_platform(), fmi_version, fix_fmi2_model_description if fmi_version == 2 else None)
         target = out_dir / FMU_NAMES[fmi_version]
         shutil.move(str(built), target)
     problems = validate_fmu(str(target))
