@@ -67,6 +67,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
+from satfmu.plant.parameters import check_tree, parse_json, read_text_file
 from satfmu.ssp.cases import CONTROLLER, CONTROLLERS, DEFAULT_CONTROLLER, METHODS
 
 # --------------------------------------------------------------------------
@@ -85,6 +86,10 @@ _OPTIONS = ("dist", "relative", "same")
 #: the parameter that seeds the controller's measurement noise, drawn per run unless set
 SENSOR_SEED = f"{CONTROLLER}.sensor.seed"
 SEED_MAX = 2**31 - 1
+#: the most runs a campaign may ask for (a typo of 10**9 runs would queue for ever)
+RUNS_MAX = 10**7
+#: bounds of an integers distribution and of the campaign seed: what numpy draws with (int64)
+INT_MAX = 2**63 - 1
 
 #: the default campaign: every per-body model error, sensor noise, bias and delay, and the disturbance
 #: drawn around the reference mission. The magnitudes are illustrative assumptions of this tool (the
@@ -123,9 +128,28 @@ class CampaignError(ValueError):
 
 
 def _number(x, where: str) -> float:
-    if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-        raise CampaignError(f"{where} = {x!r}: expected a finite number")
+    if isinstance(x, bool) or not isinstance(x, (int, float)) or not _finite_number(x):
+        raise CampaignError(f"{where} = {_short(x)}: expected a finite number")
     return float(x)
+
+
+def _finite_number(x: int | float) -> bool:
+    try:
+        return math.isfinite(x)
+    except OverflowError:   # an integer beyond the float range
+        return False
+
+
+def _short(x, limit: int = 60) -> str:
+    """``repr(x)`` of at most ``limit`` characters (an integer of 400 digits stays readable)."""
+    if isinstance(x, int) and not isinstance(x, bool) and not -INT_MAX <= x <= INT_MAX:
+        return "an integer beyond +-2**63" if _finite_number(x) else "an integer beyond the float range"
+    text = repr(x)
+    return text if len(text) <= limit else text[:limit] + " ..."
+
+
+def _whole(x, lo: int, hi: int) -> bool:
+    return not isinstance(x, bool) and isinstance(x, int) and lo <= x <= hi
 
 
 @dataclass(frozen=True)
@@ -140,13 +164,13 @@ class Spec:
     @classmethod
     def parse(cls, raw, where: str) -> "Spec":
         if not isinstance(raw, dict):
-            if isinstance(raw, (bool, int, float, str)) and not (isinstance(raw, float) and not math.isfinite(raw)):
+            if isinstance(raw, (bool, str)) or (isinstance(raw, (int, float)) and _finite_number(raw)):
                 return cls(None, value=raw)
-            raise CampaignError(f"{where} = {raw!r}: expected a number, a boolean or a distribution "
+            raise CampaignError(f"{where} = {_short(raw)}: expected a number, a boolean or a distribution "
                                 f"{{\"dist\": ...}}")
         dist = raw.get("dist")
-        if dist not in DISTRIBUTIONS:
-            raise CampaignError(f"{where}: \"dist\" = {dist!r}: choose one of {', '.join(DISTRIBUTIONS)}")
+        if not isinstance(dist, str) or dist not in DISTRIBUTIONS:
+            raise CampaignError(f"{where}: \"dist\" = {_short(dist)}: choose one of {', '.join(DISTRIBUTIONS)}")
         required, optional = DISTRIBUTIONS[dist]
         unknown = sorted(set(raw) - set(required) - set(optional) - set(_OPTIONS))
         if unknown:
@@ -169,9 +193,9 @@ class Spec:
                 Spec.parse(v, f"{where}.values")
         elif dist == "integers":
             lo, hi = args["low"], args["high"]
-            if any(isinstance(x, bool) or not isinstance(x, int) for x in (lo, hi)) or lo > hi:
-                raise CampaignError(f"{where}: integers low = {lo!r}, high = {hi!r}: expected integers "
-                                    f"with low <= high (both included)")
+            if not (_whole(lo, -INT_MAX, INT_MAX) and _whole(hi, -INT_MAX, INT_MAX)) or lo > hi:
+                raise CampaignError(f"{where}: integers low = {_short(lo)}, high = {_short(hi)}: expected integers "
+                                    f"within +-2**63 with low <= high (both included)")
         else:
             for k in args:
                 args[k] = _number(args[k], f"{where}.{k}")
@@ -253,25 +277,28 @@ class Campaign:
             raise CampaignError(f"{where}: unknown key(s) {unknown}; a campaign has {', '.join(_CAMPAIGN_KEYS)}")
         full = {**DEFAULT_CAMPAIGN, **d}
         runs, seed = full["runs"], full["seed"]
-        if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
-            raise CampaignError(f"{where}: runs = {runs!r}: expected a whole number >= 1")
-        if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-            raise CampaignError(f"{where}: seed = {seed!r}: expected a whole number >= 0")
+        if not _whole(runs, 1, RUNS_MAX):
+            raise CampaignError(f"{where}: runs = {_short(runs)}: expected a whole number >= 1 "
+                                f"(at most {RUNS_MAX:.0e})")
+        if not _whole(seed, 0, INT_MAX):
+            raise CampaignError(f"{where}: seed = {_short(seed)}: expected a whole number >= 0 (below 2**63)")
         methods = full["methods"]
         if isinstance(methods, str):
             methods = [methods]
-        if not isinstance(methods, (list, tuple)) or not methods or any(m not in METHODS for m in methods) \
-                or len(set(methods)) != len(methods):
-            raise CampaignError(f"{where}: methods = {methods!r}: expected distinct names from {', '.join(METHODS)}")
+        if not isinstance(methods, (list, tuple)) or not methods \
+                or any(not isinstance(m, str) or m not in METHODS for m in methods) or len(set(methods)) != len(methods):
+            raise CampaignError(f"{where}: methods = {_short(methods)}: expected distinct names from "
+                                f"{', '.join(METHODS)}")
         for key in ("stop", "step"):
             if full[key] is not None and not _number(full[key], f"{where}: {key}") > 0:
                 raise CampaignError(f"{where}: {key} = {full[key]!r}: must be > 0")
         if full["master"] not in ("jacobi", "gauss-seidel"):
-            raise CampaignError(f"{where}: master = {full['master']!r}: choose jacobi or gauss-seidel")
-        if full["fmi"] not in (2, 3):
-            raise CampaignError(f"{where}: fmi = {full['fmi']!r}: choose 2 or 3")
+            raise CampaignError(f"{where}: master = {_short(full['master'])}: choose jacobi or gauss-seidel")
+        if isinstance(full["fmi"], bool) or full["fmi"] not in (2, 3):
+            raise CampaignError(f"{where}: fmi = {_short(full['fmi'])}: choose 2 or 3")
         if full["controller"] not in CONTROLLERS:
-            raise CampaignError(f"{where}: controller = {full['controller']!r}: choose {' or '.join(CONTROLLERS)}")
+            raise CampaignError(f"{where}: controller = {_short(full['controller'])}: choose "
+                                f"{' or '.join(CONTROLLERS)}")
         table = full["parameters"]
         if not isinstance(table, dict):
             raise CampaignError(f"{where}: parameters: expected a table of parameter name -> value or distribution")
@@ -288,18 +315,19 @@ class Campaign:
     @classmethod
     def from_file(cls, path: str | Path) -> "Campaign":
         path = Path(path)
+        text = read_text_file(path, "campaign file", CampaignError)   # bounded, UTF-8: "<file>: <problem>"
+        if path.suffix.lower() != ".toml":
+            return cls.from_dict(parse_json(text, str(path), CampaignError), str(path))
+        import tomllib
         try:
-            text = path.read_text()
-        except OSError as exc:
-            raise CampaignError(f"{path}: cannot read the campaign file ({exc.strerror})") from None
-        try:
-            if path.suffix.lower() == ".toml":
-                import tomllib
-                d = tomllib.loads(text)
-            else:
-                d = json.loads(text)
-        except ValueError as exc:
-            raise CampaignError(f"{path}: not valid {'TOML' if path.suffix.lower() == '.toml' else 'JSON'}: {exc}") from None
+            d = tomllib.loads(text)
+            check_tree(d, CampaignError)
+        except tomllib.TOMLDecodeError as exc:
+            raise CampaignError(f"{path}: not valid TOML: {exc}") from None
+        except RecursionError:
+            raise CampaignError(f"{path}: not valid TOML: arrays and tables nested too deep") from None
+        except CampaignError as exc:
+            raise CampaignError(f"{path}: {exc}") from None
         return cls.from_dict(d, str(path))
 
     def to_dict(self) -> dict:
@@ -574,17 +602,16 @@ class RunsFile:
 
     def _load(self) -> None:
         raw = self.path.read_bytes()
-        if not raw.endswith(b"\n"):           # a row cut short by a kill: drop it, it will run again
-            raw = raw[:raw.rfind(b"\n") + 1]
-            self.path.write_bytes(raw)
-        rows = list(csv.reader(io.StringIO(raw.decode("utf-8"))))
+        rows = _csv_rows(self.path, raw, complete=True)   # checked before the file is touched
         if not rows or rows[0] != self.columns:
             raise CampaignError(f"{self.path}: its columns are not this campaign's (another campaign or "
                                 f"package wrote it); use --fresh or another --out")
         for k, row in enumerate(rows[1:], start=2):
             if len(row) != len(self.columns):
                 raise CampaignError(f"{self.path}, line {k}: {len(row)} fields, expected {len(self.columns)}")
-            self.done.add((int(row[0]), row[1]))
+            self.done.add((_run_index(self.path, k, row[0]), row[1]))
+        if not raw.endswith(b"\n"):           # a row cut short by a kill: drop it, it will run again
+            self.path.write_bytes(raw[:raw.rfind(b"\n") + 1])
 
     def append(self, row: dict) -> None:
         self._writer.writerow([_cell(row.get(c)) for c in self.columns])
@@ -596,9 +623,56 @@ class RunsFile:
 
 
 def read_runs(path: str | Path) -> list[dict]:
-    """The rows of a runs.csv as dicts of strings."""
-    with Path(path).open(newline="") as f:
-        return list(csv.DictReader(f))
+    """The rows of a runs.csv as dicts of strings (CampaignError ``<file>, line <k>: <problem>`` for a file
+    that is not one: binary, not UTF-8, a row of another length, an index that is not a whole number)."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise CampaignError(f"{path}: cannot read the runs file ({exc.strerror or exc})") from None
+    rows = _csv_rows(path, raw)
+    if not rows:
+        return []
+    header, out = rows[0], []
+    for k, row in enumerate(rows[1:], start=2):
+        if len(row) != len(header):
+            raise CampaignError(f"{path}, line {k}: {len(row)} fields, expected {len(header)}")
+        record = dict(zip(header, row))
+        if "index" in record:
+            _run_index(path, k, record["index"])
+        out.append(record)
+    return out
+
+
+def _csv_rows(path: Path, raw: bytes, complete: bool = False) -> list[list[str]]:
+    """The rows of a runs.csv's bytes (``complete``: only the lines that end in a newline; the rest is a row
+    cut short); CampaignError for binary (anywhere) or non-UTF-8 content, malformed CSV."""
+    hint = "not a runs.csv; use --fresh or another --out"
+    nul = raw.find(b"\0")
+    if nul >= 0:
+        raise CampaignError(f"{path}, line {raw.count(NEWLINE, 0, nul) + 1}: NUL byte: binary data, {hint}")
+    if complete:
+        raw = raw[:raw.rfind(NEWLINE) + 1]
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise CampaignError(f"{path}, line {raw.count(NEWLINE, 0, exc.start) + 1}: byte 0x{raw[exc.start]:02x} "
+                            f"is not UTF-8, {hint}") from None
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        return list(reader)
+    except csv.Error as exc:
+        raise CampaignError(f"{path}, line {reader.line_num}: {exc}, {hint}") from None
+
+
+NEWLINE = b"\n"
+
+
+def _run_index(path: Path, line: int, cell: str) -> int:
+    if not (cell.isascii() and cell.isdigit() and len(cell) <= 18):
+        raise CampaignError(f"{path}, line {line}: index: {_short(cell)} is not a run index (a whole number "
+                            f">= 0); use --fresh or another --out")
+    return int(cell)
 
 
 @dataclass
@@ -642,6 +716,28 @@ def prepare(campaign: Campaign, ssp: str | Path) -> Prepared:
     return Prepared(campaign, ssp, sha, resolve(campaign, parameter_catalogue(system)))
 
 
+def read_description(path: Path) -> dict:
+    """A campaign folder's ``campaign.json``: an object with a valid "campaign" table and the package's
+    "ssp_sha256" text; CampaignError ``<file>: <field>: <problem>`` (with the way out) otherwise."""
+    hint = "use --fresh to start over or another --out"
+    try:
+        d = parse_json(read_text_file(path, "campaign description", CampaignError), str(path), CampaignError)
+    except CampaignError as exc:
+        raise CampaignError(f"{exc}; {hint}") from None
+    if not isinstance(d, dict):
+        raise CampaignError(f"{path}: expected an object with \"campaign\" and \"ssp_sha256\"; {hint}")
+    if not isinstance(d.get("campaign"), dict):
+        raise CampaignError(f"{path}: campaign: {'missing' if 'campaign' not in d else 'expected a table'}; {hint}")
+    if not isinstance(d.get("ssp_sha256"), str):
+        raise CampaignError(f"{path}: ssp_sha256: {'missing' if 'ssp_sha256' not in d else 'expected text'}; "
+                            f"{hint}")
+    try:
+        Campaign.from_dict(d["campaign"], f"{path}: campaign")
+    except CampaignError as exc:
+        raise CampaignError(f"{exc}; {hint}") from None
+    return d
+
+
 def _check_folder(out: Path, prepared: Prepared, fresh: bool) -> None:
     out.mkdir(parents=True, exist_ok=True)
     desc_path, runs_path = out / "campaign.json", out / "runs.csv"
@@ -649,14 +745,14 @@ def _check_folder(out: Path, prepared: Prepared, fresh: bool) -> None:
         for p in (runs_path, out / "summary.json", out / "summary.md"):
             p.unlink(missing_ok=True)
     elif desc_path.exists() and runs_path.exists():
-        old = json.loads(desc_path.read_text())
-        old_campaign = Campaign.from_dict(old["campaign"]).identity()
+        old = read_description(desc_path)
+        old_campaign = Campaign.from_dict(old["campaign"]).identity()   # checked by read_description
         if old_campaign != prepared.campaign.identity():
             raise CampaignError(f"{out} holds another campaign ({desc_path}); use --fresh to replace it or "
                                 f"another --out")
-        if old.get("ssp_sha256") != prepared.sha:
+        if old["ssp_sha256"] != prepared.sha:
             raise CampaignError(f"{out}: the campaign there ran another SSP package (SHA-256 "
-                                f"{old.get('ssp_sha256', '?')[:12]}, now {prepared.sha[:12]}: FMUs rebuilt?); "
+                                f"{old['ssp_sha256'][:12]}, now {prepared.sha[:12]}: FMUs rebuilt?); "
                                 f"use --fresh to start over or another --out")
     desc_path.write_text(json.dumps(prepared.description(), indent=2, default=str) + "\n")
 
