@@ -17,6 +17,7 @@ import pytest
 from satfmu.analysis import montecarlo as mc
 from satfmu.analysis.montecarlo import Campaign, CampaignError, RunsFile, read_description, read_runs
 from satfmu.plant.parameters import MAX_FILE_BYTES, ParameterError, load_parameters, reference_dict
+from test_parameters import _bad as bad
 
 
 @pytest.fixture(autouse=True)
@@ -180,13 +181,6 @@ def test_a_utf8_byte_order_mark_is_accepted(files):
 
 
 def test_parsed_dict_values_beyond_the_float_range_and_physical_ranges_are_named():
-    def bad(mutate):
-        d = reference_dict()
-        mutate(d)
-        with pytest.raises(ParameterError) as info:
-            load_parameters(d)
-        return str(info.value)
-
     assert bad(lambda d: d["base"].update(mass=10 ** 5000)).startswith(
         "base.mass: integer of 5001 digits is beyond the float range")
     assert bad(lambda d: d["arm_b"]["cross"].update(mass=1e-7)) == \
