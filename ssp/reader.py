@@ -16,6 +16,11 @@ A package can hold several variants (``SystemStructure.ssd`` plus further ``.ssd
 root, as SSP 1.0 allows); :func:`list_variants` names them and ``read_ssp(path, variant=...)`` picks
 one. Values that match no settable variable of the FMU are ignored with a warning, as the standard
 says, and the warnings are kept in ``SystemDescription.warnings``.
+
+Hostile packages are refused (:class:`SSPError`, naming the member/component and the limit):
+archives over the :class:`PackageLimits` (the .ssp and each FMU in it), names and URIs that leave
+the package (``file:`` URIs outside it only with ``allow_external``), connections joining two
+outputs or two inputs, connectors whose type or kind disagrees with the FMU's variable.
 """
 from __future__ import annotations
 

@@ -232,26 +232,20 @@ def test_sub_system_input_fed_from_inside_is_an_error(tmp_path, tmpdir_clean):
 
 # -- row 14: connector types and kinds against the FMU; file: URIs outside the package ------------
 
-def test_connector_type_must_match_the_fmu_variable(tmp_path, tmpdir_clean):
-    body = oscillator_system().replace('<ssd:Connector name="F" kind="input"><ssc:Real/>',
-                                       '<ssd:Connector name="F" kind="input"><ssc:Integer/>', 1)
-    pkg = _pkg(tmp_path, body)
-    with pytest.raises(SSPError, match="component 'mass': connector 'F' is typed Integer, the FMU's variable 'F' "
-                                       "is Real"):
+@pytest.mark.parametrize("old, new, message", [
+    # the mass's input F typed Integer: the FMU's F is Real
+    ('<ssd:Connector name="F" kind="input"><ssc:Real/>', '<ssd:Connector name="F" kind="input"><ssc:Integer/>',
+     "component 'mass': connector 'F' is typed Integer, the FMU's variable 'F' is Real"),
+    # the spring's parameter k declared an output (unconnected)
+    ('<ssd:Connector name="F" kind="output">', '<ssd:Connector name="k" kind="output"><ssc:Real/></ssd:Connector>'
+                                               '<ssd:Connector name="F" kind="output">',
+     "component 'spring': connector 'k' is of kind output, the FMU's variable 'k' has causality parameter"),
+])
+def test_connector_type_and_kind_must_match_the_fmu_variable(tmp_path, tmpdir_clean, old, new, message):
+    pkg = _pkg(tmp_path, oscillator_system().replace(old, new, 1))
+    with pytest.raises(SSPError, match=re.escape(message)):
         read_ssp(pkg)
-    _validate_fails(pkg, "connector 'F' is typed Integer")
-
-
-def test_connector_kind_must_match_the_fmu_causality(tmp_path, tmpdir_clean):
-    # the SSD declares the spring's parameter k an output (unconnected): the FMU says it is a parameter
-    body = oscillator_system().replace('<ssd:Connector name="F" kind="output">',
-                                       '<ssd:Connector name="k" kind="output"><ssc:Real/></ssd:Connector>'
-                                       '<ssd:Connector name="F" kind="output">', 1)
-    pkg = _pkg(tmp_path, body)
-    with pytest.raises(SSPError, match="component 'spring': connector 'k' is of kind output, the FMU's variable 'k' "
-                                       "has causality parameter"):
-        read_ssp(pkg)
-    _validate_fails(pkg, "connector 'k' is of kind output")
+    _validate_fails(pkg, message)
 
 
 def test_connected_connector_the_fmu_lacks_is_an_error(tmp_path, tmpdir_clean):
