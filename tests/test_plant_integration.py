@@ -125,9 +125,12 @@ def test_default_meets_the_1e9_goal_on_the_mission(plant_fmus):
     RK4 run at 0.1 ms: bench/bench_work_precision.py) at every communication point."""
     from satfmu.ssp import run_case
 
-    default = run_case("ffpd")
-    tight = run_case("ffpd", parameters={"plant.solver.method": SOLVER_DP54, "plant.solver.rtol": 1e-13,
-                                         "plant.solver.atol": 1e-13})
+    from ssp_helpers import transposition_package
+
+    ssp = transposition_package(plant_fmus)      # the session's FMUs, not whatever build/ holds
+    default = run_case("ffpd", ssp=ssp, progress=False)
+    tight = run_case("ffpd", ssp=ssp, progress=False, parameters={"plant.solver.method": SOLVER_DP54,
+                                                                  "plant.solver.rtol": 1e-13, "plant.solver.atol": 1e-13})
     r, e = names("plant.base.r", 3), names("plant.base.euler", 3)
     assert len(default.time) == 6001
     assert max(np.abs(default[n] - tight[n]).max() for n in r) <= 1e-9
