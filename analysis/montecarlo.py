@@ -49,6 +49,7 @@ different campaign or package in the same folder is refused (``--fresh`` starts 
 from __future__ import annotations
 
 import argparse
+import atexit
 import copy
 import csv
 import hashlib
@@ -56,6 +57,8 @@ import io
 import json
 import math
 import os
+import shutil
+import signal
 import socket
 import sys
 import tempfile
@@ -519,7 +522,9 @@ _MASTERS: dict[tuple, Any] = {}                   # (sha256, fmi, controller, th
 
 
 def _package(sha: str, data: bytes | str) -> Path:
-    """The package on this machine: the given path, or the scattered bytes written once to a temp file."""
+    """The package on this machine: the given path, or the scattered bytes written to a file of this
+    process's own private folder (``mkdtemp``, mode 0700, removed when the process exits), checked
+    against the campaign's SHA-256 before it is used: no other user or process can substitute it."""
     with _WORKER_LOCK:
         path = _PACKAGES.get(sha)
         if path is not None and path.is_file():
@@ -529,12 +534,12 @@ def _package(sha: str, data: bytes | str) -> Path:
         else:
             if hashlib.sha256(data).hexdigest() != sha:
                 raise RuntimeError(f"the SSP package received by this worker does not match its SHA-256 {sha}")
-            # one file per package version on this machine, shared by its worker processes
-            path = Path(tempfile.gettempdir()) / f"satfmu_montecarlo_{sha[:16]}.ssp"
-            if not (path.is_file() and path.stat().st_size == len(data)):
-                tmp = path.with_name(f"{path.name}.{os.getpid()}.part")
-                tmp.write_bytes(data)
-                tmp.replace(path)
+            folder = Path(tempfile.mkdtemp(prefix=f"satfmu_montecarlo_{os.getpid()}_"))
+            atexit.register(shutil.rmtree, folder, ignore_errors=True)
+            path = folder / f"{sha[:16]}.ssp"
+            path.write_bytes(data)
+            if hashlib.sha256(path.read_bytes()).hexdigest() != sha:
+                raise RuntimeError(f"{path}: the package written does not read back with its SHA-256 {sha}")
         _PACKAGES[sha] = path
         return path
 
@@ -553,8 +558,9 @@ def worker_master(sha: str, data: bytes | str, fmi: int, controller: str):
 
 
 def run_task(sha: str, data: bytes | str, task: dict) -> dict:
-    """One co-simulation of a campaign: the row of runs.csv as a dict (never raises for a failed run)."""
-    from satfmu.ssp import MasterError
+    """One co-simulation of a campaign: the row of runs.csv as a dict (never raises for a failed run;
+    status ``timeout`` when it outran ``task["timeout"]`` seconds)."""
+    from satfmu.ssp.master import MasterError, MasterTimeout
 
     t0 = time.perf_counter()
     metrics, status, error = {}, "ok", ""
@@ -563,10 +569,10 @@ def run_task(sha: str, data: bytes | str, task: dict) -> dict:
         parameters = {f"{CONTROLLER}.method": METHODS[task["method"]], **task["parameters"]}
         try:
             result = master.run(stop_time=task["stop"], step=task["step"], algorithm=task["master"],
-                                parameters=parameters, progress=False)
+                                parameters=parameters, progress=False, timeout=task.get("timeout"))
             metrics = result.metrics()
         except MasterError as err:
-            status, error = "failed", str(err)
+            status, error = ("timeout" if isinstance(err, MasterTimeout) else "failed"), str(err)
             if err.result is not None and len(err.result):
                 metrics = err.result.metrics()
     except Exception as exc:                  # anything else is recorded too: the campaign goes on
@@ -761,16 +767,53 @@ def _check_folder(out: Path, prepared: Prepared, fresh: bool) -> None:
 # executors: Dask (LocalCluster or an existing scheduler), or this process
 # --------------------------------------------------------------------------
 
-def _run_local(prepared: Prepared, tasks: list[dict], on_row: Callable) -> None:
-    for task in tasks:
-        on_row(run_task(prepared.sha, str(prepared.ssp), task))
+class _Pressed:
+    """Ctrl-C (SIGINT) and SIGTERM noticed while a run in this process was going: whatever the run made
+    of it (an FMU may turn an interrupt into a failed call), that run is not a result. Installed in
+    the main thread only; the previous handlers are restored on exit."""
+
+    def __init__(self):
+        self.signals: list[int] = []
+        self.previous: dict = {}
+
+    def __enter__(self):
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            try:
+                previous = signal.getsignal(sig)
+                signal.signal(sig, self._handle)
+                self.previous[sig] = previous
+            except ValueError:           # not the main thread: nothing to install
+                pass
+        return self
+
+    def _handle(self, signum, frame):
+        self.signals.append(signum)
+        previous = self.previous.get(signum)
+        if callable(previous):
+            previous(signum, frame)      # the host's (Python's default SIGINT handler raises KeyboardInterrupt)
+        if signum == signal.SIGTERM:
+            raise SystemExit(128 + signal.SIGTERM)
+        raise KeyboardInterrupt
+
+    def __exit__(self, *exc) -> None:
+        for sig, previous in self.previous.items():
+            signal.signal(sig, previous)
+
+
+def _run_local(prepared: Prepared, tasks: Iterable[dict], on_row: Callable) -> None:
+    with _Pressed() as pressed:
+        for task in tasks:
+            row = run_task(prepared.sha, str(prepared.ssp), task)
+            if pressed.signals:          # interrupted inside the run: not recorded, resume runs it again
+                raise KeyboardInterrupt
+            on_row(row)
 
 
 def _failed_row(task: dict, exc: BaseException) -> dict:
     return _row(task, "failed", f"{type(exc).__name__}: {exc}", {}, None, None)
 
 
-def _run_dask(prepared: Prepared, tasks: list[dict], on_row: Callable, client) -> None:
+def _run_dask(prepared: Prepared, tasks: Iterable[dict], on_row: Callable, client) -> None:
     from distributed import as_completed
 
     data = client.scatter(prepared.ssp.read_bytes(), broadcast=True, hash=False)
@@ -827,12 +870,17 @@ class _Cluster:
 
 def run_campaign(campaign: Campaign, out: str | Path, *, ssp: str | Path | None = None, workers: int | None = None,
                  scheduler: str | None = None, client=None, fresh: bool = False, progress: bool = True,
-                 report: bool = True) -> dict:
+                 report: bool = True, run_timeout: float | None = None) -> dict:
     """Run (or resume) a campaign into ``out``; returns {"executed", "skipped", "failed", "rows", "elapsed_s"}.
 
     ``client``: an existing dask.distributed Client (kept open); else ``scheduler`` (an address), else a
     LocalCluster of ``workers`` processes (default: one per core); ``workers=0`` runs in this process.
+    ``run_timeout``: wall-clock seconds per run; a run that outruns it is recorded with status ``timeout``
+    (a resource limit of this invocation, not part of the campaign). Runs are drawn as they are
+    submitted, so the first rows come at once however many runs the campaign has.
     """
+    if run_timeout is not None and not (isinstance(run_timeout, (int, float)) and run_timeout > 0):
+        raise CampaignError(f"run timeout = {run_timeout!r}: must be a number of seconds > 0")
     from tqdm import tqdm
 
     from satfmu.ssp.run import default_ssp
@@ -842,9 +890,11 @@ def run_campaign(campaign: Campaign, out: str | Path, *, ssp: str | Path | None 
     prepared = prepare(campaign, ssp if ssp is not None else default_ssp())
     _check_folder(out, prepared, fresh)
     runs = RunsFile(out / "runs.csv", prepared.columns)
-    todo = [(i, m) for i in range(campaign.runs) for m in campaign.methods if (i, m) not in runs.done]
     total = campaign.runs * len(campaign.methods)
-    counts = {"executed": 0, "failed": 0, "skipped": total - len(todo)}
+    methods = set(campaign.methods)
+    done = sum(1 for i, m in runs.done if i < campaign.runs and m in methods)
+    todo = ((i, m) for i in range(campaign.runs) for m in campaign.methods if (i, m) not in runs.done)
+    counts = {"executed": 0, "failed": 0, "skipped": done}
     bar = tqdm(total=total, initial=counts["skipped"], unit="run", desc="monte carlo", disable=not progress,
                smoothing=0.1)
 
@@ -858,8 +908,8 @@ def run_campaign(campaign: Campaign, out: str | Path, *, ssp: str | Path | None 
 
     cluster = None
     try:
-        tasks = [prepared.task(i, m) for i, m in todo]
-        if tasks:
+        tasks = ({**prepared.task(i, m), "timeout": run_timeout} for i, m in todo)   # drawn as they go
+        if done < total:
             if client is None and workers == 0 and scheduler is None:
                 _run_local(prepared, tasks, on_row)
             else:
@@ -948,7 +998,7 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
             print(f"written: {out / 'summary.md'}, {out / 'summary.json'}")
             return 0
         res = run_campaign(campaign, out, ssp=ssp, workers=args.workers, scheduler=args.scheduler,
-                           fresh=args.fresh, progress=not args.no_progress)
+                           fresh=args.fresh, progress=not args.no_progress, run_timeout=args.run_timeout)
     except (CampaignError, FileNotFoundError) as exc:
         print(f"satfmu montecarlo: {exc}", file=sys.stderr)
         return 2
@@ -1017,6 +1067,9 @@ def register(sub) -> None:
                    help="output folder (default build/montecarlo)")
     p.add_argument("--ssp", type=Path, default=None, help="the SSP package (default: build it, build/ssp/Transposition.ssp)")
     p.add_argument("--fresh", action="store_true", help="discard the runs already in --out and start over")
+    p.add_argument("--run-timeout", type=float, default=None, metavar="S",
+                   help="wall-clock limit per run in s: a run that outruns it is recorded with status timeout "
+                        "(default: none)")
     p.add_argument("--replay", type=int, default=None, metavar="INDEX",
                    help="run this index alone in this process, print its row and compare it with runs.csv")
     p.add_argument("--report-only", action="store_true", help="only rewrite summary and figures from runs.csv")
