@@ -435,7 +435,9 @@ static void frame_advance(frame *f, const sat_row *row, double ct, double st)
  * per row.
  * ====================================================================== */
 
-enum { DYN_ACC = 1, DYN_VEL = 2, DYN_INERTIA = 4 };
+/* DYN_MOMENT: only the mass and first moment of the composite (J.m, J.h; J.I left zero), computed as
+ * DYN_INERTIA computes them (bit for bit), without the 3x3 congruences of the inertia. */
+enum { DYN_ACC = 1, DYN_VEL = 2, DYN_INERTIA = 4, DYN_MOMENT = 8 };
 
 /* A body set about a point: mass, first moment, inertia (all in one frame). */
 typedef struct {
@@ -445,7 +447,7 @@ typedef struct {
 /* In the frame of one chain's mount, about its origin. */
 typedef struct {
     double w[6];       /* DYN_ACC: inertial wrench [f; n]; DYN_VEL: momentum [P; L] */
-    inertia_at J;      /* DYN_INERTIA */
+    inertia_at J;      /* DYN_INERTIA (DYN_MOMENT: m and h only) */
 } chain_sums;
 
 /* out = S v for a symmetric S (upper triangle read) */
@@ -557,19 +559,30 @@ static inline void inertia_shift(double I[9], double m, const double d[3], const
     I[5] += o12; I[7] += o12;
 }
 
-/* Carry a body set (in) about O + p, rotated by R, to O, and add it to out. */
-static void inertia_carry(const double R[9], const double p[3], const inertia_at *in, inertia_at *out)
+/* Carry the mass and first moment of a body set (in) about O + p, rotated by R, to O, and add them to out;
+ * h = R in->h is returned for the inertia shift. */
+static inline void moment_carry(const double R[9], const double p[3], const inertia_at *in, inertia_at *out,
+                                double h[3])
 {
-    double I[9], h[3];
-    congruence(R, in->I, I);
     matvec(R, in->h, h);
-    inertia_shift(I, in->m, p, h);
     out->m += in->m;
     for (int i = 0; i < 3; ++i)
         out->h[i] += h[i] + in->m * p[i];
+}
+
+/* Carry a body set (in) about O + p, rotated by R, to O, and add it to out (inertia: only if `full`). */
+static void inertia_carry(const double R[9], const double p[3], const inertia_at *in, inertia_at *out, int full)
+{
+    double I[9], h[3];
+    moment_carry(R, p, in, out, h);
+    if (!full)
+        return;
+    congruence(R, in->I, I);
+    inertia_shift(I, in->m, p, h);
     for (int i = 0; i < 9; ++i)
         out->I[i] += I[i];
 }
+
 
 /* --- Arm-b: constants of one segment's universal joints (paper: passive joints mirror the active one)
  *
@@ -699,7 +712,9 @@ static void uj_segment(sat_uj *u, const sat_model *m, double cp, double sp, doub
     uj_link(u, &m->arm_b_link, yd, ydd, mode);
 }
 
-/* --- one chain, outward then inward */
+/* --- one chain, outward then inward
+ * mode: DYN_ACC, DYN_VEL or 0 (no wrench); inertia: DYN_INERTIA (mass, first moment, inertia),
+ * DYN_MOMENT (mass and first moment) or 0. */
 
 typedef struct {
     double w[3], wd[3], a[3];  /* angular velocity, acceleration, acceleration (DYN_VEL: velocity) of the origin */
@@ -789,9 +804,10 @@ static void arm_a_pass(const sat_model *m, sat_data *d, const joint_trig *tr, co
             J.m += b->mass;
             for (int k = 0; k < 3; ++k)
                 J.h[k] += b->mcom[k];
-            for (int k = 0; k < 9; ++k)
-                J.I[k] += b->inertia_origin[k];
-            inertia_carry(R, p, &J, &c);
+            if (inertia == DYN_INERTIA)
+                for (int k = 0; k < 9; ++k)
+                    J.I[k] += b->inertia_origin[k];
+            inertia_carry(R, p, &J, &c, inertia == DYN_INERTIA);
             J = c;
         }
     }
@@ -882,9 +898,10 @@ static void arm_b_pass(const sat_model *m, sat_data *d, const joint_trig *tr, co
         }
         if (inertia) {
             inertia_at c = {u->mu, {u->hu[0], u->hu[1], u->hu[2]}, {0}};
-            memcpy(c.I, u->Iu, sizeof c.I);
+            if (inertia == DYN_INERTIA)
+                memcpy(c.I, u->Iu, sizeof c.I);
             if (n < NU - 1)
-                inertia_carry(u->Ru, u->pu, &J, &c);
+                inertia_carry(u->Ru, u->pu, &J, &c, inertia == DYN_INERTIA);
             J = c;
         }
     }
@@ -898,18 +915,17 @@ typedef struct {
     inertia_at J;         /* arms' mass, first moment, inertia */
 } arm_sums;
 
-static void arms(const sat_model *m, sat_data *d, const sat_base *b, const double acc[6], const double q[SAT_NQ],
-                 const double qd[SAT_NQ], const double qdd[SAT_NQ], int mode, arm_sums *out)
+/* tr: the joint trig of q (trig_init). mode: DYN_ACC or DYN_VEL or neither, and DYN_INERTIA or DYN_MOMENT. */
+static void arms_trig(const sat_model *m, sat_data *d, const sat_base *b, const double acc[6], const joint_trig *tr,
+                      const double qd[SAT_NQ], const double qdd[SAT_NQ], int mode, arm_sums *out)
 {
     static const double zero[SAT_NQ];       /* qd, qdd given as NULL: at rest */
-    joint_trig tr;
-    trig_init(&tr, m, q);
     memset(out, 0, sizeof *out);
     if (qd == NULL)
         qd = zero;
     if (qdd == NULL)
         qdd = zero;
-    const int inertia = (mode & DYN_INERTIA) != 0;
+    const int inertia = (mode & DYN_INERTIA) ? DYN_INERTIA : (mode & DYN_MOMENT);
     const int dyn = mode & (DYN_ACC | DYN_VEL);
     for (int arm = 0; arm < 2; ++arm) {
         const double *mR = arm ? m->arm_b_mount_R : m->arm_a_mount_R;
@@ -923,14 +939,22 @@ static void arms(const sat_model *m, sat_data *d, const sat_base *b, const doubl
             chain_motion_start(&x0, b, acc, Rm, rho, dyn);
         chain_sums cs;
         if (arm)
-            arm_b_pass(m, d, &tr, &x0, qd, qdd, dyn, inertia, &cs);
+            arm_b_pass(m, d, tr, &x0, qd, qdd, dyn, inertia, &cs);
         else
-            arm_a_pass(m, d, &tr, &x0, qd, qdd, dyn, inertia, &cs);
+            arm_a_pass(m, d, tr, &x0, qd, qdd, dyn, inertia, &cs);
         if (dyn)
             wrench_carry(Rm, rho, cs.w, out->w);
         if (inertia)
-            inertia_carry(Rm, rho, &cs.J, &out->J);
+            inertia_carry(Rm, rho, &cs.J, &out->J, inertia == DYN_INERTIA);
     }
+}
+
+static void arms(const sat_model *m, sat_data *d, const sat_base *b, const double acc[6], const double q[SAT_NQ],
+                 const double qd[SAT_NQ], const double qdd[SAT_NQ], int mode, arm_sums *out)
+{
+    joint_trig tr;
+    trig_init(&tr, m, q);
+    arms_trig(m, d, b, acc, &tr, qd, qdd, mode, out);
 }
 
 /* H of a body set about the base CoM: [[m E, -[h]], [[h], J]] */
@@ -1057,18 +1081,16 @@ SATDYN_API void sat_composite_inertia(const sat_model *model, sat_data *data, co
 SATDYN_API const double *sat_data_reaction(const sat_data *data) { return data->reaction; }
 SATDYN_API const double *sat_data_H(const sat_data *data) { return data->H; }
 
-SATDYN_API void sat_momentum(const sat_model *model, sat_data *data, const sat_base *base,
-                             const double q[SAT_NQ], const double qd[SAT_NQ], const double h_wheels[3],
-                             double P[3], double L[3])
+/* P, L (about the inertial origin) from the arms' momentum S.w (DYN_VEL) */
+static void momentum_from_sums(const sat_model *model, const sat_base *base, const arm_sums *S,
+                               const double h_wheels[3], double P[3], double L[3])
 {
-    arm_sums S;
     double Jb[9], Jw[3], u[3];
-    arms(model, data, base, NULL, q, qd, NULL, DYN_VEL, &S);
     congruence(base->R, model->base.inertia, Jb);
     matvec(Jb, base->w, Jw);
     for (int i = 0; i < 3; ++i) {
-        P[i] = S.w[i] + model->base.mass * base->v[i];
-        L[i] = S.w[3 + i] + Jw[i];        /* about the base CoM so far */
+        P[i] = S->w[i] + model->base.mass * base->v[i];
+        L[i] = S->w[3 + i] + Jw[i];       /* about the base CoM so far */
     }
     if (h_wheels != NULL) {
         double hb[3];
@@ -1082,31 +1104,44 @@ SATDYN_API void sat_momentum(const sat_model *model, sat_data *data, const sat_b
         L[i] += u[i];
 }
 
+SATDYN_API void sat_momentum(const sat_model *model, sat_data *data, const sat_base *base,
+                             const double q[SAT_NQ], const double qd[SAT_NQ], const double h_wheels[3],
+                             double P[3], double L[3])
+{
+    arm_sums S;
+    arms(model, data, base, NULL, q, qd, NULL, DYN_VEL, &S);
+    momentum_from_sums(model, base, &S, h_wheels, P, L);
+}
+
+/* the system CoM from the arms' mass and first moment S.J (DYN_INERTIA or DYN_MOMENT) */
+static void com_from_sums(const sat_model *model, const sat_base *base, const arm_sums *S, double com[3])
+{
+    const double M = S->J.m + model->base.mass;
+    for (int i = 0; i < 3; ++i)
+        com[i] = base->r[i] + S->J.h[i] / M;
+}
+
 SATDYN_API void sat_center_of_mass(const sat_model *model, sat_data *data, const sat_base *base,
                                    const double q[SAT_NQ], double com[3])
 {
     arm_sums S;
-    arms(model, data, base, NULL, q, NULL, NULL, DYN_INERTIA, &S);
-    const double M = S.J.m + model->base.mass;
-    for (int i = 0; i < 3; ++i)
-        com[i] = base->r[i] + S.J.h[i] / M;
+    arms(model, data, base, NULL, q, NULL, NULL, DYN_MOMENT, &S);
+    com_from_sums(model, base, &S, com);
 }
 
-SATDYN_API void sat_arm_a_tip(const sat_model *model, sat_data *data, const sat_base *base,
-                              const double q[SAT_NQ], double p[3], double R[9], double J[6 * SAT_NA])
+/* Arm-a frame {7} from the trig of q (trig_arm_a or trig_init); see sat_arm_a_tip. */
+static void arm_a_tip_trig(const sat_model *model, const sat_base *base, const joint_trig *tr, double p[3],
+                           double R[9], double J[6 * SAT_NA])
 {
     frame f;
-    joint_trig tr;
     double ax[SAT_NA][3], org[SAT_NA][3];
-    (void)data;
-    trig_arm_a(&tr, model, q);
     frame_start(&f, base, model->arm_a_mount_R, model->arm_a_mount_p);
     for (int i = 0; i < SAT_NA; ++i) {
         ax[i][0] = f.R[2];
         ax[i][1] = f.R[5];
         ax[i][2] = f.R[8];
         memcpy(org[i], f.s, sizeof org[i]);
-        frame_advance(&f, &model->arm_a_row[i], tr.c[i], tr.s[i]);
+        frame_advance(&f, &model->arm_a_row[i], tr->c[i], tr->s[i]);
     }
     for (int i = 0; i < 3; ++i)
         p[i] = base->r[i] + f.s[i];
@@ -1123,6 +1158,15 @@ SATDYN_API void sat_arm_a_tip(const sat_model *model, sat_data *data, const sat_
             }
         }
     }
+}
+
+SATDYN_API void sat_arm_a_tip(const sat_model *model, sat_data *data, const sat_base *base,
+                              const double q[SAT_NQ], double p[3], double R[9], double J[6 * SAT_NA])
+{
+    joint_trig tr;
+    (void)data;
+    trig_arm_a(&tr, model, q);
+    arm_a_tip_trig(model, base, &tr, p, R, J);
 }
 
 SATDYN_API void sat_arm_b_monitoring(const sat_model *model, sat_data *data, const sat_base *base,
@@ -1171,13 +1215,38 @@ SATDYN_API void sat_arm_b_monitoring(const sat_model *model, sat_data *data, con
     }
 }
 
-SATDYN_API void sat_target_pose(const sat_model *model, sat_data *data, const sat_base *base,
-                                const double q[SAT_NQ], double p[3], double R[9])
+static void target_pose_trig(const sat_model *model, const sat_base *base, const joint_trig *tr, double p[3],
+                             double R[9])
 {
     double p7[3], R7[9], t[3];
-    sat_arm_a_tip(model, data, base, q, p7, R7, NULL);
+    arm_a_tip_trig(model, base, tr, p7, R7, NULL);
     matvec(R7, model->target_p7, t);
     for (int i = 0; i < 3; ++i)
         p[i] = p7[i] + t[i];
     matmul(R7, model->target_R7, R);
+}
+
+SATDYN_API void sat_target_pose(const sat_model *model, sat_data *data, const sat_base *base,
+                                const double q[SAT_NQ], double p[3], double R[9])
+{
+    joint_trig tr;
+    (void)data;
+    trig_arm_a(&tr, model, q);
+    target_pose_trig(model, base, &tr, p, R);
+}
+
+/* One trig of q, one pass of each arm at velocity level that also sums the mass and first moment
+ * (DYN_VEL | DYN_MOMENT: the two are independent sums of the same recursion), one frame chain of Arm-a;
+ * each result is computed with the operations of its single call, so the numbers are the same bits. */
+SATDYN_API void sat_outputs(const sat_model *model, sat_data *data, const sat_base *base, const double q[SAT_NQ],
+                            const double qd[SAT_NQ], const double h_wheels[3], double p_target[3],
+                            double R_target[9], double P[3], double L[3], double com[3])
+{
+    joint_trig tr;
+    arm_sums S;
+    trig_init(&tr, model, q);
+    target_pose_trig(model, base, &tr, p_target, R_target);
+    arms_trig(model, data, base, NULL, &tr, qd, NULL, DYN_VEL | DYN_MOMENT, &S);
+    momentum_from_sums(model, base, &S, h_wheels, P, L);
+    com_from_sums(model, base, &S, com);
 }

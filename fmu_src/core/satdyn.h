@@ -225,6 +225,15 @@ SATDYN_API void sat_center_of_mass(const sat_model *model, sat_data *data, const
 SATDYN_API void sat_target_pose(const sat_model *model, sat_data *data, const sat_base *base,
                                 const double q[SAT_NQ], double p[3], double R[9]);
 
+/* The three above in one call, for a host that reads them all at one state (the plant FMU's outputs):
+ * target pose (p_target, R_target) as sat_target_pose, P and L as sat_momentum, com as
+ * sat_center_of_mass, bit for bit (each result is computed with the operations of its own call), at
+ * about the cost of sat_momentum alone: the joint trig, the Arm-b segment constants and the recursion
+ * are shared. qd and h_wheels may be NULL (at rest, zero); every output must be given. */
+SATDYN_API void sat_outputs(const sat_model *model, sat_data *data, const sat_base *base, const double q[SAT_NQ],
+                            const double qd[SAT_NQ], const double h_wheels[3], double p_target[3],
+                            double R_target[9], double P[3], double L[3], double com[3]);
+
 /* Kinematics for inverse kinematics (only r and R of the base are used).
  * Arm-a frame {7} (capture point; z7 = approach axis): position p, rotation R
  * (frame {7} -> inertial) and, if J is not NULL, the 6x7 geometric Jacobian
