@@ -287,7 +287,7 @@ class Master:
             fmi = fmi_major(md)
             if fmi not in (2, 3):
                 raise MasterError(f"component {name!r}: FMI {md.fmiVersion} is not supported (FMI 2 and 3 only)")
-            unzipdir = self._tmp / _safe(name)
+            unzipdir = self._tmp / f"{len(self._slots)}_{_safe(name)}"   # the index: names never collide
             extract(str(comp.path), unzipdir=str(unzipdir))
             self._slots.append(_Slot(name, comp.path, md, fmi, unzipdir, dict(comp.parameters)))
         self._layout(record)
@@ -1003,7 +1003,8 @@ def _reraise_interrupt(s: _Slot) -> None:
 
 
 def _safe(name: str) -> str:
-    return "".join(ch if ch.isalnum() or ch in "._" else "_" for ch in name)
+    """A file-name part from a component name: letters, digits and "_" (no "." either: ".." stays inside)."""
+    return "".join(ch if ch.isalnum() or ch == "_" else "_" for ch in name)
 
 
 def _variable(slot: "_Slot", name: str):

@@ -191,3 +191,16 @@ def test_a_run_past_its_timeout_stops_with_the_steps_it_did(master):
     assert master.run(stop_time=1.0, step=0.01, progress=False, timeout=60.0).completed
     with pytest.raises(MasterError, match="timeout = -1"):
         master.run(stop_time=1.0, step=0.01, progress=False, timeout=-1)
+
+
+def test_components_whose_names_map_to_one_folder_get_their_own(loop):
+    """"k x" and "k_x" used to be extracted into the same folder ("k_x"), the second FMU over the first:
+    each component now has its own (numbered) folder, and the system runs as with plain names."""
+    f = synthetic_fmus()
+    cons = [Connection("k_x", "x", "k x", "x"), Connection("k_x", "v", "k x", "v"), Connection("k x", "F", "k_x", "F")]
+    odd = SystemDescription("osc", [Component("k x", "spring", f["spring"]), Component("k_x", "mass", f["mass"])],
+                            cons, 0.0, 1.0, 0.01)
+    with Master(odd, loop=loop) as m:
+        r = m.run(progress=False)
+    plain = run_system(_system(stop=1.0), progress=False)
+    assert np.array_equal(r["k_x.x"], plain["mass.x"])
