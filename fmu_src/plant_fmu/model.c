@@ -489,12 +489,11 @@ Status modelCalculateValues(ModelInstance *comp) {
         V(VR_DIST_T_APPLIED + j) = e->disturbance[3 + j];
     }
     matrix_to_euler_xyz(e->base.R, &V(VR_BASE_EULER));
+    /* target pose, momentum and system CoM in one kinematics pass (bit for bit the three separate calls) */
     double p[3], Rt[9];
-    sat_target_pose(&D->model, &comp->work.data, &e->base, e->q, p, Rt);
+    sat_outputs(&D->model, &comp->work.data, &e->base, e->q, e->qd, e->h_wheels, p, Rt, &V(VR_MOMENTUM_P),
+                &V(VR_MOMENTUM_L), &V(VR_SYSTEM_COM));
     for (int j = 0; j < 3; j++) V(VR_TARGET_R + j) = p[j];
     matrix_to_euler_zyx(Rt, &V(VR_TARGET_EULER));
-    sat_momentum(&D->model, &comp->work.data, &e->base, e->q, e->qd, e->h_wheels, &V(VR_MOMENTUM_P),
-                 &V(VR_MOMENTUM_L));
-    sat_center_of_mass(&D->model, &comp->work.data, &e->base, e->q, &V(VR_SYSTEM_COM));
     return OK;
 }
