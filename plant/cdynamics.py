@@ -215,6 +215,7 @@ _SIGNATURES = {
     "sat_momentum": (None, [_vp] * 8),
     "sat_center_of_mass": (None, [_vp] * 5),
     "sat_target_pose": (None, [_vp] * 6),
+    "sat_outputs": (None, [_vp] * 11),
     "sat_arm_a_tip": (None, [_vp] * 7),
     "sat_arm_b_monitoring": (None, [_vp] * 7),
 }
@@ -278,7 +279,7 @@ class CoreModel:
         self._w = np.ctypeslib.as_array(self._base.w)
         self._q, self._qd, self._qdd = np.zeros(NQ), np.zeros(NQ), np.zeros(NQ)
         self._acc_in, self._wext, self._hw = np.zeros(6), np.zeros(6), np.zeros(3)
-        self._out6, self._out3a, self._out3b = np.zeros(6), np.zeros(3), np.zeros(3)
+        self._out6, self._out3a, self._out3b, self._out3c = np.zeros(6), np.zeros(3), np.zeros(3), np.zeros(3)
         self._out9 = np.zeros((3, 3))
         self._H = np.zeros((6, 6))
         self._Ja, self._Jb = np.zeros((6, NA)), np.zeros((6, NB))
@@ -288,6 +289,7 @@ class CoreModel:
         self._pq, self._pqd, self._pqdd = A(self._q), A(self._qd), A(self._qdd)
         self._pacc, self._pwext, self._phw = A(self._acc_in), A(self._wext), A(self._hw)
         self._pout6, self._pout3a, self._pout3b, self._pout9 = A(self._out6), A(self._out3a), A(self._out3b), A(self._out9)
+        self._pout3c = A(self._out3c)
         self._pH, self._pJa, self._pJb = A(self._H), A(self._Ja), A(self._Jb)
         self._reaction = np.ctypeslib.as_array(lib.sat_data_reaction(d), shape=(6,))
         self._Hdata = np.ctypeslib.as_array(lib.sat_data_H(d), shape=(36,)).reshape(6, 6)
@@ -380,6 +382,20 @@ class CoreModel:
         self._q[:] = q
         self._lib.sat_center_of_mass(self._m, self._d, self._b, self._pq, self._pout3a)
         return self._out3a.copy()
+
+    def outputs(self, r_base, R_base, v_base, w_base, q, qd, h_wheels=None) -> tuple[Pose, np.ndarray, np.ndarray,
+                                                                                    np.ndarray]:
+        """``sat_outputs``: (target pose, P, L, system CoM) in one call, the same numbers as
+        :meth:`target_pose`, :meth:`momentum` and :meth:`center_of_mass`."""
+        self._set_pose(r_base, R_base)
+        self._set_twist(v_base, w_base)
+        self._q[:] = q
+        self._qd[:] = qd
+        self._hw[:] = 0.0 if h_wheels is None else h_wheels
+        self._lib.sat_outputs(self._m, self._d, self._b, self._pq, self._pqd, self._phw, self._pout3a, self._pout9,
+                              self._pout3b, self._pout3c, self._pout6)
+        return (Pose(self._out9.copy(), self._out3a.copy()), self._out3b.copy(), self._out3c.copy(),
+                self._out6[:3].copy())
 
     # ---------------------------------------------------------------- kinematics
     def target_pose(self, r_base, R_base, q) -> Pose:
