@@ -559,28 +559,38 @@ static inline void inertia_shift(double I[9], double m, const double d[3], const
     I[5] += o12; I[7] += o12;
 }
 
-/* Carry the mass and first moment of a body set (in) about O + p, rotated by R, to O, and add them to out;
- * h = R in->h is returned for the inertia shift. */
-static inline void moment_carry(const double R[9], const double p[3], const inertia_at *in, inertia_at *out,
-                                double h[3])
+/* Carry a body set (in) about O + p, rotated by R, to O, and add it to out. */
+static void inertia_carry(const double R[9], const double p[3], const inertia_at *in, inertia_at *out)
 {
+    double I[9], h[3];
+    congruence(R, in->I, I);
+    matvec(R, in->h, h);
+    inertia_shift(I, in->m, p, h);
+    out->m += in->m;
+    for (int i = 0; i < 3; ++i)
+        out->h[i] += h[i] + in->m * p[i];
+    for (int i = 0; i < 9; ++i)
+        out->I[i] += I[i];
+}
+
+/* The mass and first moment part of inertia_carry alone (the same operations: the same bits). */
+static void moment_carry(const double R[9], const double p[3], const inertia_at *in, inertia_at *out)
+{
+    double h[3];
     matvec(R, in->h, h);
     out->m += in->m;
     for (int i = 0; i < 3; ++i)
         out->h[i] += h[i] + in->m * p[i];
 }
 
-/* Carry a body set (in) about O + p, rotated by R, to O, and add it to out (inertia: only if `full`). */
-static void inertia_carry(const double R[9], const double p[3], const inertia_at *in, inertia_at *out, int full)
+/* inertia: DYN_INERTIA (all) or DYN_MOMENT (mass and first moment) */
+static inline void composite_carry(const double R[9], const double p[3], const inertia_at *in, inertia_at *out,
+                                   int inertia)
 {
-    double I[9], h[3];
-    moment_carry(R, p, in, out, h);
-    if (!full)
-        return;
-    congruence(R, in->I, I);
-    inertia_shift(I, in->m, p, h);
-    for (int i = 0; i < 9; ++i)
-        out->I[i] += I[i];
+    if (inertia == DYN_INERTIA)
+        inertia_carry(R, p, in, out);
+    else
+        moment_carry(R, p, in, out);
 }
 
 
@@ -807,7 +817,7 @@ static void arm_a_pass(const sat_model *m, sat_data *d, const joint_trig *tr, co
             if (inertia == DYN_INERTIA)
                 for (int k = 0; k < 9; ++k)
                     J.I[k] += b->inertia_origin[k];
-            inertia_carry(R, p, &J, &c, inertia == DYN_INERTIA);
+            composite_carry(R, p, &J, &c, inertia);
             J = c;
         }
     }
@@ -901,7 +911,7 @@ static void arm_b_pass(const sat_model *m, sat_data *d, const joint_trig *tr, co
             if (inertia == DYN_INERTIA)
                 memcpy(c.I, u->Iu, sizeof c.I);
             if (n < NU - 1)
-                inertia_carry(u->Ru, u->pu, &J, &c, inertia == DYN_INERTIA);
+                composite_carry(u->Ru, u->pu, &J, &c, inertia);
             J = c;
         }
     }
@@ -945,7 +955,7 @@ static void arms_trig(const sat_model *m, sat_data *d, const sat_base *b, const 
         if (dyn)
             wrench_carry(Rm, rho, cs.w, out->w);
         if (inertia)
-            inertia_carry(Rm, rho, &cs.J, &out->J, inertia == DYN_INERTIA);
+            composite_carry(Rm, rho, &cs.J, &out->J, inertia);
     }
 }
 
