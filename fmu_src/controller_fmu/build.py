@@ -83,20 +83,24 @@ def bundled_files() -> list[tuple[str, Path]]:
     return files
 
 
+#: the layout :func:`_finish_fmu` writes, part of the module name: a new layout (2: deterministic
+#: archive and content token) replaces FMUs built before it even without ``--force``
+ARCHIVE_FORMAT = 2
+
 PACKAGE_INIT = '"""satfmu\'s base controller, bundled inside an FMU (see fmu_src/controller_fmu/build.py)."""\n'
 
 
 def module_name(fmi_version: int) -> str:
     """The FMU's unique slave module name: ``satfmu_base_controller_fmi<N>_<hash>``, the hash
     (8 hex digits of SHA-256) over everything bundled: the slave, the Python and JSON files,
-    the C core's sources and the pythonfmu version that wraps them."""
+    the C core's sources, the pythonfmu version that wraps them and :data:`ARCHIVE_FORMAT`."""
     from ...plant import cdynamics
 
     if fmi_version == 2:
         from pythonfmu import __version__ as wrapper
     else:
         from pythonfmu3 import __version__ as wrapper
-    h = hashlib.sha256(f"pythonfmu {wrapper}\n{PACKAGE_INIT}".encode())
+    h = hashlib.sha256(f"pythonfmu {wrapper}\narchive {ARCHIVE_FORMAT}\n{PACKAGE_INIT}".encode())
     sources = [("slave.py", SLAVES[fmi_version]), *bundled_files(),
                *((f"core/{f.name}", f) for f in (*cdynamics.CORE_SOURCES, *cdynamics.CORE_HEADERS))]
     for arcname, f in sources:
