@@ -74,6 +74,27 @@ class _Terminate:
         raise KeyboardInterrupt
 
 
+class _Interrupt:
+    """SIGINT as Python's default handler does it (KeyboardInterrupt), remembered: an interrupt raised
+    where Python only reports it (a weakref callback of importlib's module locks while the commands
+    are imported: "Exception ignored in ...") is lost to the code, so :func:`main` looks here when
+    the command has returned and ends with 130 all the same, without that report."""
+
+    def __init__(self):
+        self.received = False
+
+    def __call__(self, signum, frame):
+        self.received = True
+        raise KeyboardInterrupt
+
+    def unraisable(self, previous):
+        def hook(info):
+            if info.exc_type is KeyboardInterrupt and self.received:
+                return               # counted above; main says "interrupted"
+            previous(info)
+        return hook
+
+
 def _stopped(command: str, term: _Terminate) -> int:
     print(f"{command}: {'terminated' if term.received else 'interrupted'}", file=sys.stderr)
     return 143 if term.received else 130
@@ -85,14 +106,19 @@ def main(argv: list[str] | None = None) -> int:
 
     command = "satfmu"
     term, previous = _Terminate(), None
+    interrupt, previous_int, previous_hook = _Interrupt(), None, sys.unraisablehook
     try:
         previous = signal.signal(signal.SIGTERM, term)
-    except ValueError:      # not the main thread: SIGTERM keeps its action
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            previous_int = signal.signal(signal.SIGINT, interrupt)
+            sys.unraisablehook = interrupt.unraisable(previous_hook)
+    except ValueError:      # not the main thread: SIGTERM and SIGINT keep their actions
         pass
     try:   # Ctrl-C while the commands are imported and registered is an interrupt too
         args = build_parser().parse_args(argv)
         command = f"satfmu {args.command}"
-        return args.func(args)
+        status = args.func(args)
+        return _stopped(command, term) if interrupt.received else status
     except BrokenPipeError:  # output piped into a reader that stopped early (`satfmu model | head`)
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0
@@ -107,8 +133,12 @@ def main(argv: list[str] | None = None) -> int:
             # SIGTERM while the interpreter shuts down (default action restored) must not kill it
             signal.signal(signal.SIGINT, signal.SIG_IGN)
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        elif previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        else:
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
+            if previous_int is not None:
+                signal.signal(signal.SIGINT, previous_int)
+            sys.unraisablehook = previous_hook
 
 
 if __name__ == "__main__":
