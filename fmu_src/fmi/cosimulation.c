@@ -295,6 +295,8 @@ Status doStep(ModelInstance *comp, const char *function, double currentCommunica
     }
 #if MODEL_DISCRETE_STEP
     Status status = modelDoStep(comp, t, H);
+    /* the step's held outputs: one that is not finite fails the step (the time stays at t) */
+    if (status <= Warning && checkOutputsFinite(comp, function) > Warning) return Error;
 #else
     Status status = integrate(comp, function, t, H);
 #endif

@@ -257,12 +257,33 @@ static Status checkAccess(ModelInstance *comp, const char *function, const Value
         comp->s.valuesValid = false;                                                                \
     } while (0)
 
+static Status nonFiniteOutput(const ModelInstance *comp, const char *function, ValueReference vr, double value) {
+    logError(comp, "%s: output \"%s\" = %g at t = %.9g s is not a finite number (the model's inputs or "
+                   "parameters are out of its range); no value is handed out.",
+             function, MODEL_VARIABLES[vr].name, value, comp->s.time);
+    return Error;
+}
+
+Status checkOutputsFinite(const ModelInstance *comp, const char *function) {
+    for (ValueReference vr = 1; vr < N_VARIABLES; vr++) {
+        if (MODEL_VARIABLES[vr].type != TypeFloat64 || MODEL_VARIABLES[vr].causality != CausalityOutput) continue;
+        const double value = modelGetFloat64(comp, vr);
+        if (!isfinite(value)) return nonFiniteOutput(comp, function, vr, value);
+    }
+    return OK;
+}
+
 Status getFloat64s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
                    double values[]) {
     if (checkAccess(comp, function, vr, n, values, TypeFloat64, false) > Warning) return Error;
     Status status = ensureValues(comp);
     if (status > Warning) return status;
-    for (size_t i = 0; i < n; i++) values[i] = vr[i] == 0 ? comp->s.time : modelGetFloat64(comp, vr[i]);
+    for (size_t i = 0; i < n; i++) {
+        const double value = vr[i] == 0 ? comp->s.time : modelGetFloat64(comp, vr[i]);
+        if (!isfinite(value) && MODEL_VARIABLES[vr[i]].causality == CausalityOutput)
+            return nonFiniteOutput(comp, function, vr[i], value);
+        values[i] = value;
+    }
     return status;
 }
 
@@ -347,25 +368,32 @@ Status exitInitialization(ModelInstance *comp) {
 /* FMU state                                                           */
 /* ------------------------------------------------------------------ */
 
-/* serialized form: magic, format version, payload size, token hash, payload */
+/* serialized form: magic, format version, payload size, token hash, payload checksum, payload */
 #define STATE_MAGIC 0x53544154u /* "STAT" */
-#define STATE_FORMAT 1u
+#define STATE_FORMAT 2u
 
 typedef struct {
     uint32_t magic;
     uint32_t format;
     uint64_t size;
     uint64_t token;
+    uint64_t checksum; /* FNV-1a 64 of the payload: damaged or forged bytes are refused */
 } StateHeader;
+
+#define FNV_OFFSET 1469598103934665603ull
+#define FNV_PRIME 1099511628211ull
+
+static uint64_t fnv1a(uint64_t h, const unsigned char *bytes, size_t n) {
+    for (size_t i = 0; i < n; i++) {
+        h ^= bytes[i];
+        h *= FNV_PRIME;
+    }
+    return h;
+}
 
 static uint64_t tokenHash(void) {
     /* FNV-1a of the instantiation token: a state only fits the same model build */
-    uint64_t h = 1469598103934665603ull;
-    for (const char *c = INSTANTIATION_TOKEN; *c; c++) {
-        h ^= (unsigned char)*c;
-        h *= 1099511628211ull;
-    }
-    return h;
+    return fnv1a(FNV_OFFSET, (const unsigned char *)INSTANTIATION_TOKEN, strlen(INSTANTIATION_TOKEN));
 }
 
 Status getState(ModelInstance *comp, void **state) {
@@ -411,10 +439,21 @@ Status serializeState(ModelInstance *comp, const void *state, unsigned char *buf
                  serializedStateSize());
         return Error;
     }
-    StateHeader header = {STATE_MAGIC, STATE_FORMAT, sizeof(InstanceState), tokenHash()};
+    StateHeader header = {STATE_MAGIC, STATE_FORMAT, sizeof(InstanceState), tokenHash(),
+                          fnv1a(FNV_OFFSET, (const unsigned char *)state, sizeof(InstanceState))};
     memcpy(buffer, &header, sizeof(header));
     memcpy(buffer + sizeof(header), state, sizeof(InstanceState));
     return OK;
+}
+
+/* Whether the payload of serialized bytes has the checksum of their header (logs why not). */
+static Status checkChecksum(ModelInstance *comp, const StateHeader *header, const unsigned char *payload) {
+    const uint64_t checksum = fnv1a(FNV_OFFSET, payload, sizeof(InstanceState));
+    if (checksum == header->checksum) return OK;
+    logError(comp, "deserialize FMU state: the checksum of its %zu bytes of data does not match (0x%016llx, "
+                   "the header says 0x%016llx): the state is damaged and was refused.",
+             sizeof(InstanceState), (unsigned long long)checksum, (unsigned long long)header->checksum);
+    return Error;
 }
 
 Status deserializeState(ModelInstance *comp, const unsigned char *buffer, size_t size, void **state) {
@@ -435,20 +474,17 @@ Status deserializeState(ModelInstance *comp, const unsigned char *buffer, size_t
                  INSTANTIATION_TOKEN);
         return Error;
     }
-    InstanceState *copy = (InstanceState *)*state;
+    const unsigned char *payload = buffer + sizeof(header);
 #if MODEL_CHECK_STATE
-    copy = NULL; /* checked in a copy of its own, so that a refused state leaves the caller's untouched */
-#endif
+    /* checked in a copy of its own, so that a refused state leaves the caller's untouched; the model's
+     * check (made for bytes of any origin) comes first, so that a state it refuses gets its reason */
+    InstanceState *copy = (InstanceState *)comp->allocate(1, sizeof(InstanceState));
     if (!copy) {
-        copy = (InstanceState *)comp->allocate(1, sizeof(InstanceState));
-        if (!copy) {
-            logError(comp, "deserialize FMU state: out of memory.");
-            return Error;
-        }
+        logError(comp, "deserialize FMU state: out of memory.");
+        return Error;
     }
-    memcpy(copy, buffer + sizeof(header), sizeof(InstanceState));
-#if MODEL_CHECK_STATE
-    if (modelCheckState(comp, &copy->data) > Warning) {
+    memcpy(copy, payload, sizeof(InstanceState));
+    if (modelCheckState(comp, &copy->data) > Warning || checkChecksum(comp, &header, payload) > Warning) {
         comp->release(copy);
         return Error;
     }
@@ -457,6 +493,17 @@ Status deserializeState(ModelInstance *comp, const unsigned char *buffer, size_t
         comp->release(copy);
         copy = (InstanceState *)*state;
     }
+#else
+    if (checkChecksum(comp, &header, payload) > Warning) return Error;
+    InstanceState *copy = (InstanceState *)*state;
+    if (!copy) {
+        copy = (InstanceState *)comp->allocate(1, sizeof(InstanceState));
+        if (!copy) {
+            logError(comp, "deserialize FMU state: out of memory.");
+            return Error;
+        }
+    }
+    memcpy(copy, payload, sizeof(InstanceState));
 #endif
     *state = copy;
     return OK;

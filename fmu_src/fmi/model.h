@@ -231,12 +231,17 @@ Status getInt32s(ModelInstance *comp, const char *function, const ValueReference
 Status setInt32s(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
                  const int32_t values[]);
 
+/* An output (Float64) that is not a finite number: logs its name and value and returns Error (getFloat64s
+ * refuses to hand one out; a model's own Co-Simulation step fails with it). */
+Status checkOutputsFinite(const ModelInstance *comp, const char *function);
+
 /* Shared mode transitions. */
 Status enterInitialization(ModelInstance *comp, double startTime);
 Status exitInitialization(ModelInstance *comp);
 
-/* FMU state: a heap copy of comp->s; serialized form = a small header + that copy (with
- * MODEL_CHECK_STATE, deserialized data must pass modelCheckState). */
+/* FMU state: a heap copy of comp->s; serialized form = a small header (with an FNV-1a 64 checksum of
+ * the payload) + that copy; bytes whose checksum does not match are refused (with MODEL_CHECK_STATE,
+ * deserialized data must also pass modelCheckState). */
 Status getState(ModelInstance *comp, void **state);
 Status setState(ModelInstance *comp, const void *state);
 void freeState(ModelInstance *comp, void *state);
