@@ -73,3 +73,15 @@ class BaseController(Fmi2Slave):
 
 
 _runtime.install_entry_points(BaseController, Fmi2Status.error)
+
+if globals() is not locals():
+    # pythonfmu 0.7.0 runs this file once more at every fmi2Instantiate (its findClass: this module's
+    # dict as globals, a fresh dict as locals), looks for the slave class among the classes it finds in
+    # the locals and never releases the list of each one's __mro__: a new BaseController class with its
+    # guarded entry points (about 25 KB) stayed alive per instance, and every class imported above with
+    # it. The locals hold only the class of the first import instead (the one pythonfmu instantiates);
+    # the class made by this run is garbage (and a reference to this module's dict that pythonfmu
+    # releases once too often is given back).
+    _runtime.release_pythonfmu_reexecution(globals())
+    locals().clear()
+    BaseController = globals()["BaseController"]

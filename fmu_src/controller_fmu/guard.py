@@ -155,6 +155,7 @@ def binary_init(init, error_status):
             self._init_error = f"instantiation failed: {describe(exc)}"
             _report(self, exc, error_status)
         if from_binary:
+            drop_repeated_path()
             self._pythonfmu_refs = _pythonfmu_refs(self)
             defer_interrupts()
             native_host_sigint()
@@ -164,6 +165,19 @@ def binary_init(init, error_status):
     __init__.__wrapped__ = init
     ENTRY_CODES.add(__init__.__code__)
     return __init__
+
+
+def drop_repeated_path() -> None:
+    """pythonfmu 0.7.0 and pythonfmu3 0.3.4 put the FMU's resources folder in front of sys.path at every
+    instantiation (just before they instantiate the slave): sys.path grew by one entry per instance, and
+    every later import searched them all. The entry is removed again when it is already there (the
+    string itself, a reference pythonfmu never releases, stays). Never raises."""
+    try:
+        path = sys.path
+        if len(path) > 1 and path[0] in path[1:]:
+            del path[0]
+    except Exception:                   # noqa: BLE001 - a guard must never be the failure
+        pass
 
 
 def get_log_queue(self):

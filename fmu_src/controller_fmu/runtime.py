@@ -29,6 +29,7 @@ from __future__ import annotations
 import base64
 import binascii
 import ctypes
+import hashlib
 import json
 import math
 from pathlib import Path
@@ -64,6 +65,12 @@ _OUTPUT_START = {**OUTPUT_FIELDS, "cmd_F": OUTPUT_FIELDS["cmd"], "cmd_T": OUTPUT
 def output_index(var: Variable) -> int:
     """The position of an output variable in the flat output vector (the C ``satctl_outputs``)."""
     return _OUTPUT_START[var.field] + var.index
+
+
+#: the output variable's name at each position of the flat output vector
+OUTPUT_NAMES = {output_index(v): v.name for v in VARIABLES if v.causality == "output"}
+#: relative tolerance of doStep's communication point against the FMU's time (as the native FMUs)
+TIME_TOLERANCE = 1e-9
 
 
 def _flat(outputs: SatctlOutputs) -> np.ndarray:
@@ -103,7 +110,7 @@ def install_entry_points(cls, error_status) -> None:
     the entry points pythonfmu calls, and guard every one of them (``guard.py``: no exception,
     interrupt or teardown of pythonfmu's binary may crash the host):
 
-    * setup and initialisation and the FMU state forward to the instance; the value accessors
+    * setup, initialisation, terminate and the FMU state forward to the instance; the value accessors
       are the class's own; ``do_step`` stays in the class body (pythonfmu declares it abstract);
     * every entry point in :data:`PYTHONFMU_ENTRY_POINTS` the class has is :func:`guard.guarded`:
       an exception is logged with ``error_status`` and re-raised (pythonfmu returns fmi2Fatal /
@@ -120,14 +127,17 @@ def install_entry_points(cls, error_status) -> None:
     def exit_initialization_mode(self):
         self._instance.exit_initialization_mode()
 
+    def terminate(self):
+        self._instance.terminate()
+
     def _get_fmu_state(self):
         return self._instance.get_state()
 
     def _set_fmu_state(self, state):
         self._instance.set_state(state)
 
-    for method in (setup_experiment, enter_initialization_mode, exit_initialization_mode, _get_fmu_state,
-                   _set_fmu_state):
+    for method in (setup_experiment, enter_initialization_mode, exit_initialization_mode, terminate,
+                   _get_fmu_state, _set_fmu_state):
         method.__qualname__ = f"{cls.__name__}.{method.__name__}"
         setattr(cls, method.__name__, method)
     for name in PYTHONFMU_ENTRY_POINTS:
@@ -154,7 +164,12 @@ class ControllerInstance:
         self._built_for: dict | None = None
         self.start_time = 0.0
         self.time = 0.0
-        self.phase = "instantiated"      # -> "initialization" -> "stepping"
+        self.phase = "instantiated"      # -> "initialization" -> "stepping" -> "terminated"
+        #: the start time is known: FMI 2's setupExperiment gives it, pythonfmu3 0.3.4 never passes FMI 3's
+        #: startTime on (its first doStep's communication point is taken instead)
+        self._time_known = False
+        #: why the held outputs are not handed out (one is not a finite number), None: they are
+        self._bad_output: str | None = None
         self._dirty = True
         self._unchecked = True           # inputs changed since they were last found finite
         self.warnings: list[str] = []    # for the FMU's logger (take_warnings)
@@ -183,8 +198,10 @@ class ControllerInstance:
             return lambda: float(self.inputs[var.index])
 
         def output():
-            if self.phase != "stepping" and self._dirty:
+            if self.phase not in _HELD and self._dirty:
                 self.refresh()
+            if self._bad_output is not None:
+                raise FmuError(self._bad_output)
             return float(self.outputs[k])
         k = output_index(var)
         return output
@@ -199,7 +216,7 @@ class ControllerInstance:
             return set_input
 
         def set_parameter(value):
-            if self.phase == "stepping":
+            if self.phase in _HELD:
                 raise FmuError(f"{var.name}: a fixed parameter cannot be set after initialisation "
                                f"(tried {value!r} at t = {self.time:g} s)")
             if var.index is None:
@@ -273,8 +290,10 @@ class ControllerInstance:
             self._get_plan = (list(vrs), plan)
         kind, pos = plan
         if kind == _OUTPUT:
-            if self._dirty and self.phase != "stepping":
+            if self._dirty and self.phase not in _HELD:
                 self.refresh()
+            if self._bad_output is not None:
+                raise FmuError(self._bad_output)
             out = self.outputs
             return out.tolist() if pos is None else out[pos].tolist()
         if kind == _INPUT:
@@ -284,8 +303,10 @@ class ControllerInstance:
     def _get_one(self, vr: int) -> float:
         kind = self._kind[vr]
         if kind == _OUTPUT:
-            if self._dirty and self.phase != "stepping":
+            if self._dirty and self.phase not in _HELD:
                 self.refresh()
+            if self._bad_output is not None:
+                raise FmuError(self._bad_output)
             return float(self.outputs[self._pos[vr]])
         if kind == _INPUT:
             return float(self.inputs[self._pos[vr]])
@@ -297,6 +318,8 @@ class ControllerInstance:
         output, a fixed parameter after initialisation); non-finite inputs fail the next doStep."""
         if len(values) != len(vrs):
             raise FmuError(f"{len(vrs)} value references but {len(values)} values")
+        if self.phase == "terminated":
+            raise FmuError(f"set must not be called in state Terminated (after terminate, t = {self.time:g} s)")
         last, plan = self._set_plan
         if vrs != last:
             kinds = self._kinds(vrs)
@@ -316,7 +339,7 @@ class ControllerInstance:
             if not math.isfinite(sum(values)):
                 self._unchecked = True
             return
-        if self.phase == "stepping":
+        if self.phase in _HELD:
             for vr, value in zip(pos, values):
                 if self._kind[vr] == _SCALAR:      # parameters are fixed: nothing is set
                     raise FmuError(f"{self._scalar[vr].name}: a fixed parameter cannot be set after "
@@ -334,6 +357,7 @@ class ControllerInstance:
         if not math.isfinite(start_time):
             raise FmuError(f"start time = {start_time!r}: must be finite")
         self.start_time = self.time = float(start_time)
+        self._time_known = True
 
     def enter_initialization_mode(self) -> None:
         guard.defer_interrupts()
@@ -346,6 +370,9 @@ class ControllerInstance:
         self._restart_sensor()
         self.refresh()
         self.phase = "stepping"
+
+    def terminate(self) -> None:
+        self.phase = "terminated"
 
     def _restart_sensor(self) -> None:
         if self.controller is not None and self.controller.sensor_active:
@@ -383,17 +410,38 @@ class ControllerInstance:
         self._check_inputs(self.time)
         self.controller.step_x(self.time, self.inputs, commit=False)
         self._dirty = False
+        self._bad_output = self._non_finite_output(self.time)
+
+    def _non_finite_output(self, t: float) -> str | None:
+        """The message for the first held output that is not a finite number, None if all are."""
+        out = self.outputs
+        if np.isfinite(out).all():
+            return None
+        k = int(np.flatnonzero(~np.isfinite(out))[0])
+        return (f"output {OUTPUT_NAMES.get(k, f'#{k}')} = {float(out[k])!r} at t = {t:g} s is not a finite number "
+                f"(the inputs or parameters are out of the controller's range); no value is handed out")
 
     def do_step(self, t: float, h: float) -> bool:
         guard.defer_interrupts()         # cheap; follows a host that installed its own SIGINT handler
+        if self.phase == "terminated":
+            raise FmuError(f"doStep at t = {t:g} s must not be called in state Terminated (after terminate)")
         if self.phase != "stepping":
             raise FmuError(f"doStep at t = {t:g} s before initialisation has ended")
         if not (math.isfinite(h) and h > 0.0):
             raise FmuError(f"communication step size = {h!r} at t = {t:g} s: must be finite and > 0")
         if not math.isfinite(t):
             raise FmuError(f"communication point t = {t!r}: must be finite")
+        if not self._time_known:
+            self.start_time = self.time = float(t)
+            self._time_known = True
+        if abs(t - self.time) > TIME_TOLERANCE * max(1.0, abs(self.time)):
+            raise FmuError(f"doStep: currentCommunicationPoint = {t!r} does not match the FMU's time {self.time!r} "
+                           f"(steps must follow each other without gaps)")
         self._check_inputs(t)
         self.controller.step_x(t, self.inputs)
+        self._bad_output = self._non_finite_output(t)
+        if self._bad_output is not None:     # the step failed: its time stays t, its outputs are not handed out
+            raise FmuError(f"doStep: {self._bad_output}")
         if self.controller.failed_arms and not self._tracking_warned:
             self._tracking_warned = True
             self.warnings.append(f"at t = {t:.9g} s the joints of {self.controller.failed_arms} arm(s) could not be "
@@ -442,6 +490,7 @@ class ControllerInstance:
         self.inputs[:] = inputs
         self._unchecked = True
         self.time, self.start_time, self.phase, self._dirty = float(time), float(start), phase, bool(dirty)
+        self._time_known = True
         if phase == "stepping" or not dirty:
             self._build()
             try:
@@ -458,11 +507,40 @@ class ControllerInstance:
                     raise FmuError(f"FMU state: {exc}") from None
         else:
             self.controller, self._built_for, self.outputs = None, None, self._zero
+        self._bad_output = self._non_finite_output(self.time)
 
+
+#: phases in which the outputs are held (not recomputed on a read) and parameters are fixed
+_HELD = ("stepping", "terminated")
 
 #: the fields of the held outputs in an FMU state: (start, end) in the flat output vector
 _FIELD_SLICES = {name: (OUTPUT_FIELDS[name], OUTPUT_FIELDS[name] + ctypes.sizeof(ctype) // 8)
                  for name, ctype in SatctlOutputs._fields_}
+
+
+#: the serialized FMU state: this line, the SHA-256 of the JSON payload (64 hex digits), a newline, the payload
+STATE_MAGIC = b"satfmu BaseController state 2 sha256 "
+_DIGEST_END = len(STATE_MAGIC) + 64
+
+
+def _seal(payload: bytes) -> bytes:
+    """The serialized form of a JSON payload: the header with its checksum, then the payload."""
+    return STATE_MAGIC + hashlib.sha256(payload).hexdigest().encode("ascii") + b"\n" + payload
+
+
+def _unseal(data: bytes) -> bytes:
+    """The JSON payload of serialized bytes; ValueError when the header is missing or the checksum
+    does not match the payload (damaged bytes)."""
+    if not data.startswith(STATE_MAGIC) or data[_DIGEST_END:_DIGEST_END + 1] != b"\n":
+        raise ValueError("not a BaseController FMU state of this version (no checksum header)")
+    payload = data[_DIGEST_END + 1:]
+    if hashlib.sha256(payload).hexdigest().encode("ascii") != data[len(STATE_MAGIC):_DIGEST_END]:
+        raise ValueError(f"the checksum of its {len(payload)} bytes of data does not match: the state is damaged "
+                         f"and was refused")
+    return payload
+
+
+_UNSERIALIZABLE = _seal(b'{"_error": "cannot serialize the FMU state"}')
 
 
 class FmuState(dict):
@@ -472,30 +550,31 @@ class FmuState(dict):
 
 
 def state_to_bytes(state) -> bytes:
-    """The serialized FMU state (JSON). Never raises (pythonfmu calls it on the class, without an
-    instance to protect): a failure gives a blob that set_state rejects with the message."""
+    """The serialized FMU state: JSON behind a header with its SHA-256 (:data:`STATE_MAGIC`). Never
+    raises (pythonfmu calls it on the class, without an instance to protect): a failure gives a blob
+    that set_state rejects with the message."""
     try:
         blob = getattr(state, "blob", None)
         if blob is None:
             try:
-                blob = json.dumps(state).encode("utf-8")
+                blob = _seal(json.dumps(state).encode("utf-8"))
             except BaseException as exc:       # noqa: BLE001 - even an interrupt: see guard.py
-                blob = json.dumps({"_error": f"cannot serialize the FMU state: {guard.describe(exc)}"}).encode()
+                blob = _seal(json.dumps({"_error": f"cannot serialize the FMU state: {guard.describe(exc)}"}).encode())
                 if isinstance(exc, KeyboardInterrupt):
                     guard.redeliver_interrupt()
             if isinstance(state, FmuState):
                 state.blob = blob
         return blob
     except BaseException:                      # noqa: BLE001
-        return b'{"_error": "cannot serialize the FMU state"}'
+        return _UNSERIALIZABLE
 
 
 def state_from_bytes(data: bytes) -> dict:
-    """The FMU state from its serialized form (JSON). Never raises (see :func:`state_to_bytes`):
-    a bad blob becomes a state that set_state rejects."""
+    """The FMU state from its serialized form (checksum, then JSON). Never raises (see
+    :func:`state_to_bytes`): a bad or damaged blob becomes a state that set_state rejects."""
     try:
         try:
-            state = json.loads(bytes(data).decode("utf-8"))
+            state = json.loads(_unseal(bytes(data)).decode("utf-8"))
             if not isinstance(state, dict):
                 raise ValueError("not a JSON object")
             return FmuState(state)
@@ -509,3 +588,15 @@ def state_from_bytes(data: bytes) -> dict:
 
 guard.entry_point(state_to_bytes)
 guard.entry_point(state_from_bytes)
+
+
+def release_pythonfmu_reexecution(module_globals: dict) -> None:
+    """What the slave module calls when pythonfmu 0.7.0 runs it again at an instantiation (see
+    fmi2_slave.py). Its findClass ends with ``Py_DECREF`` of the module's dict, a borrowed reference
+    (``PyModule_GetDict``): one reference is given back here, in place of the one the leaked class used
+    to hold (without it the module's dict is freed after a few instances and the host crashes).
+    Never raises."""
+    try:
+        guard._INCREF(id(module_globals))
+    except Exception:                          # noqa: BLE001 - a clean-up must never be the failure
+        pass
