@@ -195,3 +195,14 @@ def test_zero_quaternion_is_rejected(plant_fmus):
     fails(p.derivatives)
     assert "base.quat = (0, 0, 0, 0) is not an attitude" in p.last_message
     p.free()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_step_that_would_take_hours_is_refused_at_once(plant_fmus, version):
+    """doStep with H = 1e6 s in the fixed 1 ms RK4 substeps is 1e9 substeps (hours): refused before it
+    starts, with the count and the limit (1e6 substeps), and the instance stays usable."""
+    p = Plant(plant_fmus[version], start={"solver.method": 0, "solver.h": 1e-3})
+    fails(lambda: p.step(1e6))
+    assert "communicationStepSize = 1e+06 needs 1e+09 solver substeps of 0.001 s (limit 1e+06)" in p.last_message
+    p.step(0.01)
+    p.free()

@@ -38,8 +38,10 @@
 #define TIME_TOLERANCE 1e-9
 
 #if !MODEL_DISCRETE_STEP
-/* a step longer than this many substeps (or adaptive steps) is refused rather than run for hours */
-#define MAX_SUBSTEPS 1.0e9
+/* a step longer than this many substeps (or adaptive step attempts) is refused rather than run for
+ * long: 1e6 substeps are ~20 s of the plant's RK4 (4 evaluations of ~4 us each); a doStep of
+ * H = 1e6 s in 1 ms substeps (1e9) used to run for hours */
+#define MAX_SUBSTEPS 1.0e6
 
 static Status derivativesAt(ModelInstance *comp, double t, const double x[], double dx[]) {
     comp->s.time = t;
