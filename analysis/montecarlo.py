@@ -61,7 +61,6 @@ import shutil
 import signal
 import socket
 import sys
-import tempfile
 import threading
 import time
 from dataclasses import dataclass, field
@@ -523,7 +522,8 @@ _MASTERS: dict[tuple, Any] = {}                   # (sha256, fmi, controller, th
 
 def _package(sha: str, data: bytes | str) -> Path:
     """The package on this machine: the given path, or the scattered bytes written to a file of this
-    process's own private folder (``mkdtemp``, mode 0700, removed when the process exits), checked
+    process's own private folder (``mkdtemp``, mode 0700, removed when the process exits, swept by the
+    next satfmu process if this one is killed), checked
     against the campaign's SHA-256 before it is used: no other user or process can substitute it."""
     with _WORKER_LOCK:
         path = _PACKAGES.get(sha)
@@ -534,7 +534,9 @@ def _package(sha: str, data: bytes | str) -> Path:
         else:
             if hashlib.sha256(data).hexdigest() != sha:
                 raise RuntimeError(f"the SSP package received by this worker does not match its SHA-256 {sha}")
-            folder = Path(tempfile.mkdtemp(prefix=f"satfmu_montecarlo_{os.getpid()}_"))
+            from satfmu.ssp.master import private_tmp
+
+            folder = private_tmp("montecarlo")      # 0700, named after this process: swept if it is killed
             atexit.register(shutil.rmtree, folder, ignore_errors=True)
             path = folder / f"{sha[:16]}.ssp"
             path.write_bytes(data)
