@@ -1,7 +1,6 @@
 """``satfmu validate``: check FMUs and SSP packages (schemas, fmpy validation, a short run)."""
 from __future__ import annotations
 
-import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
