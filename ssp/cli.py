@@ -48,6 +48,16 @@ def _stem(text: str) -> str:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def _setting(text: str) -> tuple[str, str]:
+    """COMPONENT.VARIABLE=VALUE of --set (the value is converted to the variable's type by the master)."""
+    name, sep, value = text.partition("=")
+    name, value = name.strip(), value.strip()
+    if not sep or "." not in name or not value:
+        raise argparse.ArgumentTypeError(f"expected COMPONENT.VARIABLE=VALUE, e.g. controller.gain.pos.kp_bar=2.0, "
+                                         f"got {text!r}")
+    return name, value
+
+
 def add_controller_option(p: argparse.ArgumentParser, default: str | None = "") -> None:
     """``--controller c|python``: which controller FMU runs (the commands that co-simulate share it).
     ``default``: "" = the project's default controller; None = unset (a campaign file decides)."""
@@ -78,7 +88,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     stem = args.name or f"{case.name}_{args.controller}_{args.master.replace('-', '_')}_fmi{args.fmi}"
     try:
         result = run_case(case, fmi=args.fmi, controller=args.controller, master=args.master, step=args.step,
-                          stop=args.stop, ssp=args.ssp, out=out, stem=stem, progress=not args.no_progress)
+                          stop=args.stop, ssp=args.ssp, out=out, stem=stem, progress=not args.no_progress,
+                          parameters=dict(args.set))
     except MasterError as err:
         if err.result is None:           # refused before it started: bad step, stop time, parameter
             print(f"satfmu run: {err}", file=sys.stderr)
@@ -131,6 +142,10 @@ def register_run(sub) -> None:
     p.add_argument("--wheel-fail", type=_wheel_failure, default=None, metavar="K@T",
                    help="reaction wheel K (1..4) fails in the plant at T s (e.g. 1@20); the controller switches "
                         "to the backup wheel 4 when it sees the plant's wheel.ok[K] go to 0")
+    p.add_argument("--set", action="append", type=_setting, default=[], metavar="COMPONENT.VARIABLE=VALUE",
+                   help="set a parameter of this run, e.g. --set controller.gain.pos.kp_bar=2.0 --set "
+                        "plant.base.mass=2100 (repeatable; checked against the FMU's variables, types and ranges; "
+                        "the values go into the metrics)")
     p.add_argument("--master", choices=list(ALGORITHMS), default="jacobi",
                    help="Jacobi (both FMUs step from the same values) or Gauss-Seidel (controller first, the plant "
                         "sees its fresh outputs); default jacobi")

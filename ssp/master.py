@@ -27,6 +27,7 @@ the partial :class:`Result`.
 from __future__ import annotations
 
 import ctypes
+import difflib
 import math
 import os
 import re
@@ -506,13 +507,23 @@ class Master:
             var = _variable(s, name)
             origin = p.origin or "override"
             if var is None:
-                raise MasterError(f"component {s.name!r} has no variable {name!r} (set by {origin})",
+                near = difflib.get_close_matches(name, list(s.variables), n=3, cutoff=0.6)
+                hint = f"; did you mean {' or '.join(repr(n) for n in near)}?" if near else ""
+                raise MasterError(f"component {s.name!r} has no variable {name!r} (set by {origin}){hint}",
                                   component=s.name, variable=name)
             try:
                 value = _convert(var, p.value)
             except (TypeError, ValueError):
                 raise MasterError(f"{s.name}.{name} is {var.type}; {p.value!r} ({origin}) is not a valid value",
                                   component=s.name, variable=name) from None
+            for bound, below in ((var.min, True), (var.max, False)):
+                if bound is None or isinstance(value, (bool, str)):
+                    continue
+                limit = float(bound)
+                if (value < limit) if below else (value > limit):
+                    side = "below its minimum" if below else "above its maximum"
+                    raise MasterError(f"{s.name}.{name} = {value!r} ({origin}) is {side} {bound}",
+                                      component=s.name, variable=name)
             try:
                 accessor(s.fmu, s.fmi, var.type, "set")([var.valueReference], [value])
             except Exception as exc:
@@ -525,12 +536,14 @@ class Master:
 
     def run(self, stop_time: float | None = None, step: float | None = None, algorithm: str = "jacobi",
             start_time: float | None = None, parameters: dict | None = None, progress: bool | None = None,
-            description: str = "co-simulation", timeout: float | None = None) -> Result:
+            description: str = "co-simulation", timeout: float | None = None,
+            on_start: Callable[[], None] | None = None) -> Result:
         """Run from ``start_time`` to ``stop_time`` (defaults: the SSD's default experiment) with step ``step``.
 
         ``parameters`` overrides values for this run: ``{"controller.model.uncertainty": 0.05}``.
         ``timeout``: wall-clock seconds after which the run stops (checked between chunks of about a
-        hundredth of the run) with a :class:`MasterTimeout`.
+        hundredth of the run) with a :class:`MasterTimeout`. ``on_start``: called once the FMUs are
+        initialised, just before the first step.
         Returns the :class:`Result`; raises :class:`MasterError` (with ``.result``) if the run stops early.
         """
         wall0 = _time.perf_counter()
@@ -606,6 +619,8 @@ class Master:
             init_s = _time.perf_counter() - wall0
             for s in slots:                  # FMU times below are those of the stepping loop only
                 s.calls_s = s.step_s = 0.0
+            if on_start is not None:
+                on_start()
             loop0 = _time.perf_counter()
             last_row = self._loop(rows, n, t0, h, gauss_seidel, progress, description)
             loop_s = _time.perf_counter() - loop0
@@ -825,8 +840,11 @@ class Master:
         for key, value in parameters.items():
             split = self.system.split_name(key)
             if split is None:
+                names = sorted(s.name for s in self._slots)
+                near = difflib.get_close_matches(key.split(".", 1)[0], names, n=1)
+                hint = f"; did you mean {near[0]!r}?" if near else ""
                 raise MasterError(f"parameter override {key!r}: expected 'component.variable' with a component "
-                                  f"of {sorted(s.name for s in self._slots)}")
+                                  f"of {names}{hint}")
             comp, var = split
             out.setdefault(comp, {})[var] = Parameter(var, "", value, "override")
         return out

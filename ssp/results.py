@@ -166,10 +166,10 @@ def check_output_dir(out_dir: str | Path) -> Path:
 class OutputLock:
     """Held while one run writes ``stem``'s results in ``out_dir``: ``<stem>.lock`` there, locked
     (flock, released by the system if the process dies) and holding the pid. Taking it checks the
-    directory (:func:`check_output_dir`, and a file created in it), refuses with OutputError while
-    another process holds it, and removes the files of an earlier run of the same name (complete,
-    partial, and temporary files a killed writer left): whatever carries ``stem`` afterwards is this
-    run's. Released (file removed) on exit; a lock file a killed run left is taken over."""
+    directory (:func:`check_output_dir`, and a file created in it) and refuses with OutputError while
+    another process holds it; :meth:`clear_earlier`, called when the run starts, removes the files of
+    an earlier run of the same name: whatever carries ``stem`` afterwards is this run's. Released
+    (file removed) on exit; a lock file a killed run left is taken over."""
 
     def __init__(self, out_dir: str | Path, stem: str):
         self.out, self.stem = Path(out_dir), check_stem(stem)
@@ -200,12 +200,16 @@ class OutputLock:
                 os.close(fd)
         os.ftruncate(self.fd, 0)
         os.write(self.fd, f"satfmu pid {os.getpid()}\n".encode())
+        return self
+
+    def clear_earlier(self) -> None:
+        """Remove the files of an earlier run of the same name (complete, partial, and temporary files a
+        killed writer left), once this run has started: a run refused before it starts leaves them."""
         for partial in (False, True):
             for path in result_paths(self.out, self.stem, partial):
                 path.unlink(missing_ok=True)
                 for tmp in self.out.glob(glob.escape(f".{path.name}.") + "*.tmp"):
                     tmp.unlink(missing_ok=True)
-        return self
 
     def __exit__(self, *exc) -> None:
         fd, self.fd = self.fd, None

@@ -120,6 +120,8 @@ def run_case(case: Case | str = "ffpd", *, uncertainty: float | None = None, fmi
     system = load_case(c, fmi, ssp, controller=controller)
     info = {"case": c.name, "method": c.method, "uncertainty": c.uncertainty, "controller": controller,
             "variant": system.variant, "ssp": str(system.source)}
+    if parameters:
+        info["parameters"] = dict(parameters)       # the values this run was given, into its metrics
     return run_system(system, master=master, step=step, stop=stop, out=out, stem=stem or c.name,
                       parameters=parameters, progress=progress, info=info,
                       description=f"{c.name} ({master}, FMI {fmi}, {controller} controller)")
@@ -136,13 +138,16 @@ def run_system(system: SystemDescription, *, master: str = "jacobi", step: float
 
     With ``out``, the run holds ``<out>/<stem>.lock`` (:class:`~satfmu.ssp.results.OutputLock`): the
     directory is checked writable before anything runs, a second run of the same name meanwhile is
-    refused (OutputError), and the earlier files of that name are removed when the run starts."""
+    refused (OutputError), and the earlier files of that name are removed once the run has started
+    (initialised, about to step): a run refused before that - a bad parameter, an FMU that does not
+    instantiate - leaves them as they were."""
     info = info or {}
-    with OutputLock(out, stem) if out is not None else contextlib.nullcontext():
+    with OutputLock(out, stem) if out is not None else contextlib.nullcontext() as lock:
         with Master(system) as m:
             try:
                 result = m.run(stop_time=stop, step=step, algorithm=master, parameters=parameters,
-                               progress=progress, description=description)
+                               progress=progress, description=description,
+                               on_start=lock.clear_earlier if lock is not None else None)
             except MasterError as err:
                 if err.result is not None:
                     err.result.info.update(info)

@@ -215,3 +215,29 @@ def test_name_must_be_a_plain_file_name(ssp, tmp, tmp_path, name):
     assert proc.returncode == 2 and "plain file name" in proc.stderr, proc.stderr[-2000:]
     assert not (tmp_path / "x.csv").exists() and not (tmp_path / "a" / "x.csv").exists()
     assert not out.exists()
+
+
+def test_set_changes_a_parameter_names_near_misses_and_a_refused_run_keeps_earlier_results(ssp, tmp_path, tmp):
+    """`--set COMPONENT.VARIABLE=VALUE` reaches the FMU (another gain, another trace) and the metrics;
+    a misspelt name is refused with the near names; a run refused before it starts (bad value, bad
+    name) leaves the earlier results of its name as they were."""
+    out = tmp_path / "out"
+    base = subprocess.run(_cmd(ssp, out, "r"), capture_output=True, text=True, timeout=300, env=_env(tmp))
+    assert base.returncode == 0, base.stderr[-2000:]
+    before = (out / "r.csv").read_bytes()
+    stiff = subprocess.run(_cmd(ssp, out, "s") + ["--set", "controller.gain.pos.kp_bar=6.76",
+                                                  "--set", "plant.base.mass=2100"],
+                           capture_output=True, text=True, timeout=300, env=_env(tmp))
+    assert stiff.returncode == 0, stiff.stderr[-2000:]
+    m = json.loads((out / "s_metrics.json").read_text())
+    assert m["parameters"] == {"controller.gain.pos.kp_bar": "6.76", "plant.base.mass": "2100"}
+    assert (out / "s.csv").read_bytes() != before
+    for bad, message in ((["--set", "controller.gain.pos.kp_ba=3"], "did you mean 'gain.pos.kp_bar'"),
+                         (["--set", "contrller.method=2"], "did you mean 'controller'"),
+                         (["--set", "controller.method=2.5"], "controller.method is Integer; '2.5'")):
+        refused = subprocess.run(_cmd(ssp, out, "r") + bad, capture_output=True, text=True, timeout=300,
+                                 env=_env(tmp))
+        assert refused.returncode == 2 and message in refused.stderr, refused.stderr[-2000:]
+        assert len([line for line in refused.stderr.splitlines() if line.strip()]) == 1
+        assert (out / "r.csv").read_bytes() == before          # nothing lost
+    assert list(tmp.iterdir()) == []
