@@ -265,7 +265,8 @@ def controller_check(metrics: dict, other: dict, controller: str, other_controll
 def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.01, stop: float | None = None,
               step_study: bool = True, analysis: bool = True, build_dir: Path | None = None,
               progress: bool = True, study_steps=STEP_STUDY_STEPS, study_methods=STEP_STUDY_METHODS,
-              controller: str = DEFAULT_CONTROLLER, check_controllers: bool = True) -> dict:
+              controller: str = DEFAULT_CONTROLLER, check_controllers: bool = True,
+              parameters: dict | None = None) -> dict:
     from tqdm import tqdm
 
     from satfmu.build import build_all
@@ -295,7 +296,7 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
         if impl != controller:
             stem += f"_{impl}"
         res = run_case(case, fmi=fmi, controller=impl, master=master, step=h, stop=stop, ssp=ssp,
-                       out=out / "runs", stem=stem, progress=False)
+                       out=out / "runs", stem=stem, progress=False, parameters=parameters)
         m = res.metrics()
         if impl != controller:
             other[case.name] = m
@@ -351,7 +352,11 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
         from .report import write_report
         files["analysis"] = write_report(out / "analysis")
     files["index"] = out / "index.md"
-    files["index"].write_text(_index(out, files, metrics, time.perf_counter() - t0, controller, check))
+    index = _index(out, files, metrics, time.perf_counter() - t0, controller, check)
+    if parameters:       # not the study on the default parameters: say so where the reader starts
+        index += ("\nEvery run had these parameters set (`--set`), on top of each case's own values: "
+                  + ", ".join(f"`{k} = {v}`" for k, v in parameters.items()) + ".\n")
+    files["index"].write_text(index)
     return {"metrics": metrics, "files": files, "controller_check": check}
 
 
@@ -379,7 +384,7 @@ def _index(out: Path, files: dict, metrics: dict, wall: float, controller: str, 
 
 
 def register(sub) -> None:
-    from satfmu.ssp.cli import add_controller_option
+    from satfmu.ssp.cli import add_controller_option, add_set_option
 
     p = sub.add_parser("paper", help="run the paper's study: three controllers, uncertainty sweep, tables, figures",
                        description="Build the FMUs and the .ssp if needed, run FF+PD, PD and Backstepping on the "
@@ -393,6 +398,7 @@ def register(sub) -> None:
     p.add_argument("--step", type=float, default=0.01, help="communication step in s (default 0.01)")
     p.add_argument("--stop", type=float, default=None, help="stop time in s (default: the SSP's 60 s)")
     add_controller_option(p)
+    add_set_option(p, "every run of the study (on top of each case's own values)")
     p.add_argument("--no-controller-check", action="store_true",
                    help="skip the re-run of Table 4 with the other controller FMU")
     p.add_argument("--no-step-study", action="store_true", help="skip the communication-step study")
@@ -407,7 +413,8 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     try:
         res = run_paper(args.out, fmi=args.fmi, master=args.master, step=args.step, stop=args.stop,
                         step_study=not args.no_step_study, analysis=not args.no_analysis,
-                        controller=args.controller, check_controllers=not args.no_controller_check)
+                        controller=args.controller, check_controllers=not args.no_controller_check,
+                        parameters=dict(args.set) or None)
     except MasterError as exc:
         print(f"satfmu paper: a run stopped: {exc}", file=sys.stderr)
         return 1

@@ -58,6 +58,14 @@ def _setting(text: str) -> tuple[str, str]:
     return name, value
 
 
+def add_set_option(p: argparse.ArgumentParser, what: str = "this run") -> None:
+    """``--set COMPONENT.VARIABLE=VALUE`` (repeatable): parameter values for the co-simulations of a command."""
+    p.add_argument("--set", action="append", type=_setting, default=[], metavar="COMPONENT.VARIABLE=VALUE",
+                   help=f"set a parameter of {what}, e.g. --set controller.gain.pos.kp_bar=2.0 --set "
+                        f"plant.base.mass=2100 (repeatable; checked against the FMU's variables, types and ranges; "
+                        f"the values go into the metrics)")
+
+
 def add_controller_option(p: argparse.ArgumentParser, default: str | None = "") -> None:
     """``--controller c|python``: which controller FMU runs (the commands that co-simulate share it).
     ``default``: "" = the project's default controller; None = unset (a campaign file decides)."""
@@ -84,6 +92,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     case = Case(args.method, args.uncertainty, compensated=args.tracking == "compensated",
                 estimated_accel=args.base_accel == "estimated", wheel_failure=args.wheel_fail)
+    if args.ssp is None:                # the study's package: built first when needed, as `paper` does
+        from satfmu.build import build_all
+        build_all(default_build_dir(), report=lambda s: None)
     out = args.out if args.out is not None else default_build_dir() / "runs"
     stem = args.name or f"{case.name}_{args.controller}_{args.master.replace('-', '_')}_fmi{args.fmi}"
     try:
@@ -142,10 +153,7 @@ def register_run(sub) -> None:
     p.add_argument("--wheel-fail", type=_wheel_failure, default=None, metavar="K@T",
                    help="reaction wheel K (1..4) fails in the plant at T s (e.g. 1@20); the controller switches "
                         "to the backup wheel 4 when it sees the plant's wheel.ok[K] go to 0")
-    p.add_argument("--set", action="append", type=_setting, default=[], metavar="COMPONENT.VARIABLE=VALUE",
-                   help="set a parameter of this run, e.g. --set controller.gain.pos.kp_bar=2.0 --set "
-                        "plant.base.mass=2100 (repeatable; checked against the FMU's variables, types and ranges; "
-                        "the values go into the metrics)")
+    add_set_option(p)
     p.add_argument("--master", choices=list(ALGORITHMS), default="jacobi",
                    help="Jacobi (both FMUs step from the same values) or Gauss-Seidel (controller first, the plant "
                         "sees its fresh outputs); default jacobi")
@@ -162,7 +170,7 @@ def register_run(sub) -> None:
                         "earlier results of that name are removed; an interrupted run (Ctrl-C, SIGTERM) writes "
                         "what it has as <name>.partial.csv and <name>.partial_metrics.json")
     p.add_argument("--ssp", type=Path, default=None,
-                   help="the SSP package (default build/ssp/Transposition.ssp)")
+                   help="the SSP package (default build/ssp/Transposition.ssp, built first if needed)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
 

@@ -171,3 +171,18 @@ def test_the_tables_print_the_target_attitude_in_x_y_z_order_with_its_euler_name
     u15 = [line for line in t5.splitlines() if line.startswith("| 15 % |")][0]
     s = metrics["ffpd_u15"]["target_att_max_deg"]
     assert u15.endswith(f"| {s[2]:.4g}, {s[1]:.4g}, {s[0]:.4g} |")
+
+
+def test_set_reaches_every_run_of_the_study_and_the_index_says_so(plant_fmus, tmp_path):
+    """`satfmu paper --set ...`: every run gets the values on top of its case (a four times stiffer
+    position gain changes PD's base errors), each run's metrics record them, and index.md says the
+    study is not on the default parameters."""
+    kw = dict(build_dir=plant_fmus[2].parent.parent, analysis=False, progress=False, step_study=False,
+              check_controllers=False, stop=2.0)
+    plain = run_paper(tmp_path / "plain", **kw)["metrics"]
+    res = run_paper(tmp_path / "set", parameters={"controller.gain.pos.kp_bar": 6.76}, **kw)
+    for name, m in res["metrics"].items():
+        assert m["parameters"] == {"controller.gain.pos.kp_bar": 6.76}, name
+    assert res["metrics"]["pd"]["base_pos_max_mm"] != plain["pd"]["base_pos_max_mm"]
+    assert "`controller.gain.pos.kp_bar = 6.76`" in (tmp_path / "set" / "index.md").read_text()
+    assert "parameters" not in plain["pd"]
