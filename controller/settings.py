@@ -163,8 +163,7 @@ class ControllerSettings:
     def validate(self) -> None:
         """Raise :class:`SettingsError` naming the first bad FMU variable."""
         n = self.FMU_NAMES
-        if isinstance(self.method, bool) or not isinstance(self.method, (int, np.integer)) \
-                or int(self.method) not in METHODS:
+        if not _is_int(self.method) or int(self.method) not in METHODS:
             choices = ", ".join(f"{k} ({v})" for k, v in METHODS.items())
             raise SettingsError(f"{n['method']} = {self.method!r}: unknown control law; choose {choices}")
         for name in ("kp_bar_p", "kd_bar_p", "kp_bar_o", "kd_bar_o", "c1_p", "c2_p", "c1_o", "c2_o",
@@ -177,7 +176,7 @@ class ControllerSettings:
         except UncertaintyError as exc:
             raise SettingsError(str(exc)) from None
         w = self.wheel_failed
-        if isinstance(w, bool) or not isinstance(w, (int, np.integer)) or not 0 <= int(w) <= 3:
+        if not _is_int(w) or not 0 <= int(w) <= 3:
             raise SettingsError(f"{n['wheel_failed']} = {w!r}: must be 0 (no failure) or the failed wheel 1, 2 or 3 "
                                 f"(wheel 4 then takes over its axis)")
         for name in ("target_initial_position", "target_initial_euler_zyx", "target_final_position",
@@ -205,11 +204,11 @@ class ControllerSettings:
                     need = "3 finite numbers >= 0 (standard deviations)" if lower == 0.0 else "3 finite numbers"
                     raise SettingsError(f"{n[name]} = {getattr(self, name)!r}: expected {need}")
         k = self.sensor_delay
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= int(k) <= MAX_SENSOR_DELAY:
+        if not _is_int(k) or not 0 <= int(k) <= MAX_SENSOR_DELAY:
             raise SettingsError(f"{n['sensor_delay']} = {k!r}: must be a whole number of control periods in "
                                 f"0..{MAX_SENSOR_DELAY}")
         seed = self.sensor_seed
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= int(seed) <= 2**31 - 1:
+        if not _is_int(seed) or not 0 <= int(seed) <= 2**31 - 1:
             raise SettingsError(f"{n['sensor_seed']} = {seed!r}: must be an integer in 0..2147483647")
         if not _is_int(self.arm_tracking) or int(self.arm_tracking) not in (TRACK_PLANNED, TRACK_COMPENSATED):
             raise SettingsError(f"{n['arm_tracking']} = {self.arm_tracking!r}: must be 0 (the joints follow the plan) "

@@ -1,12 +1,9 @@
 """The BaseController FMUs (FMI 2.0 and 3.0 Co-Simulation, pythonfmu): build, validation, runs in fmpy,
 FMU state, error reporting."""
 import ctypes
-import os
 import shutil
 import subprocess
 import sys
-import sysconfig
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,9 +16,9 @@ from fmpy.validation import validate_fmu
 
 from satfmu.controller.ccontroller import NativeController
 from satfmu.controller.settings import ControllerSettings
-from satfmu.fmu_src import cc
-from satfmu.fmu_src.fmu_build import fmi_headers_dir
 from satfmu.fmu_src.controller_fmu.build import FMU_NAMES, build, built_module_name
+
+from native_host import libpython, native_host, with_libpython
 
 PLANT_INPUTS = ([f"thruster.F[{i}]" for i in range(1, 13)] + [f"wheel.tau[{i}]" for i in range(1, 5)]
                 + [f"armA.{s}[{i}]" for s in ("q", "qd", "qdd") for i in range(1, 8)]
@@ -316,30 +313,16 @@ def test_vectorised_get_and_set_keep_every_check(fmus, fmi_version):
         shutil.rmtree(r.dir, ignore_errors=True)
 
 
-def _libpython() -> Path:
-    libdir, name = sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("INSTSONAME")
-    return Path(libdir) / name if libdir and name else Path("/nonexistent")
-
-
-@pytest.mark.skipif(not _libpython().is_file(), reason="this Python has no shared libpython to preload")
+@pytest.mark.skipif(not libpython().is_file(), reason="this Python has no shared libpython to preload")
 def test_fmu_runs_in_a_native_host_with_libpython_preloaded(fmus, tmp_path):
     """A plain C importer (no Python in the process until the FMU needs it): the binary does not
     load alone, and runs with libpython preloaded and numpy on PYTHONPATH (controller/README.md)."""
-    driver = cc.compile_program([Path(__file__).with_name("controller_fmu_native.c")], tmp_path / "native",
-                                include_dirs=[fmi_headers_dir()], libraries=("dl",))
-    shutil.unpack_archive(fmus[2], tmp_path / "fmu", "zip")
-    (binary,) = (tmp_path / "fmu" / "binaries").rglob("*.so")
-    md = read_model_description(str(fmus[2]))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
     names = ["armA.q[4]", "ff.T[3]", "wheel.tau[3]", "thruster.F[5]"]
     steps = 1265                                             # the last step starts at 12.64 s
-    cmd = [str(driver), str(binary), (tmp_path / "fmu" / "resources").as_uri(), md.guid, str(steps),
-           *(str(vr[n]) for n in names)]
-    site = [p for p in sys.path if p.endswith("site-packages")]
-    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "PYTHONHOME")}
+    cmd, env = native_host(fmus[2], tmp_path, steps, names)
     alone = subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=env)
     assert alone.returncode == 3 and "undefined symbol" in alone.stderr, alone.stderr
-    env.update(LD_PRELOAD=str(_libpython()), PYTHONPATH=os.pathsep.join(site))
+    env = with_libpython(env)
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=300, env=env)
     assert run.returncode == 0, run.stderr
     got = np.array([float(x) for x in run.stdout.split()])

@@ -11,22 +11,19 @@ from __future__ import annotations
 
 import os
 import random
-import shutil
 import signal
 import subprocess
 import sys
 import threading
-import sysconfig
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import pytest
-from fmpy import read_model_description
 
-from satfmu.fmu_src import cc
 from satfmu.fmu_src.controller_fmu.build import FMU_NAMES, build
-from satfmu.fmu_src.fmu_build import fmi_headers_dir
+
+from native_host import libpython, native_host, with_libpython
 
 PARALLEL = 2
 PY = sys.executable
@@ -377,34 +374,19 @@ def test_sigint_while_the_fmu_loads_its_modules(fmus, tmp_path, fmi_version):
 # process exit of a native C host (libpython preloaded)
 # ------------------------------------------------------------------------------------------------
 
-def _libpython() -> Path:
-    libdir, name = sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("INSTSONAME")
-    return Path(libdir) / name if libdir and name else Path("/nonexistent")
-
-
-@pytest.mark.skipif(not _libpython().is_file(), reason="this Python has no shared libpython to preload")
+@pytest.mark.skipif(not libpython().is_file(), reason="this Python has no shared libpython to preload")
 def test_native_host_exits_cleanly_20_times(fmus, tmp_path):
     """tests/controller_fmu_native.c returns from main (exit() runs every exit handler, the C++
     static destructors and _dl_fini) after freeing the instance: 20 of 20 runs exit 0 without
     'corrupted' / 'double free' (before the guard: `free(): corrupted unsorted chunks`, SIGABRT, 6 of 6)."""
-    driver = cc.compile_program([Path(__file__).with_name("controller_fmu_native.c")], tmp_path / "native",
-                                include_dirs=[fmi_headers_dir()], libraries=("dl",))
-    shutil.unpack_archive(fmus[2], tmp_path / "fmu", "zip")
-    (binary,) = (tmp_path / "fmu" / "binaries").rglob("*.so")
-    md = read_model_description(str(fmus[2]))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    cmd = [str(driver), str(binary), (tmp_path / "fmu" / "resources").as_uri(), md.guid, "20",
-           str(vr["armA.q[4]"]), str(vr["ff.T[3]"])]
-    site = [p for p in sys.path if p.endswith("site-packages")]
-    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "PYTHONHOME")}
-    env.update(LD_PRELOAD=str(_libpython()), PYTHONPATH=os.pathsep.join(site))
-    runs = _run_all([cmd] * 20, env=env, timeout=300)
+    cmd, env = native_host(fmus[2], tmp_path, 20, ["armA.q[4]", "ff.T[3]"])
+    runs = _run_all([cmd] * 20, env=with_libpython(env), timeout=300)
     bad = [(p.returncode, p.stderr[-500:]) for p in runs if p.returncode != 0 or _crashed(p)]
     assert not bad, f"{len(bad)} of 20 native runs failed: {bad[:3]}"
     assert len({p.stdout for p in runs}) == 1 and len(runs[0].stdout.split()) == 2
 
 
-@pytest.mark.skipif(not _libpython().is_file(), reason="this Python has no shared libpython to preload")
+@pytest.mark.skipif(not libpython().is_file(), reason="this Python has no shared libpython to preload")
 def test_ctrl_c_stops_a_native_host(fmus, tmp_path):
     """Ctrl-C stops a native host as it would without the FMU (killed by SIGINT, no core): pythonfmu's
     Py_Initialize had replaced the default action by Python's handler, which nothing runs there; the
@@ -412,18 +394,8 @@ def test_ctrl_c_stops_a_native_host(fmus, tmp_path):
     between pythonfmu's Py_Initialize and that line is lost: the signal is sent once the FMU's
     modules are loading - numpy mapped into the process - when a CI run of four at a fixed 1.5 s
     had hit that window.)"""
-    driver = cc.compile_program([Path(__file__).with_name("controller_fmu_native.c")], tmp_path / "native",
-                                include_dirs=[fmi_headers_dir()], libraries=("dl",))
-    shutil.unpack_archive(fmus[2], tmp_path / "fmu", "zip")
-    (binary,) = (tmp_path / "fmu" / "binaries").rglob("*.so")
-    md = read_model_description(str(fmus[2]))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    cmd = [str(driver), str(binary), (tmp_path / "fmu" / "resources").as_uri(), md.guid, "10000000",
-           str(vr["armA.q[4]"]), str(vr["ff.T[3]"])]
-    site = [p for p in sys.path if p.endswith("site-packages")]
-    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH", "PYTHONHOME")}
-    env.update(LD_PRELOAD=str(_libpython()), PYTHONPATH=os.pathsep.join(site))
-    native_ctrl_c(cmd, env)
+    cmd, env = native_host(fmus[2], tmp_path, 10000000, ["armA.q[4]", "ff.T[3]"])
+    native_ctrl_c(cmd, with_libpython(env))
 
 
 def native_ctrl_c(cmd, env) -> None:

@@ -38,17 +38,19 @@ class Motion:
         self.q, self.qd = self.q + self.qd * h + 0.5 * self.qdd * h * h, self.qd + self.qdd * h
 
 
-def run(fmu, solver: dict, seconds: float, speed: float = 1.0, p: Plant | None = None) -> np.ndarray:
-    """Base position and quaternion after every 10 ms step of the arm motion (thrusters off)."""
-    p = p or Plant(fmu, start={"dist.builtin": False, **solver})
+def run(fmu, solver: dict, seconds: float, speed: float = 1.0, counters: bool = False):
+    """Base position and quaternion after every 10 ms step of the arm motion (thrusters off); with
+    ``counters``, also the integrator's counters at the end (steps, rejected, evaluations)."""
+    p = Plant(fmu, start={"dist.builtin": False, **solver})
     motion, rows = Motion(speed), []
     for n in range(round(seconds / H)):
         p.set(motion.inputs(n * H))
         p.step(H)
         motion.advance(H)
         rows.append(p.get(POSE))
+    done = p.get(COUNTERS) if counters else None
     p.free()
-    return np.array(rows)
+    return (np.array(rows), done) if counters else np.array(rows)
 
 
 def tolerance_bound(x: np.ndarray, steps: float, rtol: float, atol: float) -> np.ndarray:
@@ -67,17 +69,9 @@ def test_adaptive_error_within_its_tolerance(plant_fmus, method, seconds, speed)
     faster motion makes Bogacki-Shampine take more than one step per communication step."""
     tol = 1e-8
     ref = run(plant_fmus[2], RK4_REF, seconds, speed)
-    p = Plant(plant_fmus[2], start={"dist.builtin": False, "solver.method": method, "solver.rtol": tol,
-                                    "solver.atol": tol})
-    motion, rows = Motion(speed), []
-    for n in range(round(seconds / H)):
-        p.set(motion.inputs(n * H))
-        p.step(H)
-        motion.advance(H)
-        rows.append(p.get(POSE))
-    steps, rejected, evaluations = p.get(COUNTERS)
-    p.free()
-    err = np.abs(np.array(rows) - ref).max(axis=0)
+    rows, (steps, rejected, evaluations) = run(plant_fmus[2], {"solver.method": method, "solver.rtol": tol,
+                                                               "solver.atol": tol}, seconds, speed, counters=True)
+    err = np.abs(rows - ref).max(axis=0)
     assert np.all(err <= tolerance_bound(ref, steps, tol, tol)), err
     assert steps >= round(seconds / H)                         # never across a communication point
     if method == SOLVER_BS32 and speed > 1:

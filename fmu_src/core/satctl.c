@@ -422,6 +422,17 @@ static double ctl_det3(const double A[9])
          + A[2] * (A[3] * A[7] - A[4] * A[6]);
 }
 
+/* adj = the adjugate of the 3x3 A (row-major): A^-1 = adj / det(A) */
+static void ctl_adjugate3(const double A[9], double adj[9])
+{
+    const double t[9] = {
+        A[4] * A[8] - A[5] * A[7], A[2] * A[7] - A[1] * A[8], A[1] * A[5] - A[2] * A[4],
+        A[5] * A[6] - A[3] * A[8], A[0] * A[8] - A[2] * A[6], A[2] * A[3] - A[0] * A[5],
+        A[3] * A[7] - A[4] * A[6], A[1] * A[6] - A[0] * A[7], A[0] * A[4] - A[1] * A[3],
+    };
+    memcpy(adj, t, sizeof t);
+}
+
 /* controller/allocation.py Allocator.__init__: firing pairs, levers (Eq. 26), wheel map (Eq. 28-29) */
 static int ctl_init_allocation(ctl_msgbuf *mb, satctl_model *m, const satctl_robot *r, int failed)
 {
@@ -474,11 +485,8 @@ static int ctl_init_allocation(ctl_msgbuf *mb, satctl_model *m, const satctl_rob
             continue;
         }
         /* wheel.tau(working) = -A^-1 tau_RW (Eq. 28-29): the adjugate over the determinant */
-        const double adj[9] = {
-            A[4] * A[8] - A[5] * A[7], A[2] * A[7] - A[1] * A[8], A[1] * A[5] - A[2] * A[4],
-            A[5] * A[6] - A[3] * A[8], A[0] * A[8] - A[2] * A[6], A[2] * A[3] - A[0] * A[5],
-            A[3] * A[7] - A[4] * A[6], A[1] * A[6] - A[0] * A[7], A[0] * A[4] - A[1] * A[3],
-        };
+        double adj[9];
+        ctl_adjugate3(A, adj);
         for (int i = 0; i < 9; ++i)
             m->wheel_map[c][i] = -(adj[i] / det);
     }
@@ -1174,14 +1182,11 @@ SATCTL_API int satctl_sensor_check(const satctl_model *model, const satctl_senso
  * Backstepping on the nonlinear attitude kinematics (controller/laws.py backstepping_torque)
  * ====================================================================== */
 
-/* out = M^-1 b for the 3x3 M (adjugate over determinant; M = E(euler), det = cos(theta)) */
+/* out = M^-1 b for the 3x3 M (adjugate over determinant; here M = E(euler), det = cos(theta)) */
 static void ctl_solve3(const double M[9], const double b[3], double out[3])
 {
-    const double adj[9] = {
-        M[4] * M[8] - M[5] * M[7], M[2] * M[7] - M[1] * M[8], M[1] * M[5] - M[2] * M[4],
-        M[5] * M[6] - M[3] * M[8], M[0] * M[8] - M[2] * M[6], M[2] * M[3] - M[0] * M[5],
-        M[3] * M[7] - M[4] * M[6], M[1] * M[6] - M[0] * M[7], M[0] * M[4] - M[1] * M[3],
-    };
+    double adj[9];
+    ctl_adjugate3(M, adj);
     const double det = ctl_det3(M);
     double t[3];
     ctl_matvec(adj, b, t);
