@@ -48,6 +48,20 @@ def _stem(text: str) -> str:
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
+def _fmu_option(text: str) -> tuple[str, Path]:
+    """COMPONENT=PATH of --fmu: the study's component (controller or plant) and an existing .fmu file."""
+    from .cases import CONTROLLER, PLANT
+
+    name, sep, path = text.partition("=")
+    name, path = name.strip(), Path(path.strip())
+    if not sep or name not in (CONTROLLER, PLANT) or not str(path) or path.suffix.lower() != ".fmu":
+        raise argparse.ArgumentTypeError(f"expected {CONTROLLER}=PATH or {PLANT}=PATH with PATH an .fmu file, "
+                                         f"e.g. --fmu controller=my_controller.fmu; got {text!r}")
+    if not path.is_file():
+        raise argparse.ArgumentTypeError(f"{path}: no such FMU file")
+    return name, path
+
+
 def _setting(text: str) -> tuple[str, str]:
     """COMPONENT.VARIABLE=VALUE of --set (the value is converted to the variable's type by the master)."""
     name, sep, value = text.partition("=")
@@ -86,6 +100,7 @@ def _fmt(v) -> str:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from .cases import Case
+    from .interface import ModelInfo
     from .master import MasterError
     from .reader import SSPError
     from .run import default_build_dir, run_case
@@ -96,10 +111,16 @@ def cmd_run(args: argparse.Namespace) -> int:
         from satfmu.build import build_all
         build_all(default_build_dir(), report=lambda s: None)
     out = args.out if args.out is not None else default_build_dir() / "runs"
-    stem = args.name or f"{case.name}_{args.controller}_{args.master.replace('-', '_')}_fmi{args.fmi}"
+    fmus = dict(args.fmu)
+    if len(fmus) < len(args.fmu):
+        print("satfmu run: --fmu names a component twice", file=sys.stderr)
+        return 2
+    who = "_".join(Path(fmus[k]).stem for k in sorted(fmus)) or args.controller
+    stem = args.name or f"{case.name}_{who}_{args.master.replace('-', '_')}_fmi{args.fmi}"
     try:
         result = run_case(case, fmi=args.fmi, controller=args.controller, master=args.master, step=args.step,
                           stop=args.stop, ssp=args.ssp, out=out, stem=stem, progress=not args.no_progress,
+                          fmus=fmus, report=lambda line: print(f"satfmu run: warning: {line}", file=sys.stderr),
                           parameters=dict(args.set))
     except MasterError as err:
         if err.result is None:           # refused before it started: bad step, stop time, parameter
@@ -116,7 +137,11 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f"satfmu run: cannot write the results in {out}: {exc}", file=sys.stderr)
         return 1
     m = result.metrics()
-    print(f"{case.label}: {args.controller} controller, {m['master']} master, h = {m['step_s']:g} s, "
+    ran = (f"{args.controller} controller" if "controller" in m
+           else f"controller {ModelInfo.from_dict(m['controller_model']).label()}")
+    if fmus.get("plant"):
+        ran += f", plant {ModelInfo.from_dict(m['plant_model']).label()}"
+    print(f"{m['label']}: {ran}, {m['master']} master, h = {m['step_s']:g} s, "
           f"FMI {m['fmi_version']}, "
           f"0 to {m['end_time_s']:g} s in {m['wall_time_s']:.2f} s wall")
     for key in ("base_pos_max_mm", "base_att_max_deg", "target_pos_max_mm", "target_att_max_deg",
@@ -171,6 +196,13 @@ def register_run(sub) -> None:
                         "what it has as <name>.partial.csv and <name>.partial_metrics.json")
     p.add_argument("--ssp", type=Path, default=None,
                    help="the SSP package (default build/ssp/Transposition.ssp, built first if needed)")
+    p.add_argument("--fmu", action="append", type=_fmu_option, default=[], metavar="COMPONENT=PATH",
+                   help="run your own FMU in place of the package's controller or plant, e.g. --fmu "
+                        "controller=my_controller.fmu (repeatable, once per component; the package is not "
+                        "changed). It is checked before the run against the connectors the system connects "
+                        "(missing ones are named); the package's parameter values it has no variable for are not "
+                        "applied (a warning says how many); the run is labelled by its modelName, and by the "
+                        "method only when it has the parameter 'method' (docs/own-controller.md, docs/own-plant.md)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
 

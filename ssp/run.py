@@ -19,9 +19,11 @@ import os
 import shutil
 import tempfile
 from pathlib import Path
+from typing import Callable
 
 from .author import PACKAGE_NAME
 from .cases import CONTROLLER, DEFAULT_CONTROLLER, PLANT, Case, case_by_name, check_controller, check_fmi
+from .interface import check_components
 from .master import Master, MasterError, _HeldInterrupts, private_tmp
 from .reader import list_variants, read_ssp
 from .results import OutputLock, Result
@@ -109,22 +111,63 @@ def _ssp_tmp() -> str:
 def run_case(case: Case | str = "ffpd", *, uncertainty: float | None = None, fmi: int = 2,
              controller: str = DEFAULT_CONTROLLER, master: str = "jacobi", step: float | None = None, stop: float | None = None,
              ssp: str | Path | None = None, out: str | Path | None = None, stem: str | None = None,
-             parameters: dict | None = None, progress: bool | None = None) -> Result:
+             parameters: dict | None = None, progress: bool | None = None, fmus: dict | None = None,
+             report: Callable[[str], None] | None = None) -> Result:
     """Run one case and return its Result (arrays + ``metrics()``); with ``out``, also write
     ``<stem>.csv`` and ``<stem>_metrics.json`` there (stem default: the case name).
+
+    ``fmus``: component -> FMU file to run in place of the package's (``{"controller": "my.fmu"}``),
+    checked against the component's connector interface (:mod:`satfmu.ssp.interface`) before the run,
+    as every component of the package is; ``report`` gets the check's warnings (default: none shown).
+    The run is labelled by what ran (``label``, ``controller_model``, ``plant_model`` in the metrics):
+    the case's method only when the controller FMU has the parameter ``method`` and took the case's value.
 
     If the run stops early, the partial result is written all the same and the
     :class:`MasterError` is raised with it (``err.result``).
     """
     c = as_case(case, uncertainty)
     system = load_case(c, fmi, ssp, controller=controller)
-    info = {"case": c.name, "method": c.method, "uncertainty": c.uncertainty, "controller": controller,
-            "variant": system.variant, "ssp": str(system.source)}
+    checks = check_components(system, fmus)
+    for check in checks.values():
+        for line in check.warnings():
+            (report or (lambda _: None))(line)
+    labels = run_labels(c, system, checks, controller)
+    info = {"case": c.name, **labels, "variant": system.variant, "ssp": str(system.source)}
     if parameters:
         info["parameters"] = dict(parameters)       # the values this run was given, into its metrics
     return run_system(system, master=master, step=step, stop=stop, out=out, stem=stem or c.name,
                       parameters=parameters, progress=progress, info=info,
-                      description=f"{c.name} ({master}, FMI {fmi}, {controller} controller)")
+                      description=f"{labels['label']} ({master}, FMI {fmi})")
+
+
+#: the modelName of the study's own FMUs (a foreign FMU in a hand-edited package is labelled by its own)
+STUDY_MODELS = {CONTROLLER: ("BaseController", "BaseControllerC"), PLANT: ("CombinedSystem",)}
+
+
+def run_labels(case: Case, system: SystemDescription, checks: dict, controller: str) -> dict:
+    """What ran, for a run's info: ``label``, ``controller_model`` / ``plant_model`` (modelName, FMI version,
+    generation tool, file); ``method`` and ``uncertainty`` only when the controller FMU took the case's
+    values, ``controller`` (c / python) only when the study's controller FMU ran."""
+    out: dict = {}
+    own = {}
+    for name, key in ((CONTROLLER, "controller_model"), (PLANT, "plant_model")):
+        if name in checks:
+            out[key] = {**checks[name].model.as_dict(), "fmu": system.component(name).source}
+            own[name] = checks[name].model.name not in STUDY_MODELS[name]
+    applied = system.component(CONTROLLER).parameters if CONTROLLER in checks else {}
+    took_method = applied.get("method") is not None and applied["method"].value == case.method_id
+    parts = [checks[CONTROLLER].model.name] if own.get(CONTROLLER) else []
+    if took_method:
+        parts.append(case.label)
+        out["method"] = case.method
+        if "model.uncertainty" in applied:
+            out["uncertainty"] = case.uncertainty
+    if not own.get(CONTROLLER):
+        out["controller"] = controller
+    if own.get(PLANT):
+        parts.append(f"plant {checks[PLANT].model.name}")
+    out["label"] = ", ".join(parts) or case.name
+    return out
 
 
 def run_system(system: SystemDescription, *, master: str = "jacobi", step: float | None = None,
