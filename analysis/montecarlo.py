@@ -465,12 +465,13 @@ def draw_parameters(variables: Iterable[Variable], seed: int, index: int) -> dic
 # --------------------------------------------------------------------------
 
 #: metrics of a run (satfmu.ssp.results.compute_metrics) and their lengths (1 = scalar)
-METRICS = (("base_pos_max_mm", 3), ("base_att_max_deg", 3), ("target_pos_max_mm", 3), ("target_att_max_deg", 3),
-           ("peak_thrust_N", 1), ("peak_wheel_torque_Nm", 1), ("thruster_impulse_Ns", 1),
-           ("wheel_speed_max_rad_s", 4), ("end_time_s", 1))
-#: scalar summaries: the largest magnitude over the three axes of each per-axis extreme
-ERRORS = {"base_pos_err_mm": "base_pos_max_mm", "base_att_err_deg": "base_att_max_deg",
-          "target_pos_err_mm": "target_pos_max_mm", "target_att_err_deg": "target_att_max_deg"}
+METRICS = (("base_pos_extreme_mm", 3), ("base_att_extreme_deg", 3), ("target_pos_extreme_mm", 3),
+           ("target_att_extreme_deg", 3), ("peak_thrust_N", 1), ("peak_thrust_cmd_N", 1), ("thrust_saturation_share", 1),
+           ("peak_wheel_torque_Nm", 1), ("peak_wheel_torque_cmd_Nm", 1), ("wheel_saturation_share", 1),
+           ("thruster_impulse_Ns", 1), ("wheel_speed_extreme_rad_s", 4), ("end_time_s", 1))
+#: scalar summaries: the largest of the three axes' largest magnitudes (docs/metrics.md)
+ERRORS = {"base_pos_err_mm": "base_pos_absmax_mm", "base_att_err_deg": "base_att_absmax_deg",
+          "target_pos_err_mm": "target_pos_absmax_mm", "target_att_err_deg": "target_att_absmax_deg"}
 HEAD = ("index", "method", "seed", "status", "error")
 TAIL = ("wall_time_s", "worker")          # not reproducible: left out of comparisons
 

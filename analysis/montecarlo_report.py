@@ -31,8 +31,12 @@ SUMMARY_METRICS = {
     "base_att_err_deg": "max base attitude error (deg)",
     "target_pos_err_mm": "max target position error (mm)",
     "target_att_err_deg": "max target attitude error (deg)",
-    "peak_thrust_N": "peak thrust (N)",
-    "peak_wheel_torque_Nm": "peak wheel torque (N m)",
+    "peak_thrust_N": "peak applied thrust (N)",
+    "peak_thrust_cmd_N": "peak commanded thrust (N)",
+    "thrust_saturation_share": "share of steps with saturated thrusters",
+    "peak_wheel_torque_Nm": "peak applied wheel torque (N m)",
+    "peak_wheel_torque_cmd_Nm": "peak commanded wheel torque (N m)",
+    "wheel_saturation_share": "share of steps with saturated wheels",
     "thruster_impulse_Ns": "thruster impulse (N s)",
 }
 #: the errors the figures show

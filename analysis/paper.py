@@ -38,9 +38,14 @@ REFERENCE_FILE = Path(__file__).with_name("paper_reference.json")
 STEP_STUDY_STEPS = (0.04, 0.02, 0.01, 0.005, 0.002)
 STEP_STUDY_METHODS = ("ffpd", "pd")
 TABLE4_CASES = ("ffpd", "pd", "backstepping")
-QUANTITIES = (("base_pos_max_mm", "base position (mm)"), ("base_att_max_deg", "base attitude (deg)"),
-              ("target_pos_max_mm", "target position error (mm)"),
-              ("target_att_max_deg", "target attitude error (deg; Z-Y-X Euler phi, theta, psi)"))
+#: the signals stored of each study case by default (runs/<case>.npz; --full-series: every recorded output of
+#: every run, the step study's and the controller check's too): what the tables and figures are made of
+SERIES_CHANNELS = ("plant.base.r", "plant.base.euler", "plant.target.r", "plant.target.euler",
+                   "controller.target_des.r", "controller.target_des.euler", "plant.thruster.F_applied",
+                   "plant.wheel.tau_applied", "plant.wheel.speed", "plant.wheel.ok")
+QUANTITIES = (("base_pos_extreme_mm", "base position (mm)"), ("base_att_extreme_deg", "base attitude (deg)"),
+              ("target_pos_extreme_mm", "target position error (mm)"),
+              ("target_att_extreme_deg", "target attitude error (deg; Z-Y-X Euler phi, theta, psi)"))
 BASE_QUANTITIES, TARGET_QUANTITIES = QUANTITIES[:2], QUANTITIES[2:]
 #: Every table lists x, y, z. The metrics keep the recorded order of each vector: the base's X-Y-Z
 #: Euler angles are about x, y, z already, the target's Z-Y-X Euler angles are (psi, theta, phi),
@@ -48,9 +53,9 @@ BASE_QUANTITIES, TARGET_QUANTITIES = QUANTITIES[:2], QUANTITIES[2:]
 #: improvement percentages (paper_reference.json "paper"; reference-model.md §10: "maximum
 #: deviations/errors along xI, yI, zI") give every quantity, the target attitude included, in x, y, z
 #: order: in this order ours and the paper's compare axis by axis.
-TABLE_AXIS_ORDER = {"target_att_max_deg": (2, 1, 0)}
-PAPER_KEYS = {"base_pos_max_mm": "base_pos_mm", "base_att_max_deg": "base_att_deg",
-              "target_pos_max_mm": "target_pos_mm", "target_att_max_deg": "target_att_deg"}
+TABLE_AXIS_ORDER = {"target_att_extreme_deg": (2, 1, 0)}
+PAPER_KEYS = {"base_pos_extreme_mm": "base_pos_mm", "base_att_extreme_deg": "base_att_deg",
+              "target_pos_extreme_mm": "target_pos_mm", "target_att_extreme_deg": "target_att_deg"}
 
 
 def reference_values() -> dict:
@@ -80,8 +85,8 @@ def improvement_table(title: str, by_method: dict, ref: dict) -> list[str]:
     """Markdown lines: FF+PD's improvement over PD and Backstepping per quantity and axis, ours beside the
     paper's; ``by_method``: metrics of "ffpd", "pd" and "backstepping"."""
     lines = ["", title, "", "| vs | quantity | ours | paper |", "|---|---|---|---|"]
-    paper_key = {"base_pos_max_mm": "base_pos", "base_att_max_deg": "base_att",
-                 "target_pos_max_mm": "target_pos", "target_att_max_deg": "target_att"}
+    paper_key = {"base_pos_extreme_mm": "base_pos", "base_att_extreme_deg": "base_att",
+                 "target_pos_extreme_mm": "target_pos", "target_att_extreme_deg": "target_att"}
     for other, pkey in (("pd", "improvement_vs_pd_pct"), ("backstepping", "improvement_vs_backstepping_pct")):
         for key, label in QUANTITIES:
             ours = improvement_pct(in_table_order(key, by_method["ffpd"][key]),
@@ -121,8 +126,8 @@ def table4(metrics: dict, ref: dict) -> str:
     for method in TABLE4_CASES:
         m = metrics[method]
         for key, label in TARGET_QUANTITIES:
-            cells = [_fmt(m.get("target_error_parts", {}).get(f"{k}_mm")) if key == "target_pos_max_mm" else "-"
-                     for k in TARGET_ERROR_PARTS]
+            cells = [_fmt(m.get("target_error_parts", {}).get(f"{k}_extreme_mm"))
+                     if key == "target_pos_extreme_mm" else "-" for k in TARGET_ERROR_PARTS]
             lines.append(f"| {METHOD_LABELS[method]} | {label} | {_fmt(in_table_order(key, m.get(key)))} | "
                          f"{' | '.join(cells)} | {_fmt(paper[method][PAPER_KEYS[key]])} |")
     lines += improvement_table("## Improvement of FF+PD (%, per axis x, y, z: (|other| - |FF+PD|) / |other|)",
@@ -147,14 +152,14 @@ def table5(metrics: dict, ref: dict) -> str:
         name = Case("ffpd", u).name
         m = metrics[name]
         p = pred.get(f"{u:.2f}", ref["prediction"]["table4"]["ffpd"] if u == 0.0 else {})
-        lines.append(f"| {u * 100:g} % | {_fmt(m['base_pos_max_mm'])} | {_fmt(p.get('base_pos_mm'))} | "
-                     f"{_fmt(m['base_att_max_deg'])} | {_fmt(p.get('base_att_deg'))} | "
-                     f"{_fmt(m['target_pos_max_mm'])} | "
-                     f"{_fmt(in_table_order('target_att_max_deg', m['target_att_max_deg']))} |")
+        lines.append(f"| {u * 100:g} % | {_fmt(m['base_pos_extreme_mm'])} | {_fmt(p.get('base_pos_mm'))} | "
+                     f"{_fmt(m['base_att_extreme_deg'])} | {_fmt(p.get('base_att_deg'))} | "
+                     f"{_fmt(m['target_pos_extreme_mm'])} | "
+                     f"{_fmt(in_table_order('target_att_extreme_deg', m['target_att_extreme_deg']))} |")
     m15 = metrics[Case("ffpd", 0.15).name]
     lines += ["", f"Paper, at 15 %: base position < {bounds['base_pos_mm_lt']} mm (ours: "
-              f"{max(abs(v) for v in m15['base_pos_max_mm']):.4g}), base attitude < {bounds['base_att_deg_lt']} deg "
-              f"(ours: {max(abs(v) for v in m15['base_att_max_deg']):.4g}).", ""]
+              f"{max(abs(v) for v in m15['base_pos_extreme_mm']):.4g}), base attitude < {bounds['base_att_deg_lt']} deg "
+              f"(ours: {max(abs(v) for v in m15['base_att_extreme_deg']):.4g}).", ""]
     return "\n".join(lines)
 
 
@@ -236,7 +241,7 @@ def step_table(study: dict) -> str:
     for method, rows in study.items():
         prev = None
         for h, m in rows:
-            pos, att = np.array(m["base_pos_max_mm"]), np.array(m["base_att_max_deg"])
+            pos, att = np.array(m["base_pos_extreme_mm"]), np.array(m["base_att_extreme_deg"])
             dpos = "-" if prev is None else f"{np.max(np.abs(pos - prev[0])):.3g}"
             datt = "-" if prev is None else f"{np.max(np.abs(att - prev[1])):.3g}"
             lines.append(f"| {METHOD_LABELS[method]} | {h * 1e3:g} | {_fmt(pos)} | {_fmt(att)} | {dpos} | {datt} | "
@@ -266,6 +271,7 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
               step_study: bool = True, analysis: bool = True, build_dir: Path | None = None,
               progress: bool = True, study_steps=STEP_STUDY_STEPS, study_methods=STEP_STUDY_METHODS,
               controller: str = DEFAULT_CONTROLLER, check_controllers: bool = True,
+              full_series: bool = False, series_format: str = "npz",
               parameters: dict | None = None) -> dict:
     from tqdm import tqdm
 
@@ -296,6 +302,8 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
         if impl != controller:
             stem += f"_{impl}"
         res = run_case(case, fmi=fmi, controller=impl, master=master, step=h, stop=stop, ssp=ssp,
+                       format=series_format, channels=None if full_series else
+                       SERIES_CHANNELS if (impl, h) == (controller, step) else (),
                        out=out / "runs", stem=stem, progress=False, parameters=parameters)
         m = res.metrics()
         if impl != controller:
@@ -368,8 +376,8 @@ def _index(out: Path, files: dict, metrics: dict, wall: float, controller: str, 
              f"{wall:.0f} s wall time.", "",
              "| FF+PD vs PD | base position max (mm) | base attitude max (deg) |", "|---|---|---|"]
     for m in TABLE4_CASES:
-        lines.append(f"| {METHOD_LABELS[m]} | {_fmt(metrics[m]['base_pos_max_mm'])} | "
-                     f"{_fmt(metrics[m]['base_att_max_deg'])} |")
+        lines.append(f"| {METHOD_LABELS[m]} | {_fmt(metrics[m]['base_pos_extreme_mm'])} | "
+                     f"{_fmt(metrics[m]['base_att_extreme_deg'])} |")
     if check is not None:
         other = CONTROLLER_LABELS[check["other_controller"]]
         if check["same_table4"]:
@@ -399,6 +407,14 @@ def register(sub) -> None:
     p.add_argument("--stop", type=float, default=None, help="stop time in s (default: the SSP's 60 s)")
     add_controller_option(p)
     add_set_option(p, "every run of the study (on top of each case's own values)")
+    from satfmu.ssp.cli import add_format_option
+    add_format_option(p, "npz")
+    p.add_argument("--full-series", action="store_true",
+                   help="store every recorded output of every run in runs/ (about 60 MB in npz, 370 MB in csv); "
+                        "by default only the study cases' base and target pose, planned target pose, applied "
+                        "thrust and wheel torque, wheel speeds and wheel.ok are stored (the step study's and the "
+                        "controller check's runs: their metrics), which keeps the folder below 30 MB. The tables "
+                        "and figures are the same either way")
     p.add_argument("--no-controller-check", action="store_true",
                    help="skip the re-run of Table 4 with the other controller FMU")
     p.add_argument("--no-step-study", action="store_true", help="skip the communication-step study")
@@ -413,6 +429,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     try:
         res = run_paper(args.out, fmi=args.fmi, master=args.master, step=args.step, stop=args.stop,
                         step_study=not args.no_step_study, analysis=not args.no_analysis,
+                        full_series=args.full_series, series_format=args.format,
                         controller=args.controller, check_controllers=not args.no_controller_check,
                         parameters=dict(args.set) or None)
     except MasterError as exc:

@@ -90,6 +90,17 @@ def add_controller_option(p: argparse.ArgumentParser, default: str | None = "") 
                         + f". Both compute the same numbers (default {DEFAULT_CONTROLLER})")
 
 
+def add_format_option(p: argparse.ArgumentParser, default: str = "csv") -> None:
+    """``--format csv|mat|npz``: the file format of the time series a run writes (docs/results.md)."""
+    from .results import FORMATS
+
+    p.add_argument("--format", choices=list(FORMATS), default=default,
+                   help="time series file: csv = <name>.csv (plain, one header line) with the units in "
+                        "<name>.units.json; mat = <name>.mat for MATLAB (one variable per signal, a units struct, the "
+                        "metrics); npz = <name>.npz, compressed float64 for NumPy (about 40 %% of the CSV). The "
+                        f"metrics are always in <name>_metrics.json (default {default})")
+
+
 def _fmt(v) -> str:
     if isinstance(v, list):
         return "[" + ", ".join(_fmt(x) for x in v) + "]"
@@ -103,6 +114,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .interface import ModelInfo
     from .master import MasterError
     from .reader import SSPError
+    from .results import result_paths, units_path
     from .run import default_build_dir, run_case
 
     case = Case(args.method, args.uncertainty, compensated=args.tracking == "compensated",
@@ -119,6 +131,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     stem = args.name or f"{case.name}_{who}_{args.master.replace('-', '_')}_fmi{args.fmi}"
     try:
         result = run_case(case, fmi=args.fmi, controller=args.controller, master=args.master, step=args.step,
+                          format=args.format,
                           stop=args.stop, ssp=args.ssp, out=out, stem=stem, progress=not args.no_progress,
                           fmus=fmus, report=lambda line: print(f"satfmu run: warning: {line}", file=sys.stderr),
                           parameters=dict(args.set))
@@ -127,8 +140,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             print(f"satfmu run: {err}", file=sys.stderr)
             return 2
         print(f"satfmu run: the co-simulation stopped: {err}", file=sys.stderr)
-        print(f"satfmu run: partial results ({len(err.result)} rows) written to {out / (stem + '.csv')} "
-              f"and {out / (stem + '_metrics.json')}", file=sys.stderr)
+        series, js = result_paths(out, stem, format=args.format)
+        print(f"satfmu run: partial results ({len(err.result)} rows) written to {series} and {js}", file=sys.stderr)
         return 1
     except (FileNotFoundError, SSPError, ValueError) as exc:   # OutputError too: --out unusable or busy
         print(f"satfmu run: {exc}", file=sys.stderr)
@@ -144,11 +157,16 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"{m['label']}: {ran}, {m['master']} master, h = {m['step_s']:g} s, "
           f"FMI {m['fmi_version']}, "
           f"0 to {m['end_time_s']:g} s in {m['wall_time_s']:.2f} s wall")
-    for key in ("base_pos_max_mm", "base_att_max_deg", "target_pos_max_mm", "target_att_max_deg",
-                "peak_thrust_N", "peak_wheel_torque_Nm", "thruster_impulse_Ns"):
+    for key in ("base_pos_absmax_mm", "base_att_absmax_deg", "target_pos_absmax_mm", "target_att_absmax_deg",
+                "peak_thrust_N", "peak_thrust_cmd_N", "thrust_saturation_share", "peak_wheel_torque_Nm",
+                "peak_wheel_torque_cmd_Nm", "wheel_saturation_share", "thruster_impulse_Ns"):
         if key in m:
-            print(f"  {key:22s} {_fmt(m[key])}")
-    print(f"written: {out / (stem + '.csv')}, {out / (stem + '_metrics.json')}")
+            print(f"  {key:24s} {_fmt(m[key])}")
+    for line in m.get("warnings", ()):
+        print(f"satfmu run: WARNING: {line}", file=sys.stderr)
+    series, js = result_paths(out, stem, format=args.format)
+    written = [series] + ([units_path(series)] if args.format == "csv" else []) + [js]
+    print("written: " + ", ".join(map(str, written)))
     return 0
 
 
@@ -160,8 +178,11 @@ def register_run(sub) -> None:
         "run", help="run one co-simulation of the SSP package (CSV time series + JSON metrics)",
         description="Co-simulate the transposition study from the SSP package: the BaseController FMU and the "
                     "CombinedSystem plant FMU on a fixed communication step. Writes <out>/<name>.csv (time, then "
-                    "one column per recorded output, named component.variable) and <out>/<name>_metrics.json "
-                    "(maximum base and target errors, actuator use, timing). If an FMU fails or a value becomes "
+                    "one column per recorded output, named component.variable; their units, from the FMUs' "
+                    "modelDescriptions, in <name>.units.json) or, with --format, <name>.mat / <name>.npz, and "
+                    "<out>/<name>_metrics.json (maximum base and target errors, commanded and applied actuator "
+                    "peaks, saturation shares, timing; docs/metrics.md). A WARNING line says when the plant "
+                    "limited the thrust or wheel torque. If an FMU fails or a value becomes "
                     "non-finite the run stops with a message and the partial results are written.")
     p.add_argument("--method", choices=list(METHODS), default="ffpd",
                    help="base controller: ffpd = feedforward + PD (the paper's method), pd, backstepping "
@@ -189,6 +210,7 @@ def register_run(sub) -> None:
     p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the FMUs (default 2)")
     add_controller_option(p)
     p.add_argument("--out", type=Path, default=None, metavar="DIR", help="output directory (default build/runs)")
+    add_format_option(p)
     p.add_argument("--name", type=_stem, default=None,
                    help="file name stem, a plain name (default <case>_<controller>_<master>_fmi<N>). While the "
                         "run works it holds <out>/<name>.lock (a second run of that name is refused) and the "

@@ -26,14 +26,22 @@ The plant's row j is therefore paired with the controller's row j + CONTROLLER_O
 extrapolates the plan of t_0 it got in initialisation, so its row 1 follows the plan of t_1 (row 2).
 The target tracking error compares the plant's target pose with that plan; :func:`target_error_parts`
 splits its position error into base translation, base rotation and arm tracking.
+
+Files (docs/results.md): a run's series in one of :data:`FORMATS` - ``<stem>.csv`` with its units in the
+sidecar ``<stem>.units.json`` (the CSV keeps one plain header line, which every CSV loader reads),
+``<stem>.mat`` (MATLAB, one variable per signal, a ``units`` struct and the metrics) or ``<stem>.npz``
+(compressed float64) - and always ``<stem>_metrics.json`` (docs/metrics.md). :func:`read_result` reads
+each of them back.
 """
 from __future__ import annotations
 
 import fcntl
 import glob
 import json
+import hashlib
 import math
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,6 +52,11 @@ from .cases import CONTROLLER, PLANT
 #: rows between a controller output's instant and the row it is recorded in (see module docstring)
 CONTROLLER_OUTPUT_LAG = 1
 
+#: the file formats of a run's time series (``satfmu run --format``), see :meth:`Result.write`
+FORMATS = ("csv", "mat", "npz")
+#: the unit of the time column
+TIME_UNIT = "s"
+
 
 @dataclass
 class Result:
@@ -51,6 +64,7 @@ class Result:
     columns: list[str]
     data: np.ndarray                    # (n, len(columns))
     info: dict = field(default_factory=dict)
+    units: dict = field(default_factory=dict)   # column -> unit as the FMU declares it ("" unknown)
 
     def __post_init__(self):
         self._index = {name: i for i, name in enumerate(self.columns)}
@@ -81,26 +95,131 @@ class Result:
     def metrics(self) -> dict:
         return compute_metrics(self)
 
+    def select(self, channels) -> "Result":
+        """The columns named in ``channels``: a column name, or a vector's name that takes all its elements
+        (``plant.base.r`` is ``plant.base.r[1]`` .. ``[3]``), in the result's column order. KeyError for a
+        name that matches no column."""
+        channels = list(channels)
+        keep = [c for c in self.columns if any(c == ch or c.startswith(ch + "[") for ch in channels)]
+        missing = [ch for ch in channels if not any(c == ch or c.startswith(ch + "[") for c in keep)]
+        if missing:
+            raise KeyError(f"no recorded variable {', '.join(map(repr, missing))}")
+        idx = [self._index[c] for c in keep]
+        return Result(self.time, keep, self.data[:, idx], dict(self.info), {c: self.units.get(c, "") for c in keep})
+
+    def column_units(self) -> dict:
+        """``time`` and every column with its unit, in column order ("" where the FMU declares none)."""
+        return {"time": TIME_UNIT, **{c: self.units.get(c, "") for c in self.columns}}
+
     def write_csv(self, path: str | Path) -> Path:
-        """The time series as CSV, written to a temporary name beside ``path`` and renamed: a reader
-        sees the whole file or none."""
+        """The time series as CSV (one header line: ``time``, then the column names) and its units in the
+        sidecar :func:`units_path`, each written to a temporary name beside it and renamed: a reader sees
+        the whole file or none."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         table = np.column_stack([self.time, self.data]) if len(self.time) else np.zeros((0, 1 + len(self.columns)))
         header = ",".join(["time"] + self.columns)
         with _replacing(path) as f:
             np.savetxt(f, table, delimiter=",", header=header, comments="", fmt="%.12g")
+        with _replacing(units_path(path)) as f:
+            f.write(json.dumps(self.column_units(), indent=1) + "\n")
         return path
 
-    def write(self, out_dir: str | Path, stem: str = "run", partial: bool = False) -> tuple[Path, Path]:
-        """``<stem>.csv`` (time series) and ``<stem>_metrics.json`` in ``out_dir``; with ``partial``
-        (an interrupted run) ``<stem>.partial.csv`` and ``<stem>.partial_metrics.json``."""
-        csv, js = result_paths(out_dir, stem, partial)
-        metrics = json.dumps(self.metrics(), indent=2, allow_nan=False, default=_json_default) + "\n"
-        self.write_csv(csv)
+    def write_npz(self, path: str | Path, metrics: dict | None = None) -> Path:
+        """Compressed NumPy archive: ``time`` (n,), ``data`` (n, columns) float64, ``columns`` and ``units``
+        (str arrays), ``metrics`` (the metrics JSON as a str); loads with ``allow_pickle=False``."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with _replacing(path, binary=True) as f:
+            np.savez_compressed(f, time=np.asarray(self.time, dtype=float), data=np.asarray(self.data, dtype=float),
+                                columns=np.array(self.columns, dtype=str),
+                                units=np.array([self.units.get(c, "") for c in self.columns], dtype=str),
+                                metrics=np.array(_metrics_json(metrics or {})))
+        return path
+
+    def write_mat(self, path: str | Path, metrics: dict | None = None) -> Path:
+        """MATLAB file (level 5, compressed): ``time`` and one variable per column under its
+        :func:`matlab_names` name, ``columns`` (cell array: the column names, in order), ``signals`` (the
+        variables' names, same order), ``units`` (struct: variable name -> unit) and ``metrics`` (struct)."""
+        from scipy.io import savemat
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        names = matlab_names(self.columns)
+        content = {"time": np.asarray(self.time, dtype=float).reshape(-1, 1)}
+        for k, name in enumerate(names):
+            content[name] = np.asarray(self.data[:, k], dtype=float).reshape(-1, 1)
+        content["columns"] = np.array(self.columns, dtype=object).reshape(-1, 1)
+        content["signals"] = np.array(names, dtype=object).reshape(-1, 1)
+        content["units"] = {"time": TIME_UNIT, **{n: self.units.get(c, "") for n, c in zip(names, self.columns)}}
+        content["metrics"] = _matlab_value(json.loads(_metrics_json(metrics or {})))
+        with _replacing(path, binary=True) as f:
+            savemat(f, content, do_compression=True, long_field_names=True, oned_as="column")
+        return path
+
+    def write(self, out_dir: str | Path, stem: str = "run", partial: bool = False, format: str = "csv",
+              channels=None) -> tuple[Path | None, Path]:
+        """The time series as ``<stem>.<format>`` (:data:`FORMATS`; csv with ``<stem>.units.json``) and
+        ``<stem>_metrics.json`` in ``out_dir``; with ``partial`` (an interrupted run) ``<stem>.partial.*``.
+        ``channels``: the columns to store (:meth:`select`; None: all, empty: no time series, the
+        metrics only - they are computed from every column either way). Returns (series or None, metrics)."""
+        series, js = result_paths(out_dir, stem, partial, format)
+        metrics = self.metrics()
+        text = _metrics_json(metrics)
+        if channels is None or list(channels):
+            part = self if channels is None else self.select(channels)
+            if format == "csv":
+                part.write_csv(series)
+            elif format == "npz":
+                part.write_npz(series, metrics)
+            else:
+                part.write_mat(series, metrics)
+        else:
+            series = None
         with _replacing(js) as f:
-            f.write(metrics)
-        return csv, js
+            f.write(text)
+        return series, js
+
+
+def _metrics_json(metrics: dict) -> str:
+    return json.dumps(metrics, indent=2, allow_nan=False, default=_json_default) + "\n"
+
+
+def matlab_names(columns) -> list[str]:
+    """A MATLAB variable name per column: letters, digits and ``_`` (``plant.base.euler[1]`` ->
+    ``plant_base_euler_1``), starting with a letter, at most 63 characters (longer ones cut and ended by
+    a hash of the full name), unique (a repeat gets ``_2``, ``_3``, ...)."""
+    out, seen = [], set()
+    for col in columns:
+        name = re.sub(r"[^A-Za-z0-9_]+", "_", str(col)).strip("_") or "x"
+        if not name[0].isalpha():
+            name = "x_" + name
+        if len(name) > 63:
+            name = name[:54] + "_" + hashlib.sha1(str(col).encode()).hexdigest()[:8]
+        base, k = name, 1
+        while name in seen:
+            k += 1
+            name = f"{base[:60 - len(str(k))]}_{k}"
+        seen.add(name)
+        out.append(name)
+    return out
+
+
+def _matlab_value(x):
+    """JSON-like metrics as savemat takes them: dict -> struct (field names via :func:`matlab_names`),
+    numbers and lists of numbers -> double arrays (None -> NaN), strings -> char, other lists -> cell."""
+    if isinstance(x, dict):
+        return dict(zip(matlab_names(x.keys()), (_matlab_value(v) for v in x.values())))
+    if x is None:
+        return math.nan
+    if isinstance(x, list):
+        if all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool)) for v in x) and x:
+            return np.array([math.nan if v is None else float(v) for v in x])
+        cell = np.empty((len(x), 1), dtype=object)
+        for k, v in enumerate(x):
+            cell[k, 0] = _matlab_value(v)
+        return cell
+    return x
 
 
 class OutputError(ValueError):
@@ -117,22 +236,32 @@ def check_stem(stem: str) -> str:
     return stem
 
 
-def result_paths(out_dir: str | Path, stem: str, partial: bool = False) -> tuple[Path, Path]:
-    """The CSV and metrics files of ``stem`` in ``out_dir`` (``<stem>.partial.*`` for an interrupted run)."""
+def result_paths(out_dir: str | Path, stem: str, partial: bool = False, format: str = "csv") -> tuple[Path, Path]:
+    """The time series (``<stem>.<format>``) and metrics files of ``stem`` in ``out_dir``
+    (``<stem>.partial.*`` for an interrupted run)."""
+    if format not in FORMATS:
+        raise OutputError(f"unknown results format {format!r} (choose {', '.join(FORMATS)})")
     base = check_stem(stem) + (".partial" if partial else "")
-    return Path(out_dir) / f"{base}.csv", Path(out_dir) / f"{base}_metrics.json"
+    return Path(out_dir) / f"{base}.{format}", Path(out_dir) / f"{base}_metrics.json"
+
+
+def units_path(csv: str | Path) -> Path:
+    """The units sidecar of a CSV time series: ``<stem>.units.json`` beside ``<stem>.csv``."""
+    csv = Path(csv)
+    return csv.with_name(csv.stem + ".units.json")
 
 
 class _replacing:
-    """A text file written under a temporary name in the same directory, renamed to ``path`` when
+    """A file (text, or ``binary``) written under a temporary name in the same directory, renamed to ``path`` when
     complete; removed if writing fails."""
 
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, binary: bool = False):
         self.path = Path(path)
         self.tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+        self.mode = "wb" if binary else "w"
 
     def __enter__(self):
-        self.f = open(self.tmp, "w")
+        self.f = open(self.tmp, self.mode)
         return self.f
 
     def __exit__(self, kind, *exc) -> None:
@@ -206,10 +335,12 @@ class OutputLock:
         """Remove the files of an earlier run of the same name (complete, partial, and temporary files a
         killed writer left), once this run has started: a run refused before it starts leaves them."""
         for partial in (False, True):
-            for path in result_paths(self.out, self.stem, partial):
-                path.unlink(missing_ok=True)
-                for tmp in self.out.glob(glob.escape(f".{path.name}.") + "*.tmp"):
-                    tmp.unlink(missing_ok=True)
+            for fmt in FORMATS:
+                series, js = result_paths(self.out, self.stem, partial, fmt)
+                for path in (series, js, units_path(series)) if fmt == "csv" else (series,):
+                    path.unlink(missing_ok=True)
+                    for tmp in self.out.glob(glob.escape(f".{path.name}.") + "*.tmp"):
+                        tmp.unlink(missing_ok=True)
 
     def __exit__(self, *exc) -> None:
         fd, self.fd = self.fd, None
@@ -219,7 +350,8 @@ class OutputLock:
 
 
 def read_csv(path: str | Path) -> Result:
-    """A CSV written by :meth:`Result.write_csv`, back as a Result (no info)."""
+    """A CSV written by :meth:`Result.write_csv`, back as a Result (no info), with the units of its
+    sidecar :func:`units_path` when it is there."""
     path = Path(path)
     with path.open() as f:
         header = f.readline().strip().split(",")
@@ -228,7 +360,50 @@ def read_csv(path: str | Path) -> Result:
     table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     if table.size == 0:
         table = np.zeros((0, len(header)))
-    return Result(table[:, 0], header[1:], table[:, 1:])
+    units = {}
+    if units_path(path).exists():
+        units = json.loads(units_path(path).read_text())
+        units.pop("time", None)
+    return Result(table[:, 0], header[1:], table[:, 1:], units=units)
+
+
+def read_result(path: str | Path) -> Result:
+    """A time series written by :meth:`Result.write` in any of :data:`FORMATS` (by its suffix), back as a
+    Result with its units (no info; the metrics are in ``<stem>_metrics.json``)."""
+    path = Path(path)
+    kind = path.suffix.lstrip(".")
+    if kind == "csv":
+        return read_csv(path)
+    if kind == "npz":
+        with np.load(path, allow_pickle=False) as z:
+            columns = [str(c) for c in z["columns"]]
+            return Result(z["time"], columns, z["data"].reshape(len(z["time"]), len(columns)),
+                          units=dict(zip(columns, (str(u) for u in z["units"]))))
+    if kind == "mat":
+        from scipy.io import loadmat
+
+        mat = loadmat(path, simplify_cells=True)
+        columns, signals = (list(np.atleast_1d(mat[k])) for k in ("columns", "signals"))
+        time = np.atleast_1d(np.asarray(mat["time"], dtype=float)).ravel()
+        data = np.column_stack([np.atleast_1d(mat[s]).ravel() for s in signals]) if signals else np.zeros((len(time), 0))
+        return Result(time, [str(c) for c in columns], data,
+                      units={str(c): str(mat["units"].get(s, "")) for c, s in zip(columns, signals)})
+    raise ValueError(f"{path}: not a satfmu time series ({', '.join('.' + f for f in FORMATS)})")
+
+
+def output_units(system) -> dict:
+    """``component.variable`` -> unit of every output of a system description's FMUs, as their
+    modelDescriptions declare it (the variable's own unit, else its declared type's; "" for none)."""
+    from fmpy import read_model_description
+
+    units = {}
+    for comp in system.components:
+        md = read_model_description(str(comp.path))
+        for v in md.modelVariables:
+            if v.causality == "output":
+                unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
+                units[f"{comp.name}.{v.name}"] = unit or ""
+    return units
 
 
 def _json_default(x):
@@ -253,6 +428,14 @@ def signed_max(x: np.ndarray) -> list:
         finite = col[np.isfinite(col)]
         out.append(_clean(finite[np.argmax(np.abs(finite))]) if finite.size else None)
     return out
+
+
+def extremes(quantity: str, unit: str, x: np.ndarray) -> dict:
+    """``<quantity>_absmax_<unit>``: per column the largest magnitude (>= 0), and
+    ``<quantity>_extreme_<unit>``: the signed value there (:func:`signed_max`); NaNs ignored."""
+    extreme = signed_max(x)
+    return {f"{quantity}_absmax_{unit}": [None if v is None else abs(v) for v in extreme],
+            f"{quantity}_extreme_{unit}": extreme}
 
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
@@ -353,20 +536,71 @@ def target_error_parts(result: Result, plant: str = PLANT, controller: str = CON
     return {"time": result.time[:rows], "total": p_t - p_d, **parts}
 
 
-def compute_metrics(result: Result, plant: str = PLANT, controller: str = CONTROLLER) -> dict:
-    """The case metrics: base deviation from its initial pose, target tracking error, actuator use.
+def applied_pairs(result: Result, commanded: list[str], applied: list[str], plant: str = PLANT,
+                  controller: str = CONTROLLER) -> tuple[np.ndarray, np.ndarray] | None:
+    """Per communication step k (rows), the actuator commands the plant was given for [t_k, t_(k+1)] and
+    the values it applied over that step: the plant reads its inputs at t_k from the controller's row
+    k + 1 - d (d = :func:`actuation_delay`) and records what it applied at the step's end, row k + 1
+    (``fmu_src/plant_fmu/model.c`` evaluates the step's end with the step's inputs). None when ``info``
+    does not name the master or the result has no step."""
+    d = actuation_delay(result.info, plant, controller)
+    n = len(result)
+    if d is None or n < 2:
+        return None
+    cmd = np.column_stack([result[c] for c in commanded])[1 - d:n - d]
+    app = np.column_stack([result[a] for a in applied])[1:]
+    return cmd, app
 
-    * ``base_pos_max_mm`` / ``base_att_max_deg``: per axis, the signed extreme of r(t) - r(0) and of
-      the X-Y-Z Euler angles' change (wrapped);
-    * ``target_pos_max_mm`` / ``target_att_max_deg``: per axis, the signed extreme of the plant's
-      target centroid position (inertial x, y, z) and Z-Y-X Euler angles (psi, theta, phi, in that
-      order) minus those of the plan its joints follow at that instant (:func:`tracking_error`);
-    * ``target_error_parts``: ``<part>_mm`` for each of :data:`TARGET_ERROR_PARTS`, per axis the
-      signed extreme of that part of the target position error (:func:`target_error_parts`);
-      the target entries are left out when ``info`` does not name the master (:func:`actuation_delay`);
-    * ``peak_thrust_N``: the largest single thruster command; ``peak_wheel_torque_Nm``: the largest
-      wheel motor torque magnitude; ``thruster_impulse_Ns``: the integral of the sum of all thrusts
-      (trapezoidal rule over the communication points).
+
+def saturation(cmd: np.ndarray, app: np.ndarray, working: np.ndarray | None = None) -> tuple[float, np.ndarray]:
+    """The share of the steps (rows) in which the plant applied something else than the command on any
+    actuator (``working``: False where an actuator does not count, a failed wheel), and the mask of the
+    saturated entries. Steps with a non-finite value (a run cut short) are left out of the share."""
+    sat = np.abs(app - cmd) > 1e-9 * np.maximum(1.0, np.abs(cmd))
+    if working is not None:
+        sat &= working
+    valid = np.all(np.isfinite(cmd) & np.isfinite(app), axis=1)
+    share = float(np.mean(np.any(sat[valid], axis=1))) if valid.any() else 0.0
+    return share, sat
+
+
+def _saturation_warning(kind: str, share: float, cmd: np.ndarray, app: np.ndarray, sat: np.ndarray,
+                        unit: str) -> str:
+    """One line: how often ``kind`` saturated and to what the plant limited the value."""
+    low = sat & (np.abs(app) < np.abs(cmd))
+    limit = np.max(np.abs(app[low])) if low.any() else None
+    text = f"{kind} saturated during {100.0 * share:.3g} % of the run"
+    if limit is not None and limit > 0:
+        text += (f"; the applied {'thrust' if unit == 'N' else 'wheel torque'} is limited to {limit:.4g} {unit} "
+                 f"(commanded up to {np.nanmax(np.abs(cmd)):.4g} {unit})")
+    elif limit is not None:
+        text += "; the plant applied 0 there (a negative thrust or a wheel at its speed limit)"
+    return text
+
+
+def compute_metrics(result: Result, plant: str = PLANT, controller: str = CONTROLLER) -> dict:
+    """The case metrics: base deviation from its initial pose, target tracking error, actuator use
+    (docs/metrics.md, the glossary of every key).
+
+    * ``base_pos_absmax_mm`` / ``base_pos_extreme_mm`` and ``base_att_absmax_deg`` /
+      ``base_att_extreme_deg``: per axis, the largest magnitude and the signed value there
+      (:func:`extremes`) of r(t) - r(0) and of the X-Y-Z Euler angles' change (wrapped);
+    * ``target_pos_*_mm`` / ``target_att_*_deg`` (absmax, extreme): of the plant's target centroid
+      position (inertial x, y, z) and Z-Y-X Euler angles (psi, theta, phi, in that order) minus those
+      of the plan its joints follow at that instant (:func:`tracking_error`);
+    * ``target_error_parts``: ``<part>_absmax_mm`` and ``<part>_extreme_mm`` for each of
+      :data:`TARGET_ERROR_PARTS` (:func:`target_error_parts`); the target entries are left out when
+      ``info`` does not name the master (:func:`actuation_delay`);
+    * ``peak_thrust_cmd_N``: the largest single thruster command; ``peak_thrust_N``: the largest thrust
+      the plant applied (``thruster.F_applied``, the command clamped to [0, Fmax]);
+      ``peak_wheel_torque_cmd_Nm`` / ``peak_wheel_torque_Nm``: the largest wheel motor torque magnitude
+      commanded / applied (``wheel.tau_applied``: clamped to +-tau_max, 0 at the speed limit or after a
+      wheel failure); ``thruster_impulse_Ns``: the integral of the sum of the applied thrusts (held over
+      each communication step);
+    * ``thrust_saturation_share`` / ``wheel_saturation_share``: the share of the communication steps in
+      which the plant applied another value than commanded to any thruster / working wheel
+      (:func:`applied_pairs`, :func:`saturation`); ``warnings``: one line for each share > 0;
+    * ``wheel_speed_absmax_rad_s`` / ``wheel_speed_extreme_rad_s``: per wheel.
     """
     m: dict = {}
     info = dict(result.info)
@@ -374,35 +608,53 @@ def compute_metrics(result: Result, plant: str = PLANT, controller: str = CONTRO
     p, c = f"{plant}.", f"{controller}."
     if n and result.has_vector(p + "base.r"):
         r = result.vector(p + "base.r")
-        m["base_pos_max_mm"] = signed_max((r - r[0]) * 1e3)
+        m.update(extremes("base_pos", "mm", (r - r[0]) * 1e3))
     if n and result.has_vector(p + "base.euler"):
         e = result.vector(p + "base.euler")
-        m["base_att_max_deg"] = signed_max(np.degrees(wrap_angle(e - e[0])))
+        m.update(extremes("base_att", "deg", np.degrees(wrap_angle(e - e[0]))))
     rows = plan_rows(result, plant, controller) if actuation_delay(info, plant, controller) is not None else []
     if len(rows):
         if result.has_vector(p + "target.r") and result.has_vector(c + "target_des.r"):
             err = tracking_error(result, p + "target.r", c + "target_des.r", rows=rows)
-            m["target_pos_max_mm"] = signed_max(err * 1e3)
+            m.update(extremes("target_pos", "mm", err * 1e3))
             if result.has_vector(p + "base.r") and result.has_vector(p + "base.euler"):
                 parts = target_error_parts(result, plant, controller)
-                m["target_error_parts"] = {f"{k}_mm": signed_max(parts[k] * 1e3) for k in TARGET_ERROR_PARTS}
+                m["target_error_parts"] = {key: v for k in TARGET_ERROR_PARTS
+                                           for key, v in extremes(k, "mm", parts[k] * 1e3).items()}
         if result.has_vector(p + "target.euler") and result.has_vector(c + "target_des.euler"):
             err = tracking_error(result, p + "target.euler", c + "target_des.euler", rows=rows)
-            m["target_att_max_deg"] = signed_max(np.degrees(wrap_angle(err)))
-    thrust = [name for name in result.columns if name.startswith(c + "thruster.F[")]
-    if n and thrust:
-        F = np.column_stack([result[name] for name in thrust])
-        m["peak_thrust_N"] = _clean(np.nanmax(F)) if np.isfinite(F).any() else None
-        total = np.nan_to_num(F.sum(axis=1))
-        m["thruster_impulse_Ns"] = float(np.sum(0.5 * (total[1:] + total[:-1]) * np.diff(result.time))) if n > 1 else 0.0
-    wheels = [name for name in result.columns if name.startswith(c + "wheel.tau[")]
-    if n and wheels:
-        tau = np.column_stack([result[name] for name in wheels])
-        m["peak_wheel_torque_Nm"] = _clean(np.nanmax(np.abs(tau))) if np.isfinite(tau).any() else None
+            m.update(extremes("target_att", "deg", np.degrees(wrap_angle(err))))
+    warnings = []
+    for kind, cmd_name, app_name, unit, key, share_key in (
+            ("thrusters", "thruster.F[", "thruster.F_applied[", "N", "peak_thrust", "thrust_saturation_share"),
+            ("wheels", "wheel.tau[", "wheel.tau_applied[", "Nm", "peak_wheel_torque", "wheel_saturation_share")):
+        commanded = [name for name in result.columns if name.startswith(c + cmd_name)]
+        applied = [name for name in result.columns if name.startswith(p + app_name)]
+        size = (lambda x: x) if kind == "thrusters" else np.abs      # thrust: the largest push; torque: |tau|
+        if n and commanded:
+            x = np.column_stack([result[name] for name in commanded])
+            m[f"{key}_cmd_{unit}"] = _clean(np.nanmax(size(x))) if np.isfinite(x).any() else None
+        if n and applied:
+            x = np.column_stack([result[name] for name in applied])
+            m[f"{key}_{unit}"] = _clean(np.nanmax(size(x))) if np.isfinite(x).any() else None
+            if kind == "thrusters":
+                total = np.nan_to_num(x.sum(axis=1))
+                m["thruster_impulse_Ns"] = float(np.sum(total[1:] * np.diff(result.time))) if n > 1 else 0.0
+        pairs = applied_pairs(result, commanded, applied, plant, controller) \
+            if commanded and len(commanded) == len(applied) else None
+        if pairs is not None:
+            cmd, app = pairs
+            ok = [f"{p}wheel.ok[{k + 1}]" for k in range(len(applied))]
+            working = (np.column_stack([result[o] for o in ok])[1:] != 0.0) \
+                if kind == "wheels" and all(o in result for o in ok) else None
+            m[share_key], sat = saturation(cmd, app, working)
+            if m[share_key] > 0:
+                warnings.append(_saturation_warning(kind, m[share_key], cmd, app, sat,
+                                                    "N" if unit == "N" else "N.m"))
     speeds = [name for name in result.columns if name.startswith(p + "wheel.speed[")]
     if n and speeds:
-        w = np.column_stack([result[name] for name in speeds])
-        m["wheel_speed_max_rad_s"] = signed_max(w)
+        m.update(extremes("wheel_speed", "rad_s", np.column_stack([result[name] for name in speeds])))
+    m["warnings"] = warnings
     for key in ("wall_time_s", "step_s", "master", "fmi_version"):
         m[key] = info.pop(key, None)
     m["end_time_s"] = float(result.time[-1]) if n else None

@@ -2,7 +2,7 @@
 
 >>> from satfmu.ssp import run_case
 >>> result = run_case("pd", stop=60.0)              # Jacobi, h = 10 ms, FMI 2, native controller
->>> result.metrics()["base_pos_max_mm"]             # [x, y, z], signed extremes
+>>> result.metrics()["base_pos_absmax_mm"]          # [x, y, z], max |r - r(0)| per axis (docs/metrics.md)
 >>> result["plant.base.r[1]"], result.time          # arrays
 >>> run_case("pd", controller="python", fmi=3)      # the pythonfmu controller, FMI 3 FMUs
 
@@ -26,7 +26,7 @@ from .cases import CONTROLLER, DEFAULT_CONTROLLER, PLANT, Case, case_by_name, ch
 from .interface import check_components
 from .master import Master, MasterError, _HeldInterrupts, private_tmp
 from .reader import list_variants, read_ssp
-from .results import OutputLock, Result
+from .results import OutputLock, Result, output_units
 from .system import SystemDescription
 
 
@@ -111,10 +111,12 @@ def _ssp_tmp() -> str:
 def run_case(case: Case | str = "ffpd", *, uncertainty: float | None = None, fmi: int = 2,
              controller: str = DEFAULT_CONTROLLER, master: str = "jacobi", step: float | None = None, stop: float | None = None,
              ssp: str | Path | None = None, out: str | Path | None = None, stem: str | None = None,
+             format: str = "csv", channels=None,
              parameters: dict | None = None, progress: bool | None = None, fmus: dict | None = None,
              report: Callable[[str], None] | None = None) -> Result:
     """Run one case and return its Result (arrays + ``metrics()``); with ``out``, also write
-    ``<stem>.csv`` and ``<stem>_metrics.json`` there (stem default: the case name).
+    ``<stem>.<format>`` and ``<stem>_metrics.json`` there (stem default: the case name; ``format`` and
+    ``channels`` as in :func:`run_system`).
 
     ``fmus``: component -> FMU file to run in place of the package's (``{"controller": "my.fmu"}``),
     checked against the component's connector interface (:mod:`satfmu.ssp.interface`) before the run,
@@ -136,7 +138,7 @@ def run_case(case: Case | str = "ffpd", *, uncertainty: float | None = None, fmi
     if parameters:
         info["parameters"] = dict(parameters)       # the values this run was given, into its metrics
     return run_system(system, master=master, step=step, stop=stop, out=out, stem=stem or c.name,
-                      parameters=parameters, progress=progress, info=info,
+                      parameters=parameters, progress=progress, info=info, format=format, channels=channels,
                       description=f"{labels['label']} ({master}, FMI {fmi})")
 
 
@@ -173,11 +175,13 @@ def run_labels(case: Case, system: SystemDescription, checks: dict, controller: 
 def run_system(system: SystemDescription, *, master: str = "jacobi", step: float | None = None,
                stop: float | None = None, out: str | Path | None = None, stem: str = "run",
                parameters: dict | None = None, progress: bool | None = None, info: dict | None = None,
-               description: str = "co-simulation") -> Result:
-    """Run any system description once; with ``out``, write ``<stem>.csv`` and ``<stem>_metrics.json``,
+               description: str = "co-simulation", format: str = "csv", channels=None) -> Result:
+    """Run any system description once; with ``out``, write ``<stem>.<format>`` (csv, mat, npz; csv with
+    ``<stem>.units.json``; ``channels``: the columns stored, :meth:`Result.write`) and ``<stem>_metrics.json``,
     also (partially) when the run stops early, before the MasterError is re-raised. An interrupted run
-    (Ctrl-C, SIGTERM under ``satfmu``) writes what it has as ``<stem>.partial.csv`` and
-    ``<stem>.partial_metrics.json`` before the KeyboardInterrupt goes on.
+    (Ctrl-C, SIGTERM under ``satfmu``) writes what it has as ``<stem>.partial.<format>`` and
+    ``<stem>.partial_metrics.json`` before the KeyboardInterrupt goes on. The result's ``units`` are the
+    outputs' units in the FMUs' modelDescriptions.
 
     With ``out``, the run holds ``<out>/<stem>.lock`` (:class:`~satfmu.ssp.results.OutputLock`): the
     directory is checked writable before anything runs, a second run of the same name meanwhile is
@@ -185,6 +189,8 @@ def run_system(system: SystemDescription, *, master: str = "jacobi", step: float
     (initialised, about to step): a run refused before that - a bad parameter, an FMU that does not
     instantiate - leaves them as they were."""
     info = info or {}
+    units = output_units(system)
+    save = dict(format=format, channels=channels)
     with OutputLock(out, stem) if out is not None else contextlib.nullcontext() as lock:
         with Master(system) as m:
             try:
@@ -194,18 +200,21 @@ def run_system(system: SystemDescription, *, master: str = "jacobi", step: float
             except MasterError as err:
                 if err.result is not None:
                     err.result.info.update(info)
+                    err.result.units = units
                     if out is not None:
-                        err.result.write(out, stem)
+                        err.result.write(out, stem, **save)
                 raise
             except KeyboardInterrupt as exc:
                 partial = getattr(exc, "result", None)
                 if partial is not None and out is not None:
                     partial.info.update(info)
+                    partial.units = units
                     with _HeldInterrupts():       # a second signal waits until they are written
-                        partial.write(out, stem, partial=True)
+                        partial.write(out, stem, partial=True, **save)
                 raise
         result.info.update(info)
+        result.units = units
         if out is not None:
             with _HeldInterrupts():               # the run is complete: its results are written first
-                result.write(out, stem)
+                result.write(out, stem, **save)
     return result

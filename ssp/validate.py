@@ -65,9 +65,9 @@ def _short_run(system: SystemDescription, stop: float, step: float | None) -> tu
         return [f"{type(exc).__name__}: {exc}"], ""
     detail = f"{t_end:g} s at h = {h:g} s in {r.info['wall_time_s']:.2f} s wall"
     mt = r.metrics()
-    if mt.get("base_pos_max_mm") is not None:
-        detail += (f"; base deviation {max(abs(x) for x in mt['base_pos_max_mm']):.3g} mm, "
-                   f"{max(abs(x) for x in mt['base_att_max_deg']):.3g} deg")
+    if mt.get("base_pos_absmax_mm") is not None:
+        detail += (f"; base deviation {max(mt['base_pos_absmax_mm']):.3g} mm, "
+                   f"{max(mt['base_att_absmax_deg']):.3g} deg")
     return [], detail
 
 

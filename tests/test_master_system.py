@@ -17,8 +17,11 @@ from satfmu.ssp import Master, MasterError, load_case, read_csv, run_case
 
 from ssp_helpers import transposition_package
 
-METRIC_KEYS = ("base_pos_max_mm", "base_att_max_deg", "target_pos_max_mm", "target_att_max_deg", "peak_thrust_N",
-               "peak_wheel_torque_Nm", "thruster_impulse_Ns", "wall_time_s", "step_s", "master", "fmi_version")
+METRIC_KEYS = ("base_pos_absmax_mm", "base_pos_extreme_mm", "base_att_absmax_deg", "base_att_extreme_deg",
+               "target_pos_absmax_mm", "target_pos_extreme_mm", "target_att_absmax_deg", "target_att_extreme_deg",
+               "peak_thrust_N", "peak_thrust_cmd_N", "thrust_saturation_share", "peak_wheel_torque_Nm",
+               "peak_wheel_torque_cmd_Nm", "wheel_saturation_share", "thruster_impulse_Ns", "warnings",
+               "wall_time_s", "step_s", "master", "fmi_version")
 
 
 @pytest.fixture(scope="module")
@@ -41,12 +44,14 @@ def test_a_short_ffpd_run_completes_with_sound_metrics(ffpd_run):
     # the base starts at the desired pose; FF+PD keeps it within a fraction of a millimetre / degree
     # (reference model §9.5: <= 0.06 mm, 0.06 deg over the whole mission)
     assert np.all(r.vector("plant.base.r")[0] == 0.0)
-    assert 0 < max(map(abs, m["base_pos_max_mm"])) < 0.1 and 0 < max(map(abs, m["base_att_max_deg"])) < 0.1
+    assert 0 < max(map(abs, m["base_pos_extreme_mm"])) < 0.1 and 0 < max(map(abs, m["base_att_extreme_deg"])) < 0.1
     # thrusters push only and stay far below their 5 N; wheels below their 4 N m
     assert 0 < m["peak_thrust_N"] < 5.0 and 0 < m["peak_wheel_torque_Nm"] < 4.0
     F = np.column_stack([r[f"controller.thruster.F[{i}]"] for i in range(1, 13)])
     assert F.min() >= 0.0
-    assert m["thruster_impulse_Ns"] == pytest.approx(np.trapezoid(F.sum(axis=1), r.time), rel=1e-12)
+    # the impulse of the applied thrust, held over each step and recorded at its end
+    applied = np.column_stack([r[f"plant.thruster.F_applied[{i}]"] for i in range(1, 13)])
+    assert m["thruster_impulse_Ns"] == pytest.approx(np.sum(applied[1:].sum(axis=1) * np.diff(r.time)), rel=1e-12)
 
 
 def test_target_error_compares_plant_and_plan_at_the_same_instant(ffpd_run):
@@ -71,7 +76,7 @@ def test_target_error_compares_plant_and_plan_at_the_same_instant(ffpd_run):
     followed = np.concatenate([[0, 1], np.arange(1, len(r) - 1)])   # index of the plan instant per row
     err = (r.vector("plant.target.r") - plan[followed, :3]) * 1e3
     expected = [err[np.argmax(np.abs(err[:, i])), i] for i in range(3)]
-    np.testing.assert_allclose(r.metrics()["target_pos_max_mm"], expected, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(r.metrics()["target_pos_extreme_mm"], expected, rtol=0, atol=1e-9)
     # the former pairing (the plan of t_j) differs from this by v h: the check above can tell them apart
     former = (r.vector("plant.target.r") - plan[:, :3]) * 1e3
     assert np.max(np.abs(former - err)) > 1e-3

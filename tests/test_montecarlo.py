@@ -132,7 +132,7 @@ def test_summary_statistics_are_those_of_the_rows(two_workers):
         assert x.max() >= s["p99"] >= s["p95"] >= np.median(x)
         # the scalar error is the largest axis magnitude of the signed per-axis extremes
         for r in ok:
-            axes = [abs(float(r[f"base_att_max_deg[{i}]"])) for i in (1, 2, 3)]
+            axes = [abs(float(r[f"base_att_extreme_deg[{i}]"])) for i in (1, 2, 3)]
             assert float(r["base_att_err_deg"]) == max(axes)
     md = (out / "summary.md").read_text()
     assert "| FF+PD | max base position error (mm) | 5 |" in md and "## Failures (2)" in md

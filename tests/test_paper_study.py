@@ -11,8 +11,8 @@ import pytest
 from satfmu.analysis.paper import reference_values, run_paper, table4, table5
 from satfmu.ssp.cases import STUDY_CASES, UNCERTAINTIES, Case
 
-BASE = ("base_pos_max_mm", "base_att_max_deg")
-TARGET = ("target_pos_max_mm", "target_att_max_deg")
+BASE = ("base_pos_extreme_mm", "base_att_extreme_deg")
+TARGET = ("target_pos_extreme_mm", "target_att_extreme_deg")
 
 
 @pytest.fixture(scope="module")
@@ -36,8 +36,8 @@ def test_ffpd_beats_pd_and_backstepping_on_every_axis(study):
         assert np.all(ffpd < pd), key
         assert np.all(ffpd < bs), key
     # and the paper's regime (§10): FF+PD within 0.1 mm / 0.1 deg on the base, PD above 0.1 mm on x, y, z
-    assert np.all(_mag(m, "ffpd", "base_pos_max_mm") < 0.1) and np.all(_mag(m, "ffpd", "base_att_max_deg") < 0.1)
-    assert np.all(_mag(m, "pd", "base_pos_max_mm") > 0.1) and _mag(m, "pd", "base_att_max_deg")[2] > 0.1
+    assert np.all(_mag(m, "ffpd", "base_pos_extreme_mm") < 0.1) and np.all(_mag(m, "ffpd", "base_att_extreme_deg") < 0.1)
+    assert np.all(_mag(m, "pd", "base_pos_extreme_mm") > 0.1) and _mag(m, "pd", "base_att_extreme_deg")[2] > 0.1
 
 
 def test_the_base_error_grows_with_model_uncertainty(study):
@@ -48,15 +48,15 @@ def test_the_base_error_grows_with_model_uncertainty(study):
         print(key, dict(zip(cases, values.tolist())))
         assert np.all(np.diff(values, axis=0) > 0), key
     # the paper at 15 %: base position < 0.09 mm, attitude < 0.11 deg
-    assert np.max(_mag(m, "ffpd_u15", "base_pos_max_mm")) < 0.09
-    assert np.max(_mag(m, "ffpd_u15", "base_att_max_deg")) < 0.11
+    assert np.max(_mag(m, "ffpd_u15", "base_pos_extreme_mm")) < 0.09
+    assert np.max(_mag(m, "ffpd_u15", "base_att_extreme_deg")) < 0.11
 
 
 def test_the_maxima_converge_as_the_step_shrinks(study):
     out, _ = study
     rows = json.loads((out / "metrics.json").read_text())["step_study"]["ffpd"]
     assert [r["step_s"] for r in rows] == [0.04, 0.02, 0.01]
-    vec = [np.array(r["base_pos_max_mm"] + r["base_att_max_deg"]) for r in rows]
+    vec = [np.array(r["base_pos_extreme_mm"] + r["base_att_extreme_deg"]) for r in rows]
     d1, d2 = np.max(np.abs(vec[1] - vec[0])), np.max(np.abs(vec[2] - vec[1]))
     print(f"successive differences of the maxima: {d1:.3g}, {d2:.3g}")
     assert d2 < d1
@@ -76,7 +76,7 @@ def test_the_study_writes_its_tables_and_figures(study):
     for name, m in doc["cases"].items():     # the target error's parts reach metrics.json, in mm
         assert set(m["target_error_parts"]) == {"base_translation_mm", "base_rotation_mm", "arm_tracking_mm"}
         # the base starts at the desired pose, so the translation part's extremes are the base's
-        assert m["target_error_parts"]["base_translation_mm"] == pytest.approx(m["base_pos_max_mm"], abs=1e-12)
+        assert m["target_error_parts"]["base_translation_extreme_mm"] == pytest.approx(m["base_pos_extreme_mm"], abs=1e-12)
     pngs = sorted((out / "figures").glob("*.png"))
     for name in ("target_error_parts.png", "target_error_parts_comp.png", "wheel_failure.png"):
         assert (out / "figures" / name) in pngs
@@ -95,8 +95,8 @@ def test_compensated_tracking_puts_the_target_on_its_plan_and_keeps_the_base(stu
     axis, as in Table 4."""
     _, m = study
     comp = {c: f"{c}_comp" for c in ("ffpd", "pd", "backstepping")}
-    assert np.all(_mag(m, comp["ffpd"], "target_pos_max_mm") < 0.1)
-    assert np.max(_mag(m, "ffpd", "target_pos_max_mm")) > 1.0       # what compensation removes
+    assert np.all(_mag(m, comp["ffpd"], "target_pos_extreme_mm") < 0.1)
+    assert np.max(_mag(m, "ffpd", "target_pos_extreme_mm")) > 1.0       # what compensation removes
     for c, name in comp.items():
         for key in BASE:
             ratio = _mag(m, name, key) / _mag(m, c, key)
@@ -115,8 +115,8 @@ def test_the_wheel_failure_case_completes_with_the_backup_wheel(study):
     assert m["ffpd_wheelfail"]["end_time_s"] == pytest.approx(60.0)
     for key in BASE:
         assert np.all(_mag(m, "ffpd_wheelfail", key) <= 3.0 * np.max(_mag(m, "ffpd", key))), key
-    from satfmu.ssp.results import read_csv
-    r = read_csv(out / "runs" / "ffpd_wheelfail.csv")
+    from satfmu.ssp.results import read_result
+    r = read_result(out / "runs" / "ffpd_wheelfail.npz")       # the study cases' series (analysis.paper.SERIES_CHANNELS)
     after, before = r.time >= 20.0, r.time < 20.0
     assert np.all(r["plant.wheel.tau_applied[1]"][after] == 0.0)
     assert np.all(r["plant.wheel.ok[1]"][after] == 0.0) and np.all(r["plant.wheel.ok[1]"][before] == 1.0)
@@ -140,10 +140,10 @@ def _made_up_metrics() -> dict:
     for i, case in enumerate(STUDY_CASES):
         scale = 2.0 if case.method != "ffpd" else 1.0 + 0.1 * i
         metrics[case.name] = {
-            "base_pos_max_mm": [0.01 * scale, 0.02 * scale, 0.03 * scale],
-            "base_att_max_deg": [0.001 * scale, 0.002 * scale, 0.003 * scale],
-            "target_pos_max_mm": [1.0 * scale, 2.0 * scale, 3.0 * scale],
-            "target_att_max_deg": [0.3 * scale, 0.2 * scale, 0.1 * scale] if case.method == "ffpd" else [0.4, 0.4, 0.4],
+            "base_pos_extreme_mm": [0.01 * scale, 0.02 * scale, 0.03 * scale],
+            "base_att_extreme_deg": [0.001 * scale, 0.002 * scale, 0.003 * scale],
+            "target_pos_extreme_mm": [1.0 * scale, 2.0 * scale, 3.0 * scale],
+            "target_att_extreme_deg": [0.3 * scale, 0.2 * scale, 0.1 * scale] if case.method == "ffpd" else [0.4, 0.4, 0.4],
             "target_error_parts": {"base_translation_mm": [0.5, 0.25, 0.125], "base_rotation_mm": [1.5, -2.5, 3.5],
                                    "arm_tracking_mm": [1e-12, -2e-12, 3e-12]}}
     return metrics
@@ -169,7 +169,7 @@ def test_the_tables_print_the_target_attitude_in_x_y_z_order_with_its_euler_name
     assert "| PD | base attitude (deg) | 50, 50, 50 | 66.13, 69.55, 69.05 |" in t4
     assert "| target attitude (deg; Z-Y-X Euler phi, theta, psi) |" in t5
     u15 = [line for line in t5.splitlines() if line.startswith("| 15 % |")][0]
-    s = metrics["ffpd_u15"]["target_att_max_deg"]
+    s = metrics["ffpd_u15"]["target_att_extreme_deg"]
     assert u15.endswith(f"| {s[2]:.4g}, {s[1]:.4g}, {s[0]:.4g} |")
 
 
@@ -183,6 +183,6 @@ def test_set_reaches_every_run_of_the_study_and_the_index_says_so(plant_fmus, tm
     res = run_paper(tmp_path / "set", parameters={"controller.gain.pos.kp_bar": 6.76}, **kw)
     for name, m in res["metrics"].items():
         assert m["parameters"] == {"controller.gain.pos.kp_bar": 6.76}, name
-    assert res["metrics"]["pd"]["base_pos_max_mm"] != plain["pd"]["base_pos_max_mm"]
+    assert res["metrics"]["pd"]["base_pos_extreme_mm"] != plain["pd"]["base_pos_extreme_mm"]
     assert "`controller.gain.pos.kp_bar = 6.76`" in (tmp_path / "set" / "index.md").read_text()
     assert "parameters" not in plain["pd"]

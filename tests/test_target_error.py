@@ -77,9 +77,9 @@ def test_a_plant_that_follows_the_plan_as_the_master_delays_it_has_zero_error(ma
     r = _synthetic(master, order)
     m = compute_metrics(r)
     # the plant is exactly on the plan it was given: every error is exactly zero (the same floats)
-    assert m["target_pos_max_mm"] == [0.0] * 3 and m["target_att_max_deg"] == [0.0] * 3
+    assert m["target_pos_extreme_mm"] == [0.0] * 3 and m["target_att_extreme_deg"] == [0.0] * 3
     for k in TARGET_ERROR_PARTS:
-        assert m["target_error_parts"][f"{k}_mm"] == [0.0] * 3, k
+        assert m["target_error_parts"][f"{k}_extreme_mm"] == [0.0] * 3, k
     # every plant row is compared when its plan is recorded: all under Jacobi, all but the last in step
     in_step = master == "gauss-seidel" and list(order)[0] == "controller"
     assert len(plan_rows(r)) == len(r) - (1 if in_step else 0)
@@ -104,7 +104,7 @@ def test_a_result_without_its_master_has_no_target_metrics(tmp_path):
     r = _synthetic("jacobi", CONTROLLER_FIRST)
     back = read_csv(r.write_csv(tmp_path / "r.csv"))        # a CSV keeps no info
     m = back.metrics()
-    assert "target_pos_max_mm" not in m and "target_error_parts" not in m and "base_pos_max_mm" in m
+    assert "target_pos_extreme_mm" not in m and "target_error_parts" not in m and "base_pos_extreme_mm" in m
     with pytest.raises(ValueError, match="master"):
         plan_rows(back)
 
@@ -212,8 +212,8 @@ def test_on_a_real_run_the_timing_term_is_gone_and_the_parts_add_up(runs, master
     else:
         np.testing.assert_array_equal(diff, 0.0)
     m = r.metrics()
-    assert set(m["target_error_parts"]) == {f"{k}_mm" for k in TARGET_ERROR_PARTS}
+    assert set(m["target_error_parts"]) == {f"{k}_{x}_mm" for k in TARGET_ERROR_PARTS for x in ("absmax", "extreme")}
     for k in TARGET_ERROR_PARTS:
         ext = [parts[k][np.argmax(np.abs(parts[k][:, i])), i] * 1e3 for i in range(3)]
-        assert m["target_error_parts"][f"{k}_mm"] == pytest.approx(ext, rel=0, abs=1e-15)
+        assert m["target_error_parts"][f"{k}_extreme_mm"] == pytest.approx(ext, rel=0, abs=1e-15)
 
