@@ -5,7 +5,7 @@ Each base channel (x, y, z position; roll, pitch, yaw attitude) is the loop
     L(s) = (Kd s + Kp) * 1/(tau s + 1) * e^{-sT} * G(s)
 
 with the controller's linear part (the PD gains of the reference model,
-Kp = m_b kp_bar and Kp_o = kp_bar J_b, §8.2), a first-order actuator lag
+Kp = m_b kp_bar and Kp_o = kp_bar J_b, docs/reference-model.md §8.2), a first-order actuator lag
 (thrusters tau_t for force, reaction wheels tau_w for torque), the delay of one
 control period T and the plant G. The delay is either a Pade approximant of
 configurable order ("pade") or the sampled-data loop itself ("zoh": plant and
@@ -92,7 +92,7 @@ class LoopAssumptions:
 
 
 def pd_gain_matrix(params: Parameters) -> np.ndarray:
-    """6x12 G of the PD law, [F; T] = -G [e_p; e_o; de_p; de_o] (reference model §8.2, the controller's rule)."""
+    """6x12 G of the PD law, [F; T] = -G [e_p; e_o; de_p; de_o] (docs/reference-model.md §8.2)."""
     c = params.controller
     return pd_gains(params.base.mass, params.base.inertia, c.position.kp_bar, c.position.kd_bar,
                     c.attitude.kp_bar, c.attitude.kd_bar).matrix()

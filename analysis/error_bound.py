@@ -75,7 +75,7 @@ def settle(params: Parameters, path: str | Path, d: np.ndarray, duration: float 
 
 
 #: how far from its final value the run may still be: the slowest closed-loop mode (0.138 rad/s at t = 0,
-#: reference model §8.2) decays by e^-12 ~ 6e-6 over the default 90 s run; 1e-4 leaves room for the transient
+#: docs/reference-model.md §8.2) decays by e^-12 ~ 6e-6 over the default 90 s run; 1e-4 leaves room for the transient
 SETTLE_RTOL = 1e-4
 
 

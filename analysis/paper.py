@@ -50,7 +50,7 @@ BASE_QUANTITIES, TARGET_QUANTITIES = QUANTITIES[:2], QUANTITIES[2:]
 #: Every table lists x, y, z. The metrics keep the recorded order of each vector: the base's X-Y-Z
 #: Euler angles are about x, y, z already, the target's Z-Y-X Euler angles are (psi, theta, phi),
 #: about z, y, x, so the tables print them reversed, (phi, theta, psi). The paper's Table 4 and its
-#: improvement percentages (paper_reference.json "paper"; reference-model.md §10: "maximum
+#: improvement percentages (paper_reference.json "paper"; docs/reference-model.md §10: "maximum
 #: deviations/errors along xI, yI, zI") give every quantity, the target attitude included, in x, y, z
 #: order: in this order ours and the paper's compare axis by axis.
 TABLE_AXIS_ORDER = {"target_att_extreme_deg": (2, 1, 0)}
@@ -100,8 +100,8 @@ def table4(metrics: dict, ref: dict) -> str:
     paper, pred = ref["paper"]["table4"], ref["prediction"]["table4"]
     lines = ["# Table 4: maximum base deviations and target tracking errors (x, y, z)", "",
              "Signed extremes over the 60 s mission. *ours*: this co-simulation; *prediction*: the reference "
-             "parameter set's linearised simulation, made when the set was designed (paper_reference.json); "
-             "*paper*: Hu et al., Table 4. "
+             "parameter set's linearised simulation, made when the set was designed (docs/reference-model.md §9.5); "
+             "*paper*: Hu et al., Table 4 (docs/reference-model.md §10). "
              "Compare magnitudes: signs follow the disturbance's sign, which the paper does not give.", ""]
     lines += ["| method | quantity | ours | prediction | paper |", "|---|---|---|---|---|"]
     for method in TABLE4_CASES:
@@ -145,7 +145,7 @@ def table5(metrics: dict, ref: dict) -> str:
     lines = ["# Table 5: FF+PD with model uncertainty of the controller's internal model", "",
              "Masses and inertias of the controller's model scaled by (1 + u); the plant keeps the true values. "
              "*prediction*: the parameter set's linearised simulation (all parameters off by ±u, worst sign; "
-             "paper_reference.json).", "",
+             "docs/reference-model.md §9.5).", "",
              "| u | base position (mm) | prediction | base attitude (deg) | prediction | target position (mm) | "
              "target attitude (deg; Z-Y-X Euler phi, theta, psi) |", "|---|---|---|---|---|---|---|"]
     for u in (0.0,) + tuple(UNCERTAINTIES):

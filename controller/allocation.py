@@ -10,7 +10,7 @@ inertial wrench into it (F0 = R_I0^T F_c, T0 = R_I0^T T_c).
 * Thruster torque (Eq. 26): tau_thr = sum_i r_i x (f_i u_i) about the base CoM.
 * Wheel torque demand (Eq. 27): tau_RW = T0 - tau_thr, the torque the wheels
   must exert on the base.
-* Wheels (Eq. 28-29, reference model §7.2): wheel k exerts -J_w dOmega_k/dt a_k
+* Wheels (Eq. 28-29, docs/reference-model.md §7.2): wheel k exerts -J_w dOmega_k/dt a_k
   on the base. The controller outputs the motor torque on each wheel,
   wheel.tau[k] = J_w dOmega_k/dt, so the wheels' torque on the base is
   -sum_k wheel.tau[k] a_k and the torques solve A wheel.tau = -tau_RW with

@@ -20,7 +20,7 @@ One step at time t (architecture.md, data flow step 2):
 4. method 1 (FF+PD): feedforward = the arms' wrench on the base from the
    internal model's Newton-Euler recursion (Eq. 20) for the joint command and
    the base's motion, limited (Eq. 30); methods 2 (PD) and 3 (Backstepping): none;
-5. the commanded inertial wrench (Eq. 21-22; Backstepping: §8.5 for position,
+5. the commanded inertial wrench (Eq. 21-22; Backstepping: docs/reference-model.md §8.5 for position,
    the nonlinear attitude law :func:`~.laws.backstepping_torque`);
 6. rotated into the base frame and allocated to thrusters and wheels around the
    failed wheel, set (wheel.failed) or reported by the plant (wheel.ok) (Eq. 23-29).

@@ -1,4 +1,4 @@
-"""Inverse kinematics of both arms, as reference model §6.3 defines it.
+"""Inverse kinematics of both arms, as the reference model (docs/reference-model.md) §6.3 defines it.
 
 For each arm, relative to the base's desired pose (the pose at grasp),
 
@@ -17,7 +17,7 @@ take the point of that linearised constraint closest to q(0),
     q+ = q(0) + J^+ (e + J (q - q(0))),       e = f_d - f(q),
 
 i.e. dq = J^+ e + (I - J^+ J)(q(0) - q): the Newton step on the task plus the
-null-space attraction towards q(0) (§6.3's gamma taken as 1). Its fixed points
+null-space attraction towards q(0) (docs/reference-model.md §6.3's gamma taken as 1). Its fixed points
 are exactly the first-order optimality conditions (task met, q - q(0) normal to
 the constraint manifold), so the result does not depend on the iteration's
 gains. Each sample is warm-started by extrapolating the previous solutions and
@@ -120,7 +120,7 @@ def perpendicular_basis(x: np.ndarray) -> np.ndarray:
 
 
 class DualArmIK:
-    """Solves both arms' IK along a path of target poses (reference model §6.3)."""
+    """Solves both arms' IK along a path of target poses (docs/reference-model.md §6.3)."""
 
     def __init__(self, model: CombinedSystem, kinematics, q_rest: np.ndarray):
         self.model = model

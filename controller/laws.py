@@ -1,6 +1,6 @@
-"""Base pose control laws: FF+PD (paper Eq. 20-22), PD alone, and Backstepping (reference model §8).
+"""Base pose control laws: FF+PD (paper Eq. 20-22), PD alone, and Backstepping (docs/reference-model.md §8).
 
-Errors (reference model §8.1): e_p = r_b - r_b,d (inertial), e_o = X-Y-Z Euler
+Errors (docs/reference-model.md §8.1): e_p = r_b - r_b,d (inertial), e_o = X-Y-Z Euler
 angles of the base minus the desired ones; their rates are taken as
 de_p = v_b and de_o ~ w_b (small angles).
 
@@ -10,14 +10,14 @@ de_p = v_b and de_o ~ w_b (small angles).
   with (F_ff, T_ff) the wrench both arms exert on the base (Eq. 20) and sat the
   per-axis limiter of Eq. 30.
 * PD: the same without feedforward.
-* Backstepping (§8.5), no feedforward. Position, per channel of m_b e'' = u + delta:
+* Backstepping (docs/reference-model.md §8.5), no feedforward. Position, per channel of m_b e'' = u + delta:
   z1 = e, alpha = -c1 z1, z2 = de - alpha, u = -m_b [(1 + c1 c2) e + (c1 + c2) de]
   (exact for the double integrator). Attitude on the nonlinear kinematics
   w = E(euler) d(euler)/dt of the X-Y-Z Euler angles (:func:`backstepping_torque`;
   controller/README.md derives it); at small angles it is the linear law with
   M = J_b, which :func:`backstepping_gains` gives (the linearisation analysis uses).
 
-Gains (§8.2, the paper's rule of Section 4.3.2): Kp_p = m_b kp_bar_p I3,
+Gains (docs/reference-model.md §8.2, the paper's rule of Section 4.3.2): Kp_p = m_b kp_bar_p I3,
 Kd_p = m_b kd_bar_p I3, Kp_o = kp_bar_o J_b, Kd_o = kd_bar_o J_b, with the
 nominal base mass m_b and inertia J_b. The gains are a tuning of the nominal
 design and do not change with ``model.uncertainty`` (that scales the
@@ -53,7 +53,7 @@ class Gains:
 
 def pd_gains(m_b: float, J_b: np.ndarray, kp_bar_p: float, kd_bar_p: float,
              kp_bar_o: float, kd_bar_o: float) -> Gains:
-    """Kp = m_b kp_bar (position) and kp_bar J_b (attitude); the same for Kd (§8.2)."""
+    """Kp = m_b kp_bar (position) and kp_bar J_b (attitude); the same for Kd (docs/reference-model.md §8.2)."""
     E = np.eye(3)
     J_b = np.asarray(J_b, dtype=float)
     return Gains(m_b * kp_bar_p * E, m_b * kd_bar_p * E, kp_bar_o * J_b, kd_bar_o * J_b)
@@ -61,7 +61,7 @@ def pd_gains(m_b: float, J_b: np.ndarray, kp_bar_p: float, kd_bar_p: float,
 
 def backstepping_gains(m_b: float, J_b: np.ndarray, c1_p: float, c2_p: float,
                        c1_o: float, c2_o: float) -> Gains:
-    """u = -M[(1 + c1 c2) e + (c1 + c2) de], M = m_b I3 or J_b (§8.5)."""
+    """u = -M[(1 + c1 c2) e + (c1 + c2) de], M = m_b I3 or J_b (docs/reference-model.md §8.5)."""
     E = np.eye(3)
     J_b = np.asarray(J_b, dtype=float)
     return Gains(m_b * (1.0 + c1_p * c2_p) * E, m_b * (c1_p + c2_p) * E,
@@ -74,7 +74,7 @@ def saturate(v: np.ndarray, lower: np.ndarray, upper: np.ndarray, out: np.ndarra
 
 
 def control_wrench(G: np.ndarray, errors: np.ndarray, ff_limited: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """[F_c; T_c] (inertial) = -sat(ff) - G [e_p; e_o; de_p; de_o] (Eq. 21-22; §8.5 for Backstepping).
+    """[F_c; T_c] (inertial) = -sat(ff) - G [e_p; e_o; de_p; de_o] (Eq. 21-22; Backstepping: docs/reference-model.md §8.5).
 
     G: :meth:`Gains.matrix`; errors (12); ff_limited (6): the feedforward after the limiter
     (zero for PD and Backstepping). Written into ``out`` (6).

@@ -9,11 +9,11 @@ point-to-point quintic of the paper (Eq. 16-17), applied component-wise:
 with zero velocity and acceleration at both ends. Before t = 0 the target rests
 at X0, after tf at Xf. The desired Arm-a tip (frame {7}, the grasp point) and
 Arm-b monitoring frame follow from their fixed relative poses to the target
-(reference model §6.1): T_I7,d = T_It T_t7 and T_Im,d = T_It T_tm.
+(reference model, docs/reference-model.md §6.1): T_I7,d = T_It T_t7 and T_Im,d = T_It T_tm.
 
 The joint trajectories are planned by :func:`plan_mission`: inverse kinematics
 (``ik.py``) at every sample of the control period, then rates and accelerations
-by central differences (the paper's difference method, reference model §6.3).
+by central differences (the paper's difference method, docs/reference-model.md §6.3).
 """
 from __future__ import annotations
 
@@ -112,7 +112,7 @@ class TipOffsets:
 
 
 def desired_tips(offsets: TipOffsets, X: np.ndarray):
-    """((R, p) of Arm-a frame {7}, (R, p) of Arm-b's monitoring frame) for the target pose X (§6.1)."""
+    """((R, p) of Arm-a frame {7}, (R, p) of Arm-b's monitoring frame) for target pose X (docs/reference-model.md §6.1)."""
     R_It, p_It = target_frame(X)
     return ((R_It @ offsets.R_t7, p_It + R_It @ offsets.p_t7),
             (R_It @ offsets.R_tm, p_It + R_It @ offsets.p_tm))
@@ -127,7 +127,7 @@ def sample_times(tf: float, dt: float) -> np.ndarray:
 
 
 def central_differences(q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Rates and accelerations of sampled joint angles by central differences (§6.3).
+    """Rates and accelerations of sampled joint angles by central differences (docs/reference-model.md §6.3).
 
     The arms rest before the first and after the last sample (the mission holds
     its end poses), so the samples are extended by one copy at each end.
@@ -184,7 +184,7 @@ class Plan:
 
 
 def plan_mission(solver, mission: Mission, dt: float, q_initial: np.ndarray) -> Plan:
-    """Plan both arms' joint trajectories for the mission (reference model §6.3).
+    """Plan both arms' joint trajectories for the mission (docs/reference-model.md §6.3).
 
     solver: an :class:`~satfmu.controller.ik.DualArmIK` (IK of both arms relative to
     the base's desired pose); q_initial: the 17 initial joint angles, the rest

@@ -138,7 +138,7 @@ class ControllerSettings:
 
     @classmethod
     def from_parameters(cls, params: Parameters | None = None, **overrides) -> "ControllerSettings":
-        """The reference values of the parameter set (reference model §6, §8), then ``overrides``."""
+        """The reference values of the parameter set (docs/reference-model.md §6, §8), then ``overrides``."""
         p = load_parameters() if params is None else params
         c, m, base = p.controller, p.mission, p.base
         s = cls(

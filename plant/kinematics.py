@@ -1,6 +1,6 @@
 """Forward kinematics and geometric Jacobians of the combined system.
 
-Standard D-H (reference model §1): ^{i-1}T_i = Rz(q_i + off_i) Tz(d_i) Tx(a_i) Rx(alpha_i);
+Standard D-H (reference model, docs/reference-model.md §1): ^{i-1}T_i = Rz(q_i + off_i) Tz(d_i) Tx(a_i) Rx(alpha_i);
 joint i rotates about z_{i-1}; link i carries frame {i}. Chain pose:
 T_I,k = T_I0 (base pose) . T_0,mount . ^0T_1 ... ^{k-1}T_k.
 """
@@ -60,7 +60,7 @@ def arm_a_tip(model: CombinedSystem, r_base, R_base, q) -> Pose:
 
 
 def target_pose(model: CombinedSystem, r_base, R_base, q) -> Pose:
-    """Target centroid frame: fixed in Arm-a frame {7} (reference model §5)."""
+    """Target centroid frame: fixed in Arm-a frame {7} (docs/reference-model.md §5)."""
     tip = arm_a_tip(model, r_base, R_base, q)
     R_7t, p_7t = model.target_in_frame7
     return Pose(tip.R @ R_7t, tip.p + tip.R @ p_7t)

@@ -88,7 +88,7 @@ class CombinedSystem:
         return self.base.mass + sum(row.body.mass for chain in self.chains for row in chain.rows)
 
     def coupling_matrix(self) -> np.ndarray:
-        """C (60 x 10): Arm-b row angles = C @ q_b (reference model §4.1)."""
+        """C (60 x 10): Arm-b row angles = C @ q_b (docs/reference-model.md §4.1)."""
         rows = self.arm_b.rows
         C = np.zeros((len(rows), self.params.arm_b.n_active))
         for i, row in enumerate(rows):

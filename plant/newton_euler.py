@@ -12,7 +12,7 @@ Notation (all inertial axes):
 * joint i of a chain rotates about k_i = z_{i-1} through O_{i-1};
 * f_i, n_i: force and moment (about O_{i-1}) that body i-1 exerts on body i.
 
-Wheel model (reference model §7.2): the base mass properties contain the
+Wheel model (docs/reference-model.md §7.2): the base mass properties contain the
 wheels locked; h_w = sum_k J_w Omega_k a_k is the wheels' spin momentum
 relative to the base (base frame), J_w dOmega_k/dt = tau_k is the motor torque,
 and the base receives -tau_k a_k plus the gyroscopic torque -w_b x h_w.

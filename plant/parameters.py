@@ -1,7 +1,7 @@
 """The parameter set: the one source of truth for every number of the model.
 
 The reference set lives in ``reference_model.json`` beside this file (the
-numbers of ``shared/design/reference-model.md``). :func:`load_parameters`
+numbers explained in ``docs/reference-model.md``). :func:`load_parameters`
 reads such a file (or an already-parsed dict) into frozen, typed objects and
 validates every value on the way; a bad value raises :class:`ParameterError`
 whose message names the field by its path in the file, e.g.
@@ -181,7 +181,7 @@ def _convert(kind: str, value: Any, path: str) -> Any:
         n = float(np.linalg.norm(v))
         if n < 0.5:  # a printed unit vector is never this short: it is a mistake, not rounding
             raise ParameterError(f"{path}: expected a unit direction, got {v.tolist()} (norm {n:.6g})")
-        unit = v / n  # normalise on load (reference-model.md §11.6)
+        unit = v / n  # normalise on load (docs/reference-model.md §11.6)
         unit.setflags(write=False)
         return unit
     if kind == "inertia":
@@ -273,7 +273,7 @@ class Base:
 
 @dataclass(frozen=True)
 class ArmA:
-    """The 7-DoF non-offset discrete arm (reference model §3)."""
+    """The 7-DoF non-offset discrete arm (docs/reference-model.md §3)."""
     mount_position: np.ndarray = _param("vec3")
     mount_euler_xyz: np.ndarray = _param("angles3", "mount_euler_xyz_deg")
     joints: tuple[ArmAJoint, ...] = _param([ArmAJoint, 7])
@@ -286,7 +286,7 @@ class ArmA:
 
 @dataclass(frozen=True)
 class ArmB:
-    """The serpentine arm: segments x universal joints (pitch row, yaw row) (reference model §4)."""
+    """The serpentine arm: segments x universal joints (pitch row, yaw row) (docs/reference-model.md §4)."""
     mount_position: np.ndarray = _param("vec3")
     mount_euler_xyz: np.ndarray = _param("angles3", "mount_euler_xyz_deg")
     segments: int = _param("count")
@@ -356,7 +356,7 @@ class Wheel:
 
 @dataclass(frozen=True)
 class ChannelTuning:
-    """Nominal natural frequency and damping of one PD channel (reference model §8.2)."""
+    """Nominal natural frequency and damping of one PD channel (docs/reference-model.md §8.2)."""
     wn: float = _param("positive")
     zeta: float = _param("positive")
 
@@ -389,7 +389,7 @@ class Controller:
 
 @dataclass(frozen=True)
 class Disturbance:
-    """d(t) = d0 + d1 sin(2 pi t / period), at the base CoM, inertial axes (reference model §8.4)."""
+    """d(t) = d0 + d1 sin(2 pi t / period), at the base CoM, inertial axes (docs/reference-model.md §8.4)."""
     period: float = _param("positive")
     force_d0: np.ndarray = _param("vec3")
     force_d1: np.ndarray = _param("vec3")

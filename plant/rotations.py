@@ -1,6 +1,6 @@
 """Rotation matrices, Euler angles and quaternions used by the model.
 
-Conventions of the reference model (§1):
+Conventions of the reference model (docs/reference-model.md §1):
 * base and mounting attitude: X-Y-Z Euler (a, b, c), R = Rx(a) Ry(b) Rz(c);
 * target attitude: Z-Y-X Euler (psi, theta, phi), R = Rz(psi) Ry(theta) Rx(phi);
 * quaternions are scalar-first [w, x, y, z] and rotate body vectors into the inertial frame.

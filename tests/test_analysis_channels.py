@@ -113,7 +113,7 @@ def test_fast_loop_response_equals_the_state_space_loop(params, composite, model
 
 
 def test_reference_model_margins_and_poles(params, composite):
-    """reference-model.md §8.2: 35.6 / 30.3 dB base-only and 37.7 / 49.5 dB composite, one 10 ms delay, no lag;
+    """docs/reference-model.md §8.2: 35.6 / 30.3 dB base-only and 37.7 / 49.5 dB composite, one 10 ms delay, no lag;
     closed-loop poles of H e'' + Kd e' + Kp e = 0 between 0.138 and 4.05 rad/s, zeta >= 0.88."""
     Kp, Kd = ch.gain_matrices(params)
     asm = ch.LoopAssumptions(thruster_lag_s=0.0, wheel_lag_s=0.0, delay_s=0.01)

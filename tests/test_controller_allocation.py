@@ -1,4 +1,4 @@
-"""Thruster and reaction-wheel allocation (paper Eq. 23-29, reference model §7)."""
+"""Thruster and reaction-wheel allocation (paper Eq. 23-29, docs/reference-model.md §7)."""
 import itertools
 
 import numpy as np
@@ -9,7 +9,7 @@ from satfmu.controller.allocation import AllocationError, Allocator
 
 def actuator_wrench(params, thrust, wheel_tau):
     """Body-frame wrench the actuators exert on the base, summed straight from the layout:
-    each thruster pushes f_i u_i at r_i; wheel k exerts -wheel.tau[k] a_k (reference model §7.2)."""
+    each thruster pushes f_i u_i at r_i; wheel k exerts -wheel.tau[k] a_k (docs/reference-model.md §7.2)."""
     F = np.zeros(3)
     T = np.zeros(3)
     for f, th in zip(thrust, params.thrusters):

@@ -1,4 +1,4 @@
-"""Control laws, gains, feedforward and model uncertainty of the BaseController (reference model §8)."""
+"""Control laws, gains, feedforward and model uncertainty of the BaseController (docs/reference-model.md §8)."""
 import numpy as np
 import pytest
 
@@ -22,7 +22,7 @@ def motion():
 
 
 def test_gains_follow_the_rule_of_section_4_3_2(params):
-    """Kp = m_b kp_bar, attitude Kp = kp_bar J_b; the reference model §8.2 table."""
+    """Kp = m_b kp_bar, attitude Kp = kp_bar J_b; the table of docs/reference-model.md §8.2."""
     c = params.controller
     g = pd_gains(params.base.mass, params.base.inertia, c.position.kp_bar, c.position.kd_bar,
                  c.attitude.kp_bar, c.attitude.kd_bar)
@@ -33,8 +33,8 @@ def test_gains_follow_the_rule_of_section_4_3_2(params):
 
 
 def test_backstepping_equivalent_gains(params):
-    """§8.5: u = -M[(1 + c1 c2) e + (c1 + c2) de] is a PD with kp_bar = 3.035, kd_bar = 3.49 (position)
-    and 1.154, 6.444 (attitude)."""
+    """docs/reference-model.md §8.5: u = -M[(1 + c1 c2) e + (c1 + c2) de] is a PD with kp_bar = 3.035,
+    kd_bar = 3.49 (position) and 1.154, 6.444 (attitude)."""
     b = params.controller.backstepping
     g = backstepping_gains(params.base.mass, params.base.inertia, b.c1_p, b.c2_p, b.c1_o, b.c2_o)
     m, J = params.base.mass, params.base.inertia
@@ -109,7 +109,7 @@ def test_one_step_of_each_law(params):
     np.testing.assert_allclose(T2, -g.Kp_o @ euler - g.Kd_o @ w, rtol=1e-14)
     np.testing.assert_allclose(F1, F2 - ffF, rtol=1e-14)
     np.testing.assert_allclose(T1, T2 - ffT, rtol=1e-14)
-    # the reference model's feedforward peaks (§9.4): 0.31/0.36/0.23 N and 0.25/0.82/1.73 N m
+    # the reference model's feedforward peaks (docs/reference-model.md §9.4): 0.31/0.36/0.23 N and 0.25/0.82/1.73 N m
     assert np.max(np.abs(ffT)) == pytest.approx(1.73, abs=0.01)
     F3, T3, _, _, gb = out[BACKSTEPPING]
     np.testing.assert_allclose(F3, -gb.Kp_p @ r - gb.Kd_p @ v, rtol=1e-14)

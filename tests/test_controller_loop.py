@@ -110,7 +110,7 @@ def test_feedforward_cancels_the_coupling_numpy_plant():
     assert np.min(np.abs(pd)) > 1e-7, pd
 
 
-# reference-model.md §9.5 (linearised prediction of this design): max base deviations (mm, degrees)
+# docs/reference-model.md §9.5 (linearised prediction of this design): max base deviations (mm, degrees)
 PREDICTED = {
     1: ([0.042, 0.052, 0.030], [0.0074, 0.027, 0.056]),
     2: ([0.133, 0.164, 0.102], [0.024, 0.079, 0.184]),
@@ -121,8 +121,9 @@ PREDICTED = {
 @pytest.mark.parametrize("method", [1, 2, 3])
 def test_sampled_loop_with_disturbance_matches_the_reference_prediction(method):
     """The full mission at the 10 ms control period with the reference disturbance. The reference
-    model predicts these maxima with a linearised model; its §8.1 says that feeding the measured
-    (instead of the desired) base motion to the feedforward changes them by up to 10 %."""
+    model predicts these maxima with a linearised model (docs/reference-model.md §9.5); its §8.1 says
+    that feeding the measured (instead of the desired) base motion to the feedforward changes them by
+    up to 10 %."""
     worst = ClosedLoop(controller(method=method), disturbance=True).run(0.0, 60.0, 0.01, continuous=False)
     pos_mm, att_deg = np.abs(worst[:3]) * 1e3, np.degrees(np.abs(worst[3:]))
     want_pos, want_att = PREDICTED[method]

@@ -1,4 +1,4 @@
-"""Mission planning and inverse kinematics of the BaseController (reference model §6)."""
+"""Mission planning and inverse kinematics of the BaseController (docs/reference-model.md §6)."""
 import math
 
 import numpy as np
@@ -11,7 +11,7 @@ from satfmu.controller.planning import (Mission, PlanningError, TipOffsets, cent
 from satfmu.plant import kinematics as kin
 from satfmu.plant.rotations import rotation_error
 
-# Check samples of reference-model.md §6.3 (degrees, printed to 1e-4)
+# Check samples of docs/reference-model.md §6.3 (degrees, printed to 1e-4)
 ARM_A_SAMPLES = {
     12: [2.3807, 41.2932, -6.8732, -105.4761, -3.8989, 64.0413, 4.7099],
     24: [3.0225, 37.7647, -8.4040, -99.5972, 0.5163, 59.8696, 4.6520],
@@ -49,7 +49,7 @@ def test_quintic_profile_ends_and_derivatives():
         _, ds, dds = quintic(tau)
         assert (s_p - s_m) / (2 * h) == pytest.approx(ds, abs=1e-8)
         assert (ds_p - ds_m) / (2 * h) == pytest.approx(dds, abs=1e-8)
-    # peak acceleration 5.7735 at tau = 0.2113 (reference model §6.1)
+    # peak acceleration 5.7735 at tau = 0.2113 (docs/reference-model.md §6.1)
     tau_peak = 0.5 - math.sqrt(3.0) / 6.0
     assert quintic(tau_peak)[2] == pytest.approx(10.0 / math.sqrt(3.0), rel=1e-12)
 

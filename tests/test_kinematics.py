@@ -29,7 +29,7 @@ def test_euler_conventions_roundtrip_and_order():
 
 
 def test_initial_and_final_joints_put_the_target_on_the_mission_poses(model, q0):
-    """reference-model.md §6.2: FK of the initial/final angles reproduces the mission's target poses."""
+    """docs/reference-model.md §6.2: FK of the initial/final angles reproduces the mission's target poses."""
     mission = model.params.mission
     qf = np.radians(ARM_A_FINAL_DEG + ARM_B_FINAL_DEG)
     for q, p_ref, e_ref in ((q0, mission.target_initial_position, mission.target_initial_euler_zyx),
@@ -40,13 +40,14 @@ def test_initial_and_final_joints_put_the_target_on_the_mission_poses(model, q0)
 
 
 def test_reference_configuration_facts(model, q0):
-    """reference-model.md §6.2: capture point, approach axis, camera position at t = 0."""
+    """docs/reference-model.md §6.2: capture point, approach axis, camera position at t = 0."""
     tip = kin.arm_a_tip(model, np.zeros(3), np.eye(3), q0)
     assert np.allclose(tip.p, [3.50, -0.30, 0.55], atol=1e-6)
     assert np.allclose(tip.R[:, 2], [1, 0, 0], atol=1e-6)
     cam = kin.monitoring_pose(model, np.zeros(3), np.eye(3), q0)
     assert np.allclose(cam.p, [2.05, 0.50, 0.80], atol=5e-3)
-    # the optical axis (x of the monitoring frame) points at the capture point to 0.006 deg (§5)
+    # the optical axis (x of the monitoring frame) points at the capture point to 0.006 deg
+    # (docs/reference-model.md §5)
     los = (tip.p - cam.p) / np.linalg.norm(tip.p - cam.p)
     assert np.degrees(np.arccos(np.clip(los @ cam.R[:, 0], -1, 1))) < 0.01
     # passive rows mirror the active ones: all 6 pitch rows of a segment share p_i
@@ -60,7 +61,7 @@ def test_straight_arm_b_lies_along_mount_x(model):
     q = np.zeros(17)
     frames = kin.chain_frames(model.arm_b, np.zeros(3), np.eye(3), q)
     assert np.allclose(frames.p[-1], model.arm_b.mount_position + np.array([1.80, 0, 0]), atol=1e-12)
-    # positive pitch bends the tip towards -z0, positive yaw towards +y0 (reference-model.md §4.1)
+    # positive pitch bends the tip towards -z0, positive yaw towards +y0 (docs/reference-model.md §4.1)
     for idx, axis, sign in ((7, 2, -1), (8, 1, +1)):
         q = np.zeros(17)
         q[idx] = 0.05

@@ -42,7 +42,7 @@ def test_a_short_ffpd_run_completes_with_sound_metrics(ffpd_run):
         assert key in m, key
     assert (m["master"], m["fmi_version"], m["step_s"]) == ("jacobi", 2, 0.01)
     # the base starts at the desired pose; FF+PD keeps it within a fraction of a millimetre / degree
-    # (reference model §9.5: <= 0.06 mm, 0.06 deg over the whole mission)
+    # (docs/reference-model.md §9.5: <= 0.06 mm, 0.06 deg over the whole mission)
     assert np.all(r.vector("plant.base.r")[0] == 0.0)
     assert 0 < max(map(abs, m["base_pos_extreme_mm"])) < 0.1 and 0 < max(map(abs, m["base_att_extreme_deg"])) < 0.1
     # thrusters push only and stay far below their 5 N; wheels below their 4 N m

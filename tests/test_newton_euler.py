@@ -10,7 +10,7 @@ from satfmu.plant.model import Chain, Row, merge_bodies, spatial_inertia_about
 from satfmu.plant.parameters import Body, DHRow
 from satfmu.plant.rotations import euler_xyz_to_matrix, quat_derivative, quat_to_matrix, rot_x
 
-# reference-model.md §9.1: locked 6x6 inertia about the base CoM at t = 0 (printed to 0.01)
+# docs/reference-model.md §9.1: locked 6x6 inertia about the base CoM at t = 0 (printed to 0.01)
 H_REFERENCE = np.array([
     [2560.2, 0.0, 0.0, 0.0, 226.29, 170.52],
     [0.0, 2560.2, 0.0, -226.29, 0.0, 2111.58],
@@ -66,7 +66,7 @@ def test_two_link_planar_chain_matches_the_textbook_torques():
 
 
 def test_merge_bodies_is_the_parallel_axis_sum(model):
-    """Eq. 18-19 on the reference model: link 7 + target (reference-model.md §5)."""
+    """Eq. 18-19 on the reference model: link 7 + target (docs/reference-model.md §5)."""
     merged = model.arm_a.rows[6].body
     assert merged.mass == pytest.approx(420.0, abs=1e-12)
     assert np.allclose(merged.com, [0, 0, 0.849524], atol=5e-7)
@@ -102,7 +102,7 @@ def test_composite_inertia_equals_the_recursion_column_by_column(model, q0):
 
 
 def test_composite_inertia_of_the_reference_model(model, q0):
-    """reference-model.md §9.1: total mass and the 6x6 locked inertia at t = 0, to the printed precision."""
+    """docs/reference-model.md §9.1: total mass and the 6x6 locked inertia at t = 0, to the printed precision."""
     assert model.total_mass == pytest.approx(2560.2, abs=1e-9)
     H = ne.composite_inertia(model, np.eye(3), q0)
     assert np.max(np.abs(H - H_REFERENCE)) < 0.005 + 1e-9

@@ -35,7 +35,8 @@ def test_ffpd_beats_pd_and_backstepping_on_every_axis(study):
         print(f"{key}: FF+PD {ffpd}, PD {pd}, Backstepping {bs}")
         assert np.all(ffpd < pd), key
         assert np.all(ffpd < bs), key
-    # and the paper's regime (§10): FF+PD within 0.1 mm / 0.1 deg on the base, PD above 0.1 mm on x, y, z
+    # and the paper's regime (docs/reference-model.md §10): FF+PD within 0.1 mm / 0.1 deg on the base,
+    # PD above 0.1 mm on x, y, z
     assert np.all(_mag(m, "ffpd", "base_pos_extreme_mm") < 0.1) and np.all(_mag(m, "ffpd", "base_att_extreme_deg") < 0.1)
     assert np.all(_mag(m, "pd", "base_pos_extreme_mm") > 0.1) and _mag(m, "pd", "base_att_extreme_deg")[2] > 0.1
 
@@ -126,7 +127,7 @@ def test_the_wheel_failure_case_completes_with_the_backup_wheel(study):
 
 def test_the_estimated_base_acceleration_changes_ffpd_by_at_most_ten_percent(study):
     """FF+PD with the base acceleration estimated in the feedforward closes the loop on the base alone;
-    the reference model (§8.1) puts the change of the FF+PD base errors at <= 10 %."""
+    the reference model (docs/reference-model.md §8.1) puts the change of the FF+PD base errors at <= 10 %."""
     _, m = study
     for key in BASE:
         ratio = _mag(m, "ffpd_accel", key) / _mag(m, "ffpd", key)

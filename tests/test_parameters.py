@@ -126,9 +126,9 @@ def test_cli_model_json_summary():
     s = json.loads(proc.stdout)
     assert s["mass_kg"]["total"] == pytest.approx(2560.2, abs=1e-9)
     assert s["payload_ratio"]["target_to_base"] == pytest.approx(0.2, abs=1e-12)
-    # reference-model.md §9.2: shoulder-to-wrist grows from 1.79 m to 2.30 m of 3.0 m
+    # docs/reference-model.md §9.2: shoulder-to-wrist grows from 1.79 m to 2.30 m of 3.0 m
     assert s["arm_a_reach"]["initial_m"] == pytest.approx(1.79, abs=0.005)
     assert s["arm_a_reach"]["final_m"] == pytest.approx(2.30, abs=0.005)
     assert s["arm_a_reach"]["reachable"] is True
-    # reference-model.md §9.2: manipulability w(0) = 3.581
+    # docs/reference-model.md §9.2: manipulability w(0) = 3.581
     assert s["arm_a_manipulability_t0"] == pytest.approx(3.581, abs=5e-4)

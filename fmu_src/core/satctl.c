@@ -600,7 +600,7 @@ SATCTL_API int satctl_init(satctl_model *model, const satctl_robot *robot, const
 SATCTL_API size_t satctl_plan_samples(const satctl_model *model) { return model->n_samples; }
 
 /* ======================================================================
- * Inverse kinematics (controller/ik.py, reference model §6.3)
+ * Inverse kinematics (controller/ik.py, docs/reference-model.md §6.3)
  * ====================================================================== */
 
 /* Solves A y = b for the s.p.d. A (n x n, row-major) by Cholesky A = U^T U; A is overwritten.
@@ -778,8 +778,8 @@ static void ctl_ik_setup(ctl_ik *ik, const satctl_model *model, satctl_data *dat
     memcpy(ik->q17, model->q_rest, sizeof ik->q17);
 }
 
-/* One arm's desired tip for the target pose X (planning.py desired_tips, §6.1): T_I7,d = T_It T_t7
- * (Arm-a), T_Im,d = T_It T_tm (Arm-b, with the basis of its axis task) */
+/* One arm's desired tip for the target pose X (planning.py desired_tips, docs/reference-model.md §6.1):
+ * T_I7,d = T_It T_t7 (Arm-a), T_Im,d = T_It T_tm (Arm-b, with the basis of its axis task) */
 static void ctl_ik_target(ctl_ik *ik, const double X[6])
 {
     double R_It[9], t[3];
@@ -807,7 +807,7 @@ static int ctl_solve_arm(ctl_ik *ik, const double X[6], const double guess[SAT_N
     return 0;
 }
 
-/* ik.py DualArmIK.solve_pose with planning.py desired_tips (§6.1) */
+/* ik.py DualArmIK.solve_pose with planning.py desired_tips (docs/reference-model.md §6.1) */
 static int ctl_solve_pose(const satctl_model *model, satctl_data *data, const double X[6], const double guess[SAT_NQ],
                           double q[SAT_NQ], long *iterations, long sample, ctl_msgbuf *mb)
 {
@@ -972,7 +972,7 @@ SATCTL_API void satctl_joints_at(const satctl_model *model, const double *q_plan
 }
 
 /* ======================================================================
- * Feedforward (Eq. 20), law (Eq. 21-22, §8.5), allocation (Eq. 23-29)
+ * Feedforward (Eq. 20), law (Eq. 21-22, docs/reference-model.md §8.5), allocation (Eq. 23-29)
  * ====================================================================== */
 
 SATCTL_API void satctl_feedforward(const satctl_model *model, satctl_data *data, const sat_base *base,

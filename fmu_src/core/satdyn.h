@@ -6,7 +6,7 @@
  * Pinocchio, the constant model (sat_model, built once from sat_params) and
  * the workspace (sat_data) are kept apart; no function allocates.
  *
- * Conventions (shared/design/reference-model.md §1, and plant/ in Python):
+ * Conventions (docs/reference-model.md §1, and plant/ in Python):
  *   - all matrices are row-major double[9] (3x3) or double[36] (6x6);
  *   - all vectors of the base motion are inertial, at the base CoM;
  *   - base attitude: rotation matrix R (body -> inertial);

@@ -1,5 +1,5 @@
 /*
- * model.c: the CombinedSystem plant (reference-model.md §7, architecture.md
+ * model.c: the CombinedSystem plant (docs/reference-model.md §7, docs/architecture.md
  * data flow step 3). It implements the model callbacks of fmu_src/fmi/model.h
  * and calls no FMI function; the dynamics are the core's (satdyn.h).
  *
@@ -409,7 +409,7 @@ static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
     rotate_to_inertial(e->base.R, F0, &e->control[0]);
     rotate_to_inertial(e->base.R, T0, &e->control[3]);
 
-    /* disturbance (reference model §8.4) */
+    /* disturbance (docs/reference-model.md §8.4) */
     const double s = D->boolean[VR_DIST_BUILTIN] ? sin(TWO_PI * comp->s.time / V(VR_DIST_PERIOD)) : 0.0;
     const double on = D->boolean[VR_DIST_BUILTIN] ? 1.0 : 0.0;
     for (int j = 0; j < 3; j++) {
