@@ -968,11 +968,20 @@ def campaign_from_args(args: argparse.Namespace) -> Campaign:
             d[key] = value
     if args.methods:
         d["methods"] = args.methods
+    from satfmu.ssp.cli import parameter_values
+    from satfmu.ssp.overrides import ParameterFileError
+
+    try:
+        fixed = parameter_values(args)      # --params / --set: fixed values of every run, over the campaign's
+    except ParameterFileError as exc:
+        raise CampaignError(str(exc)) from None
+    if fixed:
+        d["parameters"] = {**base.get("parameters", {}), **fixed}
     return Campaign.from_dict({**base, **d}, str(args.campaign or "campaign"))
 
 
 def _cmd_montecarlo(args: argparse.Namespace) -> int:
-    from satfmu.ssp.run import default_build_dir, default_ssp
+    from satfmu.ssp.run import default_ssp
 
     try:
         campaign = campaign_from_args(args)
@@ -988,8 +997,8 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
         return 2
     ssp = args.ssp
     if ssp is None:
-        from satfmu.build import build_all
-        build_all(default_build_dir(), report=lambda s: None)
+        from satfmu.build import ensure_built
+        ensure_built()
         ssp = default_ssp()
     out = args.out
     try:
@@ -1040,13 +1049,13 @@ def _replay_cli(campaign: Campaign, index: int, methods: list[str], ssp, out: Pa
 
 
 def register(sub) -> None:
-    from satfmu.ssp.cli import add_controller_option
+    from satfmu.ssp.cli import add_controller_option, add_parameter_options
 
     p = sub.add_parser(
         "montecarlo", help="Monte Carlo campaign on Dask: random model error, sensor noise, delay, disturbances",
         description="Run the transposition co-simulation many times with parameters drawn per run from a seed "
                     "(model error per mass and inertia, sensor noise, bias and delay, disturbance amplitudes and "
-                    "period; see the campaign format in analysis/montecarlo.py), under one or more controllers, "
+                    "period; the campaign format: docs/campaign.md), under one or more controllers, "
                     "on a Dask LocalCluster (default) or an existing cluster. Streams one row per run to "
                     "<out>/runs.csv (resumable), then writes summary.json, summary.md and figures/. Run again "
                     "with the same options to resume an interrupted campaign.")
@@ -1062,6 +1071,8 @@ def register(sub) -> None:
     p.add_argument("--master", choices=("jacobi", "gauss-seidel"), default=None, help="coupling (default jacobi)")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=None, help="FMI version of the FMUs (default 2)")
     add_controller_option(p, default=None)
+    add_parameter_options(p, "every run of the campaign (a fixed value; it replaces the campaign's entry "
+                             "of that name)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="address of an existing Dask scheduler, e.g. tcp://10.0.0.5:8786 (default: a LocalCluster)")
     p.add_argument("--workers", type=int, default=None, metavar="N",

@@ -34,6 +34,8 @@ from satfmu.ssp.cases import ACCEL_CASE, CONTROLLER_LABELS, CONTROLLERS, DEFAULT
 from satfmu.ssp.master import ALGORITHMS, MasterError
 from satfmu.ssp.results import TARGET_ERROR_PART_LABELS, TARGET_ERROR_PARTS
 
+from .channels import AnalysisError
+
 REFERENCE_FILE = Path(__file__).with_name("paper_reference.json")
 STEP_STUDY_STEPS = (0.04, 0.02, 0.01, 0.005, 0.002)
 STEP_STUDY_METHODS = ("ffpd", "pd")
@@ -275,18 +277,20 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
               parameters: dict | None = None) -> dict:
     from tqdm import tqdm
 
-    from satfmu.build import build_all
-    from satfmu.ssp.run import default_build_dir, default_ssp, run_case
+    from satfmu.build import ensure_built
+    from satfmu.ssp.run import default_ssp, run_case
 
     from . import paper_figures as figs
     from .snapshots import snapshot_figure
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    build_dir = Path(build_dir) if build_dir else default_build_dir()
-    build_all(build_dir, report=lambda s: None)
+    build_dir = ensure_built(build_dir)
     ssp = default_ssp(build_dir)
     t0 = time.perf_counter()
+    if analysis:       # the parameters expressed in the parameter set the analysis uses: refused before any run
+        from .parameter_settings import analysis_parameters
+        analysis_params, analysis_record = analysis_parameters(None, list((parameters or {}).items()))
 
     other_controller = next(c for c in CONTROLLERS if c != controller)
     jobs = [(c, step, controller) for c in STUDY_CASES]
@@ -358,11 +362,12 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
                                      fig / "fig19_snapshots.png", title="FF+PD: the combined system at 0-60 s")
     if analysis:
         from .report import write_report
-        files["analysis"] = write_report(out / "analysis")
+        files["analysis"] = write_report(out / "analysis", record=analysis_record, params=analysis_params,
+                                         fmu_dir=build_dir / "fmus")
     files["index"] = out / "index.md"
     index = _index(out, files, metrics, time.perf_counter() - t0, controller, check)
     if parameters:       # not the study on the default parameters: say so where the reader starts
-        index += ("\nEvery run had these parameters set (`--set`), on top of each case's own values: "
+        index += ("\nEvery run had these parameters set (`--set` or `--params`), on top of each case's own values: "
                   + ", ".join(f"`{k} = {v}`" for k, v in parameters.items()) + ".\n")
     files["index"].write_text(index)
     return {"metrics": metrics, "files": files, "controller_check": check}
@@ -392,21 +397,23 @@ def _index(out: Path, files: dict, metrics: dict, wall: float, controller: str, 
 
 
 def register(sub) -> None:
-    from satfmu.ssp.cli import add_controller_option, add_set_option
+    from satfmu.ssp.cli import add_controller_option, add_parameter_options
 
     p = sub.add_parser("paper", help="run the paper's study: three controllers, uncertainty sweep, tables, figures",
                        description="Build the FMUs and the .ssp if needed, run FF+PD, PD and Backstepping on the "
-                                   "nominal model and FF+PD with 2/5/10/15 %% model uncertainty, then the "
-                                   "communication-step study and Table 4 again with the other controller FMU; "
-                                   "write metrics.json, table4.md, table5.md, step_study.md, "
-                                   "controller_check.json, the paper's figures and the linear-analysis report.")
+                                   "nominal model, FF+PD with 2/5/10/15 % model uncertainty, the three controllers "
+                                   "with compensated arm tracking, FF+PD with the estimated base acceleration and "
+                                   "FF+PD with a wheel failing at 20 s, then the communication-step study and "
+                                   "Table 4 again with the other controller FMU; write metrics.json, table4.md, "
+                                   "table4b.md, table5.md, step_study.md, controller_check.json, index.md, the "
+                                   "paper's figures and the linear-analysis report.")
     p.add_argument("--out", type=Path, default=Path("build/paper"), help="output folder (default build/paper)")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the FMUs (default 2)")
     p.add_argument("--master", choices=list(ALGORITHMS), default="jacobi", help="coupling (default jacobi)")
     p.add_argument("--step", type=float, default=0.01, help="communication step in s (default 0.01)")
     p.add_argument("--stop", type=float, default=None, help="stop time in s (default: the SSP's 60 s)")
     add_controller_option(p)
-    add_set_option(p, "every run of the study (on top of each case's own values)")
+    add_parameter_options(p, "every run of the study (on top of each case's own values)")
     from satfmu.ssp.cli import add_format_option
     add_format_option(p, "npz")
     p.add_argument("--full-series", action="store_true",
@@ -426,12 +433,23 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     if args.step <= 0 or (args.stop is not None and args.stop <= 0):
         print("satfmu paper: --step and --stop must be positive", file=sys.stderr)
         return 2
+    from satfmu.ssp.cli import parameter_values
+    from satfmu.ssp.overrides import ParameterFileError
+
+    try:
+        parameters = parameter_values(args) or None
+    except ParameterFileError as exc:
+        print(f"satfmu paper: {exc}", file=sys.stderr)
+        return 2
     try:
         res = run_paper(args.out, fmi=args.fmi, master=args.master, step=args.step, stop=args.stop,
                         step_study=not args.no_step_study, analysis=not args.no_analysis,
                         full_series=args.full_series, series_format=args.format,
                         controller=args.controller, check_controllers=not args.no_controller_check,
-                        parameters=dict(args.set) or None)
+                        parameters=parameters)
+    except AnalysisError as exc:         # a --set value the analysis cannot take
+        print(f"satfmu paper: {exc}", file=sys.stderr)
+        return 2
     except MasterError as exc:
         print(f"satfmu paper: a run stopped: {exc}", file=sys.stderr)
         return 1

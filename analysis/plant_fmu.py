@@ -33,7 +33,6 @@ def names(prefix: str, n: int) -> list[str]:
     return [f"{prefix}[{i}]" for i in range(1, n + 1)]
 
 
-DEFAULT_FMU_DIR = Path("build") / "fmus"
 WRENCH_INPUTS = names("dist.F", 3) + names("dist.T", 3)
 POSE_OUTPUTS = names("base.r", 3) + names("base.euler", 3)
 RATE_OUTPUTS = names("base.v", 3) + names("base.w", 3)
@@ -50,12 +49,16 @@ def wheel_inputs(params: Parameters) -> list[str]:
 
 
 def fmu_path(fmi_version: int = 2, directory: str | Path | None = None) -> Path:
-    """Path of the plant FMU of an FMI version in `directory` (default build/fmus)."""
+    """Path of the plant FMU of an FMI version in `directory` (default: ``fmus`` in the build folder,
+    :func:`satfmu.ssp.run.default_build_dir`)."""
     from satfmu.fmu_src.plant_fmu.build import FMU_NAMES
 
     if fmi_version not in FMU_NAMES:
         raise AnalysisError(f"fmi_version: one of {sorted(FMU_NAMES)}, got {fmi_version!r}")
-    return Path(directory or DEFAULT_FMU_DIR) / FMU_NAMES[fmi_version]
+    if directory is None:
+        from satfmu.ssp.run import default_build_dir
+        directory = default_build_dir() / "fmus"
+    return Path(directory) / FMU_NAMES[fmi_version]
 
 
 @dataclass(frozen=True)
@@ -99,7 +102,10 @@ class OperatingPoint:
         return out
 
     def start_values(self, params: Parameters, biased: bool) -> dict:
-        return {"dist.builtin": False, **self.inputs(params, biased)}
+        """The plant FMU's parameters as ``params`` gives them (so the FMU is the model the numpy side of
+        the analysis uses, whatever set the FMU was built from), the built-in disturbance off, and the
+        inputs at this point."""
+        return {**plant_parameter_values(params), "dist.builtin": False, **self.inputs(params, biased)}
 
     def describe(self, params: Parameters) -> dict:
         return {"time_s": self.time, "source": self.source, "q_rad": self.q.tolist(),
@@ -108,6 +114,15 @@ class OperatingPoint:
                 "thrust_bias_net_wrench": bias_wrench(params, self.thrust_bias(params)).tolist(),
                 "base": "initial state of the parameter set (the desired pose), at rest",
                 "built_in_disturbance": "off (dist.builtin = false)"}
+
+
+def plant_parameter_values(params: Parameters) -> dict:
+    """Every parameter of the plant FMU as the FMU builder generates it from ``params``."""
+    from satfmu.ssp.cases import PLANT
+    from satfmu.ssp.overrides import fmu_values
+
+    prefix = PLANT + "."
+    return {k[len(prefix):]: v for k, v in fmu_values(params).items() if k.startswith(prefix)}
 
 
 def bias_wrench(params: Parameters, thrust: np.ndarray) -> np.ndarray:

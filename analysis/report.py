@@ -597,12 +597,14 @@ def write_html(doc: dict, figures: dict, path: Path) -> None:
     path.write_text("\n".join(parts), encoding="utf-8")
 
 
-def write_report(out_dir: str | Path = DEFAULT_OUT, **kwargs) -> Path:
-    """Run the analysis and write analysis.json, figures/*.png and analysis.html; returns the HTML path."""
+def write_report(out_dir: str | Path = DEFAULT_OUT, record: dict | None = None, **kwargs) -> Path:
+    """Run the analysis and write analysis.json, figures/*.png and analysis.html; returns the HTML path.
+    ``record``: what analysis.json says of the parameters given (:func:`.parameter_settings.analysis_parameters`)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     res = run_analysis(**kwargs)
     doc = to_json(res)
+    doc.update(record or {})
     figures = make_figures(res, out_dir / "figures")
     doc["figures"] = {k: str(p.relative_to(out_dir)) for k, p in figures.items()}
     (out_dir / "analysis.json").write_text(json.dumps(doc, indent=1, allow_nan=False), encoding="utf-8")
@@ -616,16 +618,23 @@ def write_report(out_dir: str | Path = DEFAULT_OUT, **kwargs) -> Path:
 # --------------------------------------------------------------------------
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
+    from satfmu.ssp.overrides import ParameterFileError
+
+    from .parameter_settings import analysis_parameters
+
     try:
-        params = load_parameters(args.params)
+        params, record = analysis_parameters(args.params, args.set)
+        if record["ignored_parameters"]:
+            print(f"satfmu analyze: not part of the linear analysis, not used: "
+                  f"{', '.join(record['ignored_parameters'])}", file=sys.stderr)
         asm = LoopAssumptions.from_parameters(
             params, thruster_lag_s=args.thruster_lag, wheel_lag_s=args.wheel_lag, delay_model=args.delay_model,
             pade_order=args.pade_order, **({} if args.delay is None else {"delay_s": args.delay}))
         times = () if args.no_mission else tuple(args.mission_times)
         path = write_report(args.out, params=params, fmu_dir=args.fmu_dir, fmi_version=args.fmi, asm=asm,
-                            mission_times=times, settle_s=args.settle,
+                            mission_times=times, settle_s=args.settle, record=record,
                             progress=lambda m: print(f"satfmu analyze: {m}", file=sys.stderr))
-    except (ParameterError, AnalysisError, FMUError) as exc:
+    except (ParameterError, ParameterFileError, AnalysisError, FMUError) as exc:
         print(f"satfmu analyze: {exc}", file=sys.stderr)
         return 2
     doc = json.loads((path.parent / "analysis.json").read_text())
@@ -654,7 +663,6 @@ def register(sub) -> None:
     p.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     p.add_argument("--fmu-dir", type=Path, default=None, help="folder of the plant FMUs (default build/fmus)")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the plant FMU to analyse")
-    p.add_argument("--params", type=Path, default=None, help="parameter file (default: the reference set)")
     p.add_argument("--thruster-lag", type=float, default=0.02, help="thruster time constant in s (default 0.02)")
     p.add_argument("--wheel-lag", type=float, default=0.05, help="reaction-wheel time constant in s (default 0.05)")
     p.add_argument("--delay", type=float, default=None, help="loop delay in s (default: the control period)")
@@ -667,4 +675,7 @@ def register(sub) -> None:
     p.add_argument("--mission-times", type=float, nargs="+", default=list(MISSION_TIMES),
                    help="mission times at which the margins are recomputed (default 0 12.68 30 60)")
     p.add_argument("--no-mission", action="store_true", help="skip the margins along the mission (no planning)")
+    from satfmu.ssp.cli import add_parameter_options
+    add_parameter_options(p, "the analysis (expressed in the parameter set: plant values are the analysed model, "
+                             "controller gains the PD law; the rest is reported as not used)")
     p.set_defaults(func=_cmd_analyze)

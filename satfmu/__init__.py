@@ -1,2 +1,7 @@
 """satfmu: FMI co-simulation of space-robot base stabilisation during target transposition."""
-__version__ = "0.1.0"
+from importlib.metadata import PackageNotFoundError, version as _version
+
+try:
+    __version__ = _version("satfmu")       # one source: pyproject.toml's version
+except PackageNotFoundError:              # the sources without an installation
+    __version__ = "unknown"

@@ -1,4 +1,9 @@
-"""``satfmu build``: build every artefact (FMUs, the .ssp) into ``build/``.
+"""``satfmu build``: build every artefact (FMUs, the .ssp) into the build folder.
+
+One build-folder rule for every command: ``$SATFMU_BUILD_DIR`` if set, else ``build`` in the current
+directory (:func:`satfmu.ssp.run.default_build_dir`). Every command that needs the FMUs or the
+package builds them first when they are missing or out of date (:func:`ensure_built`); `satfmu build`
+does it on its own.
 
 The builders run in the order of :data:`BUILDERS` (the FMUs before the .ssp
 that packs them). To add one, append one line: a ``"module:function"``
@@ -49,6 +54,16 @@ def build_all(build_dir: str | Path = "build", force: bool = False, only: list[s
     return results
 
 
+def ensure_built(build_dir: str | Path | None = None) -> Path:
+    """Build what is missing or out of date in ``build_dir`` (default: the build-folder rule), quietly;
+    returns the folder. The commands call it before they use the FMUs or the package."""
+    from satfmu.ssp.run import default_build_dir
+
+    build_dir = Path(build_dir) if build_dir is not None else default_build_dir()
+    build_all(build_dir, report=lambda s: None)
+    return build_dir
+
+
 def _cmd_build(args: argparse.Namespace) -> int:
     from satfmu.fmu_src.cc import CompilerError
     from satfmu.fmu_src.controller_c_fmu.generate import GenerateError
@@ -57,7 +72,9 @@ def _cmd_build(args: argparse.Namespace) -> int:
     from satfmu.ssp.author import AuthoringError
 
     try:
-        build_all(args.out, force=args.force, only=args.only)
+        from satfmu.ssp.run import default_build_dir
+
+        build_all(args.out if args.out is not None else default_build_dir(), force=args.force, only=args.only)
     except (CompilerError, ParameterError, ControllerBuildError, GenerateError, AuthoringError) as exc:
         print(f"satfmu build: {exc}", file=sys.stderr)
         return 1
@@ -69,7 +86,8 @@ def register(sub) -> None:
                        description="Build the CombinedSystem plant FMUs (FMI 2.0 and 3.0, Co-Simulation and "
                                    "Model Exchange) and every other registered artefact into the build folder. "
                                    "Up-to-date artefacts are left alone; builds are deterministic.")
-    p.add_argument("--out", type=Path, default=Path("build"), help="build folder (default: ./build)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="build folder (default: $SATFMU_BUILD_DIR if set, else ./build)")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     p.add_argument("--only", action="append", metavar="TEXT",
                    help="run only the builders whose entry contains TEXT (repeatable), e.g. --only plant_fmu")

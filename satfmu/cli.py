@@ -55,6 +55,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="satfmu",
         description="FMI co-simulation of base pose stabilisation of a dual-arm space robot "
                     "while it transposes a captured satellite (Hu et al., Sensors 2026).")
+    from satfmu import __version__
+
+    parser.add_argument("--version", action="version", version=f"satfmu {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for entry in COMMANDS:

@@ -12,6 +12,9 @@ Written for the weakest importer (libcosim, fmpy.ssp, OMSimulator), see architec
   binding of a component and ignores system-level bindings), from an ``.ssv`` file under
   ``resources/``: ``plant_nominal.ssv`` (the reference parameter set; ``plant_<case>.ssv`` with the
   case's changes for a case that changes the plant, e.g. a wheel failure) and ``controller_<case>.ssv``;
+  every ``ssv:ParameterSet`` carries the one name :data:`PARAMETER_SET` (Ecos applies the sets of a
+  single name per run: with one name per configuration it applies every component's values; the file
+  names say which set is which);
 * every study case its own variant per controller FMU and FMI version (:mod:`.cases`):
   ``<case>_c.ssd`` / ``<case>_c_fmi3.ssd`` (native controller), ``<case>.ssd`` / ``<case>_fmi3.ssd``
   (Python controller) at the root of the package, ``SystemStructure.ssd`` being the nominal FF+PD
@@ -37,6 +40,9 @@ from .schema import NS, validate_tree
 
 PACKAGE_NAME = "Transposition.ssp"
 PLANT_FMUS = {2: "CombinedSystem.fmu", 3: "CombinedSystem_fmi3.fmu"}
+#: the ``name`` of every parameter set of the package: one name for all the bindings of a variant, so
+#: that an importer applying the sets of one name (Ecos) applies the plant's and the controller's
+PARAMETER_SET = "Transposition"
 
 _SSP_TYPE = {
     "Real": "Real", "Float64": "Real", "Float32": "Real",
@@ -122,8 +128,8 @@ def fmu_parameter_values(info: _FmuInfo) -> dict[str, tuple[str, object]]:
     return out
 
 
-def _ssv(name: str, values: dict[str, tuple[str, object]], description: str) -> etree._Element:
-    root = etree.Element(f"{{{NS['ssv']}}}ParameterSet", {"version": "1.0", "name": name,
+def _ssv(values: dict[str, tuple[str, object]], description: str) -> etree._Element:
+    root = etree.Element(f"{{{NS['ssv']}}}ParameterSet", {"version": "1.0", "name": PARAMETER_SET,
                                                           "description": description,
                                                           "generationTool": "satfmu"},
                          nsmap={"ssv": NS["ssv"], "ssc": NS["ssc"]})
@@ -307,7 +313,7 @@ def build_ssp(build_dir: str | Path = "build", fmu_dir: str | Path | None = None
             name = "plant_nominal" + ("" if not plant_sets else f"_fmi{fmi}")
             plant_sets[key] = name + ".ssv"
             files[f"resources/{name}.ssv"] = _bytes(
-                _ssv(name, plant_values, "the reference parameter set (plant/reference_model.json)"), name)
+                _ssv(plant_values, "the reference parameter set (plant/reference_model.json)"), name)
         nominal_ssv = plant_sets[key]
         nominal_controller = fmu_parameter_values(controller)
         if controller_set is None:
@@ -323,7 +329,7 @@ def build_ssp(build_dir: str | Path = "build", fmu_dir: str | Path | None = None
                         raise AuthoringError(f"{controller_set[0]}: no parameter {pname!r} to select the case "
                                              f"{case.name}")
                     values[pname] = (kind, value)
-                files[ssv_name] = _bytes(_ssv(case.parameter_set, values,
+                files[ssv_name] = _bytes(_ssv(values,
                                               f"controller of case {case.name}: {case.label}"), ssv_name)
             plant_ssv = nominal_ssv
             if case.plant_values():     # the case's plant set: the nominal values with its changes
@@ -337,7 +343,7 @@ def build_ssp(build_dir: str | Path = "build", fmu_dir: str | Path | None = None
                                                  f"{case.name}")
                         values[pname] = (kind, value)
                     files[f"resources/{plant_ssv}"] = _bytes(
-                        _ssv(plant_ssv.removesuffix(".ssv"), values, f"plant of case {case.name}: {case.label}"),
+                        _ssv(values, f"plant of case {case.name}: {case.label}"),
                         plant_ssv)
             variant = case.variant(fmi, impl)
             ssd = _bytes(_ssd(case, fmi, impl, plant, controller, wiring, plant_ssv, stop_time, step), variant)

@@ -72,12 +72,24 @@ def _setting(text: str) -> tuple[str, str]:
     return name, value
 
 
-def add_set_option(p: argparse.ArgumentParser, what: str = "this run") -> None:
-    """``--set COMPONENT.VARIABLE=VALUE`` (repeatable): parameter values for the co-simulations of a command."""
+def add_parameter_options(p: argparse.ArgumentParser, what: str = "this run") -> None:
+    """``--set COMPONENT.VARIABLE=VALUE`` (repeatable) and ``--params FILE``: parameter values for the
+    co-simulations of a command (:mod:`satfmu.ssp.overrides`); read with :func:`parameter_values`."""
     p.add_argument("--set", action="append", type=_setting, default=[], metavar="COMPONENT.VARIABLE=VALUE",
                    help=f"set a parameter of {what}, e.g. --set controller.gain.pos.kp_bar=2.0 --set "
                         f"plant.base.mass=2100 (repeatable; checked against the FMU's variables, types and ranges; "
-                        f"the values go into the metrics)")
+                        f"the values go into the metrics; wins over --params)")
+    p.add_argument("--params", type=Path, default=None, metavar="FILE",
+                   help=f"parameter values of {what} from a JSON or TOML file: "
+                        f'{{"controller.gain.pos.kp_bar": 2.0}}, by component {{"plant": {{"base.mass": 2100}}}}, or a '
+                        f"full parameter set in the shape of plant/reference_model.json (docs/parameters.md)")
+
+
+def parameter_values(args: argparse.Namespace) -> dict:
+    """The merged ``--params`` and ``--set`` values of a command's arguments (ParameterFileError if bad)."""
+    from .overrides import parameter_values as merge
+
+    return merge(args.params, args.set)
 
 
 def add_controller_option(p: argparse.ArgumentParser, default: str | None = "") -> None:
@@ -119,9 +131,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     case = Case(args.method, args.uncertainty, compensated=args.tracking == "compensated",
                 estimated_accel=args.base_accel == "estimated", wheel_failure=args.wheel_fail)
-    if args.ssp is None:                # the study's package: built first when needed, as `paper` does
-        from satfmu.build import build_all
-        build_all(default_build_dir(), report=lambda s: None)
+    if args.ssp is None:                # the study's package: built first when needed, as every command does
+        from satfmu.build import ensure_built
+        ensure_built()
     out = args.out if args.out is not None else default_build_dir() / "runs"
     fmus = dict(args.fmu)
     if len(fmus) < len(args.fmu):
@@ -134,7 +146,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                           format=args.format,
                           stop=args.stop, ssp=args.ssp, out=out, stem=stem, progress=not args.no_progress,
                           fmus=fmus, report=lambda line: print(f"satfmu run: warning: {line}", file=sys.stderr),
-                          parameters=dict(args.set))
+                          parameters=parameter_values(args))
     except MasterError as err:
         if err.result is None:           # refused before it started: bad step, stop time, parameter
             print(f"satfmu run: {err}", file=sys.stderr)
@@ -199,7 +211,7 @@ def register_run(sub) -> None:
     p.add_argument("--wheel-fail", type=_wheel_failure, default=None, metavar="K@T",
                    help="reaction wheel K (1..4) fails in the plant at T s (e.g. 1@20); the controller switches "
                         "to the backup wheel 4 when it sees the plant's wheel.ok[K] go to 0")
-    add_set_option(p)
+    add_parameter_options(p)
     p.add_argument("--master", choices=list(ALGORITHMS), default="jacobi",
                    help="Jacobi (both FMUs step from the same values) or Gauss-Seidel (controller first, the plant "
                         "sees its fresh outputs); default jacobi")
@@ -233,6 +245,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
     from .run import default_ssp
     from .validate import validate_path
 
+    if args.path is None:               # the study's package: built first when needed, as every command does
+        from satfmu.build import ensure_built
+        ensure_built()
     path = args.path if args.path is not None else default_ssp()
     reports = validate_path(path, stop=args.stop, step=args.step, all_variants=args.all_variants)
     for r in reports:
@@ -255,7 +270,8 @@ def register_validate(sub) -> None:
                     "FMU (fmpy validation and a short standalone run) or every .ssp and .fmu below a directory. "
                     "Prints a verdict; exit status 0 when everything passes.")
     p.add_argument("path", nargs="?", type=Path, default=None,
-                   help="an .ssp, .ssd, .fmu or a directory (default build/ssp/Transposition.ssp)")
+                   help="an .ssp, .ssd, .fmu or a directory (default: the study's package <build>/ssp/Transposition.ssp, "
+                        "built first if needed)")
     p.add_argument("--stop", type=_positive, default=1.0, metavar="T",
                    help="length of the short run in s (default 1; FMUs alone: at most 0.1)")
     p.add_argument("--step", type=_positive, default=None, metavar="H", help="communication step of the short run")

@@ -15,12 +15,14 @@ What Ecos 0.7.2 does with a package, and what this runner does about it:
   the package. (The runner always hands Ecos an extracted folder: given an archive, Ecos unzips it
   into ``$TMPDIR/ecos_ssp_*`` and leaves that folder behind.)
 * It files the components' parameter bindings under the ``name`` of their ``ssv:ParameterSet`` and
-  applies exactly one such named set when it initialises (``init(start, parameter_set)``). Our
-  package binds two differently named sets, ``plant_nominal`` to the plant and ``controller_<case>``
-  to the controller, so one Ecos run can apply only one of them. By default the runner asks for the
-  controller's, the one that selects the case (the plant's holds the plant FMU's own start values,
-  ssp/author.py writes it from them); ``parameter_set=`` chooses another. A name that no binding
-  of the variant carries is an error here (Ecos would quietly apply nothing).
+  applies exactly one such named set when it initialises (``init(start, parameter_set)``): sets of
+  any other name are dropped without a word. Every set of our package carries the one name
+  ``Transposition`` (ssp/author.py ``PARAMETER_SET``), so Ecos applies the plant's and the
+  controller's values together. For a package whose components' sets have several names, the runner
+  asks by default for the one bound to the controller (the one that selects the case) and says in
+  ``info["parameter_sets_not_applied"]`` which it could not apply; ``parameter_set=`` chooses
+  another. A name that no binding of the variant carries is an error here (Ecos would quietly apply
+  nothing).
 * It ignores the status of every FMI call (a failing ``fmi2DoStep`` does not stop it) and writes
   FMU log messages to its debug log on standard output only. The runner captures that log (file
   descriptor 1) while Ecos runs and raises :class:`EcosError` at the first FMU message of status

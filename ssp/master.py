@@ -500,7 +500,10 @@ class Master:
             in_src=src64.ctypes.data, in_fac=fac.ctypes.data, in_off=off.ctypes.data, in_buf=buf.ctypes.data,
             in_first=int(src[0]) if contiguous else 0, out_vr=out_vr_addr, out0=s.out0)
 
-    def _set_parameters(self, s: _Slot, overrides: dict) -> None:
+    def _set_parameters(self, s: _Slot, overrides: dict) -> dict:
+        """Set the SSD's bindings of ``s`` and then this run's ``overrides``; returns the overrides as
+        applied, ``{"component.variable": value converted to the variable's type}``."""
+        applied = {}
         values = dict(s.parameters)
         values.update(overrides)
         for name, p in values.items():
@@ -524,6 +527,8 @@ class Master:
                     side = "below its minimum" if below else "above its maximum"
                     raise MasterError(f"{s.name}.{name} = {value!r} ({origin}) is {side} {bound}",
                                       component=s.name, variable=name)
+            if name in overrides:
+                applied[f"{s.name}.{name}"] = value
             try:
                 accessor(s.fmu, s.fmi, var.type, "set")([var.valueReference], [value])
             except Exception as exc:
@@ -531,6 +536,7 @@ class Master:
                     f"{s.name}.{name} = {value!r} ({origin}) was rejected: {exc}; "
                     f"FMU log: {s.log_text() or 'empty'}", component=s.name, variable=name,
                     status=_status_of(exc, s.fmi)) from None
+        return applied
 
     # -- running -----------------------------------------------------------------------------
 
@@ -580,6 +586,7 @@ class Master:
         slots = self._slots
 
         # instantiate or reset, parameters, initialisation
+        applied: dict = {}
         for s in slots:
             s.log.clear()
             s.calls_s = s.step_s = 0.0
@@ -588,7 +595,7 @@ class Master:
             elif s.state != "instantiated":
                 self._reset(s)
             s.state = "configured"           # parameters changed: reset before the next run
-            self._set_parameters(s, overrides.get(s.name, {}))
+            applied.update(self._set_parameters(s, overrides.get(s.name, {})))
         for s in slots:
             s.state = "initialising"
             if s.fmi == 2:
@@ -604,6 +611,8 @@ class Master:
         info = {"master": algorithm, "fmi_version": sorted({s.fmi for s in slots}), "step_s": h,
                 "start_time_s": t0, "stop_time_s": tend, "steps": n,
                 "components": {s.name: s.path.name for s in slots}}
+        if applied:
+            info["parameters"] = applied          # this run's overrides, as set on the FMUs
         if len(info["fmi_version"]) == 1:
             info["fmi_version"] = info["fmi_version"][0]
         last_row = -1

@@ -135,8 +135,6 @@ def run_case(case: Case | str = "ffpd", *, uncertainty: float | None = None, fmi
             (report or (lambda _: None))(line)
     labels = run_labels(c, system, checks, controller)
     info = {"case": c.name, **labels, "variant": system.variant, "ssp": str(system.source)}
-    if parameters:
-        info["parameters"] = dict(parameters)       # the values this run was given, into its metrics
     return run_system(system, master=master, step=step, stop=stop, out=out, stem=stem or c.name,
                       parameters=parameters, progress=progress, info=info, format=format, channels=channels,
                       description=f"{labels['label']} ({master}, FMI {fmi})")

@@ -219,3 +219,23 @@ def add_members(path: Path, members: dict[str, "bytes | int"], level: int = 1) -
                 for start in range(0, data, len(chunk)):
                     f.write(chunk[:min(len(chunk), data - start)])
     return path
+
+
+def with_parameter_value(package: Path, member: str, name: str, value: float, out: Path) -> Path:
+    """A copy of ``package`` in which the .ssv ``member`` gives the Real parameter ``name`` the value
+    ``value`` (a user's edit of the package, read back by any SSP importer)."""
+    from lxml import etree
+
+    from satfmu.ssp.schema import NS
+
+    with zipfile.ZipFile(package) as src, zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as dst:
+        for info in src.infolist():
+            data = src.read(info)
+            if info.filename == member:
+                root = etree.fromstring(data)
+                found = root.findall(f".//{{{NS['ssv']}}}Parameter[@name='{name}']/{{{NS['ssv']}}}Real")
+                assert len(found) == 1, f"{member}: no Real parameter {name}"
+                found[0].set("value", repr(float(value)))
+                data = etree.tostring(root, xml_declaration=True, encoding="UTF-8")
+            dst.writestr(info, data)
+    return out

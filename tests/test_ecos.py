@@ -17,6 +17,7 @@ import pytest
 
 from plant_fmu_harness import Plant, names
 from satfmu.ssp import run_case
+from satfmu.ssp.author import PARAMETER_SET
 from satfmu.ssp.ecos import EcosError, ecos_version, run_ecos
 
 from ssp_helpers import transposition_package
@@ -146,23 +147,31 @@ def same_base_trace(t, data, ours):
 
 
 def test_ecos_runs_the_packages_system_structure_to_our_masters_base_trace(ssp, ffpd_run, tmp_path):
-    """SystemStructure.ssd (FF+PD, native controller FMU) as Ecos reads it; Ecos applies the
-    controller's .ssv, and every parameter in it names a variable of the FMU (else it warns)."""
+    """SystemStructure.ssd (FF+PD, native controller FMU) as Ecos reads it; Ecos applies both .ssv files
+    (one set name for the whole configuration), and every parameter in them names a variable of its FMU
+    (else it warns)."""
     t, data, info = ecos(tmp_path, ssp=str(ssp), variant="SystemStructure.ssd", step=H, stop=STOP, record=BASE)
-    assert (info["parameter_set"], info["parameter_sets_not_applied"]) == ("controller_ffpd", ["plant_nominal"])
+    assert (info["parameter_set"], info["parameter_sets_not_applied"]) == (PARAMETER_SET, [])
     assert info["ecos_warnings"] == [] and info["completed"] and info["fmi_version"] == 2
     assert info["python_controllers"] == []                    # the native controller FMU
     assert "Loading FMI version 3..." not in info["ecos_output"]
     same_base_trace(t, data, ffpd_run)
 
 
-def test_ecos_applies_the_plants_parameter_set_to_the_same_trace(ssp, ffpd_run, tmp_path):
-    """Ecos applies one named parameter set per run: this time the plant's plant_nominal.ssv (every
-    parameter found in the plant FMU, no warning); it holds the FMU's start values, so the same trace."""
-    t, data, info = ecos(tmp_path, ssp=str(ssp), variant="SystemStructure.ssd", step=H, stop=STOP, record=BASE,
-                         parameter_set="plant_nominal")
-    assert info["parameter_set"] == "plant_nominal" and info["ecos_warnings"] == []
-    same_base_trace(t, data, ffpd_run)
+def test_ecos_applies_a_changed_plant_value_with_the_controllers(ssp, tmp_path):
+    """A package whose plant_nominal.ssv gives the base 2100 kg: Ecos applies it together with the
+    controller's set (both carry the one name of the configuration), so its trace is our master's with
+    --set plant.base.mass=2100, not the nominal one (5 % more mass moves the deviation by ~5 %)."""
+    from ssp_helpers import with_parameter_value
+
+    edited = with_parameter_value(ssp, "resources/plant_nominal.ssv", "base.mass", 2100.0, tmp_path / "m.ssp")
+    t, data, info = ecos(tmp_path, ssp=str(edited), variant="SystemStructure.ssd", step=H, stop=STOP, record=BASE)
+    assert info["parameter_sets_not_applied"] == [] and info["ecos_warnings"] == []
+    heavy = run_case("ffpd", ssp=ssp, stop=STOP, progress=False, parameters={"plant.base.mass": 2100})
+    same_base_trace(t, data, heavy)
+    nominal = run_case("ffpd", ssp=ssp, stop=STOP, progress=False)
+    ref = np.column_stack([nominal[n] for n in BASE])
+    assert np.max(np.abs(data - ref) / np.max(np.abs(ref), axis=0)) > 1e-3
 
 
 def test_ecos_applies_the_cases_parameter_set(ssp, ffpd_run, tmp_path):
@@ -170,7 +179,7 @@ def test_ecos_applies_the_cases_parameter_set(ssp, ffpd_run, tmp_path):
     PD run, far from the FF+PD one, so Ecos did apply the .ssv it read."""
     pd_run = run_case("pd", ssp=ssp, stop=STOP, progress=False)
     t, data, info = ecos(tmp_path, ssp=str(ssp), variant="pd_c.ssd", step=H, stop=STOP, record=BASE)
-    assert info["parameter_set"] == "controller_pd" and info["ecos_warnings"] == []
+    assert info["parameter_set"] == PARAMETER_SET and info["ecos_warnings"] == []
     same_base_trace(t, data, pd_run)
     ffpd = np.column_stack([ffpd_run[n] for n in BASE])
     assert np.max(np.abs(data - ffpd) / np.max(np.abs(ffpd), axis=0)) > 0.1
@@ -190,7 +199,7 @@ def test_ecos_runs_the_python_controller_variant_and_exits_cleanly(ssp, variant,
     trace of the same variant; the process must exit 0 after Ecos unloads the FMUs."""
     ours = run_case("ffpd", fmi=fmi, controller="python", ssp=ssp, stop=STOP, progress=False)
     t, data, info = ecos(tmp_path, ssp=str(ssp), variant=variant, step=H, stop=STOP, record=BASE)
-    assert info["parameter_set"] == "controller_ffpd" and info["ecos_warnings"] == [] and info["fmi_version"] == fmi
+    assert info["parameter_set"] == PARAMETER_SET and info["ecos_warnings"] == [] and info["fmi_version"] == fmi
     # Ecos loaded the pythonfmu FMU of this variant (both controllers give the same trace)
     assert [m.rsplit("_", 1)[0] for m in info["python_controllers"]] == [f"satfmu_base_controller_fmi{fmi}"]
     same_base_trace(t, data, ours)
@@ -199,5 +208,5 @@ def test_ecos_runs_the_python_controller_variant_and_exits_cleanly(ssp, variant,
 def test_the_runner_rejects_a_parameter_set_no_binding_carries(ssp):
     """Ecos would quietly apply nothing for an unknown set name; the runner refuses before Ecos loads."""
     with pytest.raises(EcosError, match=r"no component binding carries a parameter set named 'controller_typo' "
-                                        r"\(sets: controller_ffpd, plant_nominal\)"):
+                                        r"\(sets: Transposition\)"):
         run_ecos(ssp, "SystemStructure.ssd", step=H, stop=0.1, record=BASE, parameter_set="controller_typo")

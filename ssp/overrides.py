@@ -1,0 +1,160 @@
+"""Parameter values for a run given by the user: ``--set COMPONENT.VARIABLE=VALUE`` and ``--params FILE``.
+
+A parameter file (JSON, or TOML by its ``.toml`` suffix) is one of three shapes:
+
+* flat: ``{"controller.gain.pos.kp_bar": 2.0, "plant.base.mass": 2100}``;
+* by component: ``{"plant": {"base.mass": 2100}, "controller": {"gain.pos.kp_bar": 2.0}}``;
+* a full parameter set in the shape of ``plant/reference_model.json`` (recognised by its sections
+  ``base``, ``arm_a``, ...): validated as ``satfmu model --params`` does, then expressed in the FMUs'
+  variables as the FMU builders do (the plant's parameters; the controller's gains, limits, mission,
+  sensor and model-error parameters); only the values that differ from the reference set are kept, so
+  a case's own values (method, uncertainty, ...) still select the case. The controller FMU's internal
+  model of the robot (its geometry and mass properties) is compiled in when it is built: a changed
+  mass or length of the robot changes the plant, and the controller meets it as model error, as it
+  would meet a robot that differs from its model.
+
+:func:`parameter_values` merges a file and ``--set`` items (``--set`` wins) into one flat mapping
+``{"component.variable": value}``; the master converts each value to its variable's type and checks it
+against the FMU's range (:class:`~satfmu.ssp.master.Master`), with did-you-mean for a misspelt name.
+"""
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from pathlib import Path
+
+from satfmu.plant.parameters import ParameterError, Parameters, check_tree, read_json_file, read_text_file
+
+from .cases import CONTROLLER, PLANT
+
+COMPONENTS = (PLANT, CONTROLLER)
+
+
+class ParameterFileError(ValueError):
+    """A parameter file or a --set item that cannot be used: the message names the file and the entry."""
+
+
+def _scalar(value, where: str):
+    if isinstance(value, bool) or isinstance(value, (int, float, str)):
+        return value
+    raise ParameterFileError(f"{where}: expected a number, a boolean or a string, got {type(value).__name__} "
+                             f"{value!r:.60}")
+
+
+def _check_name(name: str, where: str) -> str:
+    component, dot, variable = name.partition(".")
+    if not dot or not variable:
+        raise ParameterFileError(f"{where}: {name!r} is not COMPONENT.VARIABLE (e.g. controller.gain.pos.kp_bar)")
+    if component not in COMPONENTS:
+        raise ParameterFileError(f"{where}: {name!r}: unknown component {component!r} "
+                                 f"(components: {', '.join(COMPONENTS)})")
+    return name
+
+
+def is_parameter_set(data) -> bool:
+    """A mapping with a section of the parameter set besides ``controller`` (which a by-component
+    mapping also has)."""
+    sections = {f.name for f in dataclasses.fields(Parameters)} - {CONTROLLER}
+    return isinstance(data, dict) and bool(sections & set(data))
+
+
+def read_parameter_source(path: str | Path) -> tuple[dict | None, dict]:
+    """A parameter file as (the full parameter set's dict, validated, or None; the
+    ``{"component.variable": value}`` entries of a settings file, else {})."""
+    path = Path(path)
+    where = str(path)
+    if path.suffix.lower() == ".toml":
+        text = read_text_file(path, "parameter file", ParameterFileError)
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ParameterFileError(f"{where}: not valid TOML ({exc})") from None
+        try:
+            check_tree(data, ParameterFileError)
+        except ParameterFileError as exc:
+            raise ParameterFileError(f"{where}: {exc}") from None
+    else:
+        data = read_json_file(path, "parameter file", ParameterFileError)
+    if not isinstance(data, dict):
+        raise ParameterFileError(f"{where}: expected an object of COMPONENT.VARIABLE = value entries, or a "
+                                 f"parameter set, got {type(data).__name__}")
+    if is_parameter_set(data):
+        from satfmu.plant import load_parameters
+
+        try:
+            load_parameters(data)
+        except ParameterError as exc:
+            raise ParameterFileError(f"{where}: {exc}") from None
+        return data, {}
+    out: dict = {}
+    for key, value in data.items():
+        if key in COMPONENTS and isinstance(value, dict):
+            items = [(f"{key}.{k}", v, f"{where}: {key}.{k}") for k, v in value.items()]
+        else:
+            items = [(key, value, f"{where}: {key}")]
+        for name, v, at in items:
+            name = _check_name(name, at)
+            if name in out:
+                raise ParameterFileError(f"{at}: given twice")
+            out[name] = _scalar(v, at)
+    return None, out
+
+
+def read_parameter_file(path: str | Path) -> dict:
+    """The flat ``{"component.variable": value}`` of a parameter file (see the module docstring).
+    Every problem raises :class:`ParameterFileError` naming the file and the entry."""
+    full, settings = read_parameter_source(path)
+    if full is None:
+        return settings
+    from satfmu.plant import load_parameters
+
+    return parameter_set_values(load_parameters(full))
+
+
+def fmu_values(params) -> dict:
+    """Every parameter value of the plant and the controller FMU for a parameter set, by
+    ``component.variable``, as the FMU builders generate the start values."""
+    from satfmu.fmu_src.controller_c_fmu.generate import start_values
+    from satfmu.fmu_src.controller_fmu.variables import VARIABLES
+    from satfmu.fmu_src.plant_fmu.generate import scalars
+
+    out = {f"{PLANT}.{s.name}": s.start for s in scalars(params)
+           if s.group is not None and s.group.causality == "parameter"}
+    for v, start in zip(VARIABLES, start_values(params)):
+        if v.causality == "parameter":
+            out[f"{CONTROLLER}.{v.name}"] = start
+    return out
+
+
+def fmu_variable_names() -> set[str]:
+    """Every variable of the plant and the controller FMU, ``component.variable``, of any causality."""
+    from satfmu.fmu_src.controller_fmu.variables import VARIABLES
+    from satfmu.fmu_src.plant_fmu.variables import TABLE
+
+    return {f"{PLANT}.{n}" for g in TABLE for n in g.element_names()} | {f"{CONTROLLER}.{v.name}" for v in VARIABLES}
+
+
+def parameter_set_values(params) -> dict:
+    """The FMU variable values in which the parameter set ``params`` differs from the reference set."""
+    from satfmu.plant import load_parameters
+
+    reference = fmu_values(load_parameters())
+    return {k: v for k, v in fmu_values(params).items() if reference.get(k) != v}
+
+
+def _typed(text: str):
+    """A --set value as the number it spells (the master converts it to the variable's type), else the text."""
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def parameter_values(params_file: str | Path | None = None, settings=()) -> dict:
+    """``--params FILE`` then ``--set`` items ((name, text) pairs; they win), one flat mapping."""
+    out = read_parameter_file(params_file) if params_file is not None else {}
+    for name, value in settings:
+        out[_check_name(name, "--set")] = _typed(value) if isinstance(value, str) else value
+    return out
