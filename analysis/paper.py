@@ -417,7 +417,7 @@ def register(sub) -> None:
     from satfmu.ssp.cli import add_format_option
     add_format_option(p, "npz")
     p.add_argument("--full-series", action="store_true",
-                   help="store every recorded output of every run in runs/ (about 60 MB in npz, 370 MB in csv); "
+                   help="store every recorded output of every run in runs/ (about 160 MB in npz, 370 MB in csv); "
                         "by default only the study cases' base and target pose, planned target pose, applied "
                         "thrust and wheel torque, wheel speeds and wheel.ok are stored (the step study's and the "
                         "controller check's runs: their metrics), which keeps the folder below 30 MB. The tables "
