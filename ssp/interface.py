@@ -149,6 +149,8 @@ class FmuCheck:
     def warnings(self) -> list[str]:
         out = []
         fmu = Path(self.model.path).name
+        if Path(fmu).stem != self.model.name:         # e.g. a foreign FMU under the package's file name
+            fmu += f" (modelName {self.model.name})"
         if self.not_variables:
             out.append(f"{len(self.not_variables)} of {self.n_bindings} parameter values of the package are not "
                        f"variables of {fmu} ({self.component}) and were not applied: {_first(self.not_variables)}")
@@ -160,13 +162,27 @@ class FmuCheck:
             inputs = [p.name for p in self.missing_optional if p.kind == "input"]
             outputs = [p.name for p in self.missing_optional if p.kind == "output"]
             if inputs:
-                out.append(f"{fmu} ({self.component}) has none of the optional inputs {_first(inputs, 8)}: "
+                out.append(f"{fmu} ({self.component}) has none of the optional inputs {_grouped(inputs)}: "
                            f"those connections are dropped")
             if outputs:
                 out.append(f"{fmu} ({self.component}) does not provide the optional outputs "
-                           f"{_first(outputs, 8)}: they are not recorded (and not connected), the results that "
+                           f"{_grouped(outputs)}: they are not recorded (and not connected), the results that "
                            f"need them are left out")
         return out
+
+
+def _grouped(names: list[str]) -> str:
+    """``a[1], a[2], a[3], b`` -> ``a[1..3], b`` (consecutive elements of one vector)."""
+    groups: list[list] = []
+    for name in names:
+        stem, _, index = name.partition("[")
+        i = int(index[:-1]) if index[:-1].isdigit() else None
+        if groups and i is not None and groups[-1][0] == stem and groups[-1][2] == i - 1:
+            groups[-1][2] = i
+        else:
+            groups.append([stem, i, i] if i is not None else [name, None, None])
+    return ", ".join(g[0] if g[1] is None else f"{g[0]}[{g[1]}]" if g[1] == g[2] else f"{g[0]}[{g[1]}..{g[2]}]"
+                     for g in groups)
 
 
 def _first(names: list[str], n: int = SHOWN) -> str:
@@ -181,13 +197,15 @@ def check_fmu(interface: Interface, path: Path, bindings: dict[str, Parameter]) 
     variables = fmu_variables(path)
     check = FmuCheck(interface.component, model_info(path))
     missing, wrong = [], []
+    ports = {p.name for p in interface.ports}
+    spare = [n for n in variables if n not in ports]        # where a renamed connector would be
     for port in interface.ports:
         var = variables.get(port.name)
         if var is None:
             if port.optional:
                 check.missing_optional.append(port)
             else:
-                near = difflib.get_close_matches(port.name, list(variables), n=2, cutoff=0.75)
+                near = difflib.get_close_matches(port.name, spare, n=2, cutoff=0.6)
                 missing.append(port.name + (f" (near: {', '.join(near)})" if near else ""))
             continue
         if var.causality != port.kind:
