@@ -1,18 +1,18 @@
 """The controller's internal model of the combined system and its Newton-Euler feedforward.
 
-Model uncertainty (``model.uncertainty`` = u >= 0): the controller believes every
+Model uncertainty (``model.uncertainty`` = u, -1 < u < 1): the controller believes every
 mass and every inertia tensor of the combined system to be (1 + u) times the
 true one -- the base, the seven Arm-a links, the captured target, every Arm-b
 cross and link, and the camera. Geometry (D-H rows, mounting poses, centres of
-mass, the grasp) is exact. The scaling is deterministic and its sign fixed: the
-controller overestimates the inertial parameters by the fraction u.
+mass, the grasp) is exact. The scaling is deterministic: u > 0 overestimates the
+inertial parameters by the fraction u (the paper's sweep), u < 0 underestimates them.
 
 Because the Newton-Euler recursion is linear in the inertial parameters, the
 feedforward computed with this model is exactly (1 + u) times the true
 reaction wrench for the same motion: the feedforward's residual is u times the
 reaction. (The reaction changes sign between the quintic's acceleration and
-deceleration phases, so either sign of the error would raise the peak base
-error; the overestimate is the convention here.)
+deceleration phases, so either sign of the error raises the peak base
+error; the paper's sweep overestimates.)
 
 Per-body model error (``model.<body>.mass_error``, ``model.<body>.inertia_error`` = e, e > -1;
 :class:`ModelError`): on top of the common factor, the controller's mass of one body is
@@ -44,17 +44,15 @@ from ..plant.parameters import Parameters
 
 
 class UncertaintyError(ValueError):
-    """model.uncertainty is not a finite number in [0, 1)."""
+    """model.uncertainty is not a finite number in (-1, 1)."""
 
 
 def check_uncertainty(u) -> float:
     if isinstance(u, bool) or not isinstance(u, (int, float)) or not math.isfinite(u):
         raise UncertaintyError(f"model.uncertainty = {u!r}: must be a finite number")
-    if u < 0.0:
-        raise UncertaintyError(f"model.uncertainty = {u!r}: must be >= 0 (the fraction by which the controller "
-                               f"overestimates every mass and inertia, e.g. 0.05)")
-    if u >= 1.0:
-        raise UncertaintyError(f"model.uncertainty = {u!r}: must be < 1 (a fraction, e.g. 0.05 for 5 %)")
+    if not -1.0 < u < 1.0:
+        raise UncertaintyError(f"model.uncertainty = {u!r}: must be in (-1, 1) (the fraction by which the "
+                               f"controller over- or underestimates every mass and inertia, e.g. 0.05 or -0.05)")
     return float(u)
 
 

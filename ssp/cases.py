@@ -58,8 +58,9 @@ class Case:
     def __post_init__(self):
         if self.method not in METHODS:
             raise ValueError(f"unknown method {self.method!r} (choose from {', '.join(METHODS)})")
-        if not 0.0 <= self.uncertainty < 1.0:
-            raise ValueError(f"model uncertainty must be a fraction in [0, 1), e.g. 0.05 for 5 %, "
+        if not -1.0 < self.uncertainty < 1.0:
+            raise ValueError(f"model uncertainty must be a fraction in (-1, 1), e.g. 0.05 for 5 % (-0.05: "
+                             f"underestimated), "
                              f"got {self.uncertainty!r}")
         if self.wheel_failure is not None:
             wheel, t = self.wheel_failure
@@ -70,7 +71,8 @@ class Case:
     def name(self) -> str:
         name = self.method
         if self.uncertainty != 0.0:
-            name += f"_u{round(self.uncertainty * 100):02d}"
+            u = round(self.uncertainty * 100)      # a name without a hyphen: _u05, _um05 (underestimated)
+            name += f"_u{u:02d}" if u >= 0 else f"_um{-u:02d}"
         if self.compensated:
             name += "_comp"
         if self.estimated_accel:

@@ -21,8 +21,9 @@ def _fraction(text: str) -> float:
         x = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not 0.0 <= x < 1.0:
-        raise argparse.ArgumentTypeError(f"model uncertainty is a fraction in [0, 1), e.g. 0.05 for 5 %; got {text}")
+    if not -1.0 < x < 1.0:
+        raise argparse.ArgumentTypeError(f"model uncertainty is a fraction in (-1, 1), e.g. 0.05 for 5 % "
+                                         f"overestimated, -0.05 underestimated; got {text}")
     return x
 
 

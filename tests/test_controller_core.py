@@ -570,7 +570,7 @@ def test_step_before_initialize_is_an_error(settings, params):
 BAD_SETTINGS = [
     dict(method=7), dict(method=0), dict(kp_bar_p=0.0), dict(c2_o=-1.5), dict(ff_limit_torque=float("nan")),
     dict(tf=float("inf")), dict(kd_bar_o=-1e16), dict(c1_p=-0.0001), dict(control_period=100.0),
-    dict(tf=0.1, control_period=0.25), dict(uncertainty=-0.1), dict(uncertainty=1.0),
+    dict(tf=0.1, control_period=0.25), dict(uncertainty=-1.0), dict(uncertainty=1.0),
     dict(uncertainty=float("nan")), dict(wheel_failed=4), dict(wheel_failed=-1),
     dict(target_final_position=[0.0, float("nan"), 0.0]), dict(base_desired_euler_xyz=[float("inf"), 0.0, 0.0]),
     dict(arm_a_inertia_error=np.array([0, 0, -2.0, 0, 0, 0, 0])), dict(target_mass_error=-1.0),

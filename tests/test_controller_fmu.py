@@ -227,7 +227,7 @@ def test_fmu_state_round_trip(fmus, fmi_version):
 
 @pytest.mark.parametrize("name, value, message", [
     ("method", 7, "method = 7: unknown control law"),
-    ("model.uncertainty", -0.1, "model.uncertainty = -0.1: must be >= 0"),
+    ("model.uncertainty", -1.0, "model.uncertainty = -1.0: must be in (-1, 1)"),
     ("mission.tf", 0.0, "mission.tf = 0.0: must be finite and > 0"),
     ("wheel.failed", 5, "wheel.failed = 5"),
     ("mission.target0.r[1]", 9.0, "out of reach"),

@@ -66,10 +66,10 @@ def test_feedforward_is_the_numpy_reaction_wrench(params, motion):
     np.testing.assert_allclose(ff, ref, rtol=1e-9, atol=1e-12 * np.max(np.abs(ref)))
 
 
-@pytest.mark.parametrize("u", [0.02, 0.05, 0.10, 0.15])
+@pytest.mark.parametrize("u", [0.02, 0.05, 0.10, 0.15, -0.05, -0.5])
 def test_uncertainty_scales_the_feedforward_exactly(params, motion, u):
     """Newton-Euler is linear in the inertial parameters: (1 + u) times every mass and inertia gives
-    (1 + u) times the reaction wrench (documented sign: the model overestimates)."""
+    (1 + u) times the reaction wrench (u > 0: the model overestimates, u < 0: it underestimates)."""
     args = [motion[k] for k in ("r", "R", "v", "w", "q", "qd", "qdd")]
     ff0 = InternalModel(params, 0.0).feedforward(*args).copy()
     ffu = InternalModel(params, u).feedforward(*args).copy()
@@ -80,8 +80,8 @@ def test_uncertainty_scales_the_feedforward_exactly(params, motion, u):
 
 
 def test_bad_uncertainty_is_rejected(params):
-    with pytest.raises(UncertaintyError, match=r"model.uncertainty = -0.05: must be >= 0"):
-        InternalModel(params, -0.05)
+    with pytest.raises(UncertaintyError, match=r"model.uncertainty = -1.0: must be in \(-1, 1\)"):
+        InternalModel(params, -1.0)
     with pytest.raises(SettingsError, match="model.uncertainty"):
         BaseController(ControllerSettings.from_parameters(uncertainty=float("nan")))
 

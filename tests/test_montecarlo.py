@@ -21,12 +21,12 @@ from satfmu.analysis.montecarlo import Campaign, CampaignError, read_runs, run_c
 
 from ssp_helpers import transposition_package
 
-#: 6 draws x 2 controllers; with this seed index 1 (only) draws model.uncertainty = -0.5, which the
-#: controller FMU refuses (impossible: the fraction must be >= 0), and index 4 a delay of 2 periods
+#: 6 draws x 2 controllers; with this seed index 1 (only) draws model.uncertainty = 1.5, which the
+#: controller FMU refuses (impossible: the fraction must be in (-1, 1)), and index 4 a delay of 2 periods
 CAMPAIGN = {
     "runs": 6, "seed": 3, "methods": ["ffpd", "pd"], "stop": 2.0,
     "parameters": {
-        "controller.model.uncertainty": {"dist": "choice", "values": [0.0, 0.02, 0.05, -0.5]},
+        "controller.model.uncertainty": {"dist": "choice", "values": [0.0, 0.02, 0.05, 1.5]},
         "controller.model.armA.mass_error[*]": {"dist": "normal", "std": 0.05},
         "controller.sensor.r_std[*]": 2e-5,
         "controller.sensor.euler_std[*]": 2e-5,
@@ -95,11 +95,11 @@ def test_extending_a_campaign_runs_only_the_new_draws(one_worker):
 def test_a_run_with_an_impossible_parameter_fails_alone(two_workers):
     rows = two_workers["rows"]
     failed = [r for r in rows if r["status"] == "failed"]
-    impossible = {(r["index"], r["method"]) for r in rows if float(r["controller.model.uncertainty"]) < 0}
+    impossible = {(r["index"], r["method"]) for r in rows if float(r["controller.model.uncertainty"]) >= 1}
     assert {(r["index"], r["method"]) for r in failed} == impossible == {("1", "ffpd"), ("1", "pd")}
     for r in failed:
-        assert float(r["controller.model.uncertainty"]) == -0.5
-        assert "model.uncertainty = -0.5: must be >= 0" in r["error"]
+        assert float(r["controller.model.uncertainty"]) == 1.5
+        assert "model.uncertainty = 1.5: must be in (-1, 1)" in r["error"]
         assert r["base_pos_err_mm"] == ""
     ok = [r for r in rows if r["status"] == "ok"]
     assert len(ok) == 10 and all(r["error"] == "" for r in ok)

@@ -229,3 +229,15 @@ def test_the_analysis_gives_the_plant_fmu_the_values_of_its_parameter_set(plant_
             assert str(start).lower() == str(value).lower(), name
         else:
             assert float(start) == float(value), name
+
+
+def test_an_underestimating_internal_model_runs_under_its_own_name(ssp, tmp_path):
+    """--uncertainty takes (-1, 1): -0.05 runs as ffpd_um05 (no hyphen in a name), the controller's model
+    5 % light; 1 or more is refused by the option with the range."""
+    proc = _satfmu("run", "--ssp", str(ssp), "--stop", "0.5", "--uncertainty", "-0.05", "--out", str(tmp_path),
+                   "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    m = json.loads((tmp_path / "ffpd_um05_c_jacobi_fmi2_metrics.json").read_text())
+    assert m["uncertainty"] == -0.05 and m["case"] == "ffpd_um05"
+    bad = _satfmu("run", "--ssp", str(ssp), "--uncertainty", "1", "--no-progress")
+    assert bad.returncode == 2 and "model uncertainty is a fraction in (-1, 1)" in bad.stderr

@@ -32,7 +32,8 @@ _PARAMETERS = (
     ("c1_o", "Real", "1/s", "Backstepping virtual-control gain, attitude"),
     ("c2_o", "Real", "1/s", "Backstepping error gain, attitude"),
     ("uncertainty", "Real", "1",
-     "the controller's internal model overestimates every mass and inertia by this fraction (0.05 = 5 %)"),
+     "the controller's internal model over- (> 0) or underestimates (< 0) every mass and inertia by this "
+     "fraction, in (-1, 1) (0.05 = 5 %)"),
     ("wheel_failed", "Integer", "",
      "failed reaction wheel: 0 = none, 1..3 = that wheel (the oblique wheel 4 takes over its axis)"),
     ("ff_limit_force", "Real", "N", "feedforward limiter, force per axis (Eq. 30)"),

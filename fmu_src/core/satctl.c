@@ -297,11 +297,9 @@ static int ctl_validate_settings(ctl_msgbuf *mb, const satctl_settings *s)
     const double u = s->uncertainty;
     if (!isfinite(u))
         return ctl_fail(mb, "model.uncertainty = %s: must be a finite number", ctl_repr(u).s);
-    if (u < 0.0)
-        return ctl_fail(mb, "model.uncertainty = %s: must be >= 0 (the fraction by which the controller "
-                            "overestimates every mass and inertia, e.g. 0.05)", ctl_repr(u).s);
-    if (u >= 1.0)
-        return ctl_fail(mb, "model.uncertainty = %s: must be < 1 (a fraction, e.g. 0.05 for 5 %%)", ctl_repr(u).s);
+    if (!(u > -1.0 && u < 1.0))
+        return ctl_fail(mb, "model.uncertainty = %s: must be in (-1, 1) (the fraction by which the controller "
+                            "over- or underestimates every mass and inertia, e.g. 0.05 or -0.05)", ctl_repr(u).s);
     if (s->wheel_failed < 0 || s->wheel_failed > 3)
         return ctl_fail(mb, "wheel.failed = %d: must be 0 (no failure) or the failed wheel 1, 2 or 3 "
                             "(wheel 4 then takes over its axis)", (int)s->wheel_failed);
