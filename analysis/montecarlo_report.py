@@ -8,7 +8,8 @@ over all its rows (those with an index below the campaign's ``runs``):
   (runs of that method without a finite value: failed runs, or a metric the run did not reach);
   Spearman rank correlations (rho, p) of the base errors with every drawn parameter;
 * ``figures/``: histograms and empirical CDFs of the maximum base position and attitude errors per
-  method, and a scatter of each of these errors against every drawn parameter;
+  method, and per error a scatter against the SCATTER_PANELS drawn parameters most correlated with it
+  (largest Spearman |rho| of any method), their units from the FMUs' model descriptions;
 * ``summary.md``: the campaign, the statistics table, the drawn parameters, the strongest
   correlations, the failures and the figures.
 """
@@ -23,7 +24,7 @@ import numpy as np
 from satfmu.ssp.cases import METHOD_LABELS
 
 from .montecarlo import SENSOR_SEED, Prepared, read_runs
-from .paper_figures import _plt, _save
+from .plotting import pyplot, save
 
 #: the metrics summarised (scalars of runs.csv) with their labels
 SUMMARY_METRICS = {
@@ -41,6 +42,8 @@ SUMMARY_METRICS = {
 }
 #: the errors the figures show
 FIGURE_METRICS = ("base_pos_err_mm", "base_att_err_deg")
+#: panels of a scatter figure: the drawn parameters most correlated with the error
+SCATTER_PANELS = 6
 
 
 def _float(text: str) -> float:
@@ -78,6 +81,12 @@ def _rank_correlation(x: np.ndarray, y: np.ndarray) -> dict | None:
     return {"rho": float(res.statistic), "p": float(res.pvalue)}
 
 
+def _correlations(ok: list[dict], metric: str, params: list[str]) -> dict:
+    """Spearman's rho and p (or None) of ``metric`` with each parameter over the rows ``ok``."""
+    y = np.array([_float(r[metric]) for r in ok])
+    return {p: _rank_correlation(np.array([_float(r[p]) for r in ok]), y) for p in params}
+
+
 def summarize(rows: list[dict], methods, drawn: list[str]) -> dict:
     """The content of summary.json from the rows of runs.csv."""
     out: dict = {"methods": {}, "correlations": {}}
@@ -92,11 +101,7 @@ def summarize(rows: list[dict], methods, drawn: list[str]) -> dict:
             s["failures"] = len(mine) - s["n"]
             entry["metrics"][metric] = s
         out["methods"][method] = entry
-        corr = {}
-        for metric in FIGURE_METRICS:
-            y = np.array([_float(r[metric]) for r in ok])
-            corr[metric] = {p: _rank_correlation(np.array([_float(r[p]) for r in ok]), y) for p in params}
-        out["correlations"][method] = corr
+        out["correlations"][method] = {metric: _correlations(ok, metric, params) for metric in FIGURE_METRICS}
     return out
 
 
@@ -104,8 +109,47 @@ def _values(rows, method, column):
     return np.array([_float(r[column]) for r in rows if r["method"] == method and r["status"] == "ok"])
 
 
-def figures(rows: list[dict], methods, drawn: list[str], fig_dir: Path) -> dict[str, Path]:
-    plt = _plt()
+def parameter_units(prepared: Prepared) -> dict[str, str | None]:
+    """The unit of every drawn parameter as its FMU's model description declares it (None: none)."""
+    from fmpy import read_model_description
+
+    from satfmu.ssp.run import load_case
+
+    c = prepared.campaign
+    wanted = set(prepared.drawn)
+    system = load_case("ffpd", fmi=c.fmi, ssp=prepared.ssp, controller=c.controller)
+    units = {}
+    for comp in system.components:
+        for v in read_model_description(str(comp.path), validate=False).modelVariables:
+            name = f"{comp.name}.{v.name}"
+            if name in wanted:
+                units[name] = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
+    return units
+
+
+def _unit_label(unit: str | None) -> str:
+    return {None: "no unit", "": "no unit", "1": "relative"}.get(unit, unit)
+
+
+def _ranked(rows, methods, metric: str, params: list[str]) -> list[tuple[str, dict]]:
+    """The parameters by their largest |rho| with ``metric`` over the methods, with rho per method."""
+    corr = {m: _correlations([r for r in rows if r["method"] == m and r["status"] == "ok"], metric, params)
+            for m in methods}
+    ranked = []
+    for p in params:
+        rho = {m: None if corr[m][p] is None else corr[m][p]["rho"] for m in methods}
+        ranked.append((max((abs(v) for v in rho.values() if v is not None), default=-1.0), p, rho))
+    ranked.sort(key=lambda x: -x[0])
+    return [(p, rho) for _, p, rho in ranked]
+
+
+def figures(rows: list[dict], methods, drawn: list[str], fig_dir: Path,
+            units: dict[str, str | None] | None = None) -> dict[str, Path]:
+    """The campaign's figures in ``fig_dir``; ``units``: the drawn parameters' units (parameter_units)."""
+    from matplotlib.ticker import MaxNLocator
+
+    plt = pyplot()
+    units = units or {}
     files = {}
     labels = {m: METHOD_LABELS.get(m, m) for m in methods}
     fig, axes = plt.subplots(1, len(FIGURE_METRICS), figsize=(11, 4))
@@ -119,9 +163,10 @@ def figures(rows: list[dict], methods, drawn: list[str], fig_dir: Path) -> dict[
                 ax.hist(v, bins=bins, histtype="step", linewidth=1.5, label=f"{labels[m]} (n = {v.size})")
         ax.set_xlabel(SUMMARY_METRICS[metric])
         ax.set_ylabel("runs")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
         ax.legend(fontsize=8)
     fig.suptitle("Monte Carlo: distribution of the maximum base errors")
-    files["histograms"] = _save(fig, fig_dir / "errors_histogram.png")
+    files["histograms"] = save(fig, fig_dir / "errors_histogram.png")
 
     fig, axes = plt.subplots(1, len(FIGURE_METRICS), figsize=(11, 4))
     for ax, metric in zip(axes, FIGURE_METRICS):
@@ -133,35 +178,35 @@ def figures(rows: list[dict], methods, drawn: list[str], fig_dir: Path) -> dict[
         ax.set_xlabel(SUMMARY_METRICS[metric])
         ax.set_ylabel("fraction of runs <= x")
         ax.set_ylim(0, 1.02)
-        ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle("Monte Carlo: empirical CDF of the maximum base errors")
-    files["ecdf"] = _save(fig, fig_dir / "errors_ecdf.png")
+    files["ecdf"] = save(fig, fig_dir / "errors_ecdf.png")
 
     params = _shown(drawn)
     if params:
-        ncol = min(6, len(params))
-        nrow = math.ceil(len(params) / ncol)
         for metric in FIGURE_METRICS:
-            height = 2.2 * nrow + 0.8
-            fig, axes = plt.subplots(nrow, ncol, figsize=(2.6 * ncol, height), squeeze=False)
-            for ax, p in zip(axes.flat, params):
+            shown = _ranked(rows, methods, metric, params)[:SCATTER_PANELS]
+            ncol = min(3, len(shown))
+            nrow = math.ceil(len(shown) / ncol)
+            fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.3 * nrow + 0.9), squeeze=False,
+                                     sharey=True, layout="constrained")
+            for k, (ax, (p, rho)) in enumerate(zip(axes.flat, shown)):
                 for m in methods:
-                    ax.scatter(_values(rows, m, p), _values(rows, m, metric), s=6, alpha=0.6, label=labels[m])
-                ax.set_title(p.replace("controller.", "").replace("plant.", "plant "), fontsize=7)
-                ax.tick_params(labelsize=6)
-                ax.locator_params(nbins=3)
-            for ax in list(axes.flat)[len(params):]:
+                    ax.scatter(_values(rows, m, p), _values(rows, m, metric), s=10, alpha=0.7, label=labels[m])
+                ax.set_title(p + "\nSpearman rho " + ", ".join("-" if rho[m] is None else f"{rho[m]:+.2f}"
+                                                                 for m in methods), fontsize=8)
+                ax.set_xlabel(f"value ({_unit_label(units.get(p))})", fontsize=8)
+                if k % ncol == 0:       # the rows share their y axis
+                    ax.set_ylabel(SUMMARY_METRICS[metric], fontsize=8)
+                ax.tick_params(labelsize=7)
+                ax.ticklabel_format(axis="x", style="sci", scilimits=(-3, 4))
+            for ax in list(axes.flat)[len(shown):]:
                 ax.axis("off")
-            axes.flat[0].legend(fontsize=6)
-            fig.suptitle(f"{SUMMARY_METRICS[metric]} against each drawn parameter")
-            # many panels: a fixed layout (tight_layout costs seconds per figure here)
-            fig.subplots_adjust(left=0.05, right=0.98, bottom=0.3 / height, top=1 - 0.8 / height,
-                                hspace=0.55, wspace=0.35)
-            path = fig_dir / f"scatter_{metric}.png"
-            fig.savefig(path, dpi=80)
-            plt.close(fig)
-            files[f"scatter_{metric}"] = path
+            fig.legend(*axes.flat[0].get_legend_handles_labels(), loc="outside lower center", ncol=len(methods),
+                       fontsize=8, title="Spearman rho in the titles in this order", title_fontsize=8)
+            fig.suptitle(f"{SUMMARY_METRICS[metric]} against the {len(shown)} of {len(params)} drawn parameters "
+                         "most correlated with it", fontsize=10)
+            files[f"scatter_{metric}"] = save(fig, fig_dir / f"scatter_{metric}.png")
     return files
 
 
@@ -232,7 +277,7 @@ def write_report(out: str | Path, prepared: Prepared) -> dict:
     summary = summarize(rows, c.methods, prepared.drawn)
     summary["campaign"] = c.to_dict()
     summary["ssp_sha256"] = prepared.sha
-    files = figures(rows, c.methods, prepared.drawn, out / "figures")
+    files = figures(rows, c.methods, prepared.drawn, out / "figures", parameter_units(prepared))
     summary["figures"] = {k: Path(p).relative_to(out).as_posix() for k, p in files.items()}
     (out / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n")
     (out / "summary.md").write_text(markdown(prepared, summary, rows, files, out))

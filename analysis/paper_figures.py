@@ -13,26 +13,18 @@ from satfmu.plant.rotations import euler_xyz_to_matrix
 from satfmu.ssp.results import (TARGET_ERROR_PART_LABELS, TARGET_ERROR_PARTS, plan_rows, target_error_parts,
                                 tracking_error, wrap_angle)
 
+from .plotting import legend_right, pyplot, save
+
 AXES = ("x", "y", "z")
 
 
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def _save(fig, path: Path) -> Path:
-    """Grid every panel, lay out, write the PNG and close the figure."""
-    for ax in fig.axes:
-        ax.grid(alpha=0.3)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    _plt().close(fig)
-    return path
+def _panels(nrows: int, ncols: int, figsize, title: str | None = None, **kwargs):
+    """A figure of panels laid out by matplotlib's constrained layout (room for legends beside the
+    panels), the run it shows named in its suptitle when ``title`` is given."""
+    fig, axes = pyplot().subplots(nrows, ncols, figsize=figsize, layout="constrained", **kwargs)
+    if title:
+        fig.suptitle(title)
+    return fig, axes
 
 
 def base_deviation(result) -> tuple[np.ndarray, np.ndarray]:
@@ -50,15 +42,14 @@ def target_error(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return result.time[:len(dp)], dp * 1e3, np.degrees(wrap_angle(de))
 
 
-def fig_target_trajectory(result, path) -> Path:
-    """Fig. 13: the target centroid's planned and simulated pose."""
-    plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+def fig_target_trajectory(result, path, title: str | None = None) -> Path:
+    """Fig. 13: the target centroid's planned and simulated pose; ``title``: the run (its controller)."""
+    fig, axes = _panels(1, 2, (11, 3.8), title)
     t = result.time
     rows = plan_rows(result)               # the plan the plant's joints follow at each instant
     des_r, des_e = result.vector("controller.target_des.r")[rows], result.vector("controller.target_des.euler")[rows]
     for i, name in enumerate(AXES):
-        axes[0].plot(t, result.vector("plant.target.r")[:, i], label=f"{name} (FMU)")
+        axes[0].plot(t, result.vector("plant.target.r")[:, i], label=f"{name} (plant)")
         axes[0].plot(t[:len(rows)], des_r[:, i], "k:", lw=1)
     for i, name in enumerate(("psi (z)", "theta (y)", "phi (x)")):
         axes[1].plot(t, np.degrees(result.vector("plant.target.euler")[:, i]), label=name)
@@ -66,14 +57,13 @@ def fig_target_trajectory(result, path) -> Path:
     axes[0].set(xlabel="t (s)", ylabel="position (m)", title="target centroid position (dotted: plan)")
     axes[1].set(xlabel="t (s)", ylabel="Z-Y-X Euler (deg)", title="target attitude (dotted: plan)")
     for ax in axes:
-        ax.legend(fontsize=8)
-    return _save(fig, path)
+        legend_right(ax)
+    return save(fig, path)
 
 
-def fig_joint_angles(result, path) -> Path:
-    """Figs. 14-15: planned joint angles of Arm-a (7) and Arm-b (10 active)."""
-    plt = _plt()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+def fig_joint_angles(result, path, title: str | None = None) -> Path:
+    """Figs. 14-15: planned joint angles of Arm-a (7) and Arm-b (10 active); ``title``: the run."""
+    fig, axes = _panels(1, 2, (12, 3.9), title)
     t = result.time
     for i in range(7):
         axes[0].plot(t, np.degrees(result[f"controller.armA.q[{i + 1}]"]), label=f"q{i + 1}")
@@ -82,17 +72,16 @@ def fig_joint_angles(result, path) -> Path:
         axes[1].plot(t, np.degrees(result[f"controller.armB.q[{i + 1}]"]), label=f"{'py'[kind]}{seg + 1}")
     axes[0].set(xlabel="t (s)", ylabel="deg", title="Arm-a joint angles")
     axes[1].set(xlabel="t (s)", ylabel="deg", title="Arm-b active joint angles (pitch p, yaw y)")
-    for ax in axes:
-        ax.legend(fontsize=7, ncol=2)
-    return _save(fig, path)
+    legend_right(axes[0])
+    legend_right(axes[1], ncol=2)
+    return save(fig, path)
 
 
 def _pose_grid(results: dict, labels: dict, series, titles, path) -> Path:
     """2 x 3 panels, position (mm) on top and attitude (deg) below, one line per result.
 
     series(result) -> (t, position (n, 3), attitude (n, 3)); titles: three (top, bottom) title pairs."""
-    plt = _plt()
-    fig, axes = plt.subplots(2, 3, figsize=(12, 5.6), sharex=True)
+    fig, axes = _panels(2, 3, (13, 5.8), sharex=True)
     for name, res in results.items():
         t, dp, de = series(res)
         for i in range(3):
@@ -101,14 +90,14 @@ def _pose_grid(results: dict, labels: dict, series, titles, path) -> Path:
     for i, (top, bottom) in enumerate(titles):
         axes[0, i].set(title=top, ylabel="mm")
         axes[1, i].set(title=bottom, ylabel="deg", xlabel="t (s)")
-    axes[0, 0].legend(fontsize=8)
-    return _save(fig, path)
+    legend_right(axes[0, 2])
+    return save(fig, path)
 
 
 def fig_base_deviation(results: dict, labels: dict, path) -> Path:
     """Figs. 16, 20, 22: base position and attitude deviations, one line style per controller."""
     return _pose_grid(results, labels, lambda res: (res.time, *base_deviation(res)),
-                      [(f"base position, {a}_I", f"base attitude about {a} (X-Y-Z Euler)") for a in AXES], path)
+                      [(f"base position, inertial {a}", f"base attitude about {a} (X-Y-Z Euler)") for a in AXES], path)
 
 
 def fig_target_error(results: dict, labels: dict, path) -> Path:
@@ -119,41 +108,39 @@ def fig_target_error(results: dict, labels: dict, path) -> Path:
         t, dp, de = target_error(res)
         return t, dp, de[:, ::-1]
     return _pose_grid(results, labels, series,
-                      [(f"target position error, {a}_I", f"target attitude error, {e}")
+                      [(f"target position error, inertial {a}", f"target attitude error, {e}")
                        for a, e in zip(AXES, ("phi (x)", "theta (y)", "psi (z)"))], path)
 
 
 #: each part of the target position error as ssp.results.target_error_parts defines it
-PART_FORMULAS = {"base_translation": "r_b - r_d", "base_rotation": "(R_b - R_d) rho_d",
-                 "arm_tracking": "R_b (rho - rho_d)"}
+PART_FORMULAS = {"base_translation": r"$r_b - r_d$", "base_rotation": r"$(R_b - R_d)\,\rho_d$",
+                 "arm_tracking": r"$R_b\,(\rho - \rho_d)$"}
 
 
 def fig_target_error_parts(result, path, title: str | None = None) -> Path:
     """The target centroid position error p_t - p_d and its three parts
     (:func:`satfmu.ssp.results.target_error_parts`), one panel per inertial axis; ``title``: the case."""
-    plt = _plt()
     parts = target_error_parts(result)
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), sharex=True)
+    fig, axes = _panels(1, 3, (13, 4.2), f"{title}: target position error" if title else None, sharex=True)
     for i, a in enumerate(AXES):
         ax = axes[i]
-        ax.plot(parts["time"], parts["total"][:, i] * 1e3, "k", lw=2.2, alpha=0.45, label="total p_t - p_d")
+        ax.plot(parts["time"], parts["total"][:, i] * 1e3, "k", lw=2.2, alpha=0.45, label=r"total $p_t - p_d$")
         for k in TARGET_ERROR_PARTS:
             ax.plot(parts["time"], parts[k][:, i] * 1e3, lw=1,
                     label=f"{TARGET_ERROR_PART_LABELS[k]} {PART_FORMULAS[k]}")
-        ax.set(title=f"{title + ': ' if title else ''}target position error, {a}_I", xlabel="t (s)", ylabel="mm")
-    axes[0].legend(fontsize=7)
-    return _save(fig, path)
+        ax.set(title=f"inertial {a}", xlabel="t (s)", ylabel="mm")
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=4, fontsize=8)
+    return save(fig, path)
 
 
-def fig_control(result, path) -> Path:
-    """Fig. 18: commanded force and torque, the feedforward part, and the wheels' torques."""
-    plt = _plt()
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+def fig_control(result, path, title: str | None = None) -> Path:
+    """Fig. 18: commanded force and torque, the feedforward part, and the wheels' torques; ``title``: the run."""
+    fig, axes = _panels(1, 3, (14, 3.9), title)
     t = result.time
     for i, a in enumerate(AXES):
-        axes[0].plot(t, result[f"controller.cmd.F[{i + 1}]"], label=f"F_{a}")
+        axes[0].plot(t, result[f"controller.cmd.F[{i + 1}]"], label=f"$F_{a}$")
         axes[0].plot(t, -result[f"controller.ff.F[{i + 1}]"], ":", color=f"C{i}", lw=1)
-        axes[1].plot(t, result[f"controller.cmd.T[{i + 1}]"], label=f"T_{a}")
+        axes[1].plot(t, result[f"controller.cmd.T[{i + 1}]"], label=f"$T_{a}$")
         axes[1].plot(t, -result[f"controller.ff.T[{i + 1}]"], ":", color=f"C{i}", lw=1)
     for k in range(4):
         axes[2].plot(t, result[f"controller.wheel.tau[{k + 1}]"], label=f"wheel {k + 1}")
@@ -161,16 +148,15 @@ def fig_control(result, path) -> Path:
     axes[1].set(xlabel="t (s)", ylabel="N m", title="control torque (dotted: -feedforward)")
     axes[2].set(xlabel="t (s)", ylabel="N m", title="reaction-wheel motor torques")
     for ax in axes:
-        ax.legend(fontsize=8)
-    return _save(fig, path)
+        legend_right(ax)
+    return save(fig, path)
 
 
 def fig_wheel_failure(failed, nominal, wheel: int, t_fail: float, path, window: float = 10.0) -> Path:
     """The wheel failure's transient: the plant's applied wheel torques and wheel speeds over the mission,
     and the base attitude of the failed run minus the nominal one around the failure (``window`` s each
     side), the failure marked."""
-    plt = _plt()
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    fig, axes = _panels(1, 3, (14, 3.9))
     t = failed.time
     for k in range(4):
         axes[0].plot(t, failed[f"plant.wheel.tau_applied[{k + 1}]"], lw=1, label=f"wheel {k + 1}")
@@ -179,14 +165,14 @@ def fig_wheel_failure(failed, nominal, wheel: int, t_fail: float, path, window: 
     e_f, e_n = base_deviation(failed)[1][:n], base_deviation(nominal)[1][:n]
     near = np.abs(t[:n] - t_fail) <= window
     for i, a in enumerate(AXES):
-        axes[2].plot(t[:n][near], (e_f - e_n)[near, i] * 3600.0, lw=1, label=f"about {a}_I")
+        axes[2].plot(t[:n][near], (e_f - e_n)[near, i] * 3600.0, lw=1, label=f"about inertial {a}")
     axes[0].set(xlabel="t (s)", ylabel="N m", title=f"applied wheel motor torques (wheel {wheel} fails)")
     axes[1].set(xlabel="t (s)", ylabel="rad/s", title="wheel speeds relative to the base")
     axes[2].set(xlabel="t (s)", ylabel="arcsec", title="base attitude: failed minus nominal run")
     for ax in axes:
         ax.axvline(t_fail, color="k", lw=0.8, ls="--")
-        ax.legend(fontsize=8)
-    return _save(fig, path)
+        legend_right(ax)
+    return save(fig, path)
 
 
 def snapshot_samples(result, times=(0, 12, 24, 36, 48, 60)):

@@ -22,6 +22,7 @@ from . import channels as ch
 from .channels import CHANNELS, AnalysisError, LoopAssumptions
 from .error_bound import constant_disturbance, eq44, error_bound_check
 from .fmu_io import FMUError
+from .plotting import pyplot, save
 from .plant_fmu import (base_plant, fmu_path, initial_operating_point, linearize_plant, mission_plan,
                         plan_operating_point, pulse_check)
 from .sensitivity import analyse_sensitivity, json_ready
@@ -34,7 +35,10 @@ DEFAULT_OUT = Path("build") / "analysis"
 #: mission times at which the margins are recomputed (start, quintic acceleration peak, middle, end)
 MISSION_TIMES = (0.0, 12.68, 30.0, 60.0)
 
-# the reference model's §8.2 / §9.5 numbers this analysis reproduces where its assumptions hold
+#: the document of the reference model, in the repository; the report cites its sections
+REFERENCE_DOC = "docs/reference-model.md"
+# the reference model's §8.2 / §9.5 numbers (docs/reference-model.md) this analysis reproduces where its
+# assumptions hold
 REFERENCE = {
     "gm_position_base_only_delay_10ms_db": 35.6, "gm_yaw_base_only_delay_10ms_db": 30.3,
     "gm_position_composite_delay_10ms_db": 37.7, "gm_yaw_composite_delay_10ms_db": 49.5,
@@ -178,7 +182,7 @@ def _bound_checks(params) -> list:
     d = params.disturbance
     peak = np.concatenate([d.force_d0 + d.force_d1, d.torque_d0 + d.torque_d1])
     b = eq44(params, peak)
-    note = "Eq. 44 with the peak external disturbance d0 + d1 (the reference model's FF+PD static bound)"
+    note = f"Eq. 44 with the peak external disturbance d0 + d1 (the FF+PD static bound of {REFERENCE_DOC} §9.5)"
     return [_check("Eq. 44 bound, position", REFERENCE["static_bound_FF_PD_pos_mm"], b["position"]["bound"] * 1e3,
                    0.00005, "mm", note),
             _check("Eq. 44 bound, attitude", REFERENCE["static_bound_FF_PD_att_deg"],
@@ -283,19 +287,13 @@ def to_json(res: dict) -> dict:
 
 def make_figures(res: dict, fig_dir: Path) -> dict:
     """Write the report's PNG figures; returns {name: path}."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     import control as ct
 
-    fig_dir.mkdir(parents=True, exist_ok=True)
+    plt = pyplot()
     out = {}
 
-    def save(fig, name):
-        p = fig_dir / f"{name}.png"
-        fig.savefig(p, dpi=110, bbox_inches="tight")
-        plt.close(fig)
-        out[name] = p
+    def write(fig, name):
+        out[name] = save(fig, fig_dir / f"{name}.png", grid=False)
 
     loops = res["mimo"].loops
     w = np.logspace(-2, 3.5, 1500)
@@ -331,7 +329,7 @@ def make_figures(res: dict, fig_dir: Path) -> dict:
                        f"dotted: margins)", fontsize=9)
         ax_m.grid(True, which="both", alpha=0.3)
         ax_p.grid(True, which="both", alpha=0.3)
-        save(fig, f"bode_{group}")
+        write(fig, f"bode_{group}")
     # Nyquist (zoom around -1)
     fig, axes = plt.subplots(1, 2, figsize=(11, 5))
     wn_ = np.logspace(-1, 4, 4000)
@@ -353,77 +351,87 @@ def make_figures(res: dict, fig_dir: Path) -> dict:
         ax.set_title(f"Nyquist, {group} (dots: -1/GM)", fontsize=9)
         ax.set_xlabel("Re L")
         ax.set_ylabel("Im L")
-    save(fig, "nyquist")
+    write(fig, "nyquist")
     # sensitivity curves
     sens = res["sensitivity"]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.8), layout="constrained")
     for ax, group in zip(axes, ("position", "attitude")):
         g = sens[group]
         pure, real = g["curves"]["pure_second_order"], g["curves"]["with_actuators"]
         d = pure["delta"]
-        ax.plot(100 * d, (1 + d) ** -0.5, "k-", lw=2.5, alpha=0.3, label="closed form (1+delta)^-1/2")
-        ax.plot(100 * d, pure["zeta"] / g["zeta0"], "C0o", ms=3, label="zeta / zeta0 (poles)")
-        ax.plot(100 * d, pure["wn"] / g["wn0_rad_s"], "C1x", ms=4, label="wn / wn0 (poles)")
-        ax.plot(100 * d, real["zeta"] / g["zeta0"], "C0--", label="zeta, with lag and delay (gaps: no 2nd-order mode)")
-        ax.plot(100 * d, real["wn"] / g["wn0_rad_s"], "C1--", label="wn, with lag and delay")
+        ax.plot(100 * d, (1 + d) ** -0.5, "k-", lw=2.5, alpha=0.3, label=r"closed form $(1+\delta)^{-1/2}$")
+        ax.plot(100 * d, pure["zeta"] / g["zeta0"], "C0o", ms=3, label=r"$\zeta/\zeta_0$ (poles)")
+        ax.plot(100 * d, pure["wn"] / g["wn0_rad_s"], "C1x", ms=4, label=r"$\omega_n/\omega_{n0}$ (poles)")
+        ax.plot(100 * d, real["zeta"] / g["zeta0"], "C0--",
+                label=r"$\zeta$ with lag and delay (gaps: no second-order mode)")
+        ax.plot(100 * d, real["wn"] / g["wn0_rad_s"], "C1--", label=r"$\omega_n$ with lag and delay")
         ax.set_xlabel(f"{'mass' if group == 'position' else 'inertia'} uncertainty (%)")
         ax.set_ylabel("relative to the pure channel's nominal")
-        ax.set_title(f"{group}: S_zeta = {g['dzeta_rel']:.4f}, S_wn = {g['dwn_rel']:.4f} (paper: -1/2)", fontsize=9)
+        ax.set_title(f"{group}: $S_\\zeta$ = {g['dzeta_rel']:.4f}, $S_{{\\omega_n}}$ = {g['dwn_rel']:.4f} "
+                     "(paper: -1/2)", fontsize=9)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-    save(fig, "sensitivity")
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=3, fontsize=8)
+    write(fig, "sensitivity")
     # pole migration
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.8), layout="constrained")
     for ax, group in zip(axes, ("position", "attitude")):
         g = sens[group]
-        for key, marker in (("pure_second_order", "o"), ("with_actuators", ".")):
+        for key, marker, label in (("pure_second_order", "o", "pure second order"),
+                                   ("with_actuators", ".", "with lag and delay")):
             c = g["curves"][key]
             pts = [(p, d) for poles, d in zip(c["poles"], c["delta"]) for p in poles if abs(p) < 30.0]
             p = np.array([x[0] for x in pts])
-            ax.scatter(p.real, p.imag, c=[x[1] for x in pts], cmap="coolwarm", vmin=-0.3, vmax=0.3,
-                       marker=marker, s=14 if marker == "o" else 6)
+            dots = ax.scatter(p.real, p.imag, c=[100 * x[1] for x in pts], cmap="coolwarm", vmin=-30, vmax=30,
+                              marker=marker, s=14 if marker == "o" else 6, label=label)
         ax.set_xlabel("Re s (1/s)")
         ax.set_ylabel("Im s (rad/s)")
-        ax.set_title(f"{group}: closed-loop poles, uncertainty -30 % (blue) .. +30 % (red); "
-                     "o pure, . with lag+delay", fontsize=8)
+        ax.set_title(f"{group} channels: closed-loop poles", fontsize=9)
         ax.grid(alpha=0.3)
-    save(fig, "pole_migration")
+        fig.colorbar(dots, ax=ax, label=f"{'mass' if group == 'position' else 'inertia'} uncertainty (%)")
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=2, fontsize=8)
+    write(fig, "pole_migration")
     # error bound
     eb = res["error_bound"]
     run, e = eb["run"], eb["error"]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
     for ax, (group, s, scale, unit) in zip(axes, (("position", slice(0, 3), 1e3, "mm"),
                                                   ("attitude", slice(3, 6), 180 / math.pi, "deg"))):
         ax.plot(run.t, scale * np.linalg.norm(e[:, s], axis=1), label="|e| co-simulation")
-        ax.axhline(scale * eb["bound"][group]["bound"], color="C3", ls="--", label="Eq. 44 bound |d|/lambda_min(Kp)")
-        ax.axhline(scale * eb["bound"][group]["predicted_error_norm"], color="k", ls=":", label="|Kp^-1 d|")
+        ax.axhline(scale * eb["bound"][group]["bound"], color="C3", ls="--",
+                   label=r"Eq. 44 bound $|d|/\lambda_{min}(K_p)$")
+        ax.axhline(scale * eb["bound"][group]["predicted_error_norm"], color="k", ls=":", label=r"$|K_p^{-1} d|$")
         ax.set_xlabel("time (s)")
         ax.set_ylabel(f"|e| ({unit})")
         ax.set_title(f"{group}: settled {scale * eb[group]['settled_error_norm']:.5f} {unit}, "
                      f"bound {scale * eb[group]['bound']:.5f} {unit}", fontsize=9)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    save(fig, "error_bound")
+    write(fig, "error_bound")
     # linear vs FMU
     pl = res["pulse"]
     run, yl = pl["run"], pl["linear"]
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    from matplotlib.lines import Line2D
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True, layout="constrained")
     for col, (group, s, scale, unit) in enumerate((("position", slice(0, 3), 1e3, "mm"),
                                                    ("attitude", slice(3, 6), 180 / math.pi, "deg"))):
         for k, c in zip(range(s.start, s.stop), colors):
-            axes[0, col].plot(run.t, scale * run.y[:, k], c, label=f"{run.outputs[k]} FMU")
-            axes[0, col].plot(run.t, scale * yl[:, k], c, ls="--", lw=1, label="linear")
+            axes[0, col].plot(run.t, scale * run.y[:, k], c, label=run.outputs[k])
+            axes[0, col].plot(run.t, scale * yl[:, k], c, ls="--", lw=1)
             axes[1, col].plot(run.t, scale * (run.y[:, k] - yl[:, k]), c)
         axes[0, col].set_ylabel(f"{group} ({unit})")
         axes[1, col].set_ylabel(f"FMU - linear ({unit})")
         axes[1, col].set_xlabel("time (s)")
-        axes[0, col].legend(fontsize=7, ncol=2)
-        axes[0, col].set_title(f"thrust pulse {pl['amplitude_N']} N x {pl['width_s']} s on thrusters "
-                               f"{pl['thrusters']}: max deviation {100 * pl['max_rel_error'][group]:.3f} %",
+        handles, labels = axes[0, col].get_legend_handles_labels()
+        axes[0, col].legend(handles + [Line2D([], [], color="k"), Line2D([], [], color="k", ls="--", lw=1)],
+                            labels + ["FMU", "linear model"], fontsize=7, ncol=2, loc="upper left")
+        axes[0, col].set_title(f"{group}: largest deviation {100 * pl['max_rel_error'][group]:.3f} % of the response",
                                fontsize=9)
         for a in axes[:, col]:
             a.grid(alpha=0.3)
-    save(fig, "linear_vs_fmu")
+    fig.suptitle(f"thrust pulse {pl['amplitude_N']} N x {pl['width_s']} s on thrusters {pl['thrusters']}, "
+                 "open loop: FMU against the linear model", fontsize=10)
+    write(fig, "linear_vs_fmu")
     return out
 
 
@@ -503,8 +511,9 @@ def write_html(doc: dict, figures: dict, path: Path) -> None:
         "</style></head><body>",
         "<h1>Linear analysis of the base channels</h1>",
         "<p>The plant FMU is linearised through its Model Exchange interface; python-control then analyses the six "
-        "base channels with the PD law of the reference model, first-order actuator lags and the control-period delay "
-        "(the paper's Eq. 36-37, 44-55). Numbers are in <code>analysis.json</code>.</p>",
+        f"base channels with the PD law of the reference model ({REFERENCE_DOC} §8.1, §8.2), first-order actuator "
+        "lags and the control-period delay (the paper's Eq. 36-37, 44-55). Numbers are in "
+        "<code>analysis.json</code>.</p>",
         "<h2>Assumptions</h2>",
         _table(["item", "value"], [
             ["actuator lags", f"thrusters {a['thruster_lag_s']} s, wheels {a['wheel_lag_s']} s"],
@@ -569,7 +578,8 @@ def write_html(doc: dict, figures: dict, path: Path) -> None:
         _img(figures["sensitivity"], "damping ratio and natural frequency versus uncertainty"),
         _img(figures["pole_migration"], "pole migration with uncertainty"),
         "<h2>Error bound (Eq. 44) against the co-simulation</h2>",
-        f"<p>Constant disturbance d0 of the reference model on the plant FMU, PD law with the controller's "
+        f"<p>Constant disturbance d0 of the reference model ({REFERENCE_DOC} §8.4) on the plant FMU, PD law with "
+        "the controller's "
         f"allocation, {eb['duration_s']} s, control period {a['delay']['seconds']} s. The bound is a steady-state "
         "statement: the transient may exceed it (the position error overshoots before it settles).</p>",
         _table(["group", "|d|", "lambda_min(Kp)", "bound |d|/lambda_min", "|Kp^-1 d|", "settled |e|",
@@ -591,7 +601,7 @@ def write_html(doc: dict, figures: dict, path: Path) -> None:
                   f"<p>{html.escape(doc['mission']['note'])}. GM (dB) / PM (deg), loop-at-a-time; the plant's own "
                   "stiffness and damping (from the joint motion) relative to the PD law's.</p>",
                   _table(["t (s)"] + list(CHANNELS) + ["stiffness", "damping", "stable"], rows)]
-    parts += ["<h2>Checks against the reference model (§8.2, §9.5)</h2>",
+    parts += [f"<h2>Checks against the reference model ({REFERENCE_DOC} §8.2, §9.5)</h2>",
               _table(["check", "expected", "got", "tolerance", "unit", "ok", "assumptions"], ref_rows),
               "</body></html>"]
     path.write_text("\n".join(parts), encoding="utf-8")

@@ -14,6 +14,18 @@ import numpy as np
 from satfmu.plant import kinematics as kin
 from satfmu.plant.model import CombinedSystem
 
+from .plotting import pyplot, save
+
+#: how draw_system draws each part (matplotlib line properties), also the legend's entries
+STYLES = {
+    "base": {"color": "0.35", "lw": 0.8},
+    "Arm-a (D-H frame origins)": {"color": "tab:blue", "lw": 2.0, "marker": "o", "ms": 2.5},
+    "Arm-b": {"color": "tab:green", "lw": 1.5},
+    "target": {"color": "tab:red", "lw": 0.8},
+    "camera": {"color": "tab:orange", "ls": "none", "marker": "o", "ms": 3},
+    "line of sight": {"color": "tab:orange", "lw": 0.7, "ls": "--"},
+}
+
 
 def box_edges(size, R: np.ndarray, p: np.ndarray) -> list[np.ndarray]:
     """The 12 edges of a box of the given size centred at p with rotation R, as 2x3 point arrays."""
@@ -29,29 +41,28 @@ def box_edges(size, R: np.ndarray, p: np.ndarray) -> list[np.ndarray]:
 def draw_system(ax, model: CombinedSystem, r_base, R_base, q, color_alpha: float = 1.0) -> None:
     p = model.params
     for e in box_edges(p.base.box_size, R_base, r_base):
-        ax.plot(*e.T, color="0.35", lw=0.8, alpha=color_alpha)
+        ax.plot(*e.T, **STYLES["base"], alpha=color_alpha)
     frames = kin.body_poses(model, r_base, R_base, q)
     a, b = frames["arm_a"], frames["arm_b"]
-    ax.plot(*a.p.T, color="tab:blue", lw=2.0, marker="o", ms=2.5, alpha=color_alpha)
-    ax.plot(*b.p.T, color="tab:green", lw=1.5, alpha=color_alpha)
+    ax.plot(*a.p.T, **STYLES["Arm-a (D-H frame origins)"], alpha=color_alpha)
+    ax.plot(*b.p.T, **STYLES["Arm-b"], alpha=color_alpha)
     target = kin.target_pose(model, r_base, R_base, q)
     for e in box_edges(p.target.box_size, target.R, target.p):
-        ax.plot(*e.T, color="tab:red", lw=0.8, alpha=color_alpha)
+        ax.plot(*e.T, **STYLES["target"], alpha=color_alpha)
     cam = kin.monitoring_pose(model, r_base, R_base, q)
-    ax.plot(*np.array([cam.p, a.p[-1]]).T, color="tab:orange", lw=0.7, ls="--", alpha=color_alpha)
-    ax.scatter(*cam.p, color="tab:orange", s=8, alpha=color_alpha)
+    ax.plot(*np.array([cam.p, a.p[-1]]).T, **STYLES["line of sight"], alpha=color_alpha)
+    ax.plot(*np.array([cam.p]).T, **STYLES["camera"], alpha=color_alpha)
 
 
 def snapshot_figure(model: CombinedSystem, samples, path: Path, title: str | None = None) -> Path:
-    """samples: iterable of (t, r_base, R_base, q). One 3-D panel per sample, same axes limits."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    """samples: iterable of (t, r_base, R_base, q). One 3-D panel per sample, same axes limits, and a
+    legend of the parts (base, arms, target, camera, line of sight from the camera to the capture point)."""
+    from matplotlib.lines import Line2D
 
     samples = list(samples)
     cols = 3
     rows = (len(samples) + cols - 1) // cols
-    fig = plt.figure(figsize=(4.2 * cols, 3.8 * rows))
+    fig = pyplot().figure(figsize=(4.2 * cols, 3.8 * rows + 0.4))
     lo, hi = np.array([-1.2, -1.4, -1.4]), np.array([5.6, 1.6, 1.8])
     for k, (t, r_b, R_b, q) in enumerate(samples):
         ax = fig.add_subplot(rows, cols, k + 1, projection="3d")
@@ -68,9 +79,6 @@ def snapshot_figure(model: CombinedSystem, samples, path: Path, title: str | Non
         ax.view_init(elev=22, azim=-58)
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    fig.legend([Line2D([], [], **style) for style in STYLES.values()], list(STYLES), loc="lower center",
+               ncol=len(STYLES), fontsize=8, frameon=False)
+    return save(fig, path, grid=False, rect=(0, 0.4 / fig.get_figheight(), 1, 1))
