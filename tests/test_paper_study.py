@@ -75,7 +75,8 @@ def test_the_study_writes_its_tables_and_figures(study):
     assert "| FF+PD | target position error (mm) | " in (out / "table4.md").read_text()
     assert "| 15 % |" in (out / "table5.md").read_text()
     for name, m in doc["cases"].items():     # the target error's parts reach metrics.json, in mm
-        assert set(m["target_error_parts"]) == {"base_translation_mm", "base_rotation_mm", "arm_tracking_mm"}
+        assert set(m["target_error_parts"]) == {f"{k}_{x}_mm" for k in ("base_translation", "base_rotation",
+                                                                         "arm_tracking") for x in ("absmax", "extreme")}
         # the base starts at the desired pose, so the translation part's extremes are the base's
         assert m["target_error_parts"]["base_translation_extreme_mm"] == pytest.approx(m["base_pos_extreme_mm"], abs=1e-12)
     pngs = sorted((out / "figures").glob("*.png"))
@@ -86,7 +87,9 @@ def test_the_study_writes_its_tables_and_figures(study):
     assert "| FF+PD | base position (mm) |" in t4b and "## FF+PD with reaction wheel 1 failing at 20 s" in t4b
     for png in pngs:
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
-    assert (out / "runs" / "ffpd.csv").exists() and (out / "index.md").exists()
+    assert (out / "runs" / "ffpd.npz").exists() and (out / "index.md").exists()
+    # by default the step study's runs keep their metrics only (analysis/paper.py SERIES_CHANNELS, --full-series)
+    assert [f.name for f in (out / "runs").glob("ffpd_h40ms*")] == ["ffpd_h40ms_metrics.json"]
 
 
 def test_compensated_tracking_puts_the_target_on_its_plan_and_keeps_the_base(study):
@@ -145,8 +148,9 @@ def _made_up_metrics() -> dict:
             "base_att_extreme_deg": [0.001 * scale, 0.002 * scale, 0.003 * scale],
             "target_pos_extreme_mm": [1.0 * scale, 2.0 * scale, 3.0 * scale],
             "target_att_extreme_deg": [0.3 * scale, 0.2 * scale, 0.1 * scale] if case.method == "ffpd" else [0.4, 0.4, 0.4],
-            "target_error_parts": {"base_translation_mm": [0.5, 0.25, 0.125], "base_rotation_mm": [1.5, -2.5, 3.5],
-                                   "arm_tracking_mm": [1e-12, -2e-12, 3e-12]}}
+            "target_error_parts": {"base_translation_extreme_mm": [0.5, 0.25, 0.125],
+                                   "base_rotation_extreme_mm": [1.5, -2.5, 3.5],
+                                   "arm_tracking_extreme_mm": [1e-12, -2e-12, 3e-12]}}
     return metrics
 
 
