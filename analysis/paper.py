@@ -341,11 +341,12 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
     fig = out / "figures"
     nominal = {m: results[m] for m in ("ffpd", "pd", "backstepping")}
     labels = {m: METHOD_LABELS[m] for m in nominal}
-    files["fig13"] = figs.fig_target_trajectory(results["ffpd"], fig / "fig13_target_trajectory.png")
-    files["fig14_15"] = figs.fig_joint_angles(results["ffpd"], fig / "fig14_15_joint_angles.png")
+    files["fig13"] = figs.fig_target_trajectory(results["ffpd"], fig / "fig13_target_trajectory.png",
+                                                METHOD_LABELS["ffpd"])
+    files["fig14_15"] = figs.fig_joint_angles(results["ffpd"], fig / "fig14_15_joint_angles.png", METHOD_LABELS["ffpd"])
     files["fig16_20_22"] = figs.fig_base_deviation(nominal, labels, fig / "fig16_20_22_base_deviation.png")
     files["fig17_21_23"] = figs.fig_target_error(nominal, labels, fig / "fig17_21_23_target_error.png")
-    files["fig18"] = figs.fig_control(results["ffpd"], fig / "fig18_control.png")
+    files["fig18"] = figs.fig_control(results["ffpd"], fig / "fig18_control.png", METHOD_LABELS["ffpd"])
     files["target_error_parts"] = figs.fig_target_error_parts(results["ffpd"], fig / "target_error_parts.png",
                                                               title=METHOD_LABELS["ffpd"])
     comp = Case("ffpd", compensated=True).name
