@@ -83,6 +83,28 @@ def _fmt(values, digits=4) -> str:
     return ", ".join(f"{v:.{digits}g}" if v is not None else "-" for v in values)
 
 
+def run_span(metrics: dict, mission_s: float) -> tuple[str, bool]:
+    """What the tables say the maxima are taken over, and whether that is the whole mission: the first
+    part of it for runs shortened by ``--stop`` (whose values are then not compared with the paper's
+    whole-mission ones)."""
+    end = max((m.get("end_time_s", mission_s) for m in metrics.values()), default=mission_s)
+    if end >= mission_s * (1 - 1e-9):
+        return f"the {mission_s:g} s mission", True
+    return f"the first {end:g} s of the {mission_s:g} s mission", False
+
+
+def withheld(ref: dict) -> dict:
+    """The comparison values of ``ref`` withheld (shown as "-"): a shortened run's maxima are not the
+    mission's, so neither the paper's nor the prediction's numbers compare with them."""
+    if isinstance(ref, dict):
+        return {k: withheld(v) for k, v in ref.items()}
+    return None
+
+
+SHORT_NOTE = ("**A shortened run** (`--stop`): the paper's values and the prediction are for the whole mission and "
+              "are not shown beside these.")
+
+
 def improvement_table(title: str, by_method: dict, ref: dict) -> list[str]:
     """Markdown lines: FF+PD's improvement over PD and Backstepping per quantity and axis, ours beside the
     paper's; ``by_method``: metrics of "ffpd", "pd" and "backstepping"."""
@@ -98,10 +120,10 @@ def improvement_table(title: str, by_method: dict, ref: dict) -> list[str]:
     return lines
 
 
-def table4(metrics: dict, ref: dict) -> str:
+def table4(metrics: dict, ref: dict, span: str = "the 60 s mission") -> str:
     paper, pred = ref["paper"]["table4"], ref["prediction"]["table4"]
     lines = ["# Table 4: maximum base deviations and target tracking errors (x, y, z)", "",
-             "Signed extremes over the 60 s mission. *ours*: this co-simulation; *prediction*: the reference "
+             f"Signed extremes over {span}. *ours*: this co-simulation; *prediction*: the reference "
              "parameter set's linearised simulation, made when the set was designed (docs/reference-model.md §9.5); "
              "*paper*: Hu et al., Table 4 (docs/reference-model.md §10). "
              "Compare magnitudes: signs follow the disturbance's sign, which the paper does not give.", ""]
@@ -141,11 +163,12 @@ def table4(metrics: dict, ref: dict) -> str:
     return "\n".join(lines)
 
 
-def table5(metrics: dict, ref: dict) -> str:
+def table5(metrics: dict, ref: dict, span: str = "the 60 s mission") -> str:
     pred = ref["prediction"]["table5"]
     bounds = ref["paper"]["uncertainty_15pct_upper_bounds"]
     lines = ["# Table 5: FF+PD with model uncertainty of the controller's internal model", "",
-             "Masses and inertias of the controller's model scaled by (1 + u); the plant keeps the true values. "
+             f"Signed extremes over {span}. Masses and inertias of the controller's model scaled by (1 + u); the "
+             "plant keeps the true values. "
              "*prediction*: the parameter set's linearised simulation (all parameters off by ±u, worst sign; "
              "docs/reference-model.md §9.5).", "",
              "| u | base position (mm) | prediction | base attitude (deg) | prediction | target position (mm) | "
@@ -159,9 +182,10 @@ def table5(metrics: dict, ref: dict) -> str:
                      f"{_fmt(m['target_pos_extreme_mm'])} | "
                      f"{_fmt(in_table_order('target_att_extreme_deg', m['target_att_extreme_deg']))} |")
     m15 = metrics[Case("ffpd", 0.15).name]
-    lines += ["", f"Paper, at 15 %: base position < {bounds['base_pos_mm_lt']} mm (ours: "
-              f"{max(abs(v) for v in m15['base_pos_extreme_mm']):.4g}), base attitude < {bounds['base_att_deg_lt']} deg "
-              f"(ours: {max(abs(v) for v in m15['base_att_extreme_deg']):.4g}).", ""]
+    if bounds["base_pos_mm_lt"] is not None:
+        lines += ["", f"Paper, at 15 %: base position < {bounds['base_pos_mm_lt']} mm (ours: "
+                  f"{max(abs(v) for v in m15['base_pos_extreme_mm']):.4g}), base attitude < {bounds['base_att_deg_lt']} "
+                  f"deg (ours: {max(abs(v) for v in m15['base_att_extreme_deg']):.4g}).", ""]
     return "\n".join(lines)
 
 
@@ -174,12 +198,13 @@ def _change_pct(a: list, b: list) -> str:
     return ", ".join(f"{100.0 * (abs(x) - abs(y)) / abs(y):+.2f}" if y else "-" for x, y in zip(a, b))
 
 
-def table4b(metrics: dict, ref: dict) -> str:
+def table4b(metrics: dict, ref: dict, span: str = "the 60 s mission") -> str:
     """Table 4b: the controllers with compensated arm tracking beside Table 4's planned mode; the FF+PD
     feedforward with the estimated base acceleration; FF+PD with a reaction wheel failing in the plant."""
     paper = ref["paper"]["table4"]
     lines = ["# Table 4b: compensated arm tracking (x, y, z)", "",
-             "*planned*: Table 4, the joints follow the plan made for the desired base pose (the paper's "
+             f"Signed extremes over {span}. *planned*: Table 4, the joints follow the plan made for the desired "
+             "base pose (the paper's "
              "mechanism). *compensated* (`arm.tracking = 1`): the controller solves both arms' joints again every "
              "control step for the measured base pose carried one step forward (`arm.lead = 1`, the Jacobi "
              "master's delay), so that the target follows its planned inertial path whatever the base does. "
@@ -320,7 +345,11 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
     for rows in study.values():
         rows.sort(key=lambda r: -r[0])
 
-    ref = reference_values()
+    from satfmu.plant import load_parameters
+
+    mission_s = load_parameters().mission.tf
+    span, whole = run_span(metrics, mission_s)
+    ref = reference_values() if whole else withheld(reference_values())   # shortened: nothing compared
     files = {"metrics": out / "metrics.json", "table4": out / "table4.md", "table5": out / "table5.md"}
     check = controller_check(metrics, other, controller, other_controller) if check_controllers else None
     if check is not None:
@@ -330,10 +359,12 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
                                             "controller": controller,
                                             "step_study": {k: [{"step_s": h, **m} for h, m in v]
                                                            for k, v in study.items()}}, indent=2) + "\n")
-    files["table4"].write_text(table4(metrics, ref))
-    files["table4b"] = out / "table4b.md"
-    files["table4b"].write_text(table4b(metrics, ref))
-    files["table5"].write_text(table5(metrics, ref))
+    short = [] if whole else ["", SHORT_NOTE]
+    for key, table in (("table4", table4), ("table4b", table4b), ("table5", table5)):
+        files[key] = out / f"{key}.md"
+        text = table(metrics, ref, span)
+        head, _, rest = text.partition("\n")
+        files[key].write_text("\n".join([head] + short) + "\n" + rest if short else text)
     if step_study:
         files["step_study"] = out / "step_study.md"
         files["step_study"].write_text(step_table(study))
@@ -360,13 +391,14 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
     files["table5_fig"] = figs.fig_base_deviation(sweep, sweep_labels, fig / "table5_uncertainty_base_deviation.png")
     from satfmu.plant import build_model
     files["fig19"] = snapshot_figure(build_model(), figs.snapshot_samples(results["ffpd"]),
-                                     fig / "fig19_snapshots.png", title="FF+PD: the combined system at 0-60 s")
+                                     fig / "fig19_snapshots.png",
+                                     title=f"FF+PD: the combined system over {span}")
     if analysis:
         from .report import write_report
         files["analysis"] = write_report(out / "analysis", record=analysis_record, params=analysis_params,
                                          fmu_dir=build_dir / "fmus")
     files["index"] = out / "index.md"
-    index = _index(out, files, metrics, time.perf_counter() - t0, controller, check)
+    index = _index(out, files, metrics, time.perf_counter() - t0, controller, check, len(jobs), span)
     if parameters:       # not the study on the default parameters: say so where the reader starts
         index += ("\nEvery run had these parameters set (`--set` or `--params`), on top of each case's own values: "
                   + ", ".join(f"`{k} = {v}`" for k, v in parameters.items()) + ".\n")
@@ -374,12 +406,14 @@ def run_paper(out: Path, fmi: int = 2, master: str = "jacobi", step: float = 0.0
     return {"metrics": metrics, "files": files, "controller_check": check}
 
 
-def _index(out: Path, files: dict, metrics: dict, wall: float, controller: str, check: dict | None) -> str:
+def _index(out: Path, files: dict, metrics: dict, wall: float, controller: str, check: dict | None,
+           runs: int, span: str) -> str:
     rel = {k: Path(v).relative_to(out).as_posix() for k, v in files.items() if k != "index"}
     lines = ["# satfmu: the paper's study", "",
              f"Co-simulation of the transposition with the CombinedSystem plant FMU (C) and the "
-             f"{CONTROLLER_LABELS[controller]} through the SSP package; {len(metrics)} study cases, "
-             f"{wall:.0f} s wall time.", "",
+             f"{CONTROLLER_LABELS[controller]} through the SSP package over {span}: {len(metrics)} study cases"
+             + (f" in {runs} runs (with the communication-step study and the other controller's check)"
+                if runs > len(metrics) else "") + f", {wall:.0f} s wall time.", "",
              "| FF+PD vs PD | base position max (mm) | base attitude max (deg) |", "|---|---|---|"]
     for m in TABLE4_CASES:
         lines.append(f"| {METHOD_LABELS[m]} | {_fmt(metrics[m]['base_pos_extreme_mm'])} | "

@@ -641,6 +641,9 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
             params, thruster_lag_s=args.thruster_lag, wheel_lag_s=args.wheel_lag, delay_model=args.delay_model,
             pade_order=args.pade_order, **({} if args.delay is None else {"delay_s": args.delay}))
         times = () if args.no_mission else tuple(args.mission_times)
+        if args.fmu_dir is None:        # the study's FMUs: built first when needed, as every command does
+            from satfmu.build import ensure_built
+            ensure_built()
         path = write_report(args.out, params=params, fmu_dir=args.fmu_dir, fmi_version=args.fmi, asm=asm,
                             mission_times=times, settle_s=args.settle, record=record,
                             progress=lambda m: print(f"satfmu analyze: {m}", file=sys.stderr))
@@ -671,7 +674,8 @@ def register(sub) -> None:
                                    "FMU, and the linear model against the FMU; writes analysis.json and a "
                                    "self-contained analysis.html.")
     p.add_argument("--out", type=Path, default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
-    p.add_argument("--fmu-dir", type=Path, default=None, help="folder of the plant FMUs (default build/fmus)")
+    p.add_argument("--fmu-dir", type=Path, default=None, help="folder of the plant FMUs (default: fmus in the build folder, built "
+                                                                  "first if needed)")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the plant FMU to analyse")
     p.add_argument("--thruster-lag", type=float, default=0.02, help="thruster time constant in s (default 0.02)")
     p.add_argument("--wheel-lag", type=float, default=0.05, help="reaction-wheel time constant in s (default 0.05)")
