@@ -81,8 +81,8 @@ def test_the_reference_model_is_named_by_its_path_in_the_repository():
     found = []
     for p in tracked_files():
         rel = p.relative_to(ROOT).as_posix()
-        if rel.startswith(("docs/", "tests/data/")) or p.suffix not in CITING:
-            continue
+        if rel.startswith(("docs/", "tests/data/")) or rel == "tests/test_docs.py" or p.suffix not in CITING:
+            continue      # docs/ links relatively; this file names the document to check it
         found += [f"{rel}: ...{m.string[max(0, m.start() - 30):m.end()]}" for m in bare.finditer(text_of(p))]
     assert not found, "\n".join(found)
 
