@@ -103,7 +103,7 @@ def test_a_second_run_of_the_same_name_is_refused_while_the_first_works(ssp, tmp
     assert first.returncode == 0, e
     _whole_csv(out / "x.csv", 30001)
     assert json.loads((out / "x_metrics.json").read_text())["completed"] is True
-    assert sorted(p.name for p in out.iterdir()) == ["x.csv", "x_metrics.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["x.csv", "x.units.json", "x_metrics.json"]
 
 
 def test_two_runs_started_at_once_never_interleave(ssp, tmp, tmp_path):
@@ -116,7 +116,7 @@ def test_two_runs_started_at_once_never_interleave(ssp, tmp, tmp_path):
         if p.returncode == 2:
             assert "another run" in e
     _whole_csv(out / "x.csv", 2001)
-    assert sorted(p.name for p in out.iterdir()) == ["x.csv", "x_metrics.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["x.csv", "x.units.json", "x_metrics.json"]
 
 
 # -- row 7: SIGTERM, SIGINT, SIGKILL ----------------------------------------------------------------
@@ -133,7 +133,7 @@ def test_a_stopped_run_writes_partial_results_and_leaves_no_temporary_folder(ssp
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == code and _lines(err) == [f"satfmu run: {word}"], (proc.returncode, err[-2000:])
     # its rows so far, under a name that says so; the earlier run's files of that name are gone
-    assert sorted(p.name for p in out.iterdir()) == ["x.partial.csv", "x.partial_metrics.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["x.partial.csv", "x.partial.units.json", "x.partial_metrics.json"]
     metrics = json.loads((out / "x.partial_metrics.json").read_text())
     assert metrics["completed"] is False and metrics["interrupted"] is True
     table = np.loadtxt(out / "x.partial.csv", delimiter=",", skiprows=1, ndmin=2)
@@ -163,7 +163,7 @@ def test_after_sigkill_the_next_run_sweeps_the_killed_runs_folders_and_lock(ssp,
     nxt = _run(_cmd(ssp, out, "x"), tmp)
     assert nxt.returncode == 0, nxt.stderr
     assert sorted(p.name for p in tmp.iterdir()) == sorted([live.name, other.name, f"satfmu_ssp_pid{proc.pid}-file"])
-    assert sorted(p.name for p in out.iterdir()) == ["x.csv", "x_metrics.json"]     # the lock taken over
+    assert sorted(p.name for p in out.iterdir()) == ["x.csv", "x.units.json", "x_metrics.json"]     # the lock taken over
     for p in tmp.iterdir():
         p.rmdir() if p.is_dir() else p.unlink()
 
