@@ -110,12 +110,15 @@ def quat_derivative(q, w_inertial) -> np.ndarray:
 
 
 def rotation_error(R_actual: np.ndarray, R_desired: np.ndarray) -> np.ndarray:
-    """Rotation vector (axis * angle, inertial frame) taking R_desired to R_actual."""
-    E = R_actual @ R_desired.T
-    cos_angle = max(-1.0, min(1.0, 0.5 * (np.trace(E) - 1.0)))
-    angle = math.acos(cos_angle)
-    v = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-    s = math.sin(angle)
-    if s < 1e-12:
-        return v  # small-angle limit (angle ~ sin(angle))
-    return v * (angle / s)
+    """Rotation vector (axis * angle, inertial frame, angle in [0, pi]) taking R_desired to R_actual.
+
+    Through the quaternion of E = R_actual R_desired^T (Shepperd's method, w >= 0): angle =
+    2 atan2(|q_v|, w), axis q_v / |q_v|. Unlike acos of the trace it is accurate at every angle: near
+    0 (where the result is 2 q_v) and near pi, where the skew part of E vanishes but q_v does not (at
+    exactly pi either direction of the axis is the answer; this one has the sign Shepperd's
+    method gives)."""
+    q = matrix_to_quat(R_actual @ R_desired.T)
+    n = math.sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if n < 1e-300:
+        return 2.0 * q[1:]
+    return q[1:] * (2.0 * math.atan2(n, q[0]) / n)

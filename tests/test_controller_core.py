@@ -83,11 +83,12 @@ def test_quintic_is_the_reference_bit_for_bit():
 
 
 def test_rotation_error_is_the_reference():
-    """Random rotations at angles from 1e-14 (the small-angle branch) to 3 rad: 1e-12 rad (the brief's
-    bound; the product R_a R_d^T is a BLAS product in numpy, a few ulp apart; away from pi the angle's
-    sensitivity to them is O(1)); exactly zero for equal rotations."""
+    """Random rotations at angles from 1e-14 to pi - 1e-12 (both branches of Shepperd's method): C and
+    numpy within 1e-12 rad (the product R_a R_d^T is a BLAS product in numpy, a few ulp apart, and the
+    quaternion route's sensitivity to them is O(1) at every angle); exactly zero for equal rotations."""
     rng = np.random.default_rng(2)
-    for angle in np.concatenate([[1e-14, 1e-9, 1e-6, 1e-3], rng.uniform(0.0, 3.0, 60)]):
+    near_pi = math.pi - np.array([1e-3, 1e-7, 1e-10, 1e-12])
+    for angle in np.concatenate([[1e-14, 1e-9, 1e-6, 1e-3], rng.uniform(0.0, 3.0, 60), near_pi]):
         Rd = euler_zyx_to_matrix(rng.uniform(-3, 3, 3))
         axis = rng.normal(size=3)
         axis /= np.linalg.norm(axis)
@@ -98,6 +99,27 @@ def test_rotation_error_is_the_reference():
         assert abs(np.linalg.norm(c) - angle) < 1e-9
     R = euler_zyx_to_matrix([0.3, -0.2, 0.1])
     assert not np.any(cc.rotation_error(R, R))
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-12, 1e-6, 0.5, 2.0, 3.0, math.pi - 1e-7, math.pi - 1e-12, math.pi])
+def test_rotation_error_is_scipys_rotation_vector_up_to_pi(angle):
+    """Against scipy.spatial.transform.Rotation (an independent implementation): the rotation vector of
+    R_a R_d^T, 100 random axes and desired attitudes per angle, within 4e-15 rad (a few ulp of pi; the
+    old acos-of-the-trace route was 1 % off at pi - 1e-7 and returned 0 at pi). At exactly pi the two
+    directions of the axis are the same rotation: either is accepted."""
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(11)
+    for _ in range(100):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        Rd = Rotation.random(random_state=rng).as_matrix()
+        Ra = Rotation.from_rotvec(axis * angle).as_matrix() @ Rd
+        want = (Rotation.from_matrix(Ra) * Rotation.from_matrix(Rd).inv()).as_rotvec()
+        for got in (rotation_error(Ra, Rd), cc.rotation_error(Ra, Rd)):
+            if angle == math.pi and np.dot(got, want) < 0:
+                want = -want
+            assert np.max(np.abs(got - want)) < 4e-15, (angle, got, want)
 
 
 def test_one_pose_matches_the_python_ik(native, reference, settings, params):

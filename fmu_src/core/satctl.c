@@ -214,19 +214,38 @@ static void ctl_euler_zyx(const double e[3], double R[9])
     ctl_matmul(T, Rx, R);
 }
 
-/* Rotation vector (axis * angle) taking R_desired to R_actual: rotations.py rotation_error */
+/* Rotation vector (axis * angle, angle in [0, pi]) taking R_desired to R_actual: rotations.py
+ * rotation_error, through the quaternion of E = Ra Rd^T by Shepperd's method (rotations.py
+ * matrix_to_quat, w >= 0): angle = 2 atan2(|q_v|, w), accurate near 0 and near pi. */
 static void ctl_rotation_error(const double Ra[9], const double Rd[9], double out[3])
 {
-    double E[9];
+    double E[9], q[4];
     ctl_matmul_bt(Ra, Rd, E);
-    double c = 0.5 * (E[0] + E[4] + E[8] - 1.0);
-    c = c < -1.0 ? -1.0 : (c > 1.0 ? 1.0 : c);
-    const double angle = acos(c);
-    const double v[3] = {0.5 * (E[7] - E[5]), 0.5 * (E[2] - E[6]), 0.5 * (E[3] - E[1])};
-    const double s = sin(angle);
-    const double f = s < 1e-12 ? 1.0 : angle / s;   /* small-angle limit: angle ~ sin(angle) */
-    for (int i = 0; i < 3; ++i)
-        out[i] = s < 1e-12 ? v[i] : v[i] * f;
+    const double tr = E[0] + E[4] + E[8];
+    if (tr > 0.0) {
+        const double s = 2.0 * sqrt(tr + 1.0);
+        q[0] = 0.25 * s;
+        q[1] = (E[7] - E[5]) / s;
+        q[2] = (E[2] - E[6]) / s;
+        q[3] = (E[3] - E[1]) / s;
+    } else {
+        int i = 0;                               /* the largest diagonal element (first of equals) */
+        if (E[4] > E[0]) i = 1;
+        if (E[8] > E[4 * i]) i = 2;
+        const int j = (i + 1) % 3, k = (i + 2) % 3;
+        const double s = 2.0 * sqrt(1.0 + E[4 * i] - E[4 * j] - E[4 * k]);
+        q[0] = (E[3 * k + j] - E[3 * j + k]) / s;
+        q[1 + i] = 0.25 * s;
+        q[1 + j] = (E[3 * j + i] + E[3 * i + j]) / s;
+        q[1 + k] = (E[3 * k + i] + E[3 * i + k]) / s;
+    }
+    if (q[0] < 0.0)
+        for (int m = 0; m < 4; ++m)
+            q[m] = -q[m];
+    const double n = sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    const double f = n < 1e-300 ? 2.0 : 2.0 * atan2(n, q[0]) / n;
+    for (int m = 0; m < 3; ++m)
+        out[m] = q[1 + m] * f;
 }
 
 SATCTL_API void satctl_rotation_error(const double R_actual[9], const double R_desired[9], double out[3])
