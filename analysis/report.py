@@ -35,8 +35,6 @@ DEFAULT_OUT = Path("build") / "analysis"
 #: mission times at which the margins are recomputed (start, quintic acceleration peak, middle, end)
 MISSION_TIMES = (0.0, 12.68, 30.0, 60.0)
 
-#: the document of the reference model, in the repository; the report cites its sections
-REFERENCE_DOC = "docs/reference-model.md"
 # the reference model's §8.2 / §9.5 numbers (docs/reference-model.md) this analysis reproduces where its
 # assumptions hold
 REFERENCE = {
@@ -182,7 +180,8 @@ def _bound_checks(params) -> list:
     d = params.disturbance
     peak = np.concatenate([d.force_d0 + d.force_d1, d.torque_d0 + d.torque_d1])
     b = eq44(params, peak)
-    note = f"Eq. 44 with the peak external disturbance d0 + d1 (the FF+PD static bound of {REFERENCE_DOC} §9.5)"
+    note = ("Eq. 44 with the peak external disturbance d0 + d1 (the FF+PD static bound of "
+            "docs/reference-model.md §9.5)")
     return [_check("Eq. 44 bound, position", REFERENCE["static_bound_FF_PD_pos_mm"], b["position"]["bound"] * 1e3,
                    0.00005, "mm", note),
             _check("Eq. 44 bound, attitude", REFERENCE["static_bound_FF_PD_att_deg"],
@@ -511,8 +510,8 @@ def write_html(doc: dict, figures: dict, path: Path) -> None:
         "</style></head><body>",
         "<h1>Linear analysis of the base channels</h1>",
         "<p>The plant FMU is linearised through its Model Exchange interface; python-control then analyses the six "
-        f"base channels with the PD law of the reference model ({REFERENCE_DOC} §8.1, §8.2), first-order actuator "
-        "lags and the control-period delay (the paper's Eq. 36-37, 44-55). Numbers are in "
+        "base channels with the PD law of the reference model (docs/reference-model.md §8.1, §8.2), first-order "
+        "actuator lags and the control-period delay (the paper's Eq. 36-37, 44-55). Numbers are in "
         "<code>analysis.json</code>.</p>",
         "<h2>Assumptions</h2>",
         _table(["item", "value"], [
@@ -578,8 +577,8 @@ def write_html(doc: dict, figures: dict, path: Path) -> None:
         _img(figures["sensitivity"], "damping ratio and natural frequency versus uncertainty"),
         _img(figures["pole_migration"], "pole migration with uncertainty"),
         "<h2>Error bound (Eq. 44) against the co-simulation</h2>",
-        f"<p>Constant disturbance d0 of the reference model ({REFERENCE_DOC} §8.4) on the plant FMU, PD law with "
-        "the controller's "
+        "<p>Constant disturbance d0 of the reference model (docs/reference-model.md §8.4) on the plant FMU, PD law "
+        "with the controller's "
         f"allocation, {eb['duration_s']} s, control period {a['delay']['seconds']} s. The bound is a steady-state "
         "statement: the transient may exceed it (the position error overshoots before it settles).</p>",
         _table(["group", "|d|", "lambda_min(Kp)", "bound |d|/lambda_min", "|Kp^-1 d|", "settled |e|",
@@ -601,7 +600,7 @@ def write_html(doc: dict, figures: dict, path: Path) -> None:
                   f"<p>{html.escape(doc['mission']['note'])}. GM (dB) / PM (deg), loop-at-a-time; the plant's own "
                   "stiffness and damping (from the joint motion) relative to the PD law's.</p>",
                   _table(["t (s)"] + list(CHANNELS) + ["stiffness", "damping", "stable"], rows)]
-    parts += [f"<h2>Checks against the reference model ({REFERENCE_DOC} §8.2, §9.5)</h2>",
+    parts += ["<h2>Checks against the reference model (docs/reference-model.md §8.2, §9.5)</h2>",
               _table(["check", "expected", "got", "tolerance", "unit", "ok", "assumptions"], ref_rows),
               "</body></html>"]
     path.write_text("\n".join(parts), encoding="utf-8")

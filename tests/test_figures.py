@@ -363,6 +363,18 @@ def test_paper_figures_say_which_controller(study_results, monkeypatch, tmp_path
         assert any("PD, compensated tracking" in s for s in shown[name]), name
 
 
+def test_snapshots_have_a_legend_of_the_parts(study_results, model, monkeypatch, tmp_path):
+    from satfmu.analysis import paper_figures as figs
+    from satfmu.analysis.snapshots import snapshot_figure
+
+    entries = []
+    monkeypatch.setattr(Figure, "savefig", lambda self, fname, *a, **k: entries.extend(
+        t.get_text() for leg in _legends(self) for t in leg.get_texts()))
+    snapshot_figure(model, figs.snapshot_samples(study_results[0]["ffpd"]), tmp_path / "fig19.png")
+    for part in ("base", "Arm-a", "Arm-b", "target", "camera", "line of sight"):
+        assert any(e.startswith(part) for e in entries), (part, entries)
+
+
 def test_report_figures(plant_fmus, checked, tmp_path):
     from satfmu.analysis.report import make_figures, run_analysis
 
@@ -383,8 +395,8 @@ def synthetic_runs(drawn: list[str], methods, n: int = 40) -> list[dict]:
         for k, m in enumerate(methods):
             failed = i == k
             scale = (1.0, 3.0, 1.8)[k]
-            pos = scale * (0.05 + 0.2 * abs(x[drawn[0]]) + 0.01 * rng.standard_normal())
-            att = scale * (0.03 + 0.1 * abs(x[drawn[1]]) + 0.005 * rng.standard_normal())
+            pos = scale * (0.05 + 0.2 * (x[drawn[0]] + 0.1) + 0.005 * rng.standard_normal())
+            att = scale * (0.03 + 0.1 * (x[drawn[1]] + 0.1) + 0.0025 * rng.standard_normal())
             rows.append({"index": str(i), "method": m, "status": "failed" if failed else "ok",
                          "error": "boom" if failed else "", **{p: repr(v) for p, v in x.items()},
                          "base_pos_err_mm": "" if failed else repr(pos),
@@ -392,7 +404,7 @@ def synthetic_runs(drawn: list[str], methods, n: int = 40) -> list[dict]:
     return rows
 
 
-def test_montecarlo_figures(checked, tmp_path):
+def test_montecarlo_figures(checked, monkeypatch, tmp_path):
     from satfmu.analysis.montecarlo_report import figures
 
     drawn = ([f"controller.model.armA.mass_error[{i}]" for i in range(1, 8)]
@@ -401,7 +413,20 @@ def test_montecarlo_figures(checked, tmp_path):
     methods = ("ffpd", "pd", "backstepping")
     units = {p: "1" for p in drawn[:7]} | {p: "m" for p in drawn[7:10]} | {p: "N" for p in drawn[10:13]}
     units["plant.dist.period"] = "s"
+    panels = {}
+    original = figure_problems
+
+    def look(fig):        # the scatter figures: few panels, each with a unit on both axes
+        panels[len(panels)] = [(ax.get_title(), ax.get_xlabel(), ax.get_ylabel()) for ax in fig.axes if ax.axison]
+        return original(fig)
+    monkeypatch.setitem(globals(), "figure_problems", look)
     files = figures(synthetic_runs(drawn, methods), methods, drawn, tmp_path, units)
     assert_clean(checked, {Path(p).name for p in files.values()})
+    for scatter in (panels[2], panels[3]):
+        assert len(scatter) == 6
+        assert all(re.search(r"\((m|N|s|relative|no unit)\)$", x) for _, x, _ in scatter), scatter
+        assert all(y.endswith(("(mm)", "(deg)")) for _, _, y in scatter[::3]), scatter
+    # the errors rise with the first two drawn parameters (synthetic_runs): they lead their panels
+    assert panels[2][0][0].startswith(drawn[0]) and panels[3][0][0].startswith(drawn[1])
     assert {"errors_histogram.png", "errors_ecdf.png", "scatter_base_pos_err_mm.png",
             "scatter_base_att_err_deg.png"} == {Path(p).name for p in files.values()}
