@@ -355,10 +355,19 @@ def loop_margins(L) -> dict:
 
     The crossovers are located on python-control's frequency response (a dense
     logarithmic grid) and refined with Brent's method on the exact response at
-    single frequencies. Works for any proper SISO loop (transfer function or
-    state space, continuous or discrete); python-control's own
-    `stability_margins` (polynomial method) agrees on low-order loops and fails
-    on the 54-state loop-at-a-time models.
+    single frequencies. Works for any proper SISO loop (transfer function, state
+    space or :class:`LoopResponse`, continuous or discrete).
+
+    python-control's ``stability_margins`` gives the same numbers where it can
+    take the loop: on a low-order transfer function or state space, and on
+    ``ct.frd(L(w), w)`` of any of these loops (the six loop-at-a-time channels of
+    the composite-inertia plant agree to 1.6e-9 on a 2000-point grid, 2e-13 on
+    20000 points: it interpolates the sampled response, we refine on the exact one;
+    tests/test_analysis_channels.py). What it does not give is the margins of a
+    loop-at-a-time channel passed as a ``StateSpace``: its default method
+    ("best") then takes the crossovers from the roots of the transfer-function
+    polynomials of the realisation, of order ~54 for the linearised plant with
+    lags and Pade delays, where those roots are not accurate.
     """
     L = as_response(L)
     w = _grid(L)

@@ -203,3 +203,22 @@ def test_bad_assumptions_are_rejected(params):
         ch.BasePlant(np.zeros((12, 12)), np.zeros((12, 5)), np.eye(12), np.zeros((12, 6)))
     with pytest.raises(ch.AnalysisError, match="deltas"):
         sweep(1.0, 1.0, 1.0, 0.0, None, deltas=[-1.5])
+
+
+def test_our_margins_are_python_controls_on_the_frequency_response_of_every_channel(params, composite):
+    """The six loop-at-a-time channels of the full composite-inertia plant (PD law, lags, Pade delay)
+    against python-control's stability_margins on ct.frd of the same loop on a 20000-point grid: it
+    interpolates between samples, we refine on the exact response, so the two differ by the grid's
+    interpolation error, measured 1.7e-13 (1.6e-9 at 2000 points); tolerance 1e-11."""
+    Kp, Kd = ch.gain_matrices(params)
+    asm = ch.LoopAssumptions.from_parameters(params)
+    mimo = ch.mimo_loops(ch.BasePlant.rigid_body(composite), Kp, Kd, asm)
+    w = np.logspace(-3, 4, 20000)
+    for i in range(6):
+        L = mimo.loop(i)
+        ours = ch.loop_margins(L)
+        gm, pm, _, wpc, wgc, _ = ct.stability_margins(ct.frd(L(w), w))
+        assert gm == pytest.approx(ours["gain_margin"], rel=1e-11)
+        assert pm == pytest.approx(ours["phase_margin_deg"], rel=1e-11)
+        assert wpc == pytest.approx(ours["phase_crossover_rad_s"], rel=1e-11)
+        assert wgc == pytest.approx(ours["gain_crossover_rad_s"], rel=1e-11)
