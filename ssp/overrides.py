@@ -27,9 +27,6 @@ from satfmu.plant.parameters import ParameterError, Parameters, check_tree, read
 
 from .cases import CONTROLLER, PLANT
 
-COMPONENTS = (PLANT, CONTROLLER)
-
-
 class ParameterFileError(ValueError):
     """A parameter file or a --set item that cannot be used: the message names the file and the entry."""
 
@@ -42,12 +39,11 @@ def _scalar(value, where: str):
 
 
 def _check_name(name: str, where: str) -> str:
+    """COMPONENT.VARIABLE in form; whether the system has that component and the FMU that variable, the
+    master checks against the system it runs (with the near names)."""
     component, dot, variable = name.partition(".")
-    if not dot or not variable:
+    if not dot or not component or not variable:
         raise ParameterFileError(f"{where}: {name!r} is not COMPONENT.VARIABLE (e.g. controller.gain.pos.kp_bar)")
-    if component not in COMPONENTS:
-        raise ParameterFileError(f"{where}: {name!r}: unknown component {component!r} "
-                                 f"(components: {', '.join(COMPONENTS)})")
     return name
 
 
@@ -88,7 +84,7 @@ def read_parameter_source(path: str | Path) -> tuple[dict | None, dict]:
         return data, {}
     out: dict = {}
     for key, value in data.items():
-        if key in COMPONENTS and isinstance(value, dict):
+        if isinstance(value, dict) and "." not in key:      # by component: {"plant": {"base.mass": ...}}
             items = [(f"{key}.{k}", v, f"{where}: {key}.{k}") for k, v in value.items()]
         else:
             items = [(key, value, f"{where}: {key}")]

@@ -230,11 +230,11 @@ def test_set_changes_a_parameter_names_near_misses_and_a_refused_run_keeps_earli
                            capture_output=True, text=True, timeout=300, env=_env(tmp))
     assert stiff.returncode == 0, stiff.stderr[-2000:]
     m = json.loads((out / "s_metrics.json").read_text())
-    assert m["parameters"] == {"controller.gain.pos.kp_bar": "6.76", "plant.base.mass": "2100"}
+    assert m["parameters"] == {"controller.gain.pos.kp_bar": 6.76, "plant.base.mass": 2100.0}   # as set
     assert (out / "s.csv").read_bytes() != before
     for bad, message in ((["--set", "controller.gain.pos.kp_ba=3"], "did you mean 'gain.pos.kp_bar'"),
                          (["--set", "contrller.method=2"], "did you mean 'controller'"),
-                         (["--set", "controller.method=2.5"], "controller.method is Integer; '2.5'")):
+                         (["--set", "controller.method=2.5"], "controller.method is Integer; 2.5 (override) is not a valid value")):
         refused = subprocess.run(_cmd(ssp, out, "r") + bad, capture_output=True, text=True, timeout=300,
                                  env=_env(tmp))
         assert refused.returncode == 2 and message in refused.stderr, refused.stderr[-2000:]

@@ -124,7 +124,7 @@ def test_a_full_parameter_set_gives_the_variables_it_changes(tmp_path):
 
 
 @pytest.mark.parametrize("text, suffix, message", [
-    ('{"rotor.speed": 1}', ".json", r"'rotor\.speed': unknown component 'rotor' \(components: plant, controller\)"),
+    ('{"plant": {"base": {"mass": 1}}}', ".json", r"plant\.base: expected a number, a boolean or a string, got dict"),
     ('{"plant": {"base.mass": [1, 2]}}', ".json", r"plant\.base\.mass: expected a number, a boolean or a string"),
     ('{"plant.base.mass": 1, "plant.base.mass": 2}', ".json", r'\["plant\.base\.mass"\]: duplicate key'),
     ('{"mass": 1}', ".json", r"'mass' is not COMPONENT\.VARIABLE"),
