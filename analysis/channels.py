@@ -38,15 +38,13 @@ from scipy.optimize import brentq, minimize_scalar
 from satfmu.controller.laws import pd_gains
 from satfmu.plant.parameters import Parameters
 
+from ..errors import AnalysisError  # the error family's kind, raised (and re-exported) here
+
 CHANNELS = ("x", "y", "z", "roll", "pitch", "yaw")
 POSITION, ATTITUDE = CHANNELS[:3], CHANNELS[3:]
 DELAY_MODELS = ("pade", "zoh")
 #: the closed-loop bandwidth is where |T| falls 3 dB below its DC value (python-control's `bandwidth` convention)
 BANDWIDTH_DROP = 10.0 ** (-3.0 / 20.0)
-
-
-class AnalysisError(ValueError):
-    """Bad input to the linear analysis (an assumption out of range, a plant of the wrong shape)."""
 
 
 @dataclass(frozen=True)

@@ -22,12 +22,10 @@ from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 from satfmu.ssp.fmi import accessor, fmi_major
 
+from ..errors import FMUError  # the error family's kind, raised (and re-exported) here
+
 _ELEMENT = re.compile(r"^(.*)\[(\d+(?:,\d+)*)\]$")
 _REALS = ("Real", "Float64")
-
-
-class FMUError(RuntimeError):
-    """The FMU cannot be used as asked (missing interface or variable, failed FMI call)."""
 
 
 @dataclass(frozen=True)

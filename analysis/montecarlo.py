@@ -72,6 +72,8 @@ import numpy as np
 from satfmu.plant.parameters import check_tree, parse_json, read_text_file
 from satfmu.ssp.cases import CONTROLLER, CONTROLLERS, DEFAULT_CONTROLLER, METHODS
 
+from ..errors import ParameterError
+
 # --------------------------------------------------------------------------
 # the campaign
 # --------------------------------------------------------------------------
@@ -125,7 +127,7 @@ DEFAULT_CAMPAIGN: dict = {
 }
 
 
-class CampaignError(ValueError):
+class CampaignError(ParameterError):
     """A campaign description is invalid; the message names the key and the value."""
 
 

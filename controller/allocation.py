@@ -25,12 +25,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..plant.parameters import Parameters
 
 AXES = ("x", "y", "z")
 
 
-class AllocationError(ValueError):
+class AllocationError(ParameterError):
     """The actuator layout or the failed-wheel setting cannot realise a body wrench."""
 
 

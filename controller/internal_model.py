@@ -40,10 +40,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..plant.parameters import Parameters
 
 
-class UncertaintyError(ValueError):
+class UncertaintyError(ParameterError):
     """model.uncertainty is not a finite number in (-1, 1)."""
 
 

@@ -22,11 +22,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..plant.model import CombinedSystem
 from ..plant.rotations import euler_zyx_to_matrix
 
 
-class PlanningError(ValueError):
+class PlanningError(ParameterError):
     """The mission cannot be planned (bad mission data or an unreachable pose)."""
 
 

@@ -35,12 +35,14 @@ from collections import deque
 
 import numpy as np
 
+from ..errors import ParameterError
+
 #: the measured quantities, in the order of the controller's 12 inputs (3 components each)
 QUANTITIES = ("r", "euler", "v", "w")
 N_MEASURED = 3 * len(QUANTITIES)
 
 
-class SensorError(ValueError):
+class SensorError(ParameterError):
     """A sensor parameter is out of range; the message names the FMU variable."""
 
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..plant.parameters import Parameters, load_parameters
 from .internal_model import ModelError, UncertaintyError, check_uncertainty
 from .laws import FF_PD, METHODS
@@ -21,7 +22,7 @@ from .sensor import QUANTITIES as SENSOR_QUANTITIES
 from .sensor import Sensor, sensor_for
 
 
-class SettingsError(ValueError):
+class SettingsError(ParameterError):
     """A controller parameter is out of range; the message names the FMU variable and its value."""
 
 

@@ -22,13 +22,15 @@ import tempfile
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
+from ..errors import BuildError
+
 #: flags of every satfmu C compilation
 STRICT_FLAGS = ("-std=c11", "-Wall", "-Wextra", "-Wpedantic", "-Werror")
 OPT_FLAGS = ("-O2", "-fPIC")
 CANDIDATES = ("cc", "gcc", "clang")
 
 
-class CompilerError(RuntimeError):
+class CompilerError(BuildError):
     """No C compiler was found, or a compilation failed."""
 
 

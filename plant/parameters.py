@@ -23,6 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import ParameterError  # the error family's kind, raised (and re-exported) here
+
 REFERENCE_FILE = Path(__file__).with_name("reference_model.json")
 
 #: relative tolerance of the inertia checks (symmetry, triangle inequality)
@@ -42,10 +44,6 @@ INERTIA_RANGE = (1e-12, 1e15)
 MAX_FILE_BYTES = 4 * 2**20
 #: the deepest nesting of arrays and objects in a file (the reference set nests 4 deep)
 MAX_NESTING = 32
-
-
-class ParameterError(ValueError):
-    """A parameter file has a missing, unknown or invalid value."""
 
 
 # --------------------------------------------------------------------------

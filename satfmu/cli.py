@@ -6,6 +6,8 @@ import json
 import sys
 from pathlib import Path
 
+from satfmu.errors import SatfmuError
+
 
 def _cmd_model(args: argparse.Namespace) -> int:
     from satfmu.plant import ParameterError, build_model, load_parameters
@@ -122,6 +124,9 @@ def main(argv: list[str] | None = None) -> int:
         command = f"satfmu {args.command}"
         status = args.func(args)
         return _stopped(command, term) if interrupt.received else status
+    except SatfmuError as exc:   # a user's input or a failing FMU the command did not word itself: one line
+        print(f"{command}: {exc}", file=sys.stderr)
+        return 2
     except BrokenPipeError:  # output piped into a reader that stopped early (`satfmu model | head`)
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 0

@@ -33,6 +33,7 @@ from pathlib import Path
 
 from lxml import etree
 
+from ..errors import BuildError
 from .cases import CONTROLLER, CONTROLLER_FMUS, CONTROLLERS, DEFAULT_CONTROLLER, NOMINAL, PLANT, STUDY_CASES, Case
 from .fmi import fmi_major
 from .reader import OSP_ANNOTATION, OSP_NS
@@ -53,7 +54,7 @@ _SSP_TYPE = {
 _ZIP_DATE = (2000, 1, 1, 0, 0, 0)   # fixed time stamps: the same inputs give the same archive
 
 
-class AuthoringError(ValueError):
+class AuthoringError(BuildError, ValueError):
     """The FMUs cannot be assembled into the study's SSP (missing FMU, names that do not match...)."""
 
 

@@ -53,12 +53,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import FMUError
 from .cases import CONTROLLER
 from .reader import DEFAULT_VARIANT, read_ssp
 from .results import Result
 
 
-class EcosError(RuntimeError):
+class EcosError(FMUError):
     """Ecos is missing, could not load or run the model, or an FMU reported an error in Ecos."""
 
 

@@ -17,13 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import FMUError
 from .reader import DEFAULT_VARIANT, read_ssp
 from .results import Result
 
 NS_PER_S = 1_000_000_000
 
 
-class LibcosimError(RuntimeError):
+class LibcosimError(FMUError):
     """libcosim could not load or run the package."""
 
 

@@ -45,6 +45,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
+from ..errors import FMUError
 from .fmi import accessor, fmi_major
 from .results import Result
 from .system import SystemDescription
@@ -63,7 +64,7 @@ def status_name(fmi: int, status: int) -> str:
     return f"fmi{fmi}{_status_label(status)}"
 
 
-class MasterError(RuntimeError):
+class MasterError(FMUError):
     """A co-simulation stopped: FMU error, non-finite value, or a system the master cannot run."""
 
     def __init__(self, message: str, *, component: str | None = None, variable: str | None = None,

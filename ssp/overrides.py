@@ -23,11 +23,12 @@ import dataclasses
 import tomllib
 from pathlib import Path
 
-from satfmu.plant.parameters import ParameterError, Parameters, check_tree, read_json_file, read_text_file
+from satfmu.plant.parameters import Parameters, check_tree, read_json_file, read_text_file
 
+from ..errors import ParameterError
 from .cases import CONTROLLER, PLANT
 
-class ParameterFileError(ValueError):
+class ParameterFileError(ParameterError):
     """A parameter file or a --set item that cannot be used: the message names the file and the entry."""
 
 

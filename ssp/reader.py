@@ -40,6 +40,7 @@ from typing import Any
 
 from lxml import etree
 
+from ..errors import PackageError
 from .schema import NS, PARSER, validate_tree
 from .system import Component, Connection, Connector, Parameter, SystemDescription, SystemDescriptionError
 
@@ -48,7 +49,7 @@ OSP_ANNOTATION = "com.opensimulationplatform"
 OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
 
 
-class SSPError(ValueError):
+class SSPError(PackageError):
     """The package cannot be read: missing file, invalid XML, unsupported construct."""
 
 

@@ -47,6 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import OutputError  # the error family's kind, raised (and re-exported) here
 from .cases import CONTROLLER, PLANT
 
 #: rows between a controller output's instant and the row it is recorded in (see module docstring)
@@ -220,10 +221,6 @@ def _matlab_value(x):
             cell[k, 0] = _matlab_value(v)
         return cell
     return x
-
-
-class OutputError(ValueError):
-    """The results cannot be written where asked: not a directory, not writable, busy."""
 
 
 def check_stem(stem: str) -> str:

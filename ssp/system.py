@@ -12,11 +12,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..errors import PackageError
+
 #: SSP connector/parameter types (ssc:Real, ssv:Integer, ...)
 SSP_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
 
 
-class SystemDescriptionError(ValueError):
+class SystemDescriptionError(PackageError):
     """A system description is inconsistent (unknown component, bad connection, ...)."""
 
 

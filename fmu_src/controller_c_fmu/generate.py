@@ -27,6 +27,7 @@ from dataclasses import fields, replace
 
 import numpy as np
 
+from ...errors import BuildError
 from ...controller import ccontroller
 from ...controller.settings import ControllerSettings
 from .. import fmu_generate as fg
@@ -46,7 +47,7 @@ DESCRIPTION = ("Base pose controller of the dual-arm space robot transposing a c
 _TYPES = {"Real": "Float64", "Integer": "Int32"}
 
 
-class GenerateError(ValueError):
+class GenerateError(BuildError, ValueError):
     """The variable table, the parameter set or the binding cannot make this FMU."""
 
 

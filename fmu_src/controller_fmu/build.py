@@ -44,6 +44,7 @@ from pathlib import Path
 from datetime import datetime, timezone
 from xml.etree import ElementTree as ET
 
+from ...errors import BuildError
 from ..fmu_build import ZIP_DATE
 from ..fmu_generate import instantiation_token
 from .variables import UNITS, VARIABLES
@@ -55,7 +56,7 @@ SLAVES = {2: HERE / "fmi2_slave.py", 3: HERE / "fmi3_slave.py"}
 RUNTIME_FILES = ("__init__.py", "guard.py", "runtime.py", "variables.py")
 
 
-class ControllerBuildError(RuntimeError):
+class ControllerBuildError(BuildError):
     """A controller FMU could not be built or does not validate."""
 
 
@@ -78,6 +79,7 @@ BUNDLED = {
 def bundled_files() -> list[tuple[str, Path]]:
     """(path inside the bundled package, source file) of every Python and JSON file the FMU carries."""
     files = [(f"{folder}/{name}", ROOT / folder / name) for folder, names in BUNDLED.items() for name in names]
+    files.append(("errors.py", ROOT / "satfmu" / "errors.py"))      # the error family the bundled modules raise
     files.append(("fmu_src/__init__.py", ROOT / "fmu_src" / "__init__.py"))
     files += [(f"fmu_src/controller_fmu/{n}", HERE / n) for n in RUNTIME_FILES]
     return files

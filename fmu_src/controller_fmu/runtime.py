@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...errors import FMUError
 from ...controller.ccontroller import NativeController, SatctlOutputs
 from ...controller.planning import PlanningError
 from ...controller.settings import ControllerSettings, SettingsError
@@ -84,7 +85,7 @@ DESCRIPTION = ("Base pose controller of the dual-arm space robot transposing a c
                "doStep(t, h) computes the outputs for [t, t+h] from the inputs at t and holds them.")
 
 
-class FmuError(RuntimeError):
+class FmuError(FMUError):
     """An FMU call cannot be served; the message names the variable and its value."""
 
 
