@@ -19,7 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .channels import AnalysisError, gain_matrices, pd_gain_matrix
+from ..errors import AnalysisError
+from .channels import gain_matrices, pd_gain_matrix
 from .plant_fmu import POSE_OUTPUTS, RATE_OUTPUTS, WRENCH_INPUTS, initial_operating_point, simulate, \
     thrust_inputs, wheel_inputs
 from satfmu.controller.allocation import Allocator

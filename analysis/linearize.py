@@ -30,8 +30,8 @@ from pathlib import Path
 import control as ct
 import numpy as np
 
-from .channels import AnalysisError
-from .fmu_io import FMUError, Instance
+from ..errors import AnalysisError, FMUError
+from .fmu_io import Instance
 from satfmu.plant.rotations import quat_derivative
 
 #: eps^(1/3): relative central-difference step (see the module docstring)

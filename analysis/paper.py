@@ -34,7 +34,7 @@ from satfmu.ssp.cases import ACCEL_CASE, CONTROLLER_LABELS, CONTROLLERS, DEFAULT
 from satfmu.ssp.master import ALGORITHMS, MasterError
 from satfmu.ssp.results import TARGET_ERROR_PART_LABELS, TARGET_ERROR_PARTS
 
-from .channels import AnalysisError
+from ..errors import AnalysisError
 
 REFERENCE_FILE = Path(__file__).with_name("paper_reference.json")
 STEP_STUDY_STEPS = (0.04, 0.02, 0.01, 0.005, 0.002)

@@ -21,7 +21,7 @@ import numpy as np
 
 from satfmu.plant import ParameterError, load_parameters
 
-from .channels import AnalysisError
+from ..errors import AnalysisError
 
 #: the change of a number of the set that finds the variables it generates: 1e-3 of its size, at least
 #: 1e-3 (large enough that a second-order effect, the other components of a normalised direction, is

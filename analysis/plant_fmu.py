@@ -21,7 +21,8 @@ from typing import Callable
 
 import numpy as np
 
-from .channels import AnalysisError, BasePlant
+from ..errors import AnalysisError
+from .channels import BasePlant
 from .fmu_io import Instance
 from .linearize import LinearModel, linearize, reduce_states
 from satfmu.plant.model import N_ARM_A

@@ -19,9 +19,9 @@ from pathlib import Path
 import numpy as np
 
 from . import channels as ch
-from .channels import CHANNELS, AnalysisError, LoopAssumptions
-from .error_bound import constant_disturbance, eq44, error_bound_check
-from .fmu_io import FMUError
+from ..errors import AnalysisError, FMUError
+from .channels import CHANNELS, LoopAssumptions
+from .error_bound import eq44, error_bound_check
 from .plotting import pyplot, save
 from .plant_fmu import (base_plant, fmu_path, initial_operating_point, linearize_plant, mission_plan,
                         plan_operating_point, pulse_check)

@@ -17,7 +17,8 @@ import math
 
 import numpy as np
 
-from .channels import (CHANNELS, AnalysisError, LoopAssumptions, closed_loop_poles,
+from ..errors import AnalysisError
+from .channels import (CHANNELS, LoopAssumptions, closed_loop_poles,
                        decoupled_loop, dominant_mode, gain_matrices)
 from satfmu.plant.parameters import Parameters
 
