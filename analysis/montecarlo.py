@@ -1051,7 +1051,7 @@ def _replay_cli(campaign: Campaign, index: int, methods: list[str], ssp, out: Pa
 
 
 def register(sub) -> None:
-    from satfmu.ssp.cli import add_controller_option, add_parameter_options
+    from satfmu.ssp.cli import add_controller_option, add_parameter_options, add_run_options
 
     p = sub.add_parser(
         "montecarlo", help="Monte Carlo campaign on Dask: random model error, sensor noise, delay, disturbances",
@@ -1068,10 +1068,7 @@ def register(sub) -> None:
     p.add_argument("--methods", nargs="+", choices=list(METHODS), default=None,
                    help="controllers (default: the campaign's; built-in: ffpd pd backstepping)")
     p.add_argument("--seed", type=int, default=None, metavar="S", help="campaign seed (default 0)")
-    p.add_argument("--stop", type=float, default=None, metavar="T", help="stop time of each run in s (default 60)")
-    p.add_argument("--step", type=float, default=None, metavar="H", help="communication step in s (default 0.01)")
-    p.add_argument("--master", choices=("jacobi", "gauss-seidel"), default=None, help="coupling (default jacobi)")
-    p.add_argument("--fmi", type=int, choices=(2, 3), default=None, help="FMI version of the FMUs (default 2)")
+    add_run_options(p, unset=True)
     add_controller_option(p, default=None)
     add_parameter_options(p, "every run of the campaign (a fixed value; it replaces the campaign's entry "
                              "of that name)")

@@ -31,7 +31,7 @@ import numpy as np
 
 from satfmu.ssp.cases import ACCEL_CASE, CONTROLLER_LABELS, CONTROLLERS, DEFAULT_CONTROLLER, METHOD_LABELS, \
     STUDY_CASES, UNCERTAINTIES, WHEEL_FAILURE_CASE, Case
-from satfmu.ssp.master import ALGORITHMS, MasterError
+from satfmu.ssp.master import MasterError
 from satfmu.ssp.results import TARGET_ERROR_PART_LABELS, TARGET_ERROR_PARTS
 
 from ..errors import AnalysisError
@@ -432,7 +432,7 @@ def _index(out: Path, files: dict, metrics: dict, wall: float, controller: str, 
 
 
 def register(sub) -> None:
-    from satfmu.ssp.cli import add_controller_option, add_parameter_options
+    from satfmu.ssp.cli import add_controller_option, add_parameter_options, add_run_options
 
     p = sub.add_parser("paper", help="run the paper's study: three controllers, uncertainty sweep, tables, figures",
                        description="Build the FMUs and the .ssp if needed, run FF+PD, PD and Backstepping on the "
@@ -443,10 +443,7 @@ def register(sub) -> None:
                                    "table4b.md, table5.md, step_study.md, controller_check.json, index.md, the "
                                    "paper's figures and the linear-analysis report.")
     p.add_argument("--out", type=Path, default=Path("build/paper"), help="output folder (default build/paper)")
-    p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the FMUs (default 2)")
-    p.add_argument("--master", choices=list(ALGORITHMS), default="jacobi", help="coupling (default jacobi)")
-    p.add_argument("--step", type=float, default=0.01, help="communication step in s (default 0.01)")
-    p.add_argument("--stop", type=float, default=None, help="stop time in s (default: the SSP's 60 s)")
+    add_run_options(p, step=0.01)
     add_controller_option(p)
     add_parameter_options(p, "every run of the study (on top of each case's own values)")
     from satfmu.ssp.cli import add_format_option
@@ -465,9 +462,6 @@ def register(sub) -> None:
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
-    if args.step <= 0 or (args.stop is not None and args.stop <= 0):
-        print("satfmu paper: --step and --stop must be positive", file=sys.stderr)
-        return 2
     from satfmu.ssp.cli import parameter_values
     from satfmu.ssp.overrides import ParameterFileError
 

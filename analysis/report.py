@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import base64
+import dataclasses
 import html
 import json
 import math
@@ -636,9 +637,9 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         if record["ignored_parameters"]:
             print(f"satfmu analyze: not part of the linear analysis, not used: "
                   f"{', '.join(record['ignored_parameters'])}", file=sys.stderr)
-        asm = LoopAssumptions.from_parameters(
-            params, thruster_lag_s=args.thruster_lag, wheel_lag_s=args.wheel_lag, delay_model=args.delay_model,
-            pade_order=args.pade_order, **({} if args.delay is None else {"delay_s": args.delay}))
+        given = {"thruster_lag_s": args.thruster_lag, "wheel_lag_s": args.wheel_lag, "delay_s": args.delay,
+                 "delay_model": args.delay_model, "pade_order": args.pade_order}
+        asm = LoopAssumptions.from_parameters(params, **{k: v for k, v in given.items() if v is not None})
         times = () if args.no_mission else tuple(args.mission_times)
         if args.fmu_dir is None:        # the study's FMUs: built first when needed, as every command does
             from satfmu.build import ensure_built
@@ -676,12 +677,17 @@ def register(sub) -> None:
     p.add_argument("--fmu-dir", type=Path, default=None, help="folder of the plant FMUs (default: fmus in the build folder, built "
                                                                   "first if needed)")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the plant FMU to analyse")
-    p.add_argument("--thruster-lag", type=float, default=0.02, help="thruster time constant in s (default 0.02)")
-    p.add_argument("--wheel-lag", type=float, default=0.05, help="reaction-wheel time constant in s (default 0.05)")
+    d = {f.name: f.default for f in dataclasses.fields(LoopAssumptions)}     # one place for these defaults
+    p.add_argument("--thruster-lag", type=float, default=None,
+                   help=f"thruster time constant in s (default {d['thruster_lag_s']:g})")
+    p.add_argument("--wheel-lag", type=float, default=None,
+                   help=f"reaction-wheel time constant in s (default {d['wheel_lag_s']:g})")
     p.add_argument("--delay", type=float, default=None, help="loop delay in s (default: the control period)")
-    p.add_argument("--delay-model", choices=ch.DELAY_MODELS, default="pade",
-                   help="pade: Pade approximant of e^-sT; zoh: the sampled-data loop with a zero-order hold")
-    p.add_argument("--pade-order", type=int, default=6, help="order of the Pade approximant (default 6)")
+    p.add_argument("--delay-model", choices=ch.DELAY_MODELS, default=None,
+                   help=f"pade: Pade approximant of e^-sT; zoh: the sampled-data loop with a zero-order hold "
+                        f"(default {d['delay_model']})")
+    p.add_argument("--pade-order", type=int, default=None,
+                   help=f"order of the Pade approximant (default {d['pade_order']})")
     p.add_argument("--settle", type=float, default=90.0,
                    help="length of the closed-loop run for the error bound, s (default 90: the slowest "
                         "closed-loop mode, 0.138 rad/s, decays by e^-12)")

@@ -93,6 +93,24 @@ def parameter_values(args: argparse.Namespace) -> dict:
     return merge(args.params, args.set)
 
 
+def add_run_options(p: argparse.ArgumentParser, *, unset: bool = False, step: float | None = None) -> None:
+    """``--master``, ``--step``, ``--stop``, ``--fmi``: how the commands that co-simulate run each
+    co-simulation, with one validation. ``unset``: no defaults (a campaign file decides); ``step``: a
+    default step instead of the package's."""
+    from .master import ALGORITHMS
+
+    p.add_argument("--master", choices=list(ALGORITHMS), default=None if unset else "jacobi",
+                   help="Jacobi (both FMUs step from the same values) or Gauss-Seidel (controller first, the plant "
+                        "sees its fresh outputs); default jacobi")
+    p.add_argument("--step", type=_positive, default=step, metavar="H",
+                   help=f"communication step in s (default {step:g})" if step is not None else
+                        "communication step in s (default: the package's, 0.01)")
+    p.add_argument("--stop", type=_positive, default=None, metavar="T",
+                   help="stop time in s (default: the package's default experiment, the 60 s mission)")
+    p.add_argument("--fmi", type=int, choices=(2, 3), default=None if unset else 2,
+                   help="FMI version of the FMUs (default 2)")
+
+
 def add_controller_option(p: argparse.ArgumentParser, default: str | None = "") -> None:
     """``--controller c|python``: which controller FMU runs (the commands that co-simulate share it).
     ``default``: "" = the project's default controller; None = unset (a campaign file decides)."""
@@ -185,7 +203,6 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def register_run(sub) -> None:
     from .cases import METHODS
-    from .master import ALGORITHMS
 
     p = sub.add_parser(
         "run", help="run one co-simulation of the SSP package (CSV time series + JSON metrics)",
@@ -213,14 +230,7 @@ def register_run(sub) -> None:
                    help="reaction wheel K (1..4) fails in the plant at T s (e.g. 1@20); the controller switches "
                         "to the backup wheel 4 when it sees the plant's wheel.ok[K] go to 0")
     add_parameter_options(p)
-    p.add_argument("--master", choices=list(ALGORITHMS), default="jacobi",
-                   help="Jacobi (both FMUs step from the same values) or Gauss-Seidel (controller first, the plant "
-                        "sees its fresh outputs); default jacobi")
-    p.add_argument("--step", type=_positive, default=None, metavar="H",
-                   help="communication step in s (default: the package's, 0.01)")
-    p.add_argument("--stop", type=_positive, default=None, metavar="T",
-                   help="stop time in s (default: the package's default experiment, 60)")
-    p.add_argument("--fmi", type=int, choices=(2, 3), default=2, help="FMI version of the FMUs (default 2)")
+    add_run_options(p)
     add_controller_option(p)
     p.add_argument("--out", type=Path, default=None, metavar="DIR", help="output directory (default build/runs)")
     add_format_option(p)
