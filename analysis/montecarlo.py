@@ -260,17 +260,22 @@ class Spec:
 _CAMPAIGN_KEYS = ("runs", "seed", "methods", "stop", "step", "master", "fmi", "controller", "parameters")
 
 
+def _default_specs() -> dict:
+    return {k: Spec.parse(v, f"the built-in campaign: parameters[{k!r}]") for k, v in DEFAULT_CAMPAIGN["parameters"].items()}
+
+
 @dataclass
 class Campaign:
-    runs: int = 100
-    seed: int = 0
-    methods: tuple = ("ffpd",)
-    stop: float | None = None
-    step: float | None = None
-    master: str = "jacobi"
-    fmi: int = 2
-    controller: str = DEFAULT_CONTROLLER
-    parameters: dict = field(default_factory=dict)     # key (pattern) -> Spec
+    """A campaign; the defaults are :data:`DEFAULT_CAMPAIGN`'s (``Campaign()`` is ``Campaign.from_dict({})``)."""
+    runs: int = DEFAULT_CAMPAIGN["runs"]
+    seed: int = DEFAULT_CAMPAIGN["seed"]
+    methods: tuple = tuple(DEFAULT_CAMPAIGN["methods"])
+    stop: float | None = DEFAULT_CAMPAIGN["stop"]
+    step: float | None = DEFAULT_CAMPAIGN["step"]
+    master: str = DEFAULT_CAMPAIGN["master"]
+    fmi: int = DEFAULT_CAMPAIGN["fmi"]
+    controller: str = DEFAULT_CAMPAIGN["controller"]
+    parameters: dict = field(default_factory=_default_specs)     # key (pattern) -> Spec
 
     @classmethod
     def from_dict(cls, d: dict, where: str = "campaign") -> "Campaign":

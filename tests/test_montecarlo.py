@@ -279,3 +279,9 @@ def test_runs_file_drops_a_row_cut_short_and_refuses_other_columns(tmp_path):
     assert [float(r["x"]) for r in read_runs(path)] == [0.1, 1e-300]
     with pytest.raises(CampaignError, match="its columns are not this campaign's"):
         mc.RunsFile(path, ["index", "method", "y"])
+
+
+def test_the_campaign_defaults_are_the_built_in_campaign():
+    """One set of defaults: Campaign() (the dataclass) is the built-in campaign a file without keys gives."""
+    assert Campaign().to_dict() == Campaign.from_dict({}).to_dict()
+    assert Campaign().methods == ("ffpd", "pd", "backstepping")
