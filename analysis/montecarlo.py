@@ -369,7 +369,7 @@ def parameter_catalogue(system) -> dict[str, tuple[str, Any]]:
     """Every settable parameter of the system: ``component.variable`` -> (SSP type, nominal value)."""
     from fmpy import read_model_description
 
-    from satfmu.ssp.reader import _FMI_TO_SSP
+    from satfmu.ssp.fmi import FMI_TO_SSP
 
     out = {}
     for comp in system.components:
@@ -377,7 +377,7 @@ def parameter_catalogue(system) -> dict[str, tuple[str, Any]]:
         for v in md.modelVariables:
             if v.causality != "parameter" or v.variability == "constant" or v.dimensions:
                 continue
-            kind = _FMI_TO_SSP.get(v.type, v.type)
+            kind = FMI_TO_SSP.get(v.type, v.type)
             bound = comp.parameters.get(v.name)
             nominal = bound.value if bound is not None else _start(kind, v.start)
             out[f"{comp.name}.{v.name}"] = (kind, nominal)

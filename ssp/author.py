@@ -35,7 +35,7 @@ from lxml import etree
 
 from ..errors import BuildError
 from .cases import CONTROLLER, CONTROLLER_FMUS, CONTROLLERS, DEFAULT_CONTROLLER, NOMINAL, PLANT, STUDY_CASES, Case
-from .fmi import fmi_major
+from .fmi import FMI_TO_SSP, fmi_major
 from .reader import OSP_ANNOTATION, OSP_NS
 from .schema import NS, validate_tree
 
@@ -45,12 +45,13 @@ PLANT_FMUS = {2: "CombinedSystem.fmu", 3: "CombinedSystem_fmi3.fmu"}
 #: that an importer applying the sets of one name (Ecos) applies the plant's and the controller's
 PARAMETER_SET = "Transposition"
 
-_SSP_TYPE = {
-    "Real": "Real", "Float64": "Real", "Float32": "Real",
-    "Integer": "Integer", "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer", "UInt16": "Integer",
-    "Int32": "Integer", "UInt32": "Integer", "Int64": "Integer", "UInt64": "Integer",
-    "Boolean": "Boolean", "String": "String",
-}
+#: the SSP types the package is written with (Integer rather than Enumeration)
+AUTHORED_TYPES = ("Real", "Integer", "Boolean", "String")
+
+
+def _ssp_type(fmi_type: str) -> str | None:
+    kind = FMI_TO_SSP.get(fmi_type)
+    return kind if kind in AUTHORED_TYPES else None
 _ZIP_DATE = (2000, 1, 1, 0, 0, 0)   # fixed time stamps: the same inputs give the same archive
 
 
@@ -114,7 +115,7 @@ def fmu_parameter_values(info: _FmuInfo) -> dict[str, tuple[str, object]]:
     for v in info.variables("parameter"):
         if v.variability == "constant" or v.start is None or v.dimensions:
             continue
-        kind = _SSP_TYPE.get(v.type)
+        kind = _ssp_type(v.type)
         if kind is None:
             continue
         if kind == "Real":
@@ -172,7 +173,7 @@ def _wiring(plant: _FmuInfo, controller: _FmuInfo) -> _Wiring:
         raise AuthoringError(f"controller inputs without a plant output of the same name: {missing}")
     for n in to_plant + to_controller:
         a, b = (c_out[n], p_in[n]) if n in to_plant else (p_out[n], c_in[n])
-        if _SSP_TYPE.get(a.type) != _SSP_TYPE.get(b.type):
+        if _ssp_type(a.type) != _ssp_type(b.type):
             raise AuthoringError(f"connection {n}: types differ ({a.type} vs {b.type})")
     if not to_plant:
         raise AuthoringError("no controller output matches a plant input by name")
@@ -189,7 +190,7 @@ def _units(infos: list[_FmuInfo]) -> dict[str, object]:
 
 def _connector(parent, var, kind: str, units: dict) -> None:
     c = _el(parent, "ssd", "Connector", name=_check_name(var.name, "connector"), kind=kind)
-    kind_type = _SSP_TYPE.get(var.type)
+    kind_type = _ssp_type(var.type)
     if kind_type is None:
         raise AuthoringError(f"connector {var.name!r}: FMI type {var.type} has no SSP 1.0 equivalent here")
     unit = var.unit if (kind_type == "Real" and var.unit in units) else None

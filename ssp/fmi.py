@@ -8,6 +8,16 @@ _FMI2_ACCESSOR = {"Real": "Real", "Integer": "Integer", "Enumeration": "Integer"
                   "String": "String"}
 
 
+#: the SSP connector type (ssc:Real, ssc:Integer, ...) of each FMI 2 / FMI 3 variable type
+FMI_TO_SSP = {
+    "Real": "Real", "Float64": "Real", "Float32": "Real",
+    "Integer": "Integer", "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer", "UInt16": "Integer",
+    "Int32": "Integer", "UInt32": "Integer", "Int64": "Integer", "UInt64": "Integer",
+    "Enumeration": "Enumeration", "Boolean": "Boolean", "String": "String", "Binary": "Binary",
+    "Clock": "Clock",
+}
+
+
 def fmi_major(md) -> int:
     """The FMI major version of an fmpy model description: 2 for "2.0", 3 for "3.0"."""
     return int(md.fmiVersion.split(".")[0])

@@ -27,7 +27,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .reader import SSPError, _compatible, fmu_variables
+from .reader import SSPError, compatible_types, fmu_variables
 from .system import Component, Parameter, SystemDescription
 
 #: signals a component may lack: the connection is dropped (name prefix -> what happens then)
@@ -228,7 +228,7 @@ def check_fmu(interface: Interface, path: Path, bindings: dict[str, Parameter]) 
         if var is None:
             check.not_variables.append(name)
         elif not var.settable_before_init or var.causality not in ("parameter", "structuralParameter") \
-                or not _compatible(p.type, var.type):
+                or not compatible_types(p.type, var.type):
             check.not_settable.append(name)
         else:
             check.applied[name] = p

@@ -41,6 +41,7 @@ from typing import Any
 from lxml import etree
 
 from ..errors import PackageError
+from .fmi import FMI_TO_SSP
 from .schema import NS, PARSER, validate_tree
 from .system import Component, Connection, Connector, Parameter, SystemDescription, SystemDescriptionError
 
@@ -304,13 +305,6 @@ class _Var:
         return self.initial in ("exact", "approx")
 
 
-_FMI_TO_SSP = {
-    "Real": "Real", "Float64": "Real", "Float32": "Real",
-    "Integer": "Integer", "Int8": "Integer", "UInt8": "Integer", "Int16": "Integer", "UInt16": "Integer",
-    "Int32": "Integer", "UInt32": "Integer", "Int64": "Integer", "UInt64": "Integer",
-    "Enumeration": "Enumeration", "Boolean": "Boolean", "String": "String", "Binary": "Binary",
-    "Clock": "Clock",
-}
 
 
 @functools.lru_cache(maxsize=32)
@@ -323,7 +317,7 @@ def _fmu_variables_cached(path: str, mtime: float) -> dict[str, _Var]:
         initial = v.initial
         if initial is None and v.start is not None:
             initial = "exact"
-        out[v.name] = _Var(_FMI_TO_SSP.get(v.type, v.type), v.causality, v.variability, initial, v.unit)
+        out[v.name] = _Var(FMI_TO_SSP.get(v.type, v.type), v.causality, v.variability, initial, v.unit)
     return out
 
 
@@ -749,7 +743,7 @@ def _read(path: Path, root_dir: Path, variant: str | None, validate: bool, ctx: 
             elif not v.settable_before_init:
                 tree.warnings.append(f"{p.origin}: {comp.name}.{var} (causality {v.causality}, variability "
                                      f"{v.variability}) cannot be set before initialisation; ignored")
-            elif not _compatible(p.type, v.type):
+            elif not compatible_types(p.type, v.type):
                 tree.warnings.append(f"{p.origin}: {comp.name}.{var} is {v.type}, the binding gives "
                                      f"{p.type} {p.value!r}; ignored")
             else:
@@ -787,7 +781,8 @@ def _owner(name: str, components: dict[str, Component]) -> Component | None:
     return best
 
 
-def _compatible(given: str, variable: str) -> bool:
+def compatible_types(given: str, variable: str) -> bool:
+    """A connector or parameter of SSP type ``given`` may stand for an FMU variable of SSP type ``variable``."""
     if given == variable:
         return True
     return (given, variable) in {("Integer", "Enumeration"), ("Integer", "Real"), ("String", "Enumeration")}
