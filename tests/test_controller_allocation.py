@@ -69,3 +69,28 @@ def test_bad_failed_wheel_is_rejected(params):
     for bad in (-1, 4, 1.5, True):
         with pytest.raises(AllocationError, match="wheel.failed"):
             Allocator(params, bad)
+
+
+@pytest.mark.parametrize("impl", ["python", "c"])
+@pytest.mark.parametrize("euler", [(0.5, -0.4, 0.7), (-0.9, 0.3, -1.2)])
+def test_the_actuators_exert_the_commanded_inertial_wrench_at_a_large_attitude(params, impl, euler):
+    """The controller turns its inertial command [F_c; T_c] into the base frame (R^T) before allocating:
+    at a base attitude of tens of degrees the actuators' body wrench, turned back by R, is the command
+    to 1e-12 of its size (the allocation is exact, the test above). A frame change with R instead of
+    R^T misses it by |R - R^T| ~ 1 of the command, where the mission's small attitudes hide it."""
+    from satfmu.controller.base_controller import BaseController
+    from satfmu.controller.ccontroller import NativeController
+    from satfmu.controller.settings import ControllerSettings
+    from satfmu.plant.rotations import euler_xyz_to_matrix
+
+    settings = ControllerSettings.from_parameters(params, method=2)          # PD: the command is -G x
+    ctl = (BaseController if impl == "python" else NativeController)(settings, params)
+    ctl.initialize()
+    r = np.asarray(settings.base_desired_position, dtype=float) + [0.01, -0.02, 0.015]
+    out = ctl.step(0.0, r, np.array(euler), np.array([0.001, 0.0, -0.002]), np.array([0.0, 0.01, -0.02]))
+    F, T = actuator_wrench(params, out.thrust, out.wheel_tau)
+    R = euler_xyz_to_matrix(np.array(euler))
+    scale = np.max(np.abs(out.cmd))
+    assert scale > 1e-3
+    np.testing.assert_allclose(R @ F, out.cmd[:3], rtol=0, atol=1e-12 * scale)
+    np.testing.assert_allclose(R @ T, out.cmd[3:], rtol=0, atol=1e-12 * scale)
