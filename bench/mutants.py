@@ -42,7 +42,7 @@ class Mutant:
     @property
     def package(self) -> str:
         top = self.file.split("/", 1)[0]
-        return "C cores" if self.file.endswith((".c", ".h")) else top
+        return f"{top} (C)" if self.file.endswith((".c", ".h")) else top
 
 
 MUTANTS: tuple[Mutant, ...] = (
@@ -78,6 +78,10 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("plant: RK4(3)'s fourth stage from the second slope", "fmu_src/fmi/cosimulation.c",
            "{0.0, 0.0, 1.0}, {1.0 / 6.0, 1.0 / 3.0", "{0.0, 1.0, 0.0}, {1.0 / 6.0, 1.0 / 3.0",
            ("tests/test_plant_integration.py",)),
+    Mutant("plant: Dormand-Prince's fifth-order weight b3 off", "fmu_src/fmi/cosimulation.c",
+           "{35.0 / 384.0, 0.0, 500.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0, 0.0}",
+           "{35.0 / 384.0, 0.0, 501.0 / 1113.0, 125.0 / 192.0, -2187.0 / 6784.0, 11.0 / 84.0, 0.0}",
+           ("tests/test_plant_integration.py",)),
 )
 
 
@@ -103,10 +107,15 @@ def run(m: Mutant, keep: bool = False) -> tuple[str, float]:
         if text.count(m.old) != 1:
             return f"NOT APPLIED ({m.old!r} occurs {text.count(m.old)} times in {m.file})", 0.0
         path.write_text(text.replace(m.old, m.new))
+        # run from the scratch folder (not the copy's root, whose satfmu/ would shadow the mapped package)
         env = {**os.environ, "PYTHONPATH": str(scratch / "pkg"), "SATFMU_BUILD_DIR": str(scratch / "build")}
+        check = subprocess.run([sys.executable, "-c", "import satfmu.ssp.master as m; print(m.__file__)"],
+                               cwd=scratch, env=env, capture_output=True, text=True)
+        if not check.stdout.startswith(str(scratch)):
+            return f"ERROR: the copy is not the one imported ({check.stdout.strip()}{check.stderr[-300:]})", 0.0
         proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider",
                                *(str(src / t) if t.startswith("tests/") else t for t in m.tests)],
-                              cwd=src, env=env, capture_output=True, text=True, timeout=3600)
+                              cwd=scratch, env=env, capture_output=True, text=True, timeout=3600)
         if proc.returncode == 0:
             verdict = "survived" + (f" (equivalent: {m.equivalent})" if m.equivalent else "")
         elif proc.returncode == 1:

@@ -202,7 +202,7 @@ def test_noise_changes_the_cosimulation_reproducibly_with_its_seed(ssp):
     ra, rc = a.vector("plant.base.r"), c.vector("plant.base.r")
     assert np.max(np.abs(ra - rc)) > 1e-8
     d = np.max(np.abs(ra - nominal))
-    assert 1e-8 < d < 1e-5
+    assert 1e-6 < d < 9e-6           # the ~3 um estimate within a factor 3 (measured 2.2 um)
 
 
 class Instance:

@@ -41,10 +41,12 @@ def test_a_short_ffpd_run_completes_with_sound_metrics(ffpd_run):
     for key in METRIC_KEYS:
         assert key in m, key
     assert (m["master"], m["fmi_version"], m["step_s"]) == ("jacobi", 2, 0.01)
-    # the base starts at the desired pose; FF+PD keeps it within a fraction of a millimetre / degree
-    # (docs/reference-model.md §9.5: <= 0.06 mm, 0.06 deg over the whole mission)
+    # the base starts at the desired pose; FF+PD keeps it within the whole mission's maxima
+    # (docs/reference-model.md §9.5: <= 0.06 mm, 0.06 deg; Table 4: 0.052 mm, 0.056 deg), and the first
+    # 2 s (measured 0.026 mm, 0.0048 deg) are already a measurable part of them
     assert np.all(r.vector("plant.base.r")[0] == 0.0)
-    assert 0 < max(map(abs, m["base_pos_extreme_mm"])) < 0.1 and 0 < max(map(abs, m["base_att_extreme_deg"])) < 0.1
+    assert 0.005 < max(map(abs, m["base_pos_extreme_mm"])) < 0.052
+    assert 0.001 < max(map(abs, m["base_att_extreme_deg"])) < 0.056
     # thrusters push only and stay far below their 5 N; wheels below their 4 N m
     assert 0 < m["peak_thrust_N"] < 5.0 and 0 < m["peak_wheel_torque_Nm"] < 4.0
     F = np.column_stack([r[f"controller.thruster.F[{i}]"] for i in range(1, 13)])

@@ -113,6 +113,32 @@ def test_fixed_step_rk4_converges_with_order_4(plant_fmus):
     assert all(abs(o - 4.0) < 0.2 for o in orders), (errs, orders)
 
 
+@pytest.mark.parametrize("method, order", [(SOLVER_BS32, 3), (SOLVER_RK43, 4), (SOLVER_DP54, 5)])
+def test_each_error_controlled_method_propagates_with_its_order(plant_fmus, method, order):
+    """Each tableau's propagated solution has its order: with tolerances so loose (0.5) that every step is
+    accepted at the largest size, each communication step of T/n is one step of the method, so halving it
+    divides the error against a fine RK4 run (h = T/4096: ~3e-16 from the exact answer) by 2^order
+    (observed at 16, 32, 64 steps: 3.03, 2.98 / 4.04, 4.01 / 4.89, 4.93; errors 5e-6 .. 5e-12). The error control cannot hide a wrong stage here, as it can at the default
+    tolerances (a stage built from the wrong slope still meets 1e-10 with smaller steps)."""
+    T = 0.4
+
+    def final(n, solver):
+        p = Plant(plant_fmus[2], start={"dist.builtin": False, **solver, "base.w0[1]": 0.02, "base.v0[2]": 0.01})
+        p.set(Motion(10.0).inputs(0.0))              # once: the plant extrapolates the joints from t = 0
+        for _ in range(n):
+            p.step(T / n)
+        x = p.get(POSE)
+        p.free()
+        return x
+
+    ref = final(1, {"solver.method": SOLVER_RK4, "solver.h": T / 4096})
+    loose = {"solver.method": method, "solver.rtol": 0.5, "solver.atol": 0.5}
+    errs = [np.abs(final(n, loose) - ref).max() for n in (16, 32, 64)]
+    assert errs[-1] > 1e-12
+    orders = [math.log2(errs[i] / errs[i + 1]) for i in range(len(errs) - 1)]
+    assert all(abs(o - order) < 0.3 for o in orders), (errs, orders)
+
+
 def test_default_meets_the_1e9_goal_on_the_mission(plant_fmus):
     """The 60 s FF+PD mission (native controller, Jacobi, 10 ms): base position within 1e-9 m and attitude
     within 1e-9 rad of the tight reference (Dormand-Prince at rtol = atol = 1e-13, which is 5e-16 from the
