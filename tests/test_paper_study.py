@@ -71,6 +71,10 @@ def test_the_study_writes_its_tables_and_figures(study):
                                  "ffpd_comp", "pd_comp", "backstepping_comp", "ffpd_accel", "ffpd_wheelfail"}
     for name, m in doc["cases"].items():
         assert set(m) == set(doc["cases"]["ffpd"]), name
+    # the stored series are the main signals, compressed: the whole output well under 30 MB (measured
+    # 14 MB of runs for the 12 cases; every output of every run would be ~160 MB as .npz, 270 MB as CSV)
+    size = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
+    assert size < 30e6, f"{size / 1e6:.1f} MB"
     assert "| FF+PD | base position (mm) |" in (out / "table4.md").read_text()
     assert "| FF+PD | target position error (mm) | " in (out / "table4.md").read_text()
     assert "| 15 % |" in (out / "table5.md").read_text()
