@@ -1,10 +1,16 @@
-"""A small, version-neutral driver of FMI 2.0 and 3.0 FMUs on fmpy's low-level classes.
+"""A small, version-neutral driver of FMI 2.0 and 3.0 FMUs for the analysis.
 
 It opens a Model Exchange or Co-Simulation instance, sets start values before
 initialisation, and then gets and sets variables by name (scalar names such
 as ``base.r[1]``, or elements of FMI 3 arrays addressed the same way). Model
 Exchange instances are left in continuous-time mode, ready for
 set-states/get-derivatives; Co-Simulation instances in step mode.
+
+Loading, instantiating, the FMU's log and the conversion of a value to a
+variable's type are :mod:`satfmu.ssp.fmi`'s, as for the co-simulation master;
+this module adds what the analysis needs: names resolved to value references
+(FMI 3 array elements too), Model Exchange states and derivatives, and
+directional derivatives.
 """
 from __future__ import annotations
 
@@ -17,10 +23,8 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Model, FMU2Slave
-from fmpy.fmi3 import FMU3Model, FMU3Slave
 
-from satfmu.ssp.fmi import accessor, fmi_major
+from satfmu.ssp.fmi import INTERFACES, FMULog, accessor, convert, fmi_major, instantiate, interface_of
 
 from ..errors import FMUError  # the error family's kind, raised (and re-exported) here
 
@@ -95,29 +99,21 @@ class Instance:
         path = Path(path)
         if not path.is_file():
             raise FMUError(f"{path}: no such FMU (build it with `satfmu build`)")
-        if interface not in ("ME", "CS"):
+        if interface not in INTERFACES:
             raise FMUError(f"interface: 'ME' or 'CS', got {interface!r}")
         self.md = read_model_description(str(path))
         self.version = fmi_major(self.md)
-        if self.version not in (2, 3):
-            raise FMUError(f"{path}: FMI {self.md.fmiVersion} is not supported (FMI 2.0 or 3.0)")
-        iface = self.md.modelExchange if interface == "ME" else self.md.coSimulation
-        if iface is None:
-            raise FMUError(f"{path}: the FMU has no {'Model Exchange' if interface == 'ME' else 'Co-Simulation'} "
-                           "interface")
-        self.interface_description = iface
+        self.interface_description = interface_of(self.md, interface, str(path))
         self.interface = interface
         self.path = path
         self.vars = VariableIndex(self.md)
         self.time = float(start_time)
         self._unzipdir = extract(str(path))
-        cls = {(2, "ME"): FMU2Model, (2, "CS"): FMU2Slave, (3, "ME"): FMU3Model, (3, "CS"): FMU3Slave}
-        kw = dict(guid=self.md.guid, unzipDirectory=self._unzipdir, modelIdentifier=iface.modelIdentifier,
-                  instanceName=instance_name)
+        #: the FMU's last log messages (kept, not printed)
+        self.log = FMULog()
         self._alive = False
         try:
-            self.fmu = cls[(self.version, interface)](**kw)     # loads the binary: may fail too
-            self.fmu.instantiate()
+            self.fmu = instantiate(self.md, self._unzipdir, interface, instance_name, self.log, logging_on=False)
             self._alive = True
             if self.version == 2:
                 self.fmu.setupExperiment(startTime=self.time)
@@ -173,6 +169,7 @@ class Instance:
             except Exception:
                 pass
             self.fmu.freeInstance()
+            self.log.release()
             self._alive = False
         if getattr(self, "_unzipdir", None):
             shutil.rmtree(self._unzipdir, ignore_errors=True)
@@ -193,19 +190,24 @@ class Instance:
         accessor(self.fmu, self.version, typ, "set")([vr], values)
 
     def set(self, values: dict):
-        """Set variables by name: {name: value} (Boolean and Integer variables take bool/int)."""
+        """Set variables by name.
+
+        Parameters
+        ----------
+        values : dict
+            ``{name: value}``; each value is converted to its variable's type and checked against its
+            range (:func:`satfmu.ssp.fmi.convert`); floating-point values must be finite.
+
+        Raises
+        ------
+        FMUError
+            An unknown name, or a value that is not one of its variable's type, not finite or out of range.
+        """
         arrays: dict[int, tuple[Ref, dict]] = {}
         real_vrs, real_values = [], []
         for name, value in values.items():
             ref = self.vars.ref(name)
-            if ref.type in _REALS:
-                value = float(value)
-                if not math.isfinite(value):
-                    raise FMUError(f"{name}: value must be finite, got {value!r}")
-            elif ref.type == "Boolean":
-                value = bool(value)
-            else:
-                value = int(value)
+            value = convert(ref.variable, value, name, finite=True)     # a VariableValueError is an FMUError
             if ref.index is None and ref.type in _REALS:
                 real_vrs.append(ref.vr)
                 real_values.append(value)

@@ -22,14 +22,14 @@ import tempfile
 import time
 from pathlib import Path
 
-from satfmu.analysis.montecarlo import DEFAULT_CAMPAIGN, Campaign, _Cluster, run_campaign
+from satfmu.analysis.montecarlo import DEFAULT_CAMPAIGN, Campaign, Cluster, run_campaign
 from satfmu.ssp.cases import CONTROLLERS, DEFAULT_CONTROLLER
 from satfmu.ssp.run import default_ssp
 
 
 def campaign_times(ssp: Path, workers: int, runs: int, stop: float, controller: str) -> dict:
     t0 = time.perf_counter()
-    cluster = _Cluster(None, workers)
+    cluster = Cluster(None, workers)
     out = {"startup_s": time.perf_counter() - t0}
     try:
         with tempfile.TemporaryDirectory(prefix="satfmu_bench_mc_") as tmp:

@@ -1,8 +1,9 @@
 """ctypes binding of the C dynamics core (``fmu_src/core/satdyn.c``).
 
 The shared library is built on demand with the project's compiler helper
-(:mod:`satfmu.fmu_src.cc`) into ``$SATFMU_BUILD_DIR/lib/libsatdyn.so``
-(default ``<repo>/build``) and rebuilt when a source is newer.
+(:mod:`satfmu.fmu_src.cc`) into ``lib/libsatdyn.so`` of the build folder
+(:func:`satfmu.fmu_src.build_dir`) and rebuilt when a source is newer; the
+sources' folder is :data:`satfmu.fmu_src.CORE_DIR`.
 
 :class:`CoreModel` holds one C model and its workspace. Its methods have the
 signatures and results of the numpy reference (:mod:`satfmu.plant.newton_euler`,
@@ -19,13 +20,13 @@ C ``sat_params`` fields (by their C path, e.g. ``arm_a_link[6].inertia[8]``);
 from __future__ import annotations
 
 import ctypes
-import os
 import re
 import threading
 from pathlib import Path
 
 import numpy as np
 
+from ..fmu_src import CORE_DIR, build_dir
 from .kinematics import Pose
 from .newton_euler import BaseMotion
 from .parameters import ParameterError, Parameters, load_parameters
@@ -34,8 +35,6 @@ NA, NB = 7, 10
 NQ = NA + NB
 NB_SEG, NB_UJ = 5, 6
 
-_PACKAGE_ROOT = Path(__file__).resolve().parents[1]
-CORE_DIR = _PACKAGE_ROOT / "fmu_src" / "core"
 #: the dynamics core and the controller numerics on it (satctl), one shared library
 CORE_SOURCES = (CORE_DIR / "satdyn.c", CORE_DIR / "satctl.c")
 CORE_HEADERS = (CORE_DIR / "satdyn.h", CORE_DIR / "satctl.h")
@@ -176,12 +175,6 @@ def to_sat_params(params: Parameters) -> SatParams:
 # --------------------------------------------------------------------------
 # building and loading the shared library
 # --------------------------------------------------------------------------
-
-def build_dir() -> Path:
-    """``$SATFMU_BUILD_DIR`` or ``<repo>/build``."""
-    env = os.environ.get("SATFMU_BUILD_DIR")
-    return Path(env) if env else _PACKAGE_ROOT / "build"
-
 
 def library_path() -> Path:
     return build_dir() / "lib" / LIBRARY_NAME

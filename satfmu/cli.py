@@ -46,7 +46,7 @@ COMMANDS: list = [
     "satfmu.ssp.cli:register_validate",
     "satfmu.analysis.report:register",
     "satfmu.analysis.paper:register",
-    "satfmu.analysis.montecarlo:register",
+    "satfmu.analysis.montecarlo.cli:register",
 ]
 
 

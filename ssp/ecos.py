@@ -55,6 +55,7 @@ import numpy as np
 
 from ..errors import FMUError
 from .cases import CONTROLLER
+from .fmi import VariableValueError, convert, fmi_major
 from .reader import DEFAULT_VARIANT, read_ssp
 from .results import Result
 
@@ -219,6 +220,7 @@ def run_ecos_fmu(fmu: str | Path, record: list[str], step: float, stop: float, s
     ecospy = _ecospy()
     n = _steps(start_time, stop, step)
     fmu = Path(fmu).resolve()
+    typed = _typed_start(fmu, start or {})
     log = _EcosLog({str(fmu): instance})
     with log.captured():
         load0 = _time.perf_counter()
@@ -227,7 +229,7 @@ def run_ecos_fmu(fmu: str | Path, record: list[str], step: float, stop: float, s
             structure.add_model(instance, str(fmu))
             if start:
                 # Ecos's parameter sets name variables "instance::variable" (a plain name is dropped silently)
-                structure.add_parameter_set("start", {f"{instance}::{k}": _plain(v) for k, v in start.items()})
+                structure.add_parameter_set("start", {f"{instance}::{k}": v for k, v in typed.items()})
             sim = ecospy.EcosSimulation(step_size=float(step), structure=structure)
         except Exception as exc:
             log.check("while loading")
@@ -249,15 +251,24 @@ def run_ecos_fmu(fmu: str | Path, record: list[str], step: float, stop: float, s
     return Result(times, list(record), data, info)
 
 
-def _plain(value):
-    """A start value as ecospy's parameter set takes it: bool, int, float or str."""
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, str):
-        return value
-    return float(value)
+def _typed_start(fmu: Path, start: dict) -> dict:
+    """Start values as ecospy's parameter set takes them: each converted to its variable's type (bool, int,
+    float or str, :func:`.fmi.convert`), which selects the FMI setter Ecos calls."""
+    if not start:
+        return {}
+    from fmpy import read_model_description
+
+    variables = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
+    typed = {}
+    for name, value in start.items():
+        var = variables.get(name)
+        if var is None:
+            raise EcosError(f"{fmu.name}: no variable {name!r} to give a start value")
+        try:
+            typed[name] = convert(var, value, name)
+        except VariableValueError as exc:
+            raise EcosError(f"{fmu.name}: {exc}") from None
+    return typed
 
 
 def _binding_sets(ssd: Path, root: Path) -> dict[str, list[str]]:
@@ -350,7 +361,5 @@ def run_ecos(ssp: str | Path, variant: str = DEFAULT_VARIANT, step: float | None
 
 def _fmi_major(fmu: Path) -> int:
     from fmpy import read_model_description
-
-    from .fmi import fmi_major
 
     return fmi_major(read_model_description(str(fmu)))

@@ -15,7 +15,8 @@ point at t_0. Row k of the result holds every Real output read at t_k.
 The hot loop uses arrays built once: the output values of all components live in one float64
 vector whose slices fmi2GetReal / fmi3GetFloat64 fill directly, input values are gathered from it
 by index (or passed as a slice when they are contiguous). The loop itself runs in C
-(``master_loop.c``, compiled on first use into the build folder's ``lib/``): one call per chunk of
+(``master_loop.c``, compiled on first use into the build folder's ``lib/``; its ctypes side is
+:mod:`.master_loop`): one call per chunk of
 steps calls the FMUs' set, doStep and get functions through their addresses and records the rows,
 so a communication step costs the FMUs' time plus well under a microsecond; between chunks Python
 updates the progress bar and sees Ctrl-C. ``loop="python"`` (or ``SATFMU_MASTER_LOOP=python``)
@@ -23,6 +24,13 @@ runs the same loop in Python through ctypes prototypes; both give the same resul
 A status above Warning or a non-finite output stops the run with a :class:`MasterError` that
 names the component, the variable (when it is known), the time and the FMI status, and carries
 the partial :class:`Result`.
+
+Loading and instantiating the FMUs, their logs and the conversion of parameter values are
+:mod:`.fmi`'s. The module is longer than the project's ~450 lines because the master algorithm is
+one state machine (instantiate or reset, parameters, initialisation, the loop in C or Python,
+failures turned into messages with the partial result, the private temporary folders its
+extractions live in) whose parts share the slots and the signal vector; split, each part would
+reach into the others' private state.
 """
 from __future__ import annotations
 
@@ -32,13 +40,11 @@ import math
 import os
 import re
 import shutil
-import threading
 import signal
 import tempfile
 import time as _time
 import weakref
-from collections import deque
-from ctypes import CFUNCTYPE, c_bool, c_double, c_int, c_int32, c_int64, c_size_t, c_uint32, c_void_p
+from ctypes import c_bool, c_double, c_uint32, c_void_p
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable
@@ -46,24 +52,15 @@ from typing import Any, Callable, Iterable
 import numpy as np
 
 from ..errors import FMUError
-from .fmi import accessor, fmi_major
+from .fmi import FMULog, VariableValueError, accessor, convert, fmi_major, instantiate, interface_of, status_name
+from .master_loop import (IN_CONTIGUOUS, IN_GATHER, IN_NONE, IN_TRANSFORM, KERNEL_KINDS, KernelFailure, KernelSlot,
+                          fmi_function, kernel_library)
 from .results import Result
 from .system import SystemDescription
 
 ALGORITHMS = ("jacobi", "gauss-seidel")
 #: the hot loop: "c" (master_loop.c) or "python"
 LOOPS = ("c", "python")
-_STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
-
-
-def _status_label(status: int) -> str:
-    return _STATUS[status] if 0 <= status < len(_STATUS) else f"status {status}"
-
-
-def status_name(fmi: int, status: int) -> str:
-    return f"fmi{fmi}{_status_label(status)}"
-
-
 class MasterError(FMUError):
     """A co-simulation stopped: FMU error, non-finite value, or a system the master cannot run."""
 
@@ -89,97 +86,6 @@ class _Failure(Exception):
         self.slot, self.kind, self.call, self.status, self.t, self.nonfinite = slot, kind, call, status, t, nonfinite
 
 
-# --------------------------------------------------------------------------
-# FMU log messages: one process-wide FMI 2 logger (fmpy's variadic proxy keeps a single target),
-# dispatched on the componentEnvironment pointer; FMI 3 gets a closure per instance
-# --------------------------------------------------------------------------
-
-_LOGS: dict[int, deque] = {}
-_next_env = [1]
-
-
-def _fmi2_logger(env, instance_name, status, category, message):
-    log = _LOGS.get(env or 0)
-    if log is not None:
-        log.append((status, (category or b"").decode("utf-8", "replace"),
-                    (message or b"").decode("utf-8", "replace")))
-
-
-_FMI2_LOGGER = None
-
-
-def _fmi2_callbacks(env: int):
-    from fmpy import calloc, free
-    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                           fmi2CallbackLoggerTYPE)
-    from fmpy.logging import addLoggerProxy
-
-    global _FMI2_LOGGER
-    if _FMI2_LOGGER is None:
-        _FMI2_LOGGER = (fmi2CallbackLoggerTYPE(_fmi2_logger), fmi2CallbackAllocateMemoryTYPE(calloc),
-                        fmi2CallbackFreeMemoryTYPE(free))
-    cb = fmi2CallbackFunctions()
-    cb.logger, cb.allocateMemory, cb.freeMemory = _FMI2_LOGGER
-    cb.componentEnvironment = env
-    addLoggerProxy(ctypes.byref(cb))   # formats the variadic message, then calls _fmi2_logger
-    return cb
-
-
-# --------------------------------------------------------------------------
-# one component
-# --------------------------------------------------------------------------
-
-# --------------------------------------------------------------------------
-# the hot loop in C (master_loop.c)
-# --------------------------------------------------------------------------
-
-class _KernelSlot(ctypes.Structure):
-    """master_loop.c sm_slot."""
-    _fields_ = [("fmi", c_int32), ("in_mode", c_int32), ("instance", c_void_p), ("set_fn", c_void_p),
-                ("get_fn", c_void_p), ("step_fn", c_void_p), ("n_in", c_int64), ("n_out", c_int64),
-                ("in_vr", c_void_p), ("in_src", c_void_p), ("in_fac", c_void_p), ("in_off", c_void_p),
-                ("in_buf", c_void_p), ("in_first", c_int64), ("out_vr", c_void_p), ("out0", c_int64),
-                ("step_s", c_double), ("io_s", c_double)]
-
-
-class _KernelFailure(ctypes.Structure):
-    """master_loop.c sm_failure."""
-    _fields_ = [("k", c_int64), ("slot", c_int32), ("kind", c_int32), ("status", c_int32), ("nonfinite", c_int32),
-                ("t", c_double)]
-
-
-_IN_NONE, _IN_CONTIGUOUS, _IN_GATHER, _IN_TRANSFORM = range(4)
-_KERNEL_KINDS = {1: "set", 2: "step", 3: "get", 4: "terminate"}
-_KERNEL = {}
-_KERNEL_LOCK = threading.Lock()
-_KERNEL_SOURCE = Path(__file__).with_name("master_loop.c")
-
-
-def kernel_library() -> ctypes.CDLL:
-    """master_loop.c as a shared library, compiled into ``<build>/lib`` when missing or older than
-    its source (the project's compiler driver, fmu_src/cc.py), loaded once per process."""
-    from satfmu.fmu_src.cc import compile_shared, needs_rebuild
-    from satfmu.plant.cdynamics import build_dir
-
-    with _KERNEL_LOCK:
-        path = build_dir() / "lib" / "libsatmaster.so"
-        lib = _KERNEL.get(path)
-        if lib is None:
-            if needs_rebuild(path, (_KERNEL_SOURCE,)):
-                compile_shared([_KERNEL_SOURCE], path, extra_flags=["-fvisibility=hidden"], libraries=())
-            lib = ctypes.CDLL(str(path))
-            lib.sm_run.restype = c_int
-            lib.sm_run.argtypes = [c_void_p, c_int32, c_void_p, c_double, c_double, c_int64, c_int64, c_int32,
-                                   c_void_p, c_int64, c_void_p, c_void_p]
-            for name, cls in (("sm_slot_size", _KernelSlot), ("sm_failure_size", _KernelFailure)):
-                getattr(lib, name).restype = c_size_t
-                if getattr(lib, name)() != ctypes.sizeof(cls):
-                    raise RuntimeError(f"{path}: {name[:-5]} is {getattr(lib, name)()} bytes in C but "
-                                       f"{ctypes.sizeof(cls)} in {__name__}: rebuild it")
-            _KERNEL[path] = lib
-        return lib
-
-
 def _call_text(s: "_Slot", kind: str, t: float, h: float, nonfinite: bool = False) -> str:
     """The failing call as the error message names it."""
     if kind == "set":
@@ -193,16 +99,6 @@ def _call_text(s: "_Slot", kind: str, t: float, h: float, nonfinite: bool = Fals
     return text + " asked to terminate the simulation" if kind == "terminate" else text
 
 
-_P_RW2 = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p)
-_P_STEP2 = CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
-_P_RW3 = CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p, c_size_t)
-_P_STEP3 = CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_bool, c_void_p, c_void_p, c_void_p, c_void_p)
-
-
-def _raw(fmu, name: str, proto):
-    return proto(ctypes.cast(getattr(fmu.dll, name), c_void_p).value)
-
-
 @dataclass
 class _Slot:
     name: str
@@ -213,8 +109,7 @@ class _Slot:
     parameters: dict
     fmu: Any = None
     instance: int | None = None
-    env: int = 0
-    log: deque = field(default_factory=lambda: deque(maxlen=20))
+    log: FMULog = field(default_factory=FMULog)
     variables: dict | None = None
     state: str = "none"    # none | instantiated | configured | initialising | stepping | terminated | failed
     # outputs: Real outputs, read into v[out0 : out0 + n_out]
@@ -232,7 +127,7 @@ class _Slot:
     push: Callable = None
     step: Callable = None
     pull: Callable = None
-    kernel: Any = None                  # the _KernelSlot of master_loop.c
+    kernel: Any = None                  # the KernelSlot of master_loop.c
     calls_s: float = 0.0                # wall time inside set/get calls
     step_s: float = 0.0                 # wall time inside doStep
 
@@ -242,9 +137,7 @@ class _Slot:
 
     def log_text(self, last: int = 5) -> str:
         """The FMU's last messages, warnings and errors only if there are any."""
-        msgs = [m for m in self.log if m[0] >= 1] or list(self.log)
-        msgs = msgs[-last:]
-        return "; ".join(f"[{_status_label(s)}] {m.strip()}" for s, _, m in msgs)
+        return self.log.text(last)
 
 
 class Master:
@@ -284,11 +177,11 @@ class Master:
                 md = read_model_description(str(comp.path))
             except Exception as exc:
                 raise MasterError(f"component {name!r}: cannot read {comp.path} ({exc})") from None
-            if md.coSimulation is None:
-                raise MasterError(f"component {name!r}: {comp.path.name} has no Co-Simulation interface")
+            try:
+                interface_of(md, "CS", f"component {name!r}: {comp.path.name}")
+            except FMUError as exc:
+                raise MasterError(str(exc), component=name) from None
             fmi = fmi_major(md)
-            if fmi not in (2, 3):
-                raise MasterError(f"component {name!r}: FMI {md.fmiVersion} is not supported (FMI 2 and 3 only)")
             unzipdir = self._tmp / f"{len(self._slots)}_{_safe(name)}"   # the index: names never collide
             extract(str(comp.path), unzipdir=str(unzipdir))
             self._slots.append(_Slot(name, comp.path, md, fmi, unzipdir, dict(comp.parameters)))
@@ -350,29 +243,9 @@ class Master:
     # -- instances ---------------------------------------------------------------------------
 
     def _instantiate(self, s: _Slot) -> None:
-        from fmpy.fmi2 import FMU2Slave
-        from fmpy.fmi3 import FMU3Slave
-
-        kwargs = dict(guid=s.md.guid, unzipDirectory=str(s.unzipdir),
-                      modelIdentifier=s.md.coSimulation.modelIdentifier, instanceName=s.name)
-        s.env = _next_env[0]
-        _next_env[0] += 1
-        _LOGS[s.env] = s.log
         with _HeldInterrupts():
             try:
-                if s.fmi == 2:
-                    s.fmu = FMU2Slave(**kwargs)
-                    s._callbacks = _fmi2_callbacks(s.env)
-                    s.fmu.instantiate(callbacks=s._callbacks, loggingOn=True)
-                else:
-                    s.fmu = FMU3Slave(**kwargs)
-                    log = s.log
-
-                    def log_message(env, status, category, message, log=log):
-                        log.append((status, (category or b"").decode("utf-8", "replace"),
-                                    (message or b"").decode("utf-8", "replace")))
-
-                    s.fmu.instantiate(loggingOn=True, logMessage=log_message)
+                s.fmu = instantiate(s.md, s.unzipdir, "CS", s.name, s.log)
             except Exception as exc:
                 _reraise_interrupt(s)
                 raise MasterError(f"component {s.name!r}: instantiation of {s.path.name} failed ({exc}); "
@@ -420,9 +293,9 @@ class Master:
         fmi = s.fmi
 
         if fmi == 2:
-            set_ = _raw(s.fmu, "fmi2SetReal", _P_RW2)
-            get_ = _raw(s.fmu, "fmi2GetReal", _P_RW2)
-            step_ = _raw(s.fmu, "fmi2DoStep", _P_STEP2)
+            set_ = fmi_function(s.fmu, "fmi2SetReal")
+            get_ = fmi_function(s.fmu, "fmi2GetReal")
+            step_ = fmi_function(s.fmu, "fmi2DoStep")
 
             def do_set():
                 return set_(inst, in_vr_addr, n_in, buf_addr)
@@ -437,9 +310,9 @@ class Master:
                 if st > 1:
                     raise _Failure(s, "step", _call_text(s, "step", t, h), st, t)
         else:
-            set_ = _raw(s.fmu, "fmi3SetFloat64", _P_RW3)
-            get_ = _raw(s.fmu, "fmi3GetFloat64", _P_RW3)
-            step_ = _raw(s.fmu, "fmi3DoStep", _P_STEP3)
+            set_ = fmi_function(s.fmu, "fmi3SetFloat64")
+            get_ = fmi_function(s.fmu, "fmi3GetFloat64")
+            step_ = fmi_function(s.fmu, "fmi3DoStep")
             flags = (c_bool * 3)()
             last = c_double()
             s._keep += (flags, last)
@@ -493,9 +366,9 @@ class Master:
         # the same component for master_loop.c
         src64 = src.astype(np.int64)
         s._keep += (src64, fac, off)
-        s.kernel = _KernelSlot(
-            fmi=fmi, in_mode=(_IN_NONE if not n_in else _IN_CONTIGUOUS if contiguous else
-                              _IN_TRANSFORM if transform else _IN_GATHER),
+        s.kernel = KernelSlot(
+            fmi=fmi, in_mode=(IN_NONE if not n_in else IN_CONTIGUOUS if contiguous else
+                              IN_TRANSFORM if transform else IN_GATHER),
             instance=inst, set_fn=ctypes.cast(set_, c_void_p).value, get_fn=ctypes.cast(get_, c_void_p).value,
             step_fn=ctypes.cast(step_, c_void_p).value, n_in=n_in, n_out=n_out, in_vr=in_vr_addr,
             in_src=src64.ctypes.data, in_fac=fac.ctypes.data, in_off=off.ctypes.data, in_buf=buf.ctypes.data,
@@ -516,18 +389,9 @@ class Master:
                 raise MasterError(f"component {s.name!r} has no variable {name!r} (set by {origin}){hint}",
                                   component=s.name, variable=name)
             try:
-                value = _convert(var, p.value)
-            except (TypeError, ValueError):
-                raise MasterError(f"{s.name}.{name} is {var.type}; {p.value!r} ({origin}) is not a valid value",
-                                  component=s.name, variable=name) from None
-            for bound, below in ((var.min, True), (var.max, False)):
-                if bound is None or isinstance(value, (bool, str)):
-                    continue
-                limit = float(bound)
-                if (value < limit) if below else (value > limit):
-                    side = "below its minimum" if below else "above its maximum"
-                    raise MasterError(f"{s.name}.{name} = {value!r} ({origin}) is {side} {bound}",
-                                      component=s.name, variable=name)
+                value = convert(var, p.value, f"{s.name}.{name}", origin)
+            except VariableValueError as exc:
+                raise MasterError(str(exc), component=s.name, variable=name) from None
             if name in overrides:
                 applied[f"{s.name}.{name}"] = value
             try:
@@ -707,11 +571,11 @@ class Master:
     def _loop_c(self, rows, n, t0, h, gauss_seidel, progress, description) -> int:
         """The loop of :meth:`_loop` in master_loop.c, one call per chunk of steps."""
         slots = self._slots
-        arr = (_KernelSlot * len(slots))()
+        arr = (KernelSlot * len(slots))()
         for i, s in enumerate(slots):
             arr[i] = s.kernel
             arr[i].step_s = arr[i].io_s = 0.0
-        failure = _KernelFailure()
+        failure = KernelFailure()
         record = self._record
         rec = None if record is None else np.ascontiguousarray(record, dtype=np.int64)
         n_cols = rows.shape[1]
@@ -729,7 +593,7 @@ class Master:
                 if run(*args, k0, k1, *tail):
                     self._k = int(failure.k)
                     s = slots[failure.slot]
-                    kind = _KERNEL_KINDS[failure.kind]
+                    kind = KERNEL_KINDS[failure.kind]
                     status = None if failure.status < 0 else int(failure.status)
                     raise _Failure(s, "step" if kind == "terminate" else kind,
                                    _call_text(s, kind, failure.t, h, bool(failure.nonfinite)), status, failure.t,
@@ -841,7 +705,7 @@ class Master:
             fmu.freeInstance()
         except Exception:
             pass
-        _LOGS.pop(s.env, None)
+        s.log.release()
 
     def _overrides(self, parameters: dict) -> dict:
         from .system import Parameter
@@ -982,7 +846,7 @@ def _cleanup(slots: list, tmp: str) -> None:
                 fmu.freeInstance()
             except Exception:
                 pass
-            _LOGS.pop(s.env, None)
+            s.log.release()
     shutil.rmtree(tmp, ignore_errors=True)
 
 
@@ -1039,25 +903,6 @@ def _variable(slot: "_Slot", name: str):
     if slot.variables is None:
         slot.variables = {v.name: v for v in slot.md.modelVariables}
     return slot.variables.get(name)
-
-
-def _convert(var, value):
-    t = var.type
-    if t in ("Real", "Float64", "Float32"):
-        if isinstance(value, bool):
-            raise TypeError(value)
-        return float(value)
-    if t == "Boolean":
-        if isinstance(value, str):
-            if value.lower() not in ("true", "false", "1", "0"):
-                raise ValueError(value)
-            return value.lower() in ("true", "1")
-        return bool(value)
-    if t == "String":
-        return str(value)
-    if isinstance(value, bool) or float(value) != int(float(value)):
-        raise ValueError(value)
-    return int(float(value))
 
 
 def _status_of(exc: Exception, fmi: int) -> str | None:

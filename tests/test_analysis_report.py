@@ -15,11 +15,26 @@ REQUIRED = ["gain_margin", "gain_margin_db", "phase_crossover_rad_s", "phase_mar
             "delay_margin_s", "Ms", "Mt", "bandwidth_rad_s", "zeta", "wn_rad_s"]
 
 
+#: a folder name with HTML's metacharacters: the --params file's path is shown in the page
+ODD_FOLDER = "p<b>&\"'"
+
+
 @pytest.fixture(scope="module")
-def report(plant_fmus, tmp_path_factory):
+def params_file(tmp_path_factory):
+    """A --params file in ODD_FOLDER that states the reference base mass (so the analysed set is the reference)."""
+    folder = tmp_path_factory.mktemp("params") / ODD_FOLDER
+    folder.mkdir()
+    path = folder / "set.json"
+    path.write_text(json.dumps({"plant.base.mass": load_parameters().base.mass}))
+    return path
+
+
+@pytest.fixture(scope="module")
+def report(plant_fmus, params_file, tmp_path_factory):
     out = tmp_path_factory.mktemp("analysis")
     fmu_dir = plant_fmus[2].parent
-    assert main(["analyze", "--out", str(out), "--fmu-dir", str(fmu_dir), "--mission-times", "0", "12.68"]) == 0
+    assert main(["analyze", "--out", str(out), "--fmu-dir", str(fmu_dir), "--mission-times", "0", "12.68",
+                 "--params", str(params_file)]) == 0
     return out, json.loads((out / "analysis.json").read_text())
 
 
@@ -40,6 +55,23 @@ def test_report_and_figures_are_written(report):
     # self-contained: every figure embedded, no external references
     assert html.count("data:image/png;base64,") == len(doc["figures"])
     assert "src=\"http" not in html and "href=" not in html
+
+
+def test_the_page_escapes_what_it_shows(report, params_file):
+    """The --params path, with < > & " ', is text in the page: escaped in the source, itself in the parsed
+    page (the assumptions table's 'parameter set' row), and no stray markup from it."""
+    import lxml.html
+
+    out, doc = report
+    text = (out / "analysis.html").read_text(encoding="utf-8")
+    assert doc["parameter_file"] == str(params_file)
+    assert str(params_file) not in text
+    assert "p&lt;b&gt;&amp;&#34;&#39;" in text
+    page = lxml.html.fromstring(text)
+    cells = {row[0].text_content(): row[1].text_content() for row in page.iter("tr") if len(row) == 2}
+    mass = load_parameters().base.mass
+    assert cells["parameter set"] == f"{params_file}; settings: plant.base.mass = {mass}"
+    assert len(page.findall(".//b")) == 1       # the template's own bold sentence, none from the path
 
 
 def test_json_has_a_finite_margin_for_every_channel(report):

@@ -405,7 +405,7 @@ def synthetic_runs(drawn: list[str], methods, n: int = 40) -> list[dict]:
 
 
 def test_montecarlo_figures(checked, monkeypatch, tmp_path):
-    from satfmu.analysis.montecarlo_report import figures
+    from satfmu.analysis.montecarlo.report import figures
 
     drawn = ([f"controller.model.armA.mass_error[{i}]" for i in range(1, 8)]
              + [f"controller.sensor.r_bias[{i}]" for i in (1, 2, 3)]

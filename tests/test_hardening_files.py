@@ -270,7 +270,7 @@ def test_a_corrupt_campaign_json_in_the_output_folder_is_named(files, content, e
     (files / "campaign.json").write_bytes(content)
     (files / "runs.csv").write_text("index,method\n")
     with pytest.raises(CampaignError, match=f"^{files / 'campaign.json'}: {expected}.*use --fresh") as info:
-        mc._check_folder(files, _prepared(), fresh=False)
+        mc.check_folder(files, _prepared(), fresh=False)
     assert "\n" not in str(info.value)
     assert (files / "campaign.json").read_bytes() == content      # not overwritten by the refused resume
     with pytest.raises(CampaignError, match=expected):

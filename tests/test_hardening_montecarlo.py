@@ -40,7 +40,7 @@ from pathlib import Path
 from satfmu.analysis import montecarlo as mc
 data = Path(sys.argv[1]).read_bytes()
 sha = hashlib.sha256(data).hexdigest()
-path = mc._package(sha, data)
+path = mc.package_copy(sha, data)
 assert path.read_bytes() == data
 print(path)
 print(oct(path.parent.stat().st_mode & 0o777))

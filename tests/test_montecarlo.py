@@ -1,4 +1,4 @@
-"""Monte Carlo campaigns (analysis/montecarlo.py): draws reproducible per (seed, index), the same rows on
+"""Monte Carlo campaigns (analysis/montecarlo/): draws reproducible per (seed, index), the same rows on
 one Dask worker and on two, a run replayed alone matches its row, a run with an impossible parameter
 is recorded as failed while the others complete, an extended or killed campaign resumes without
 redoing finished runs, and the summary's statistics are those of runs.csv. Short runs (2 s) and few

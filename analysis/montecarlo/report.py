@@ -1,4 +1,4 @@
-"""Statistics, figures and the Markdown summary of a Monte Carlo campaign (analysis/montecarlo.py).
+"""Statistics, figures and the Markdown summary of a Monte Carlo campaign.
 
 Everything is computed from ``runs.csv`` alone, so a resumed or extended campaign is summarised
 over all its rows (those with an index below the campaign's ``runs``):
@@ -23,8 +23,9 @@ import numpy as np
 
 from satfmu.ssp.cases import METHOD_LABELS
 
-from .montecarlo import SENSOR_SEED, Prepared, read_runs
-from .plotting import pyplot, save
+from ..plotting import pyplot, save
+from .campaign import SENSOR_SEED
+from .runs import Prepared, read_runs
 
 #: the metrics summarised (scalars of runs.csv) with their labels
 SUMMARY_METRICS = {
@@ -59,7 +60,18 @@ def _shown(drawn: list[str]) -> list[str]:
 
 
 def statistics(values: np.ndarray) -> dict:
-    """mean, std (ddof 1), p95, p99, max and n of the finite values (None when there are none)."""
+    """mean, std (ddof 1), p95, p99, max and n of the finite values (None when there are none).
+
+    Parameters
+    ----------
+    values : array_like
+        The values; NaN and infinities are left out.
+
+    Returns
+    -------
+    dict
+        ``n``, ``mean``, ``std`` (0 for one value), ``p95``, ``p99`` (linear interpolation), ``max``.
+    """
     x = np.asarray(values, dtype=float)
     x = x[np.isfinite(x)]
     if not x.size:
@@ -88,7 +100,25 @@ def _correlations(ok: list[dict], metric: str, params: list[str]) -> dict:
 
 
 def summarize(rows: list[dict], methods, drawn: list[str]) -> dict:
-    """The content of summary.json from the rows of runs.csv."""
+    """The content of summary.json from the rows of runs.csv.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The rows (``read_runs``).
+    methods : sequence of str
+        The campaign's methods, in its order.
+    drawn : list of str
+        The drawn parameters (``Prepared.drawn``).
+
+    Returns
+    -------
+    dict
+        ``methods``: per method the runs, ok, failures and per metric of :data:`SUMMARY_METRICS` its
+        :func:`statistics` with ``failures``; ``correlations``: per method and error of
+        :data:`FIGURE_METRICS` Spearman's rho and p (or None) with every drawn parameter but the
+        noise seed.
+    """
     out: dict = {"methods": {}, "correlations": {}}
     params = _shown(drawn)
     for method in methods:
@@ -110,7 +140,18 @@ def _values(rows, method, column):
 
 
 def parameter_units(prepared: Prepared) -> dict[str, str | None]:
-    """The unit of every drawn parameter as its FMU's model description declares it (None: none)."""
+    """The unit of every drawn parameter as its FMU's model description declares it.
+
+    Parameters
+    ----------
+    prepared : Prepared
+        The campaign resolved against its package.
+
+    Returns
+    -------
+    dict
+        ``component.variable`` -> unit (None where the FMU declares none).
+    """
     from fmpy import read_model_description
 
     from satfmu.ssp.run import load_case
@@ -145,7 +186,26 @@ def _ranked(rows, methods, metric: str, params: list[str]) -> list[tuple[str, di
 
 def figures(rows: list[dict], methods, drawn: list[str], fig_dir: Path,
             units: dict[str, str | None] | None = None) -> dict[str, Path]:
-    """The campaign's figures in ``fig_dir``; ``units``: the drawn parameters' units (parameter_units)."""
+    """The campaign's figures in ``fig_dir``: histograms, empirical CDFs and the scatter plots.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The rows of runs.csv.
+    methods : sequence of str
+        The campaign's methods.
+    drawn : list of str
+        The drawn parameters.
+    fig_dir : Path
+        The folder of the PNG files (created).
+    units : dict, optional
+        The drawn parameters' units (:func:`parameter_units`), for the scatter plots' axes.
+
+    Returns
+    -------
+    dict
+        Figure name (``histograms``, ``ecdf``, ``scatter_<error>``) -> its file.
+    """
     from matplotlib.ticker import MaxNLocator
 
     plt = pyplot()
@@ -215,6 +275,17 @@ def _fmt(x) -> str:
 
 
 def statistics_table(summary: dict) -> str:
+    """The statistics of :func:`summarize` as a Markdown table, one row per method and metric.
+
+    Parameters
+    ----------
+    summary : dict
+        :func:`summarize`'s summary.
+
+    Returns
+    -------
+    str
+    """
     lines = ["| method | metric | n | mean | std | p95 | p99 | max | failures |", "|---|---|---|---|---|---|---|---|---|"]
     for method, entry in summary["methods"].items():
         for metric, s in entry["metrics"].items():
@@ -225,6 +296,26 @@ def statistics_table(summary: dict) -> str:
 
 
 def markdown(prepared: Prepared, summary: dict, rows: list[dict], files: dict, out: Path) -> str:
+    """summary.md: the campaign, the statistics, the parameters, the strongest correlations, the
+    failures, the figures and how to replay a run.
+
+    Parameters
+    ----------
+    prepared : Prepared
+        The campaign resolved against its package.
+    summary : dict
+        :func:`summarize`'s summary.
+    rows : list of dict
+        The rows summarised.
+    files : dict
+        :func:`figures`' files.
+    out : Path
+        The campaign's folder (the figures are linked relative to it).
+
+    Returns
+    -------
+    str
+    """
     c = prepared.campaign
     n_ok = sum(r["status"] == "ok" for r in rows)
     lines = ["# Monte Carlo campaign", "",
@@ -269,7 +360,25 @@ def markdown(prepared: Prepared, summary: dict, rows: list[dict], files: dict, o
 
 
 def write_report(out: str | Path, prepared: Prepared) -> dict:
-    """summary.json, summary.md and figures/ from out/runs.csv; returns the summary."""
+    """summary.json, summary.md and figures/ from out/runs.csv (the rows below the campaign's ``runs``).
+
+    Parameters
+    ----------
+    out : str or Path
+        The campaign's folder.
+    prepared : Prepared
+        The campaign resolved against its package.
+
+    Returns
+    -------
+    dict
+        The summary written to summary.json.
+
+    Raises
+    ------
+    CampaignError
+        When runs.csv cannot be read or is not a runs file.
+    """
     out = Path(out)
     c = prepared.campaign
     rows = [r for r in read_runs(out / "runs.csv") if int(r["index"]) < c.runs and r["method"] in c.methods]
