@@ -44,7 +44,7 @@ COMMANDS: list = [
     "satfmu.build:register",
     "satfmu.ssp.cli:register_run",
     "satfmu.ssp.cli:register_validate",
-    "satfmu.analysis.report:register",
+    "satfmu.analysis.report_cli:register",
     "satfmu.analysis.paper:register",
     "satfmu.analysis.montecarlo.cli:register",
 ]

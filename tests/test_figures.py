@@ -376,7 +376,8 @@ def test_snapshots_have_a_legend_of_the_parts(study_results, model, monkeypatch,
 
 
 def test_report_figures(plant_fmus, checked, tmp_path):
-    from satfmu.analysis.report import make_figures, run_analysis
+    from satfmu.analysis.report import run_analysis
+    from satfmu.analysis.report_figures import make_figures
 
     res = run_analysis(fmu_dir=plant_fmus[2].parent, mission_times=(), settle_s=20.0)
     files = make_figures(res, tmp_path)
