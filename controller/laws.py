@@ -30,10 +30,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+#: the control laws' ids: the values of the controller FMUs' ``method`` parameter (the enum of
+#: fmu_src/core/satctl.h has the same numbers; tests/test_controller_settings.py holds them equal)
 FF_PD = 1
 PD = 2
 BACKSTEPPING = 3
+#: method id -> label in tables and messages
 METHODS = {FF_PD: "FF+PD", PD: "PD", BACKSTEPPING: "Backstepping"}
+#: method id -> its name on the command line and in the study's case names (ssp/cases.py)
+METHOD_NAMES = {FF_PD: "ffpd", PD: "pd", BACKSTEPPING: "backstepping"}
 
 
 @dataclass(frozen=True)

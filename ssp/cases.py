@@ -22,9 +22,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-#: command-line name -> value of the controller FMU's Integer parameter ``method``
-METHODS = {"ffpd": 1, "pd": 2, "backstepping": 3}
-METHOD_LABELS = {"ffpd": "FF+PD", "pd": "PD", "backstepping": "Backstepping"}
+from ..controller import laws
+
+#: command-line name -> value of the controller FMU's Integer parameter ``method`` (controller/laws.py)
+METHODS = {name: method for method, name in laws.METHOD_NAMES.items()}
+#: command-line name -> label
+METHOD_LABELS = {name: laws.METHODS[method] for name, method in METHODS.items()}
 
 #: model uncertainties of the paper's Table 5 study, applied to FF+PD
 UNCERTAINTIES = (0.02, 0.05, 0.10, 0.15)
