@@ -76,44 +76,18 @@ counts is rejected by the generator).
 """
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from itertools import product
 from typing import Any, Callable
 
 import numpy as np
 
+from ..units import UNITS, Unit  # noqa: F401 (the units of the table: one definition for every FMU)
+
 #: components of a symmetric inertia tensor: name -> (row, column) of the upper triangle
 INERTIA_COMPONENTS = {"xx": (0, 0), "yy": (1, 1), "zz": (2, 2), "xy": (0, 1), "xz": (0, 2), "yz": (1, 2)}
 
 XYZ = (1, 2, 3)
-
-
-@dataclass(frozen=True)
-class Unit:
-    """An SI unit: base-unit exponents and optional display units (name -> factor, display = factor * value)."""
-    name: str
-    base: dict
-    display: dict = field(default_factory=dict)
-
-
-UNITS = {u.name: u for u in (
-    Unit("1", {}),
-    Unit("1/s", {"s": -1}),
-    Unit("s", {"s": 1}),
-    Unit("m", {"m": 1}, {"mm": 1000.0}),
-    Unit("kg", {"kg": 1}),
-    Unit("kg.m2", {"kg": 1, "m": 2}),
-    Unit("rad", {"rad": 1}, {"deg": 180.0 / math.pi}),
-    Unit("m/s", {"m": 1, "s": -1}, {"mm/s": 1000.0}),
-    Unit("rad/s", {"rad": 1, "s": -1}, {"deg/s": 180.0 / math.pi, "rpm": 30.0 / math.pi}),
-    Unit("m/s2", {"m": 1, "s": -2}),
-    Unit("rad/s2", {"rad": 1, "s": -2}, {"deg/s2": 180.0 / math.pi}),
-    Unit("N", {"kg": 1, "m": 1, "s": -2}),
-    Unit("N.m", {"kg": 1, "m": 2, "s": -2}),
-    Unit("N.s", {"kg": 1, "m": 1, "s": -1}),
-    Unit("N.m.s", {"kg": 1, "m": 2, "s": -1}),
-)}
 
 
 @dataclass(frozen=True)
