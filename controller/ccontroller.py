@@ -24,7 +24,7 @@ import numpy as np
 from ..plant.cdynamics import NA, NB, NQ, SatBase, SatParams, load_library, to_sat_params
 from ..plant.parameters import Parameters, load_parameters
 from .planning import Plan, PlanningError, central_differences
-from .settings import SENSOR_FIELDS, ControllerSettings, SettingsError
+from .settings import SETTINGS, ControllerSettings, SettingsError
 
 NTHR, NWHEEL, NMEAS = 12, 4, 12
 #: the step's inputs: the measured base state x[12], then the plant's wheel.ok[1..4] flags
@@ -218,40 +218,34 @@ def _c_array(x, n: int) -> list[float]:
     return [float(e) for e in v]
 
 
-_SCALARS = {"kp_bar_p": "kp_bar_p", "kd_bar_p": "kd_bar_p", "kp_bar_o": "kp_bar_o", "kd_bar_o": "kd_bar_o",
-            "c1_p": "c1_p", "c2_p": "c2_p", "c1_o": "c1_o", "c2_o": "c2_o", "uncertainty": "uncertainty",
-            "ff_limit_force": "ff_limit_F", "ff_limit_torque": "ff_limit_T", "control_period": "plan_dt", "tf": "tf", "ff_accel_tau": "ff_accel_tau",
-            "base_mass_error": "base_mass_error", "base_inertia_error": "base_inertia_error",
-            "target_mass_error": "target_mass_error", "target_inertia_error": "target_inertia_error",
-            "arm_b_cross_mass_error": "arm_b_cross_mass_error",
-            "arm_b_cross_inertia_error": "arm_b_cross_inertia_error",
-            "arm_b_link_mass_error": "arm_b_link_mass_error", "arm_b_link_inertia_error": "arm_b_link_inertia_error",
-            "arm_b_camera_mass_error": "arm_b_camera_mass_error",
-            "arm_b_camera_inertia_error": "arm_b_camera_inertia_error"}
-_VECTORS = {"target_initial_position": ("target0_r", 3), "target_initial_euler_zyx": ("target0_euler", 3),
-            "target_final_position": ("targetf_r", 3), "target_final_euler_zyx": ("targetf_euler", 3),
-            "base_desired_position": ("base_des_r", 3), "base_desired_euler_xyz": ("base_des_euler", 3),
-            "arm_a_mass_error": ("arm_a_mass_error", NA), "arm_a_inertia_error": ("arm_a_inertia_error", NA)}
-
-
 def settings_struct(settings: ControllerSettings) -> SatctlSettings:
-    """The ``satctl_settings`` of these settings. A value C cannot hold (a float method, an array of the
-    wrong shape, an integer beyond int32, ...) raises the SettingsError of ControllerSettings.validate."""
+    """The ``satctl_settings`` of these settings: every setting into the field its declaration
+    (:data:`~.settings.SETTINGS`) names.
+
+    Parameters
+    ----------
+    settings : ControllerSettings
+        The values.
+
+    Returns
+    -------
+    SatctlSettings
+        The C struct.
+
+    Raises
+    ------
+    SettingsError
+        For a value C cannot hold (a float method, an array of the wrong shape, an integer beyond
+        int32, ...): the message of ControllerSettings.validate.
+    """
     s = SatctlSettings()
     try:
-        s.method = _c_int(settings.method)
-        s.wheel_failed = _c_int(settings.wheel_failed)
-        s.sensor_delay = _c_int(settings.sensor_delay)
-        s.sensor_seed = _c_int(settings.sensor_seed)
-        s.arm_tracking = _c_int(settings.arm_tracking)
-        s.arm_lead = _c_int(settings.arm_lead)
-        s.ff_base_accel = _c_int(settings.ff_base_accel)
-        for py, c in _SCALARS.items():
-            setattr(s, c, _c_float(getattr(settings, py)))
-        for py, (c, n) in _VECTORS.items():
-            getattr(s, c)[:] = _c_array(getattr(settings, py), n)
-        s.sensor_std[:] = sum((_c_array(getattr(settings, std), 3) for std, _ in SENSOR_FIELDS), [])
-        s.sensor_bias[:] = sum((_c_array(getattr(settings, bias), 3) for _, bias in SENSOR_FIELDS), [])
+        for d in SETTINGS:   # each into the C field its declaration names (settings.py)
+            value = getattr(settings, d.name)
+            if d.size is not None:
+                getattr(s, d.c)[d.c_offset:d.c_offset + d.size] = _c_array(value, d.size)
+            else:
+                setattr(s, d.c, _c_int(value) if d.type == "Integer" else _c_float(value))
     except _Unrepresentable:
         settings.validate()   # raises the reference's message
         raise SettingsError("the settings hold a value the C controller cannot represent") from None
