@@ -32,6 +32,36 @@ from xml.sax.saxutils import quoteattr
 
 from . import cc
 
+#: the generic FMI layer (fmu_src/fmi/, model.h says what it does): the files every C FMU of satfmu
+#: compiles around its model.c and config.h, and its two front ends
+FMI_DIR = Path(__file__).resolve().parent / "fmi"
+FMI_LAYER_SOURCES = (FMI_DIR / "instance.c", FMI_DIR / "cosimulation.c")
+FMI_LAYER_HEADERS = (FMI_DIR / "model.h",)
+
+
+def fmi_front_end(fmi_version: int) -> Path:
+    """The FMI front end of the generic layer for one FMI version.
+
+    Parameters
+    ----------
+    fmi_version : int
+        2 or 3.
+
+    Returns
+    -------
+    Path
+        ``fmu_src/fmi/fmi2Functions.c`` or ``fmu_src/fmi/fmi3Functions.c``.
+
+    Raises
+    ------
+    ValueError
+        For any other version.
+    """
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")
+    return FMI_DIR / f"fmi{fmi_version}Functions.c"
+
+
 #: the FMI version -> the platform folder under binaries/ (this machine)
 def platform_folder(fmi_version: int) -> str:
     import fmpy

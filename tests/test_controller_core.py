@@ -653,24 +653,27 @@ def test_allocation_layout_errors_are_the_allocator_messages(params):
 # ------------------------------------------------------------------ the C file itself
 
 def test_unity_build_and_no_mutable_static_state(tmp_path):
-    """satctl.c compiles warning-free (the project's strict flags) as its own translation unit and in
-    one unity translation unit with satdyn.c (SATDYN_STATIC + SATCTL_STATIC, as a native FMU does);
-    its object has no writable data (no global or static mutable state); the unity program's random
+    """Every file of the C core (CORE_SOURCES: satdyn.c, satdyn_model.c, satctl.c) compiles warning-free
+    (the project's strict flags) as its own translation unit, and all of them in one unity translation
+    unit (SATDYN_STATIC + SATCTL_STATIC, as a native FMU does); no object has writable data (no global
+    or static mutable state); the model is built in satdyn_model.c alone; the unity program's random
     numbers are the Python reference's."""
     from satfmu.fmu_src.cc import OPT_FLAGS, STRICT_FLAGS, compile_program, find_compiler
-    from satfmu.plant.cdynamics import CORE_DIR
+    from satfmu.plant.cdynamics import CORE_DIR, CORE_SOURCES
     from satfmu.controller.sensor import Xoshiro256pp
 
-    obj = tmp_path / "satctl.o"
-    subprocess.run([*find_compiler(), *STRICT_FLAGS, *OPT_FLAGS, f"-I{CORE_DIR}", "-c",
-                    str(CORE_DIR / "satctl.c"), "-o", str(obj)], check=True, capture_output=True, text=True)
-    symbols = subprocess.run(["nm", str(obj)], check=True, capture_output=True, text=True).stdout.splitlines()
-    writable = [line for line in symbols if line.split()[-2] in "bBdDcC" and len(line.split()) >= 2]
-    assert writable == [], writable
-    assert not any(line.endswith(" T sat_model_init") for line in symbols)   # satdyn only referenced
+    for source in CORE_SOURCES:
+        obj = tmp_path / (source.stem + ".o")
+        subprocess.run([*find_compiler(), *STRICT_FLAGS, *OPT_FLAGS, f"-I{CORE_DIR}", "-c",
+                        str(source), "-o", str(obj)], check=True, capture_output=True, text=True)
+        symbols = subprocess.run(["nm", str(obj)], check=True, capture_output=True, text=True).stdout.splitlines()
+        writable = [line for line in symbols if line.split()[-2] in "bBdDcC" and len(line.split()) >= 2]
+        assert writable == [], (source.name, writable)
+        defines_init = any(line.endswith(" T sat_model_init") for line in symbols)
+        assert defines_init == (source.name == "satdyn_model.c")   # satctl and the recursion only reference it
     src = tmp_path / "unity.c"
-    src.write_text('#define SATDYN_STATIC\n#define SATCTL_STATIC\n#include "satdyn.c"\n#include "satctl.c"\n'
-                   '#include <inttypes.h>\n'
+    includes = "".join(f'#include "{f.name}"\n' for f in CORE_SOURCES)
+    src.write_text('#define SATDYN_STATIC\n#define SATCTL_STATIC\n' + includes + '#include <inttypes.h>\n'
                    'int main(void)\n{\n    satctl_rng r;\n    double z[4];\n    satctl_rng_seed(&r, 2026);\n'
                    '    printf("%" PRIu64 "\\n", satctl_rng_next(&r));\n    satctl_rng_normals(&r, z, 4);\n'
                    '    for (int i = 0; i < 4; ++i)\n        printf("%.17g\\n", z[i]);\n    return 0;\n}\n')

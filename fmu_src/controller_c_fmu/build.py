@@ -14,7 +14,8 @@ import hashlib
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from ..fmu_build import CSources, build_c_fmu
+from ...plant.cdynamics import CORE_HEADERS, CORE_SOURCES
+from ..fmu_build import FMI_LAYER_HEADERS, FMI_LAYER_SOURCES, CSources, build_c_fmu, fmi_front_end
 from . import generate
 
 FMU_SRC = Path(__file__).resolve().parent.parent
@@ -23,10 +24,8 @@ FMU_SRC = Path(__file__).resolve().parent.parent
 FMU_NAMES = {2: f"{generate.MODEL_NAME}.fmu", 3: f"{generate.MODEL_NAME}_fmi3.fmu"}
 
 #: the C files both FMI versions share (they define the FMU state's layout), in unity-build order
-SHARED_SOURCES = [FMU_SRC / "core" / "satdyn.c", FMU_SRC / "core" / "satctl.c", FMU_SRC / "fmi" / "instance.c",
-                  FMU_SRC / "fmi" / "cosimulation.c", FMU_SRC / "controller_c_fmu" / "model.c"]
-HEADERS = [FMU_SRC / "core" / "satdyn.h", FMU_SRC / "core" / "satctl.h", FMU_SRC / "fmi" / "model.h",
-           FMU_SRC / "controller_c_fmu" / "config.h"]
+SHARED_SOURCES = [*CORE_SOURCES, *FMI_LAYER_SOURCES, FMU_SRC / "controller_c_fmu" / "model.c"]
+HEADERS = [*CORE_HEADERS, *FMI_LAYER_HEADERS, FMU_SRC / "controller_c_fmu" / "config.h"]
 
 
 def source_salt() -> bytes:
@@ -44,7 +43,7 @@ def build_controller_c_fmu(output: str | Path, fmi_version: int, params=None,
 
     params = load_parameters() if params is None else params
     salt = source_salt()
-    sources = CSources(files=[*SHARED_SOURCES, FMU_SRC / "fmi" / f"fmi{fmi_version}Functions.c"],
+    sources = CSources(files=[*SHARED_SOURCES, fmi_front_end(fmi_version)],
                        headers=list(HEADERS), generated={generate.HEADER_NAME: generate.c_header(params, salt)},
                        # both cores' functions become static in the FMU's one translation unit
                        preamble=["#define SATDYN_STATIC", "#define SATCTL_STATIC"])

@@ -5,8 +5,9 @@
  * follows its reference's order of operations so that both agree to round-off.
  *
  * Pure C11 + libm. No allocation, no global or static mutable state. Uses
- * satdyn only through satdyn.h. Every private helper is prefixed ctl_, so this
- * file can share a translation unit with satdyn.c (unity build).
+ * satdyn only through satdyn.h, and the 3x3 algebra of spatial.h (sp_*). Every
+ * private helper is prefixed ctl_, so this file can share a translation unit with
+ * satdyn.c and satdyn_model.c (unity build).
  */
 #include "satctl.h"
 
@@ -15,6 +16,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "spatial.h"
 
 /* inverse kinematics (controller/ik.py): convergence on the task residual (m, rad) and the
  * step (rad), iteration limit, largest joint step of one iteration */
@@ -138,69 +141,9 @@ static ctl_vec ctl_repr3(const double v[3])
 }
 
 /* ======================================================================
- * Small algebra, in the order of operations of the numpy references
+ * Rotations, in the order of operations of the numpy references (the 3x3
+ * algebra is spatial.h's, shared with satdyn)
  * ====================================================================== */
-
-/* out = A B (3x3, row-major) */
-static void ctl_matmul(const double A[9], const double B[9], double out[9])
-{
-    double t[9];
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            t[3 * i + j] = A[3 * i] * B[j] + A[3 * i + 1] * B[3 + j] + A[3 * i + 2] * B[6 + j];
-    memcpy(out, t, sizeof t);
-}
-
-/* out = A B^T */
-static void ctl_matmul_bt(const double A[9], const double B[9], double out[9])
-{
-    double t[9];
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            t[3 * i + j] = A[3 * i] * B[3 * j] + A[3 * i + 1] * B[3 * j + 1] + A[3 * i + 2] * B[3 * j + 2];
-    memcpy(out, t, sizeof t);
-}
-
-static void ctl_matvec(const double M[9], const double v[3], double out[3])
-{
-    double t[3];
-    for (int i = 0; i < 3; ++i)
-        t[i] = M[3 * i] * v[0] + M[3 * i + 1] * v[1] + M[3 * i + 2] * v[2];
-    memcpy(out, t, sizeof t);
-}
-
-static void ctl_cross(const double a[3], const double b[3], double out[3])
-{
-    const double x = a[1] * b[2] - a[2] * b[1];
-    const double y = a[2] * b[0] - a[0] * b[2];
-    const double z = a[0] * b[1] - a[1] * b[0];
-    out[0] = x;
-    out[1] = y;
-    out[2] = z;
-}
-
-static double ctl_dot(const double *a, const double *b, int n)
-{
-    double s = 0.0;
-    for (int i = 0; i < n; ++i)
-        s += a[i] * b[i];
-    return s;
-}
-
-/* R = Rx(a) Ry(b) Rz(c), closed form of plant/rotations.py euler_xyz_to_matrix */
-static void ctl_euler_xyz(const double e[3], double R[9])
-{
-    const double ca = cos(e[0]), sa = sin(e[0]), cb = cos(e[1]), sb = sin(e[1]), cc = cos(e[2]), sc = sin(e[2]);
-    R[0] = cb * cc;
-    R[1] = -cb * sc;
-    R[2] = sb;
-    R[3] = ca * sc + sa * sb * cc;
-    R[4] = ca * cc - sa * sb * sc;
-    R[5] = -sa * cb;
-    R[6] = sa * sc - ca * sb * cc;
-    R[7] = sa * cc + ca * sb * sc;
-    R[8] = ca * cb;
-}
 
 /* R = Rz(psi) Ry(theta) Rx(phi), angles (psi, theta, phi): rotations.py euler_zyx_to_matrix */
 static void ctl_euler_zyx(const double e[3], double R[9])
@@ -210,8 +153,8 @@ static void ctl_euler_zyx(const double e[3], double R[9])
     const double Ry[9] = {cy, 0.0, sy, 0.0, 1.0, 0.0, -sy, 0.0, cy};
     const double Rx[9] = {1.0, 0.0, 0.0, 0.0, cx, -sx, 0.0, sx, cx};
     double T[9];
-    ctl_matmul(Rz, Ry, T);
-    ctl_matmul(T, Rx, R);
+    sp_matmul(Rz, Ry, T);
+    sp_matmul(T, Rx, R);
 }
 
 /* Rotation vector (axis * angle, angle in [0, pi]) taking R_desired to R_actual: rotations.py
@@ -220,7 +163,7 @@ static void ctl_euler_zyx(const double e[3], double R[9])
 static void ctl_rotation_error(const double Ra[9], const double Rd[9], double out[3])
 {
     double E[9], q[4];
-    ctl_matmul_bt(Ra, Rd, E);
+    sp_matmul_bt(Ra, Rd, E);
     const double tr = E[0] + E[4] + E[8];
     if (tr > 0.0) {
         const double s = 2.0 * sqrt(tr + 1.0);
@@ -433,29 +376,12 @@ static double ctl_sign(double x)
     return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : x);
 }
 
-static double ctl_det3(const double A[9])
-{
-    return A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6])
-         + A[2] * (A[3] * A[7] - A[4] * A[6]);
-}
-
-/* adj = the adjugate of the 3x3 A (row-major): A^-1 = adj / det(A) */
-static void ctl_adjugate3(const double A[9], double adj[9])
-{
-    const double t[9] = {
-        A[4] * A[8] - A[5] * A[7], A[2] * A[7] - A[1] * A[8], A[1] * A[5] - A[2] * A[4],
-        A[5] * A[6] - A[3] * A[8], A[0] * A[8] - A[2] * A[6], A[2] * A[3] - A[0] * A[5],
-        A[3] * A[7] - A[4] * A[6], A[1] * A[6] - A[0] * A[7], A[0] * A[4] - A[1] * A[3],
-    };
-    memcpy(adj, t, sizeof t);
-}
-
 /* controller/allocation.py Allocator.__init__: firing pairs, levers (Eq. 26), wheel map (Eq. 28-29) */
 static int ctl_init_allocation(ctl_msgbuf *mb, satctl_model *m, const satctl_robot *r, int failed)
 {
     static const char axis_name[3] = {'x', 'y', 'z'};
     for (int i = 0; i < SATCTL_NTHR; ++i)
-        ctl_cross(r->thruster_position[i], r->thruster_direction[i], m->lever[i]);
+        sp_cross(r->thruster_position[i], r->thruster_direction[i], m->lever[i]);
     for (int k = 0; k < 3; ++k) {
         for (int j = 0; j < 2; ++j) {
             const int32_t id = r->thruster_pair[k][j];
@@ -494,7 +420,7 @@ static int ctl_init_allocation(ctl_msgbuf *mb, satctl_model *m, const satctl_rob
         for (int i = 0; i < 3; ++i)
             for (int j = 0; j < 3; ++j)
                 A[3 * i + j] = r->wheel_axis[working[j]][i];
-        const double det = ctl_det3(A);
+        const double det = sp_det3(A);
         m->backup_ok[c] = fabs(det) >= 1e-6;
         if (!m->backup_ok[c]) {
             if (c == failed)
@@ -503,7 +429,7 @@ static int ctl_init_allocation(ctl_msgbuf *mb, satctl_model *m, const satctl_rob
         }
         /* wheel.tau(working) = -A^-1 tau_RW (Eq. 28-29): the adjugate over the determinant */
         double adj[9];
-        ctl_adjugate3(A, adj);
+        sp_adjugate3(A, adj);
         for (int i = 0; i < 9; ++i)
             m->wheel_map[c][i] = -(adj[i] / det);
     }
@@ -584,12 +510,12 @@ SATCTL_API int satctl_init(satctl_model *model, const satctl_robot *robot, const
         model->ff_limit[i] = s->ff_limit_F;
         model->ff_limit[3 + i] = s->ff_limit_T;
     }
-    ctl_euler_xyz(s->base_des_euler, model->base_des_R);
+    sp_euler_xyz(s->base_des_euler, model->base_des_R);
     model->n_samples = (size_t)ceil(s->tf / s->plan_dt - 1e-9) + 1;
 
     /* planning.py TipOffsets: frame {7} and the monitoring frame in the target frame */
     double R_7t[9];
-    ctl_euler_xyz(robot->model.target_euler_xyz_in_frame7, R_7t);
+    sp_euler_xyz(robot->model.target_euler_xyz_in_frame7, R_7t);
     for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j)
             model->R_t7[3 * i + j] = R_7t[3 * j + i];
@@ -700,12 +626,12 @@ static int ctl_residual(ctl_ik *ik, const double *q, double *e, double *J, ctl_m
     sat_arm_b_monitoring(&ik->model->internal, &ik->data->dyn, &ik->base, ik->q17, p, R, Jb);
     const double x[3] = {R[0], R[3], R[6]};
     const double xd[3] = {ik->Rd[0], ik->Rd[3], ik->Rd[6]};
-    if (ctl_dot(x, xd, 3) <= 0.0)
+    if (sp_dot(x, xd, 3) <= 0.0)
         return ctl_fail(mb, "%s: the optical axis turned away from the desired direction", ctl_arm_name(ik).s);
     for (int i = 0; i < 3; ++i)
         e[i] = ik->pd[i] - p[i];
     for (int i = 0; i < 2; ++i)
-        e[3 + i] = -ctl_dot(ik->U + 3 * i, x, 3);
+        e[3 + i] = -sp_dot(ik->U + 3 * i, x, 3);
     memcpy(J, Jb, 3 * SAT_NB * sizeof(double));
     /* d(u . x)/dq = (x cross u) . J_w: rows -(U skew(x)) J_w */
     const double S[9] = {0.0, -x[2], x[1], x[2], 0.0, -x[0], -x[1], x[0], 0.0};
@@ -733,8 +659,8 @@ static int ctl_iterate(ctl_ik *ik, double *q, long *iterations, ctl_msgbuf *mb)
             d[k] = q[k] - q_rest[k];
         for (int i = 0; i < m; ++i) {
             for (int j = 0; j < m; ++j)
-                A[m * i + j] = ctl_dot(J + n * i, J + n * j, n);
-            y[i] = e[i] + ctl_dot(J + n * i, d, n);
+                A[m * i + j] = sp_dot(J + n * i, J + n * j, n);
+            y[i] = e[i] + sp_dot(J + n * i, d, n);
         }
         if (ctl_cholesky_solve(A, m, y))   /* J J^T is s.p.d. away from singularities */
             return ctl_fail(mb, "the task Jacobian lost rank: the arm is at a singular configuration");
@@ -755,7 +681,7 @@ static int ctl_iterate(ctl_ik *ik, double *q, long *iterations, ctl_msgbuf *mb)
             q[k] = q[k] + dq[k];
         ++*iterations;
         /* converged: the task was met before this step and the step itself is negligible */
-        const double e2 = ctl_dot(e, e, m);
+        const double e2 = sp_dot(e, e, m);
         if (step2 < CTL_STEP_TOL * CTL_STEP_TOL && e2 < CTL_TASK_TOL * CTL_TASK_TOL)
             return 0;
         if (it == CTL_MAX_ITERATIONS - 1)
@@ -771,12 +697,12 @@ static void ctl_perpendicular_basis(const double x[3], double U[6])
 {
     const double helper_x[3] = {1.0, 0.0, 0.0}, helper_y[3] = {0.0, 1.0, 0.0};
     double u1[3];
-    ctl_cross(x, fabs(x[0]) < 0.9 ? helper_x : helper_y, u1);
-    const double norm = sqrt(ctl_dot(u1, u1, 3));
+    sp_cross(x, fabs(x[0]) < 0.9 ? helper_x : helper_y, u1);
+    const double norm = sqrt(sp_dot(u1, u1, 3));
     for (int i = 0; i < 3; ++i)
         u1[i] = u1[i] / norm;
     memcpy(U, u1, sizeof u1);
-    ctl_cross(x, u1, U + 3);
+    sp_cross(x, u1, U + 3);
 }
 
 /* One arm's IK problem for the base pose `base` (NULL: the desired pose the plan is made for). */
@@ -801,8 +727,8 @@ static void ctl_ik_target(ctl_ik *ik, const double X[6])
 {
     double R_It[9], t[3];
     ctl_euler_zyx(X + 3, R_It);
-    ctl_matmul(R_It, ik->arm ? ik->model->R_tm : ik->model->R_t7, ik->Rd);
-    ctl_matvec(R_It, ik->arm ? ik->model->p_tm : ik->model->p_t7, t);
+    sp_matmul(R_It, ik->arm ? ik->model->R_tm : ik->model->R_t7, ik->Rd);
+    sp_matvec(R_It, ik->arm ? ik->model->p_tm : ik->model->p_t7, t);
     for (int i = 0; i < 3; ++i)
         ik->pd[i] = X[i] + t[i];
     if (ik->arm) {
@@ -1203,10 +1129,10 @@ SATCTL_API int satctl_sensor_check(const satctl_model *model, const satctl_senso
 static void ctl_solve3(const double M[9], const double b[3], double out[3])
 {
     double adj[9];
-    ctl_adjugate3(M, adj);
-    const double det = ctl_det3(M);
+    sp_adjugate3(M, adj);
+    const double det = sp_det3(M);
     double t[3];
-    ctl_matvec(adj, b, t);
+    sp_matvec(adj, b, t);
     for (int i = 0; i < 3; ++i)
         out[i] = t[i] / det;
 }
@@ -1223,7 +1149,7 @@ SATCTL_API void satctl_backstepping_torque(const satctl_model *model, const doub
     for (int i = 0; i < 3; ++i)
         z1[i] = euler[i] - s->base_des_euler[i];
     ctl_solve3(E, w, de);                                   /* de = E^-1 w */
-    ctl_matvec(E, z1, Ez1);
+    sp_matvec(E, z1, Ez1);
     for (int i = 0; i < 3; ++i)
         z2[i] = w[i] + c1 * Ez1[i];                         /* z2 = w - alpha, alpha = -c1 E z1 */
     const double da = de[0], db = de[1];
@@ -1231,8 +1157,8 @@ SATCTL_API void satctl_backstepping_torque(const satctl_model *model, const doub
                           0.0, -sa * da, -ca * cb * da + sa * sb * db,
                           0.0, ca * da, -sa * cb * da - ca * sb * db};
     double Edz1[3], Ede[3], Et[9], ETz1[3];
-    ctl_matvec(Ed, z1, Edz1);
-    ctl_matvec(E, de, Ede);
+    sp_matvec(Ed, z1, Edz1);
+    sp_matvec(E, de, Ede);
     for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j)
             Et[3 * i + j] = E[3 * j + i];
@@ -1242,12 +1168,12 @@ SATCTL_API void satctl_backstepping_torque(const satctl_model *model, const doub
         wd[i] = -c1 * (Edz1[i] + Ede[i]) - c2 * z2[i] - ETz1[i];
     /* T = M wd + w x (M w), M = R J_b R^T: the base alone as a rigid body (its nominal inertia) */
     double R[9], RJ[9], M[9], Mwd[3], Mw[3], g[3];
-    ctl_euler_xyz(euler, R);
-    ctl_matmul(R, model->inertia_b, RJ);
-    ctl_matmul_bt(RJ, R, M);
-    ctl_matvec(M, wd, Mwd);
-    ctl_matvec(M, w, Mw);
-    ctl_cross(w, Mw, g);
+    sp_euler_xyz(euler, R);
+    sp_matmul(R, model->inertia_b, RJ);
+    sp_matmul_bt(RJ, R, M);
+    sp_matvec(M, wd, Mwd);
+    sp_matvec(M, w, Mw);
+    sp_cross(w, Mw, g);
     for (int i = 0; i < 3; ++i)
         T[i] = Mwd[i] + g[i];
 }
@@ -1259,20 +1185,21 @@ SATCTL_API void satctl_backstepping_torque(const satctl_model *model, const doub
 /* R_out = exp(skew(w) dt) R (Rodrigues; the base turning at the inertial rate w for dt, dt of either sign) */
 static void ctl_rotate(const double R[9], const double w[3], double dt, double R_out[9])
 {
-    const double n = sqrt(ctl_dot(w, w, 3));
+    const double n = sqrt(sp_dot(w, w, 3));
     const double angle = n * dt;
     if (!(n > 0.0) || dt == 0.0) {
         memcpy(R_out, R, 9 * sizeof(double));
         return;
     }
     const double k[3] = {w[0] / n, w[1] / n, w[2] / n};
-    const double K[9] = {0.0, -k[2], k[1], k[2], 0.0, -k[0], -k[1], k[0], 0.0};
+    double K[9];
+    sp_skew(k, K);
     double K2[9], Q[9];
-    ctl_matmul(K, K, K2);
+    sp_matmul(K, K, K2);
     const double sn = sin(angle), cs = 1.0 - cos(angle);
     for (int i = 0; i < 9; ++i)
         Q[i] = (i % 4 == 0 ? 1.0 : 0.0) + sn * K[i] + cs * K2[i];
-    ctl_matmul(Q, R, R_out);
+    sp_matmul(Q, R, R_out);
 }
 
 /* The base at t + s predicted from its measured state at t: r + v s + a s^2 / 2 and the attitude
@@ -1388,7 +1315,7 @@ SATCTL_API int satctl_step(const satctl_model *model, satctl_data *data, const d
         ctl_estimate_accel(model, sensor, t, y + 6, commit, accel);
     sat_base b;
     memcpy(b.r, y, sizeof b.r);
-    ctl_euler_xyz(y + 3, b.R);
+    sp_euler_xyz(y + 3, b.R);
     memcpy(b.v, y + 6, sizeof b.v);
     memcpy(b.w, y + 9, sizeof b.w);
     /* the joint command: the plan at t, or, compensated, for the measured base carried to t + lead */

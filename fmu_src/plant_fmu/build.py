@@ -11,7 +11,8 @@ import hashlib
 from functools import partial
 from pathlib import Path
 
-from ..fmu_build import CSources, build_c_fmu
+from ...plant.cdynamics import DYNAMICS_HEADERS, DYNAMICS_SOURCES
+from ..fmu_build import FMI_LAYER_HEADERS, FMI_LAYER_SOURCES, CSources, build_c_fmu, fmi_front_end
 from . import generate
 from .variables import MODEL_NAME
 
@@ -22,9 +23,8 @@ FMU_NAMES = {2: f"{MODEL_NAME}.fmu", 3: f"{MODEL_NAME}_fmi3.fmu"}
 
 
 #: the C files both FMI versions share: they define the FMU state's layout
-SHARED_SOURCES = [FMU_SRC / "core" / "satdyn.c", FMU_SRC / "fmi" / "instance.c", FMU_SRC / "fmi" / "cosimulation.c",
-                  FMU_SRC / "plant_fmu" / "model.c"]
-HEADERS = [FMU_SRC / "core" / "satdyn.h", FMU_SRC / "fmi" / "model.h", FMU_SRC / "plant_fmu" / "config.h"]
+SHARED_SOURCES = [*DYNAMICS_SOURCES, *FMI_LAYER_SOURCES, FMU_SRC / "plant_fmu" / "model.c"]
+HEADERS = [*DYNAMICS_HEADERS, *FMI_LAYER_HEADERS, FMU_SRC / "plant_fmu" / "config.h"]
 
 
 def source_salt() -> bytes:
@@ -38,7 +38,7 @@ def source_salt() -> bytes:
 def plant_sources(params, fmi_version: int, salt: bytes) -> CSources:
     """The C sources of the plant FMU: the core, the generic layer, the model file, the generated table."""
     return CSources(
-        files=[*SHARED_SOURCES, FMU_SRC / "fmi" / f"fmi{fmi_version}Functions.c"],
+        files=[*SHARED_SOURCES, fmi_front_end(fmi_version)],
         headers=list(HEADERS),
         generated={generate.HEADER_NAME: generate.c_header(params, salt)},
         # the core's functions become static in the FMU's one translation unit

@@ -31,6 +31,7 @@
 #include <string.h>
 
 #include "model.h"
+#include "spatial.h"
 
 #define D (&comp->s.data)
 #define V(vr) (comp->s.data.real[(vr)])
@@ -91,10 +92,6 @@ static void matrix_to_euler_zyx(const double R[9], double e[3]) {
     e[1] = -asin(clamp_unit(R[6]));
     e[2] = atan2(R[7], R[8]);
     e[0] = atan2(R[3], R[0]);
-}
-
-static void rotate_to_inertial(const double R[9], const double v[3], double out[3]) {
-    for (int i = 0; i < 3; i++) out[i] = R[3 * i] * v[0] + R[3 * i + 1] * v[1] + R[3 * i + 2] * v[2];
 }
 
 /* ------------------------------------------------------------------ */
@@ -384,10 +381,12 @@ static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
         V(VR_THRUSTER_F_APPLIED + i) = f;
         const double *u = D->thruster_u[i];
         const double *r = &V(VR_THRUSTER_R + 3 * i);
-        for (int j = 0; j < 3; j++) F0[j] += f * u[j];
-        T0[0] += f * (r[1] * u[2] - r[2] * u[1]);
-        T0[1] += f * (r[2] * u[0] - r[0] * u[2]);
-        T0[2] += f * (r[0] * u[1] - r[1] * u[0]);
+        double lever[3];
+        sp_cross(r, u, lever);
+        for (int j = 0; j < 3; j++) {
+            F0[j] += f * u[j];
+            T0[j] += f * lever[j];
+        }
     }
     /* reaction wheels: motor torque on the wheel, its reaction on the base, spin momentum */
     for (int j = 0; j < 3; j++) e->h_wheels[j] = 0.0;
@@ -406,8 +405,8 @@ static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
             e->h_wheels[j] += J * speed * a[j];
         }
     }
-    rotate_to_inertial(e->base.R, F0, &e->control[0]);
-    rotate_to_inertial(e->base.R, T0, &e->control[3]);
+    sp_matvec(e->base.R, F0, &e->control[0]);   /* to inertial axes */
+    sp_matvec(e->base.R, T0, &e->control[3]);
 
     /* disturbance (docs/reference-model.md §8.4) */
     const double s = D->boolean[VR_DIST_BUILTIN] ? sin(TWO_PI * comp->s.time / V(VR_DIST_PERIOD)) : 0.0;

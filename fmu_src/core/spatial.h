@@ -1,0 +1,280 @@
+/*
+ * spatial.h: the small linear algebra of the C core, one copy for satdyn and
+ * satctl: 3-vectors, 3x3 matrices (row-major double[9]), rigid-body inertia
+ * and the spatial transforms of a point's motion and of a wrench.
+ *
+ * Header-only (static inline, no state): each translation unit that includes
+ * it gets its own copy, so it serves the shared library, an FMU's unity build
+ * (every core file in one translation unit) and a file compiled alone alike.
+ * Every name starts with sp_.
+ *
+ * Bit-exactness: the dynamics core and the controller are held bit for bit
+ * against each other and to round-off against their numpy references, so
+ * every function fixes its order of operations (left-to-right sums of
+ * products, as written). Each one computes its whole result before it writes
+ * it: an output may alias an input (sp_matmul(A, B, A) is fine).
+ */
+#ifndef SATFMU_SPATIAL_H
+#define SATFMU_SPATIAL_H
+
+#include <math.h>
+#include <stddef.h>
+
+/* out = a x b */
+static inline void sp_cross(const double a[3], const double b[3], double out[3])
+{
+    const double x = a[1] * b[2] - a[2] * b[1];
+    const double y = a[2] * b[0] - a[0] * b[2];
+    const double z = a[0] * b[1] - a[1] * b[0];
+    out[0] = x;
+    out[1] = y;
+    out[2] = z;
+}
+
+/* a . b over n elements, summed from the first */
+static inline double sp_dot(const double *a, const double *b, int n)
+{
+    double s = 0.0;
+    for (int i = 0; i < n; ++i)
+        s += a[i] * b[i];
+    return s;
+}
+
+/* out = M v */
+static inline void sp_matvec(const double M[9], const double v[3], double out[3])
+{
+    const double x = M[0] * v[0] + M[1] * v[1] + M[2] * v[2];
+    const double y = M[3] * v[0] + M[4] * v[1] + M[5] * v[2];
+    const double z = M[6] * v[0] + M[7] * v[1] + M[8] * v[2];
+    out[0] = x;
+    out[1] = y;
+    out[2] = z;
+}
+
+/* out = M^T v */
+static inline void sp_mattvec(const double M[9], const double v[3], double out[3])
+{
+    const double x = M[0] * v[0] + M[3] * v[1] + M[6] * v[2];
+    const double y = M[1] * v[0] + M[4] * v[1] + M[7] * v[2];
+    const double z = M[2] * v[0] + M[5] * v[1] + M[8] * v[2];
+    out[0] = x;
+    out[1] = y;
+    out[2] = z;
+}
+
+/* out = S v for a symmetric S (only its upper triangle is read) */
+static inline void sp_symvec(const double S[9], const double v[3], double out[3])
+{
+    const double s00 = S[0], s01 = S[1], s02 = S[2], s11 = S[4], s12 = S[5], s22 = S[8];
+    const double x = s00 * v[0] + s01 * v[1] + s02 * v[2];
+    const double y = s01 * v[0] + s11 * v[1] + s12 * v[2];
+    const double z = s02 * v[0] + s12 * v[1] + s22 * v[2];
+    out[0] = x;
+    out[1] = y;
+    out[2] = z;
+}
+
+/* out = A B (straight-line: the compiler keeps everything in registers) */
+static inline void sp_matmul(const double A[9], const double B[9], double out[9])
+{
+    const double c0 = A[0] * B[0] + A[1] * B[3] + A[2] * B[6];
+    const double c1 = A[0] * B[1] + A[1] * B[4] + A[2] * B[7];
+    const double c2 = A[0] * B[2] + A[1] * B[5] + A[2] * B[8];
+    const double c3 = A[3] * B[0] + A[4] * B[3] + A[5] * B[6];
+    const double c4 = A[3] * B[1] + A[4] * B[4] + A[5] * B[7];
+    const double c5 = A[3] * B[2] + A[4] * B[5] + A[5] * B[8];
+    const double c6 = A[6] * B[0] + A[7] * B[3] + A[8] * B[6];
+    const double c7 = A[6] * B[1] + A[7] * B[4] + A[8] * B[7];
+    const double c8 = A[6] * B[2] + A[7] * B[5] + A[8] * B[8];
+    out[0] = c0; out[1] = c1; out[2] = c2;
+    out[3] = c3; out[4] = c4; out[5] = c5;
+    out[6] = c6; out[7] = c7; out[8] = c8;
+}
+
+/* out = A B^T */
+static inline void sp_matmul_bt(const double A[9], const double B[9], double out[9])
+{
+    double t[9];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            t[3 * i + j] = A[3 * i] * B[3 * j] + A[3 * i + 1] * B[3 * j + 1] + A[3 * i + 2] * B[3 * j + 2];
+    for (int i = 0; i < 9; ++i)
+        out[i] = t[i];
+}
+
+/* out = A S A^T for a symmetric S (only its upper triangle is read); out is exactly symmetric.
+ * With A a rotation: an inertia tensor carried into the rotated frame. */
+static inline void sp_congruence(const double A[9], const double S[9], double out[9])
+{
+    const double s00 = S[0], s01 = S[1], s02 = S[2], s11 = S[4], s12 = S[5], s22 = S[8];
+    /* B = A S */
+    const double b00 = A[0] * s00 + A[1] * s01 + A[2] * s02;
+    const double b01 = A[0] * s01 + A[1] * s11 + A[2] * s12;
+    const double b02 = A[0] * s02 + A[1] * s12 + A[2] * s22;
+    const double b10 = A[3] * s00 + A[4] * s01 + A[5] * s02;
+    const double b11 = A[3] * s01 + A[4] * s11 + A[5] * s12;
+    const double b12 = A[3] * s02 + A[4] * s12 + A[5] * s22;
+    const double b20 = A[6] * s00 + A[7] * s01 + A[8] * s02;
+    const double b21 = A[6] * s01 + A[7] * s11 + A[8] * s12;
+    const double b22 = A[6] * s02 + A[7] * s12 + A[8] * s22;
+    /* B A^T, upper triangle */
+    const double o00 = b00 * A[0] + b01 * A[1] + b02 * A[2];
+    const double o01 = b00 * A[3] + b01 * A[4] + b02 * A[5];
+    const double o02 = b00 * A[6] + b01 * A[7] + b02 * A[8];
+    const double o11 = b10 * A[3] + b11 * A[4] + b12 * A[5];
+    const double o12 = b10 * A[6] + b11 * A[7] + b12 * A[8];
+    const double o22 = b20 * A[6] + b21 * A[7] + b22 * A[8];
+    out[0] = o00; out[1] = o01; out[2] = o02;
+    out[3] = o01; out[4] = o11; out[5] = o12;
+    out[6] = o02; out[7] = o12; out[8] = o22;
+}
+
+/* S = [a], the cross-product matrix: S v = a x v */
+static inline void sp_skew(const double a[3], double S[9])
+{
+    const double x = a[0], y = a[1], z = a[2];
+    S[0] = 0.0; S[1] = -z;  S[2] = y;
+    S[3] = z;   S[4] = 0.0; S[5] = -x;
+    S[6] = -y;  S[7] = x;   S[8] = 0.0;
+}
+
+/* out = [a] M (out must not alias M) */
+static inline void sp_skew_mul(const double a[3], const double M[9], double out[9])
+{
+    for (int j = 0; j < 3; ++j) {
+        const double m0 = M[j], m1 = M[3 + j], m2 = M[6 + j];
+        out[j] = a[1] * m2 - a[2] * m1;
+        out[3 + j] = a[2] * m0 - a[0] * m2;
+        out[6 + j] = a[0] * m1 - a[1] * m0;
+    }
+}
+
+/* det A, by the first row */
+static inline double sp_det3(const double A[9])
+{
+    return A[0] * (A[4] * A[8] - A[5] * A[7]) - A[1] * (A[3] * A[8] - A[5] * A[6])
+         + A[2] * (A[3] * A[7] - A[4] * A[6]);
+}
+
+/* adj = the adjugate of A: A^-1 = adj / det(A) */
+static inline void sp_adjugate3(const double A[9], double adj[9])
+{
+    const double t[9] = {
+        A[4] * A[8] - A[5] * A[7], A[2] * A[7] - A[1] * A[8], A[1] * A[5] - A[2] * A[4],
+        A[5] * A[6] - A[3] * A[8], A[0] * A[8] - A[2] * A[6], A[2] * A[3] - A[0] * A[5],
+        A[3] * A[7] - A[4] * A[6], A[1] * A[6] - A[0] * A[7], A[0] * A[4] - A[1] * A[3],
+    };
+    for (int i = 0; i < 9; ++i)
+        adj[i] = t[i];
+}
+
+/* R = Rx(a) Ry(b) Rz(c) of the X-Y-Z Euler angles e = (a, b, c), closed form of
+ * plant/rotations.py euler_xyz_to_matrix */
+static inline void sp_euler_xyz(const double e[3], double R[9])
+{
+    const double ca = cos(e[0]), sa = sin(e[0]), cb = cos(e[1]), sb = sin(e[1]), cc = cos(e[2]), sc = sin(e[2]);
+    R[0] = cb * cc;
+    R[1] = -cb * sc;
+    R[2] = sb;
+    R[3] = ca * sc + sa * sb * cc;
+    R[4] = ca * cc - sa * sb * sc;
+    R[5] = -sa * cb;
+    R[6] = sa * sc - ca * sb * cc;
+    R[7] = sa * cc + ca * sb * sc;
+    R[8] = ca * cb;
+}
+
+/* Eigenvalues of a symmetric 3x3 matrix, ascending (closed form, Smith 1961). */
+static inline void sp_sym_eigenvalues(const double A[9], double eig[3])
+{
+    const double p1 = A[1] * A[1] + A[2] * A[2] + A[5] * A[5];
+    const double tr = A[0] + A[4] + A[8];
+    const double q = tr / 3.0;
+    const double d0 = A[0] - q, d1 = A[4] - q, d2 = A[8] - q;
+    const double p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1;
+    const double p = sqrt(p2 / 6.0);
+    if (p == 0.0) {
+        eig[0] = eig[1] = eig[2] = q;
+        return;
+    }
+    const double B[9] = {d0 / p, A[1] / p, A[2] / p, A[3] / p, d1 / p, A[5] / p, A[6] / p, A[7] / p, d2 / p};
+    double r = 0.5 * sp_det3(B);
+    r = r < -1.0 ? -1.0 : (r > 1.0 ? 1.0 : r);
+    const double phi = acos(r) / 3.0;
+    const double two_pi_3 = 2.0943951023931954923;
+    const double hi = q + 2.0 * p * cos(phi);
+    const double lo = q + 2.0 * p * cos(phi + two_pi_3);
+    eig[0] = lo;
+    eig[1] = tr - hi - lo;
+    eig[2] = hi;
+}
+
+/* ---------------------------------------------------------------------- rigid bodies */
+
+/* Parallel-axis term m (|d|^2 E - d d^T), added to a symmetric I: the inertia about a point
+ * at -d from the CoM of a body of mass m whose inertia about its CoM was I. */
+static inline void sp_parallel_axis(double I[9], double m, const double d[3])
+{
+    const double mx = m * d[0], my = m * d[1], mz = m * d[2];
+    const double xy = -mx * d[1], xz = -mx * d[2], yz = -my * d[2];
+    I[0] += my * d[1] + mz * d[2];
+    I[4] += mx * d[0] + mz * d[2];
+    I[8] += mx * d[0] + my * d[1];
+    I[1] += xy; I[3] += xy;
+    I[2] += xz; I[6] += xz;
+    I[5] += yz; I[7] += yz;
+}
+
+/* I += m (|d|^2 E - d d^T) + 2 (d . h) E - d h^T - h d^T: the inertia about O of a body set whose
+ * inertia about O + d was I (m its mass, h its first moment about O + d). I symmetric. */
+static inline void sp_inertia_shift(double I[9], double m, const double d[3], const double h[3])
+{
+    const double g0 = m * d[0] + 2.0 * h[0], g1 = m * d[1] + 2.0 * h[1], g2 = m * d[2] + 2.0 * h[2];
+    /* diagonal: sum_{k != i} d_k g_k; off-diagonal (i, j): -(m d_i d_j + d_i h_j + h_i d_j) */
+    const double p0 = d[0] * g0, p1 = d[1] * g1, p2 = d[2] * g2;
+    I[0] += p1 + p2;
+    I[4] += p0 + p2;
+    I[8] += p0 + p1;
+    const double o01 = -(m * d[0] * d[1] + d[0] * h[1] + h[0] * d[1]);
+    const double o02 = -(m * d[0] * d[2] + d[0] * h[2] + h[0] * d[2]);
+    const double o12 = -(m * d[1] * d[2] + d[1] * h[2] + h[1] * d[2]);
+    I[1] += o01; I[3] += o01;
+    I[2] += o02; I[6] += o02;
+    I[5] += o12; I[7] += o12;
+}
+
+/* ---------------------------------------------------------------------- spatial transforms */
+
+/* The motion of a point P = O + r fixed in a body (angular velocity w, acceleration wd):
+ * a_P = a_O + wd x r + w x (w x r), or, with wd = NULL, its velocity v_P = v_O + w x r (aO: v_O). */
+static inline void sp_point_motion(const double aO[3], const double w[3], const double wd[3], const double r[3],
+                                   double out[3])
+{
+    double t[3], u[3];
+    sp_cross(w, r, t);
+    if (wd == NULL) {
+        for (int i = 0; i < 3; ++i)
+            out[i] = aO[i] + t[i];
+        return;
+    }
+    sp_cross(w, t, u);
+    sp_cross(wd, r, t);
+    for (int i = 0; i < 3; ++i)
+        out[i] = aO[i] + t[i] + u[i];
+}
+
+/* A wrench [f; n] (or a momentum [P; L]) given about O' = O + p in a frame rotated by R, carried to O
+ * and added: out += [R f; R n + p x R f]. */
+static inline void sp_wrench_carry(const double R[9], const double p[3], const double in[6], double out[6])
+{
+    double f[3], n[3], t[3];
+    sp_matvec(R, in, f);
+    sp_matvec(R, in + 3, n);
+    sp_cross(p, f, t);
+    for (int i = 0; i < 3; ++i) {
+        out[i] += f[i];
+        out[3 + i] += n[i] + t[i];
+    }
+}
+
+#endif
