@@ -36,7 +36,7 @@ from . import cc
 #: compiles around its model.c and config.h, and its two front ends
 FMI_DIR = Path(__file__).resolve().parent / "fmi"
 FMI_LAYER_SOURCES = (FMI_DIR / "instance.c", FMI_DIR / "cosimulation.c")
-FMI_LAYER_HEADERS = (FMI_DIR / "model.h",)
+FMI_LAYER_HEADERS = (FMI_DIR / "model.h", FMI_DIR / "guard.h")
 
 
 def fmi_front_end(fmi_version: int) -> Path:

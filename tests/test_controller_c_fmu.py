@@ -161,7 +161,12 @@ def test_binary_exports_only_fmi_functions_and_needs_only_libc_and_libm(fmus, ve
     needed = {line.split("[")[1].split("]")[0] for line in dynamic.splitlines() if "(NEEDED)" in line}
     assert needed <= {"libc.so.6", "libm.so.6"}, needed
     sources = sorted(p.name for p in (tmp_path / "sources").iterdir())
-    assert {"satctl.c", "satdyn.c", "variables.h", "BaseControllerC_unity.c"} <= set(sources)
+    from satfmu.fmu_src.controller_c_fmu.build import HEADERS, SHARED_SOURCES
+
+    listed = {p.name for p in (*SHARED_SOURCES, *HEADERS)}
+    # the core (recursion, model, algebra, controller) and the FMI layer (with its state table)
+    assert {"satdyn.c", "satdyn_model.c", "spatial.h", "satctl.c", "guard.h", "model.h"} <= listed
+    assert listed | {"variables.h", "BaseControllerC_unity.c", f"fmi{version}Functions.c"} <= set(sources)
 
 
 def _variable_rows(path) -> list[tuple]:

@@ -32,6 +32,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "guard.h"
 #include "model.h"
 
 /* relative tolerance on the communication point against the FMU's own time */
@@ -281,7 +282,7 @@ static Status integrate(ModelInstance *comp, const char *function, double t, dou
 
 Status doStep(ModelInstance *comp, const char *function, double currentCommunicationPoint,
               double communicationStepSize) {
-    if (checkState(comp, function, StepMode) > Warning) return Error;
+    if (checkState(comp, function, MASK_DoStep) > Warning) return Error;
     const double t = currentCommunicationPoint;
     const double H = communicationStepSize;
     if (!isfinite(H) || !(H > 0.0)) {

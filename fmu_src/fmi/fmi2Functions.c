@@ -1,21 +1,19 @@
 /*
  * fmi2Functions.c: the FMI 2.0 front end (generic). Every function starts
- * with the same guard (null instance, allowed mode), then maps FMI 2 types
+ * with the same guard (GUARD: null instance, the modes guard.h allows it;
+ * messages name the function by its __func__), then maps FMI 2 types
  * onto the shared code of instance.c and cosimulation.c.
  */
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "guard.h"
 #include "model.h"
 
 #define COMP ((ModelInstance *)c)
 
-#define GUARD(name, allowed)                                                                        \
-    do {                                                                                            \
-        if (!c) return fmi2Error;                                                                   \
-        logDebug(COMP, "%s", name);                                                                 \
-        if (checkState(COMP, name, (allowed)) > Warning) return fmi2Error;                          \
-    } while (0)
+/* GUARD(Name): the start of a guarded function, checked against MASK_Name of guard.h */
+#define GUARD(name) FMI_GUARD(COMP, name, fmi2Error)
 
 static fmi2Status toFmi2(Status s) {
     switch (s) {
@@ -42,8 +40,8 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[]) {
-    GUARD("fmi2SetDebugLogging", ANY_STATE);
-    return toFmi2(setDebugLogging(COMP, "fmi2SetDebugLogging", loggingOn != fmi2False, nCategories, categories));
+    GUARD(SetDebugLogging);
+    return toFmi2(setDebugLogging(COMP, __func__, loggingOn != fmi2False, nCategories, categories));
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
@@ -82,7 +80,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
 
 void fmi2FreeInstance(fmi2Component c) {
     if (!c) return;
-    logDebug(COMP, "fmi2FreeInstance");
+    logDebug(COMP, "%s", __func__);
     freeModelInstance(COMP);
 }
 
@@ -90,9 +88,9 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     (void)toleranceDefined;
     (void)tolerance;
-    GUARD("fmi2SetupExperiment", Instantiated);
+    GUARD(SetupExperiment);
     if (stopTimeDefined && !(stopTime >= startTime)) {
-        logError(COMP, "fmi2SetupExperiment: stopTime = %g is before startTime = %g.", stopTime, startTime);
+        logError(COMP, "%s: stopTime = %g is before startTime = %g.", __func__, stopTime, startTime);
         return fmi2Error;
     }
     COMP->s.time = startTime;
@@ -100,23 +98,23 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fm
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    GUARD("fmi2EnterInitializationMode", Instantiated);
+    GUARD(EnterInitializationMode);
     return toFmi2(enterInitialization(COMP, COMP->s.time));
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    GUARD("fmi2ExitInitializationMode", InitializationMode);
+    GUARD(ExitInitializationMode);
     return toFmi2(exitInitialization(COMP));
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
-    GUARD("fmi2Terminate", EventMode | ContinuousTimeMode | StepMode);
+    GUARD(Terminate);
     COMP->s.state = Terminated;
     return fmi2OK;
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
-    GUARD("fmi2Reset", ANY_STATE);
+    GUARD(Reset);
     resetModelInstance(COMP);
     return fmi2OK;
 }
@@ -127,12 +125,12 @@ fmi2Status fmi2Reset(fmi2Component c) {
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
     if (!c) return fmi2Error;
-    return toFmi2(getFloat64s(COMP, "fmi2GetReal", vr, nvr, value));
+    return toFmi2(getFloat64s(COMP, __func__, vr, nvr, value));
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
     if (!c) return fmi2Error;
-    return toFmi2(setFloat64s(COMP, "fmi2SetReal", vr, nvr, value));
+    return toFmi2(setFloat64s(COMP, __func__, vr, nvr, value));
 }
 
 static fmi2Status noVariables(fmi2Component c, const char *function, size_t nvr) {
@@ -157,9 +155,9 @@ static bool *boolBuffer(ModelInstance *comp, const char *function, size_t nvr, c
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
     if (!c) return fmi2Error;
-    bool *b = boolBuffer(COMP, "fmi2GetBoolean", nvr, value);
+    bool *b = boolBuffer(COMP, __func__, nvr, value);
     if (!b) return fmi2Error;
-    Status status = getBooleans(COMP, "fmi2GetBoolean", vr, nvr, b);
+    Status status = getBooleans(COMP, __func__, vr, nvr, b);
     if (status <= Warning)
         for (size_t i = 0; i < nvr; i++) value[i] = b[i] ? fmi2True : fmi2False;
     COMP->release(b);
@@ -168,10 +166,10 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
     if (!c) return fmi2Error;
-    bool *b = boolBuffer(COMP, "fmi2SetBoolean", nvr, value);
+    bool *b = boolBuffer(COMP, __func__, nvr, value);
     if (!b) return fmi2Error;
     for (size_t i = 0; i < nvr; i++) b[i] = value[i] != fmi2False;
-    Status status = setBooleans(COMP, "fmi2SetBoolean", vr, nvr, b);
+    Status status = setBooleans(COMP, __func__, vr, nvr, b);
     COMP->release(b);
     return toFmi2(status);
 }
@@ -179,13 +177,13 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
     (void)vr;
     (void)value;
-    return noVariables(c, "fmi2GetBoolean", nvr);
+    return noVariables(c, __func__, nvr);
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[]) {
     (void)vr;
     (void)value;
-    return noVariables(c, "fmi2SetBoolean", nvr);
+    return noVariables(c, __func__, nvr);
 }
 #endif
 
@@ -195,52 +193,50 @@ _Static_assert(_Generic((fmi2Integer *)0, int32_t *: 1, default: 0), "fmi2Intege
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
     if (!c) return fmi2Error;
-    return toFmi2(getInt32s(COMP, "fmi2GetInteger", vr, nvr, value));
+    return toFmi2(getInt32s(COMP, __func__, vr, nvr, value));
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
     if (!c) return fmi2Error;
-    return toFmi2(setInt32s(COMP, "fmi2SetInteger", vr, nvr, value));
+    return toFmi2(setInt32s(COMP, __func__, vr, nvr, value));
 }
 #else
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
     (void)vr;
     (void)value;
-    return noVariables(c, "fmi2GetInteger", nvr);
+    return noVariables(c, __func__, nvr);
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Integer value[]) {
     (void)vr;
     (void)value;
-    return noVariables(c, "fmi2SetInteger", nvr);
+    return noVariables(c, __func__, nvr);
 }
 #endif
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
     (void)vr;
     (void)value;
-    return noVariables(c, "fmi2GetString", nvr);
+    return noVariables(c, __func__, nvr);
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
     (void)vr;
     (void)value;
-    return noVariables(c, "fmi2SetString", nvr);
+    return noVariables(c, __func__, nvr);
 }
 
 /* ------------------------------------------------------------------ */
 /* FMU state                                                           */
 /* ------------------------------------------------------------------ */
 
-#define STATE_STATES (ANY_STATE & ~(unsigned int)ConfigurationMode)
-
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    GUARD("fmi2GetFMUstate", STATE_STATES);
+    GUARD(FMUState);
     return toFmi2(getState(COMP, (void **)FMUstate));
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
-    GUARD("fmi2SetFMUstate", STATE_STATES);
+    GUARD(FMUState);
     return toFmi2(setState(COMP, FMUstate));
 }
 
@@ -254,20 +250,20 @@ fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t *size) {
     (void)FMUstate;
-    GUARD("fmi2SerializedFMUstateSize", STATE_STATES);
+    GUARD(FMUState);
     if (!size) return fmi2Error;
     *size = serializedStateSize();
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[], size_t size) {
-    GUARD("fmi2SerializeFMUstate", STATE_STATES);
+    GUARD(FMUState);
     return toFmi2(serializeState(COMP, FMUstate, (unsigned char *)serializedState, size));
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate *FMUstate) {
-    GUARD("fmi2DeSerializeFMUstate", STATE_STATES);
+    GUARD(FMUState);
     return toFmi2(deserializeState(COMP, (const unsigned char *)serializedState, size, (void **)FMUstate));
 }
 
@@ -281,7 +277,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
     (void)dvKnown;
     (void)dvUnknown;
     if (!c) return fmi2Error;
-    logError(COMP, "fmi2GetDirectionalDerivative: not provided by this FMU (providesDirectionalDerivative=false).");
+    logError(COMP, "%s: not provided by this FMU (providesDirectionalDerivative=false).", __func__);
     return fmi2Error;
 }
 
@@ -290,15 +286,15 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
 /* ------------------------------------------------------------------ */
 
 fmi2Status fmi2EnterEventMode(fmi2Component c) {
-    GUARD("fmi2EnterEventMode", EventMode | ContinuousTimeMode);
+    GUARD(EnterEventMode);
     COMP->s.state = EventMode;
     return fmi2OK;
 }
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
-    GUARD("fmi2NewDiscreteStates", EventMode);
+    GUARD(UpdateDiscreteStates);
     if (!eventInfo) {
-        logError(COMP, "fmi2NewDiscreteStates: null eventInfo.");
+        logError(COMP, "%s: null eventInfo.", __func__);
         return fmi2Error;
     }
     /* no state events and discrete variables that follow from time: the iteration ends at once */
@@ -313,7 +309,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo) {
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
-    GUARD("fmi2EnterContinuousTimeMode", EventMode);
+    GUARD(EnterContinuousTimeMode);
     COMP->s.state = ContinuousTimeMode;
     return fmi2OK;
 }
@@ -321,7 +317,7 @@ fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation) {
     (void)noSetFMUStatePriorToCurrentPoint;
-    GUARD("fmi2CompletedIntegratorStep", ContinuousTimeMode);
+    GUARD(CompletedIntegratorStep);
     if (enterEventMode) *enterEventMode = fmi2False;
     if (terminateSimulation) *terminateSimulation = fmi2False;
     return fmi2OK;
@@ -329,24 +325,24 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStat
 
 fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
     if (!c) return fmi2Error;
-    return toFmi2(setTimeChecked(COMP, "fmi2SetTime", time));
+    return toFmi2(setTimeChecked(COMP, __func__, time));
 }
 
 fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
     if (!c) return fmi2Error;
-    return toFmi2(setContinuousStatesChecked(COMP, "fmi2SetContinuousStates", x, nx));
+    return toFmi2(setContinuousStatesChecked(COMP, __func__, x, nx));
 }
 
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
     if (!c) return fmi2Error;
-    return toFmi2(getDerivativesChecked(COMP, "fmi2GetDerivatives", derivatives, nx));
+    return toFmi2(getDerivativesChecked(COMP, __func__, derivatives, nx));
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
     (void)eventIndicators;
-    GUARD("fmi2GetEventIndicators", InitializationMode | EventMode | ContinuousTimeMode | Terminated);
+    GUARD(GetEventIndicators);
     if (ni != 0) {
-        logError(COMP, "fmi2GetEventIndicators: %zu indicators requested, this model has none.", ni);
+        logError(COMP, "%s: %zu indicators requested, this model has none.", __func__, ni);
         return fmi2Error;
     }
     return fmi2OK;
@@ -354,12 +350,12 @@ fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], s
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
     if (!c) return fmi2Error;
-    return toFmi2(getContinuousStatesChecked(COMP, "fmi2GetContinuousStates", x, nx));
+    return toFmi2(getContinuousStatesChecked(COMP, __func__, x, nx));
 }
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx) {
     if (!c) return fmi2Error;
-    return toFmi2(getNominalsChecked(COMP, "fmi2GetNominalsOfContinuousStates", x_nominal, nx));
+    return toFmi2(getNominalsChecked(COMP, __func__, x_nominal, nx));
 }
 
 /* ------------------------------------------------------------------ */
@@ -373,7 +369,7 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
     (void)value;
     if (!c) return fmi2Error;
     if (nvr == 0) return fmi2OK;
-    logError(COMP, "fmi2SetRealInputDerivatives: inputs are held over a step (canInterpolateInputs=false).");
+    logError(COMP, "%s: inputs are held over a step (canInterpolateInputs=false).", __func__);
     return fmi2Error;
 }
 
@@ -384,7 +380,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
     (void)value;
     if (!c) return fmi2Error;
     if (nvr == 0) return fmi2OK;
-    logError(COMP, "fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder=0).");
+    logError(COMP, "%s: not provided (maxOutputDerivativeOrder=0).", __func__);
     return fmi2Error;
 }
 
@@ -392,29 +388,29 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
                       fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!c) return fmi2Error;
-    logDebug(COMP, "fmi2DoStep");
-    return toFmi2(doStep(COMP, "fmi2DoStep", currentCommunicationPoint, communicationStepSize));
+    logDebug(COMP, "%s", __func__);
+    return toFmi2(doStep(COMP, __func__, currentCommunicationPoint, communicationStepSize));
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {
     if (!c) return fmi2Error;
-    logError(COMP, "fmi2CancelStep: fmi2DoStep always completes synchronously; there is no step to cancel.");
+    logError(COMP, "%s: fmi2DoStep always completes synchronously; there is no step to cancel.", __func__);
     return fmi2Error;
 }
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
     (void)s;
-    GUARD("fmi2GetStatus", StepMode | Terminated);
+    GUARD(GetStatus);
     if (!value) return fmi2Error;
     *value = fmi2OK; /* synchronous steps: the last one finished */
     return fmi2OK;
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    GUARD("fmi2GetRealStatus", StepMode | Terminated);
+    GUARD(GetStatus);
     if (!value) return fmi2Error;
     if (s != fmi2LastSuccessfulTime) {
-        logError(COMP, "fmi2GetRealStatus: only fmi2LastSuccessfulTime is a Real status.");
+        logError(COMP, "%s: only fmi2LastSuccessfulTime is a Real status.", __func__);
         return fmi2Discard;
     }
     *value = COMP->s.time;
@@ -424,16 +420,16 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer *value) {
     (void)s;
     (void)value;
-    GUARD("fmi2GetIntegerStatus", StepMode | Terminated);
-    logError(COMP, "fmi2GetIntegerStatus: there is no Integer status.");
+    GUARD(GetStatus);
+    logError(COMP, "%s: there is no Integer status.", __func__);
     return fmi2Discard;
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean *value) {
-    GUARD("fmi2GetBooleanStatus", StepMode | Terminated);
+    GUARD(GetStatus);
     if (!value) return fmi2Error;
     if (s != fmi2Terminated) {
-        logError(COMP, "fmi2GetBooleanStatus: only fmi2Terminated is a Boolean status.");
+        logError(COMP, "%s: only fmi2Terminated is a Boolean status.", __func__);
         return fmi2Discard;
     }
     *value = fmi2False; /* the model never asks to stop */
@@ -443,7 +439,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boo
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String *value) {
     (void)s;
     (void)value;
-    GUARD("fmi2GetStringStatus", StepMode | Terminated);
-    logError(COMP, "fmi2GetStringStatus: there is no String status (steps are synchronous).");
+    GUARD(GetStatus);
+    logError(COMP, "%s: there is no String status (steps are synchronous).", __func__);
     return fmi2Discard;
 }

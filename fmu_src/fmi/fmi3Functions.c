@@ -2,22 +2,20 @@
  * fmi3Functions.c: the FMI 3.0 front end (generic): Model Exchange (unless
  * MODEL_EXCHANGE is 0) and Co-Simulation (without event mode), scalar
  * Float64, Boolean and (MODEL_INT32) Int32 variables. Every function starts
- * with the same guard (null instance, allowed mode).
+ * with the same guard (GUARD: null instance, the modes guard.h allows it;
+ * messages name the function by its __func__).
  */
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi3Functions.h"
+#include "guard.h"
 #include "model.h"
 
 #define COMP ((ModelInstance *)instance)
 
-#define GUARD(name, allowed)                                                                        \
-    do {                                                                                            \
-        if (!instance) return fmi3Error;                                                            \
-        logDebug(COMP, "%s", name);                                                                 \
-        if (checkState(COMP, name, (allowed)) > Warning) return fmi3Error;                          \
-    } while (0)
+/* GUARD(Name): the start of a guarded function, checked against MASK_Name of guard.h */
+#define GUARD(name) FMI_GUARD(COMP, name, fmi3Error)
 
 static fmi3Status toFmi3(Status s) {
     switch (s) {
@@ -51,8 +49,8 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[]) {
-    GUARD("fmi3SetDebugLogging", ANY_STATE);
-    return toFmi3(setDebugLogging(COMP, "fmi3SetDebugLogging", loggingOn, nCategories, categories));
+    GUARD(SetDebugLogging);
+    return toFmi3(setDebugLogging(COMP, __func__, loggingOn, nCategories, categories));
 }
 
 static fmi3Instance instantiate(fmi3String instanceName, InterfaceType type, fmi3String instantiationToken,
@@ -136,7 +134,7 @@ fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3Stri
 
 void fmi3FreeInstance(fmi3Instance instance) {
     if (!instance) return;
-    logDebug(COMP, "fmi3FreeInstance");
+    logDebug(COMP, "%s", __func__);
     freeModelInstance(COMP);
 }
 
@@ -144,34 +142,34 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
                                        fmi3Float64 startTime, fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
     (void)toleranceDefined;
     (void)tolerance;
-    GUARD("fmi3EnterInitializationMode", Instantiated);
+    GUARD(EnterInitializationMode);
     if (stopTimeDefined && !(stopTime >= startTime)) {
-        logError(COMP, "fmi3EnterInitializationMode: stopTime = %g is before startTime = %g.", stopTime, startTime);
+        logError(COMP, "%s: stopTime = %g is before startTime = %g.", __func__, stopTime, startTime);
         return fmi3Error;
     }
     return toFmi3(enterInitialization(COMP, startTime));
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
-    GUARD("fmi3ExitInitializationMode", InitializationMode);
+    GUARD(ExitInitializationMode);
     return toFmi3(exitInitialization(COMP));
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
-    GUARD("fmi3EnterEventMode", EventMode | ContinuousTimeMode);
-    if (COMP->type != ModelExchange) return unsupported(instance, "fmi3EnterEventMode", "no event mode in Co-Simulation.");
+    GUARD(EnterEventMode);
+    if (COMP->type != ModelExchange) return unsupported(instance, __func__, "no event mode in Co-Simulation.");
     COMP->s.state = EventMode;
     return fmi3OK;
 }
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {
-    GUARD("fmi3Terminate", EventMode | ContinuousTimeMode | StepMode);
+    GUARD(Terminate);
     COMP->s.state = Terminated;
     return fmi3OK;
 }
 
 fmi3Status fmi3Reset(fmi3Instance instance) {
-    GUARD("fmi3Reset", ANY_STATE);
+    GUARD(Reset);
     resetModelInstance(COMP);
     return fmi3OK;
 }
@@ -192,30 +190,30 @@ static bool scalarCounts(fmi3Instance instance, const char *function, size_t nvr
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           fmi3Float64 values[], size_t nValues) {
     if (!instance) return fmi3Error;
-    if (!scalarCounts(instance, "fmi3GetFloat64", nValueReferences, nValues)) return fmi3Error;
-    return toFmi3(getFloat64s(COMP, "fmi3GetFloat64", valueReferences, nValueReferences, values));
+    if (!scalarCounts(instance, __func__, nValueReferences, nValues)) return fmi3Error;
+    return toFmi3(getFloat64s(COMP, __func__, valueReferences, nValueReferences, values));
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           const fmi3Float64 values[], size_t nValues) {
     if (!instance) return fmi3Error;
-    if (!scalarCounts(instance, "fmi3SetFloat64", nValueReferences, nValues)) return fmi3Error;
-    return toFmi3(setFloat64s(COMP, "fmi3SetFloat64", valueReferences, nValueReferences, values));
+    if (!scalarCounts(instance, __func__, nValueReferences, nValues)) return fmi3Error;
+    return toFmi3(setFloat64s(COMP, __func__, valueReferences, nValueReferences, values));
 }
 
 #if MODEL_BOOLEAN
 fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           fmi3Boolean values[], size_t nValues) {
     if (!instance) return fmi3Error;
-    if (!scalarCounts(instance, "fmi3GetBoolean", nValueReferences, nValues)) return fmi3Error;
-    return toFmi3(getBooleans(COMP, "fmi3GetBoolean", valueReferences, nValueReferences, values));
+    if (!scalarCounts(instance, __func__, nValueReferences, nValues)) return fmi3Error;
+    return toFmi3(getBooleans(COMP, __func__, valueReferences, nValueReferences, values));
 }
 
 fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                           const fmi3Boolean values[], size_t nValues) {
     if (!instance) return fmi3Error;
-    if (!scalarCounts(instance, "fmi3SetBoolean", nValueReferences, nValues)) return fmi3Error;
-    return toFmi3(setBooleans(COMP, "fmi3SetBoolean", valueReferences, nValueReferences, values));
+    if (!scalarCounts(instance, __func__, nValueReferences, nValues)) return fmi3Error;
+    return toFmi3(setBooleans(COMP, __func__, valueReferences, nValueReferences, values));
 }
 #endif
 
@@ -223,15 +221,15 @@ fmi3Status fmi3SetBoolean(fmi3Instance instance, const fmi3ValueReference valueR
 fmi3Status fmi3GetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         fmi3Int32 values[], size_t nValues) {
     if (!instance) return fmi3Error;
-    if (!scalarCounts(instance, "fmi3GetInt32", nValueReferences, nValues)) return fmi3Error;
-    return toFmi3(getInt32s(COMP, "fmi3GetInt32", valueReferences, nValueReferences, values));
+    if (!scalarCounts(instance, __func__, nValueReferences, nValues)) return fmi3Error;
+    return toFmi3(getInt32s(COMP, __func__, valueReferences, nValueReferences, values));
 }
 
 fmi3Status fmi3SetInt32(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         const fmi3Int32 values[], size_t nValues) {
     if (!instance) return fmi3Error;
-    if (!scalarCounts(instance, "fmi3SetInt32", nValueReferences, nValues)) return fmi3Error;
-    return toFmi3(setInt32s(COMP, "fmi3SetInt32", valueReferences, nValueReferences, values));
+    if (!scalarCounts(instance, __func__, nValueReferences, nValues)) return fmi3Error;
+    return toFmi3(setInt32s(COMP, __func__, valueReferences, nValueReferences, values));
 }
 #endif
 
@@ -249,7 +247,7 @@ static fmi3Status noVariables(fmi3Instance instance, const char *function, size_
         (void)valueReferences;                                                                      \
         (void)values;                                                                               \
         (void)nValues;                                                                              \
-        return noVariables(instance, #name, nValueReferences);                                      \
+        return noVariables(instance, __func__, nValueReferences);                                   \
     }
 #define NO_SET(name, T)                                                                             \
     fmi3Status name(fmi3Instance instance, const fmi3ValueReference valueReferences[],              \
@@ -257,7 +255,7 @@ static fmi3Status noVariables(fmi3Instance instance, const char *function, size_
         (void)valueReferences;                                                                      \
         (void)values;                                                                               \
         (void)nValues;                                                                              \
-        return noVariables(instance, #name, nValueReferences);                                      \
+        return noVariables(instance, __func__, nValueReferences);                                   \
     }
 
 NO_GET(fmi3GetFloat32, fmi3Float32)
@@ -293,7 +291,7 @@ fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
     (void)valueSizes;
     (void)values;
     (void)nValues;
-    return noVariables(instance, "fmi3GetBinary", nValueReferences);
+    return noVariables(instance, __func__, nValueReferences);
 }
 
 fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
@@ -302,28 +300,28 @@ fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference valueRe
     (void)valueSizes;
     (void)values;
     (void)nValues;
-    return noVariables(instance, "fmi3SetBinary", nValueReferences);
+    return noVariables(instance, __func__, nValueReferences);
 }
 
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         fmi3Clock values[]) {
     (void)valueReferences;
     (void)values;
-    return noVariables(instance, "fmi3GetClock", nValueReferences);
+    return noVariables(instance, __func__, nValueReferences);
 }
 
 fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference valueReferences[], size_t nValueReferences,
                         const fmi3Clock values[]) {
     (void)valueReferences;
     (void)values;
-    return noVariables(instance, "fmi3SetClock", nValueReferences);
+    return noVariables(instance, __func__, nValueReferences);
 }
 
 fmi3Status fmi3GetNumberOfVariableDependencies(fmi3Instance instance, fmi3ValueReference valueReference,
                                                size_t *nDependencies) {
     (void)valueReference;
     (void)nDependencies;
-    return unsupported(instance, "fmi3GetNumberOfVariableDependencies",
+    return unsupported(instance, __func__,
                        "dependencies are not declared (every unknown may depend on every known).");
 }
 
@@ -337,7 +335,7 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
     (void)elementIndicesOfIndependents;
     (void)dependencyKinds;
     (void)nDependencies;
-    return unsupported(instance, "fmi3GetVariableDependencies",
+    return unsupported(instance, __func__,
                        "dependencies are not declared (every unknown may depend on every known).");
 }
 
@@ -345,15 +343,13 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 /* FMU state                                                           */
 /* ------------------------------------------------------------------ */
 
-#define STATE_STATES (ANY_STATE & ~(unsigned int)ConfigurationMode)
-
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-    GUARD("fmi3GetFMUState", STATE_STATES);
+    GUARD(FMUState);
     return toFmi3(getState(COMP, (void **)FMUState));
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
-    GUARD("fmi3SetFMUState", STATE_STATES);
+    GUARD(FMUState);
     return toFmi3(setState(COMP, FMUState));
 }
 
@@ -367,7 +363,7 @@ fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState, size_t *size) {
     (void)FMUState;
-    GUARD("fmi3SerializedFMUStateSize", STATE_STATES);
+    GUARD(FMUState);
     if (!size) return fmi3Error;
     *size = serializedStateSize();
     return fmi3OK;
@@ -375,13 +371,13 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUSta
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState, fmi3Byte serializedState[],
                                  size_t size) {
-    GUARD("fmi3SerializeFMUState", STATE_STATES);
+    GUARD(FMUState);
     return toFmi3(serializeState(COMP, FMUState, serializedState, size));
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[], size_t size,
                                    fmi3FMUState *FMUState) {
-    GUARD("fmi3DeserializeFMUState", STATE_STATES);
+    GUARD(FMUState);
     return toFmi3(deserializeState(COMP, serializedState, size, (void **)FMUState));
 }
 
@@ -400,7 +396,7 @@ fmi3Status fmi3GetDirectionalDerivative(fmi3Instance instance, const fmi3ValueRe
     (void)nSeed;
     (void)sensitivity;
     (void)nSensitivity;
-    return unsupported(instance, "fmi3GetDirectionalDerivative",
+    return unsupported(instance, __func__,
                        "not provided by this FMU (providesDirectionalDerivatives=false).");
 }
 
@@ -415,16 +411,16 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueRefere
     (void)nSeed;
     (void)sensitivity;
     (void)nSensitivity;
-    return unsupported(instance, "fmi3GetAdjointDerivative",
+    return unsupported(instance, __func__,
                        "not provided by this FMU (providesAdjointDerivatives=false).");
 }
 
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
-    return unsupported(instance, "fmi3EnterConfigurationMode", "this FMU has no structural parameters.");
+    return unsupported(instance, __func__, "this FMU has no structural parameters.");
 }
 
 fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
-    return unsupported(instance, "fmi3ExitConfigurationMode", "this FMU has no structural parameters.");
+    return unsupported(instance, __func__, "this FMU has no structural parameters.");
 }
 
 fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -433,7 +429,7 @@ fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReferenc
     (void)valueReferences;
     (void)intervals;
     (void)qualifiers;
-    return noVariables(instance, "fmi3GetIntervalDecimal", nValueReferences);
+    return noVariables(instance, __func__, nValueReferences);
 }
 
 fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -443,14 +439,14 @@ fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReferen
     (void)counters;
     (void)resolutions;
     (void)qualifiers;
-    return noVariables(instance, "fmi3GetIntervalFraction", nValueReferences);
+    return noVariables(instance, __func__, nValueReferences);
 }
 
 fmi3Status fmi3GetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                size_t nValueReferences, fmi3Float64 shifts[]) {
     (void)valueReferences;
     (void)shifts;
-    return noVariables(instance, "fmi3GetShiftDecimal", nValueReferences);
+    return noVariables(instance, __func__, nValueReferences);
 }
 
 fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -458,14 +454,14 @@ fmi3Status fmi3GetShiftFraction(fmi3Instance instance, const fmi3ValueReference 
     (void)valueReferences;
     (void)counters;
     (void)resolutions;
-    return noVariables(instance, "fmi3GetShiftFraction", nValueReferences);
+    return noVariables(instance, __func__, nValueReferences);
 }
 
 fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                   size_t nValueReferences, const fmi3Float64 intervals[]) {
     (void)valueReferences;
     (void)intervals;
-    return noVariables(instance, "fmi3SetIntervalDecimal", nValueReferences);
+    return noVariables(instance, __func__, nValueReferences);
 }
 
 fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -474,14 +470,14 @@ fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReferen
     (void)valueReferences;
     (void)counters;
     (void)resolutions;
-    return noVariables(instance, "fmi3SetIntervalFraction", nValueReferences);
+    return noVariables(instance, __func__, nValueReferences);
 }
 
 fmi3Status fmi3SetShiftDecimal(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                                size_t nValueReferences, const fmi3Float64 shifts[]) {
     (void)valueReferences;
     (void)shifts;
-    return noVariables(instance, "fmi3SetShiftDecimal", nValueReferences);
+    return noVariables(instance, __func__, nValueReferences);
 }
 
 fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -490,11 +486,11 @@ fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference 
     (void)valueReferences;
     (void)counters;
     (void)resolutions;
-    return noVariables(instance, "fmi3SetShiftFraction", nValueReferences);
+    return noVariables(instance, __func__, nValueReferences);
 }
 
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
-    GUARD("fmi3EvaluateDiscreteStates", EventMode | ContinuousTimeMode | StepMode);
+    GUARD(EvaluateDiscreteStates);
     return fmi3OK; /* there are no discrete states */
 }
 
@@ -502,7 +498,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
                                     fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
                                     fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
-    GUARD("fmi3UpdateDiscreteStates", EventMode);
+    GUARD(UpdateDiscreteStates);
     bool defined;
     double next;
     eventUpdate(COMP, &defined, &next);
@@ -520,7 +516,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
 /* ------------------------------------------------------------------ */
 
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
-    GUARD("fmi3EnterContinuousTimeMode", EventMode);
+    GUARD(EnterContinuousTimeMode);
     COMP->s.state = ContinuousTimeMode;
     return fmi3OK;
 }
@@ -528,7 +524,7 @@ fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
 fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
                                        fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation) {
     (void)noSetFMUStatePriorToCurrentPoint;
-    GUARD("fmi3CompletedIntegratorStep", ContinuousTimeMode);
+    GUARD(CompletedIntegratorStep);
     if (enterEventMode) *enterEventMode = false;
     if (terminateSimulation) *terminateSimulation = false;
     return fmi3OK;
@@ -536,27 +532,27 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetF
 
 fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
     if (!instance) return fmi3Error;
-    return toFmi3(setTimeChecked(COMP, "fmi3SetTime", time));
+    return toFmi3(setTimeChecked(COMP, __func__, time));
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 continuousStates[],
                                    size_t nContinuousStates) {
     if (!instance) return fmi3Error;
-    return toFmi3(setContinuousStatesChecked(COMP, "fmi3SetContinuousStates", continuousStates, nContinuousStates));
+    return toFmi3(setContinuousStatesChecked(COMP, __func__, continuousStates, nContinuousStates));
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[],
                                              size_t nContinuousStates) {
     if (!instance) return fmi3Error;
     return toFmi3(
-        getDerivativesChecked(COMP, "fmi3GetContinuousStateDerivatives", derivatives, nContinuousStates));
+        getDerivativesChecked(COMP, __func__, derivatives, nContinuousStates));
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndicators[], size_t nEventIndicators) {
     (void)eventIndicators;
-    GUARD("fmi3GetEventIndicators", InitializationMode | EventMode | ContinuousTimeMode | Terminated);
+    GUARD(GetEventIndicators);
     if (nEventIndicators != 0) {
-        logError(COMP, "fmi3GetEventIndicators: %zu indicators requested, this model has none.", nEventIndicators);
+        logError(COMP, "%s: %zu indicators requested, this model has none.", __func__, nEventIndicators);
         return fmi3Error;
     }
     return fmi3OK;
@@ -564,23 +560,23 @@ fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndica
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[], size_t nContinuousStates) {
     if (!instance) return fmi3Error;
-    return toFmi3(getContinuousStatesChecked(COMP, "fmi3GetContinuousStates", continuousStates, nContinuousStates));
+    return toFmi3(getContinuousStatesChecked(COMP, __func__, continuousStates, nContinuousStates));
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[], size_t nContinuousStates) {
     if (!instance) return fmi3Error;
-    return toFmi3(getNominalsChecked(COMP, "fmi3GetNominalsOfContinuousStates", nominals, nContinuousStates));
+    return toFmi3(getNominalsChecked(COMP, __func__, nominals, nContinuousStates));
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
-    GUARD("fmi3GetNumberOfEventIndicators", ANY_STATE);
+    GUARD(GetNumberOf);
     if (!nEventIndicators) return fmi3Error;
     *nEventIndicators = 0;
     return fmi3OK;
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nContinuousStates) {
-    GUARD("fmi3GetNumberOfContinuousStates", ANY_STATE);
+    GUARD(GetNumberOf);
     if (!nContinuousStates) return fmi3Error;
     *nContinuousStates = NX;
     return fmi3OK;
@@ -591,7 +587,7 @@ fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *nConti
 /* ------------------------------------------------------------------ */
 
 fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
-    return unsupported(instance, "fmi3EnterStepMode", "no event mode in Co-Simulation (hasEventMode=false).");
+    return unsupported(instance, __func__, "no event mode in Co-Simulation (hasEventMode=false).");
 }
 
 fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueReference valueReferences[],
@@ -603,7 +599,7 @@ fmi3Status fmi3GetOutputDerivatives(fmi3Instance instance, const fmi3ValueRefere
     (void)nValues;
     if (!instance) return fmi3Error;
     if (nValueReferences == 0) return fmi3OK;
-    return unsupported(instance, "fmi3GetOutputDerivatives", "not provided (maxOutputDerivativeOrder=0).");
+    return unsupported(instance, __func__, "not provided (maxOutputDerivativeOrder=0).");
 }
 
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint, fmi3Float64 communicationStepSize,
@@ -611,8 +607,8 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
                       fmi3Boolean *terminateSimulation, fmi3Boolean *earlyReturn, fmi3Float64 *lastSuccessfulTime) {
     (void)noSetFMUStatePriorToCurrentPoint;
     if (!instance) return fmi3Error;
-    logDebug(COMP, "fmi3DoStep");
-    Status status = doStep(COMP, "fmi3DoStep", currentCommunicationPoint, communicationStepSize);
+    logDebug(COMP, "%s", __func__);
+    Status status = doStep(COMP, __func__, currentCommunicationPoint, communicationStepSize);
     if (eventHandlingNeeded) *eventHandlingNeeded = false;
     if (terminateSimulation) *terminateSimulation = false;
     if (earlyReturn) *earlyReturn = false;
@@ -624,5 +620,5 @@ fmi3Status fmi3ActivateModelPartition(fmi3Instance instance, fmi3ValueReference 
                                       fmi3Float64 activationTime) {
     (void)clockReference;
     (void)activationTime;
-    return unsupported(instance, "fmi3ActivateModelPartition", "Scheduled Execution is not supported.");
+    return unsupported(instance, __func__, "Scheduled Execution is not supported.");
 }

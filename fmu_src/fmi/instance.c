@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "guard.h"
 #include "model.h"
 
 /* ------------------------------------------------------------------ */
@@ -220,9 +221,6 @@ static Status checkSettable(const ModelInstance *comp, const char *function, Val
     return OK;
 }
 
-#define GET_STATES (InitializationMode | EventMode | ContinuousTimeMode | StepMode | Terminated)
-#define SET_STATES (Instantiated | InitializationMode | EventMode | ContinuousTimeMode | StepMode)
-
 static Status ensureValues(ModelInstance *comp) {
     if (comp->s.valuesValid) return OK;
     Status status = modelCalculateValues(comp);
@@ -234,7 +232,7 @@ static Status ensureValues(ModelInstance *comp) {
  * (known, of this type, and, when setting, settable in this mode). */
 static Status checkAccess(ModelInstance *comp, const char *function, const ValueReference vr[], size_t n,
                           const void *values, VariableType type, bool setting) {
-    if (checkState(comp, function, setting ? SET_STATES : GET_STATES) > Warning) return Error;
+    if (checkState(comp, function, setting ? MASK_SetValues : MASK_GetValues) > Warning) return Error;
     if (n > 0 && (!vr || !values)) {
         logError(comp, "%s: null array argument.", function);
         return Error;
@@ -515,8 +513,6 @@ Status deserializeState(ModelInstance *comp, const unsigned char *buffer, size_t
 
 #if MODEL_EXCHANGE
 
-#define ME_READ_STATES (InitializationMode | EventMode | ContinuousTimeMode | Terminated)
-
 /* Mode and size check of a state-vector argument. */
 static Status checkVector(const ModelInstance *comp, const char *function, unsigned int allowed, const void *v,
                           size_t nx, const char *what) {
@@ -529,13 +525,13 @@ static Status checkVector(const ModelInstance *comp, const char *function, unsig
 }
 
 Status getContinuousStatesChecked(ModelInstance *comp, const char *function, double x[], size_t nx) {
-    if (checkVector(comp, function, ME_READ_STATES, x, nx, "states requested") > Warning) return Error;
+    if (checkVector(comp, function, MASK_GetContinuousStates, x, nx, "states requested") > Warning) return Error;
     modelGetContinuousStates(comp, x);
     return OK;
 }
 
 Status setContinuousStatesChecked(ModelInstance *comp, const char *function, const double x[], size_t nx) {
-    if (checkVector(comp, function, ContinuousTimeMode, x, nx, "states given") > Warning) return Error;
+    if (checkVector(comp, function, MASK_SetContinuousStates, x, nx, "states given") > Warning) return Error;
     for (size_t i = 0; i < nx; i++) {
         if (!isfinite(x[i])) {
             logError(comp, "%s: state %zu (\"%s\") = %g is not a finite number.", function, i + 1,
@@ -549,19 +545,19 @@ Status setContinuousStatesChecked(ModelInstance *comp, const char *function, con
 }
 
 Status getDerivativesChecked(ModelInstance *comp, const char *function, double dx[], size_t nx) {
-    if (checkVector(comp, function, ME_READ_STATES, dx, nx, "derivatives requested") > Warning) return Error;
+    if (checkVector(comp, function, MASK_GetDerivatives, dx, nx, "derivatives requested") > Warning) return Error;
     return modelGetDerivatives(comp, dx);
 }
 
 Status getNominalsChecked(ModelInstance *comp, const char *function, double nominals[], size_t nx) {
-    if (checkVector(comp, function, Instantiated | ME_READ_STATES, nominals, nx, "nominals requested") > Warning)
+    if (checkVector(comp, function, MASK_GetNominalsOfContinuousStates, nominals, nx, "nominals requested") > Warning)
         return Error;
     for (size_t i = 0; i < nx; i++) nominals[i] = modelStateNominal(i);
     return OK;
 }
 
 Status setTimeChecked(ModelInstance *comp, const char *function, double time) {
-    if (checkState(comp, function, EventMode | ContinuousTimeMode) > Warning) return Error;
+    if (checkState(comp, function, MASK_SetTime) > Warning) return Error;
     if (!isfinite(time)) {
         logError(comp, "%s: time %g is not a finite number.", function, time);
         return Error;

@@ -2,7 +2,8 @@
  * model.h: the interface between the generic FMI layer and one model.
  *
  * The generic layer (instance.c, cosimulation.c, fmi2Functions.c,
- * fmi3Functions.c) implements everything FMI: the state machine, argument
+ * fmi3Functions.c, guard.h) implements everything FMI: the state machine
+ * (guard.h: the modes each FMI function may be called in, one table), argument
  * and value checks, logging, FMU state, the fixed-step Co-Simulation
  * integrator. It knows nothing about the model beyond this header.
  *
