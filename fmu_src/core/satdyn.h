@@ -18,7 +18,10 @@
  *     the base receives the gyroscopic torque -w x (R h_wheels).
  *
  * This header is the contract between the core, the plant FMU's model file
- * and the Python binding (plant/cdynamics.py).
+ * and the Python binding (plant/cdynamics.py). The core's files:
+ *   - satdyn_model.c: sat_model_init (checks the parameters, builds the model);
+ *   - satdyn.c: kinematics and the Newton-Euler dynamics on a model;
+ *   - spatial.h: the 3-vector / 3x3 / rigid-body algebra both use (and satctl.c).
  */
 #ifndef SATDYN_H
 #define SATDYN_H
@@ -28,8 +31,8 @@
 /* SATDYN_API marks the public functions.
  *   - SATDYN_BUILD_SHARED: exported with default visibility (the shared library
  *     plant/cdynamics.py loads with ctypes; build/lib/libsatdyn.so);
- *   - SATDYN_STATIC: `static` (a unity build that #includes satdyn.c into an FMU's
- *     single translation unit; unused functions raise no warning);
+ *   - SATDYN_STATIC: `static` (a unity build that #includes satdyn.c and satdyn_model.c
+ *     into an FMU's single translation unit; unused functions raise no warning);
  *   - neither: plain external declarations (an FMU compiled with
  *     -fvisibility=hidden then keeps them internal to its binary).
  * A build may also define SATDYN_API itself. */
@@ -98,7 +101,8 @@ typedef struct {
 /* ------------------------------------------------------------------------
  * Model and Data. Both are plain, fixed-size and pointer-free, so a host (the
  * plant FMU) can embed them by value in its own state and copy them with
- * memcpy. Treat their fields as private to satdyn.c: fill a model only with
+ * memcpy. Treat their fields as private to the core (satdyn_model.c builds the
+ * model, satdyn.c runs the dynamics on it): fill a model only with
  * sat_model_init, read results only through the functions below.
  * ------------------------------------------------------------------------ */
 
