@@ -16,12 +16,14 @@ CORE_DIR = Path(__file__).resolve().parent / "core"
 
 
 def build_dir() -> Path:
-    """The folder compiled libraries are written to (``<build>/lib``).
+    """The build folder of every command: the FMUs (``fmus/``), the package (``ssp/``), compiled
+    libraries (``lib/``), the results of ``satfmu run`` (``runs/``) by default.
 
     Returns
     -------
     pathlib.Path
-        ``$SATFMU_BUILD_DIR`` if set, else ``build`` in the project root.
+        ``$SATFMU_BUILD_DIR`` if set, else ``build`` in the current directory (the one rule the README
+        states; ``satfmu.ssp.run.default_build_dir`` is this function).
     """
     env = os.environ.get("SATFMU_BUILD_DIR")
-    return Path(env) if env else Path(__file__).resolve().parents[1] / "build"
+    return Path(env) if env else Path("build")

@@ -31,8 +31,11 @@ from .system import SystemDescription
 
 
 def default_build_dir() -> Path:
-    """``$SATFMU_BUILD_DIR`` if set, else ``build`` in the current directory."""
-    return Path(os.environ.get("SATFMU_BUILD_DIR", "build"))
+    """``$SATFMU_BUILD_DIR`` if set, else ``build`` in the current directory (:func:`satfmu.fmu_src.build_dir`:
+    one rule for the FMUs, the package, the compiled libraries and the runs)."""
+    from ..fmu_src import build_dir
+
+    return build_dir()
 
 
 def default_ssp(build_dir: str | Path | None = None) -> Path:
