@@ -3,8 +3,8 @@
 :func:`pyplot` selects the non-interactive Agg backend (figures are only ever written to files, also on
 a machine without a display) and returns ``matplotlib.pyplot``; :func:`save` writes a figure with the
 project's layout and closes it; :func:`legend_right` puts a panel's legend beside it, off the data.
-analysis/paper_figures.py, analysis/report.py, analysis/snapshots.py and analysis/montecarlo_report.py
-draw through them.
+analysis/paper_figures.py, analysis/report_figures.py, analysis/snapshots.py and
+analysis/montecarlo/report.py draw through them.
 """
 from __future__ import annotations
 

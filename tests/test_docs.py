@@ -173,3 +173,19 @@ def test_the_campaign_example_is_what_the_document_says(tmp_path):
         assert -0.2 <= x["controller.model.target.mass_error"] <= 0.2
         assert 20.0 <= x["plant.dist.period"] <= 80.0
         assert 0 <= x["controller.sensor.seed"] <= SEED_MAX
+
+
+#: a path the documents name in backticks, from a top-level folder of the repository
+NAMED_PATH = re.compile(r"`((?:plant|controller|ssp|analysis|fmu_src|tests|bench|docs|satfmu)/[A-Za-z0-9_./*-]+)`")
+
+
+def test_the_files_the_documents_name_exist():
+    """Every `folder/file` the README and docs/ name exists (a module moved, a document renamed: the
+    text must follow). Glob patterns are allowed if they match something."""
+    missing = []
+    for doc in [ROOT / "README.md", ROOT / "controller" / "README.md", *sorted(DOCS.glob("*.md"))]:
+        for name in NAMED_PATH.findall(doc.read_text()):
+            name = name.rstrip(".")
+            if not (list(ROOT.glob(name)) if "*" in name else (ROOT / name).exists()):
+                missing.append(f"{doc.relative_to(ROOT)}: {name}")
+    assert not missing, "\n".join(missing)
