@@ -165,7 +165,7 @@ def test_binary_exports_only_fmi_functions_and_needs_only_libc_and_libm(fmus, ve
 
     listed = {p.name for p in (*SHARED_SOURCES, *HEADERS)}
     # the core (recursion, model, algebra, controller) and the FMI layer (with its state table)
-    assert {"satdyn.c", "satdyn_model.c", "spatial.h", "satctl.c", "guard.h", "model.h"} <= listed
+    assert {"satdyn.c", "satdyn_model.c", "spatial.h", "core_msg.h", "satctl.c", "guard.h", "model.h"} <= listed
     assert listed | {"variables.h", "BaseControllerC_unity.c", f"fmi{version}Functions.c"} <= set(sources)
 
 

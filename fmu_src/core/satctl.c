@@ -12,11 +12,11 @@
 #include "satctl.h"
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "core_msg.h"
 #include "spatial.h"
 
 /* inverse kinematics (controller/ik.py): convergence on the task residual (m, rad) and the
@@ -34,24 +34,7 @@
  * Messages
  * ====================================================================== */
 
-typedef struct {
-    char *msg;
-    size_t len;
-} ctl_msgbuf;
-
-#if defined(__GNUC__)
-__attribute__((format(printf, 2, 3)))
-#endif
-static int ctl_fail(ctl_msgbuf *mb, const char *fmt, ...)
-{
-    if (mb->msg != NULL && mb->len > 0) {
-        va_list ap;
-        va_start(ap, fmt);
-        vsnprintf(mb->msg, mb->len, fmt, ap);
-        va_end(ap);
-    }
-    return 1;
-}
+/* core_msg.h: core_msgbuf and core_fail */
 
 /* A double as Python's repr prints it: the shortest digits that read back to
  * the same double, "1e-05" / "1e+16" outside [1e-4, 1e16), else fixed with
@@ -236,10 +219,10 @@ static int ctl_finite3(const double v[3])
 }
 
 /* controller/settings.py ControllerSettings.validate, message for message (FMU names) */
-static int ctl_validate_settings(ctl_msgbuf *mb, const satctl_settings *s)
+static int ctl_validate_settings(core_msgbuf *mb, const satctl_settings *s)
 {
     if (s->method != SATCTL_FF_PD && s->method != SATCTL_PD && s->method != SATCTL_BACKSTEPPING)
-        return ctl_fail(mb, "method = %d: unknown control law; choose 1 (FF+PD), 2 (PD), 3 (Backstepping)",
+        return core_fail(mb, "method = %d: unknown control law; choose 1 (FF+PD), 2 (PD), 3 (Backstepping)",
                         (int)s->method);
     const struct {
         const char *name;
@@ -254,16 +237,16 @@ static int ctl_validate_settings(ctl_msgbuf *mb, const satctl_settings *s)
     };
     for (size_t i = 0; i < sizeof positive / sizeof positive[0]; ++i)
         if (!(isfinite(positive[i].x) && positive[i].x > 0.0))
-            return ctl_fail(mb, "%s = %s: must be finite and > 0", positive[i].name, ctl_repr(positive[i].x).s);
+            return core_fail(mb, "%s = %s: must be finite and > 0", positive[i].name, ctl_repr(positive[i].x).s);
     /* internal_model.py check_uncertainty */
     const double u = s->uncertainty;
     if (!isfinite(u))
-        return ctl_fail(mb, "model.uncertainty = %s: must be a finite number", ctl_repr(u).s);
+        return core_fail(mb, "model.uncertainty = %s: must be a finite number", ctl_repr(u).s);
     if (!(u > -1.0 && u < 1.0))
-        return ctl_fail(mb, "model.uncertainty = %s: must be in (-1, 1) (the fraction by which the controller "
+        return core_fail(mb, "model.uncertainty = %s: must be in (-1, 1) (the fraction by which the controller "
                             "over- or underestimates every mass and inertia, e.g. 0.05 or -0.05)", ctl_repr(u).s);
     if (s->wheel_failed < 0 || s->wheel_failed > 3)
-        return ctl_fail(mb, "wheel.failed = %d: must be 0 (no failure) or the failed wheel 1, 2 or 3 "
+        return core_fail(mb, "wheel.failed = %d: must be 0 (no failure) or the failed wheel 1, 2 or 3 "
                             "(wheel 4 then takes over its axis)", (int)s->wheel_failed);
     const struct {
         const char *name;
@@ -275,9 +258,9 @@ static int ctl_validate_settings(ctl_msgbuf *mb, const satctl_settings *s)
     };
     for (size_t i = 0; i < sizeof vectors / sizeof vectors[0]; ++i)
         if (!ctl_finite3(vectors[i].v))
-            return ctl_fail(mb, "%s = %s: expected 3 finite numbers", vectors[i].name, ctl_repr3(vectors[i].v).s);
+            return core_fail(mb, "%s = %s: expected 3 finite numbers", vectors[i].name, ctl_repr3(vectors[i].v).s);
     if (s->plan_dt > s->tf)
-        return ctl_fail(mb, "plan.dt = %s: longer than mission.tf = %s", ctl_repr(s->plan_dt).s, ctl_repr(s->tf).s);
+        return core_fail(mb, "plan.dt = %s: longer than mission.tf = %s", ctl_repr(s->plan_dt).s, ctl_repr(s->tf).s);
     const struct {
         const char *name;
         const double *e;
@@ -303,7 +286,7 @@ static int ctl_validate_settings(ctl_msgbuf *mb, const satctl_settings *s)
             char where[16] = "";
             if (errors[i].n > 1)
                 snprintf(where, sizeof where, "[%d]", j + 1);
-            return ctl_fail(mb, "%s%s = %s: must be a finite relative error > -1 (the internal model's value is "
+            return core_fail(mb, "%s%s = %s: must be a finite relative error > -1 (the internal model's value is "
                                 "(1 + model.uncertainty)(1 + error) times the true one)",
                             errors[i].name, where, ctl_repr(e).s);
         }
@@ -311,54 +294,54 @@ static int ctl_validate_settings(ctl_msgbuf *mb, const satctl_settings *s)
     for (int qi = 0; qi < 4; ++qi) {
         const double *std = s->sensor_std + 3 * qi, *bias = s->sensor_bias + 3 * qi;
         if (!ctl_finite3(std) || std[0] < 0.0 || std[1] < 0.0 || std[2] < 0.0)
-            return ctl_fail(mb, "sensor.%s_std = %s: expected 3 finite numbers >= 0 (standard deviations)",
+            return core_fail(mb, "sensor.%s_std = %s: expected 3 finite numbers >= 0 (standard deviations)",
                             quantity[qi], ctl_repr3(std).s);
         if (!ctl_finite3(bias))
-            return ctl_fail(mb, "sensor.%s_bias = %s: expected 3 finite numbers", quantity[qi], ctl_repr3(bias).s);
+            return core_fail(mb, "sensor.%s_bias = %s: expected 3 finite numbers", quantity[qi], ctl_repr3(bias).s);
     }
     if (s->sensor_delay < 0 || s->sensor_delay > SATCTL_MAX_DELAY)
-        return ctl_fail(mb, "sensor.delay = %d: must be a whole number of control periods in 0..%d",
+        return core_fail(mb, "sensor.delay = %d: must be a whole number of control periods in 0..%d",
                         (int)s->sensor_delay, SATCTL_MAX_DELAY);
     if (s->sensor_seed < 0)
-        return ctl_fail(mb, "sensor.seed = %d: must be an integer in 0..2147483647", (int)s->sensor_seed);
+        return core_fail(mb, "sensor.seed = %d: must be an integer in 0..2147483647", (int)s->sensor_seed);
     if (s->arm_tracking != SATCTL_TRACK_PLANNED && s->arm_tracking != SATCTL_TRACK_COMPENSATED)
-        return ctl_fail(mb, "arm.tracking = %d: must be 0 (the joints follow the plan) or 1 (solved again for the "
+        return core_fail(mb, "arm.tracking = %d: must be 0 (the joints follow the plan) or 1 (solved again for the "
                             "measured base pose every step)", (int)s->arm_tracking);
     if (s->arm_lead < 0 || s->arm_lead > SATCTL_MAX_LEAD)
-        return ctl_fail(mb, "arm.lead = %d: must be a whole number of control periods in 0..%d", (int)s->arm_lead,
+        return core_fail(mb, "arm.lead = %d: must be a whole number of control periods in 0..%d", (int)s->arm_lead,
                         SATCTL_MAX_LEAD);
     if (s->ff_base_accel != SATCTL_ACCEL_ZERO && s->ff_base_accel != SATCTL_ACCEL_ESTIMATED)
-        return ctl_fail(mb, "ff.base_accel = %d: must be 0 (zero base acceleration) or 1 (estimated from the "
+        return core_fail(mb, "ff.base_accel = %d: must be 0 (zero base acceleration) or 1 (estimated from the "
                             "measured velocities)", (int)s->ff_base_accel);
     if (!(isfinite(s->ff_accel_tau) && s->ff_accel_tau >= 0.0))
-        return ctl_fail(mb, "ff.accel_tau = %s: must be finite and >= 0", ctl_repr(s->ff_accel_tau).s);
+        return core_fail(mb, "ff.accel_tau = %s: must be finite and >= 0", ctl_repr(s->ff_accel_tau).s);
     /* beyond the reference's checks (after them, so that both name the same first bad variable): */
     /* the plan's size (satctl.h SATCTL_MAX_SAMPLES) */
     const double k_end = ceil(s->tf / s->plan_dt - 1e-9);
     if (!(k_end + 1.0 <= (double)SATCTL_MAX_SAMPLES))
-        return ctl_fail(mb, "plan.dt = %s: mission.tf = %s would need %.17g plan samples, more than %d "
+        return core_fail(mb, "plan.dt = %s: mission.tf = %s would need %.17g plan samples, more than %d "
                             "(mission.tf / plan.dt must be <= %d)", ctl_repr(s->plan_dt).s, ctl_repr(s->tf).s,
                         k_end + 1.0, SATCTL_MAX_SAMPLES, SATCTL_MAX_SAMPLES - 1);
     return 0;
 }
 
 /* The robot data the controller relies on beyond sat_params (satdyn checks those). */
-static int ctl_validate_robot(ctl_msgbuf *mb, const satctl_robot *r)
+static int ctl_validate_robot(core_msgbuf *mb, const satctl_robot *r)
 {
     for (int i = 0; i < SATCTL_NTHR; ++i)
         if (!ctl_finite3(r->thruster_position[i]) || !ctl_finite3(r->thruster_direction[i]))
-            return ctl_fail(mb, "thrusters[%d]: position and direction must be finite", i);
+            return core_fail(mb, "thrusters[%d]: position and direction must be finite", i);
     for (int i = 0; i < SATCTL_NWHEEL; ++i)
         if (!ctl_finite3(r->wheel_axis[i]))
-            return ctl_fail(mb, "wheels[%d].axis = %s: expected 3 finite numbers", i, ctl_repr3(r->wheel_axis[i]).s);
+            return core_fail(mb, "wheels[%d].axis = %s: expected 3 finite numbers", i, ctl_repr3(r->wheel_axis[i]).s);
     for (int j = 0; j < SAT_NQ; ++j) {
         if (!isfinite(r->q_initial[j]))
-            return ctl_fail(mb, "q_initial[%d] = %s: must be finite", j, ctl_repr(r->q_initial[j]).s);
+            return core_fail(mb, "q_initial[%d] = %s: must be finite", j, ctl_repr(r->q_initial[j]).s);
         if (!(isfinite(r->joint_limit[j]) && r->joint_limit[j] > 0.0))
-            return ctl_fail(mb, "joint_limit[%d] = %s: must be finite and > 0", j, ctl_repr(r->joint_limit[j]).s);
+            return core_fail(mb, "joint_limit[%d] = %s: must be finite and > 0", j, ctl_repr(r->joint_limit[j]).s);
     }
     if (!ctl_finite3(r->monitoring_frame_position) || !ctl_finite3(r->monitoring_frame_euler_zyx))
-        return ctl_fail(mb, "target.monitoring_frame: position and euler angles must be finite");
+        return core_fail(mb, "target.monitoring_frame: position and euler angles must be finite");
     return 0;
 }
 
@@ -377,7 +360,7 @@ static double ctl_sign(double x)
 }
 
 /* controller/allocation.py Allocator.__init__: firing pairs, levers (Eq. 26), wheel map (Eq. 28-29) */
-static int ctl_init_allocation(ctl_msgbuf *mb, satctl_model *m, const satctl_robot *r, int failed)
+static int ctl_init_allocation(core_msgbuf *mb, satctl_model *m, const satctl_robot *r, int failed)
 {
     static const char axis_name[3] = {'x', 'y', 'z'};
     for (int i = 0; i < SATCTL_NTHR; ++i)
@@ -386,7 +369,7 @@ static int ctl_init_allocation(ctl_msgbuf *mb, satctl_model *m, const satctl_rob
         for (int j = 0; j < 2; ++j) {
             const int32_t id = r->thruster_pair[k][j];
             if (id < 1 || id > SATCTL_NTHR)   /* plant/parameters.py _check_cross_references */
-                return ctl_fail(mb, "thruster_pairs.%c: thruster id %d is not in 1..%d", axis_name[k], (int)id,
+                return core_fail(mb, "thruster_pairs.%c: thruster id %d is not in 1..%d", axis_name[k], (int)id,
                                 SATCTL_NTHR);
         }
         const int a = r->thruster_pair[k][0] - 1, b = r->thruster_pair[k][1] - 1;
@@ -396,14 +379,14 @@ static int ctl_init_allocation(ctl_msgbuf *mb, satctl_model *m, const satctl_rob
         ea[k] = ctl_sign(da);
         eb[k] = ctl_sign(db);
         if (!(ctl_allclose3(ua, ea) && ctl_allclose3(ub, eb) && da * db < 0.0))
-            return ctl_fail(mb, "thruster_pairs.%c = (%d, %d): the pair must push along +%c0 and -%c0, "
+            return core_fail(mb, "thruster_pairs.%c = (%d, %d): the pair must push along +%c0 and -%c0, "
                                 "got directions %s and %s", axis_name[k], a + 1, b + 1, axis_name[k], axis_name[k],
                             ctl_repr3(ua).s, ctl_repr3(ub).s);
         m->pair_plus[k] = da > 0.0 ? a : b;
         m->pair_minus[k] = da > 0.0 ? b : a;
     }
     if (failed < 0 || failed > 3)
-        return ctl_fail(mb, "wheel.failed = %d: must be 0 (none) or the failed wheel 1, 2 or 3", failed);
+        return core_fail(mb, "wheel.failed = %d: must be 0 (none) or the failed wheel 1, 2 or 3", failed);
     for (int c = 0; c < 4; ++c) {   /* c: the failed wheel, 0 = none */
         int32_t *working = m->working[c];
         if (c == 0) {
@@ -424,7 +407,7 @@ static int ctl_init_allocation(ctl_msgbuf *mb, satctl_model *m, const satctl_rob
         m->backup_ok[c] = fabs(det) >= 1e-6;
         if (!m->backup_ok[c]) {
             if (c == failed)
-                return ctl_fail(mb, "wheel.failed = %d: the working wheels' axes do not span 3-D", failed);
+                return core_fail(mb, "wheel.failed = %d: the working wheels' axes do not span 3-D", failed);
             continue;
         }
         /* wheel.tau(working) = -A^-1 tau_RW (Eq. 28-29): the adjugate over the determinant */
@@ -448,11 +431,11 @@ static void ctl_scale_body(sat_body *b, double factor, double e_mass, double e_i
 SATCTL_API int satctl_init(satctl_model *model, const satctl_robot *robot, const satctl_settings *settings,
                            char *msg, size_t msg_len)
 {
-    ctl_msgbuf mb = {msg, msg_len};
+    core_msgbuf mb = {msg, msg_len};
     if (msg != NULL && msg_len > 0)
         msg[0] = '\0';
     if (model == NULL || robot == NULL || settings == NULL)
-        return ctl_fail(&mb, "satctl_init: model, robot and settings must not be NULL");
+        return core_fail(&mb, "satctl_init: model, robot and settings must not be NULL");
     if (ctl_validate_settings(&mb, settings) || ctl_validate_robot(&mb, robot))
         return 1;
     const satctl_settings *s = settings;
@@ -611,7 +594,7 @@ static ctl_what ctl_arm_name(const ctl_ik *ik)
 }
 
 /* e = task_d - task(q), J = d task / dq (m x n). Returns non-zero (message written) on a failure. */
-static int ctl_residual(ctl_ik *ik, const double *q, double *e, double *J, ctl_msgbuf *mb)
+static int ctl_residual(ctl_ik *ik, const double *q, double *e, double *J, core_msgbuf *mb)
 {
     double R[9], p[3];
     memcpy(ik->q17 + ik->offset, q, (size_t)ik->n * sizeof(double));
@@ -627,7 +610,7 @@ static int ctl_residual(ctl_ik *ik, const double *q, double *e, double *J, ctl_m
     const double x[3] = {R[0], R[3], R[6]};
     const double xd[3] = {ik->Rd[0], ik->Rd[3], ik->Rd[6]};
     if (sp_dot(x, xd, 3) <= 0.0)
-        return ctl_fail(mb, "%s: the optical axis turned away from the desired direction", ctl_arm_name(ik).s);
+        return core_fail(mb, "%s: the optical axis turned away from the desired direction", ctl_arm_name(ik).s);
     for (int i = 0; i < 3; ++i)
         e[i] = ik->pd[i] - p[i];
     for (int i = 0; i < 2; ++i)
@@ -647,7 +630,7 @@ static int ctl_residual(ctl_ik *ik, const double *q, double *e, double *J, ctl_m
 }
 
 /* ik.py _iterate with _min_norm_step: q+ = q_rest + J^T (J J^T)^-1 (e + J (q - q_rest)) */
-static int ctl_iterate(ctl_ik *ik, double *q, long *iterations, ctl_msgbuf *mb)
+static int ctl_iterate(ctl_ik *ik, double *q, long *iterations, core_msgbuf *mb)
 {
     const int n = ik->n, m = ik->m;
     const double *q_rest = ik->model->q_rest + ik->offset;
@@ -663,7 +646,7 @@ static int ctl_iterate(ctl_ik *ik, double *q, long *iterations, ctl_msgbuf *mb)
             y[i] = e[i] + sp_dot(J + n * i, d, n);
         }
         if (ctl_cholesky_solve(A, m, y))   /* J J^T is s.p.d. away from singularities */
-            return ctl_fail(mb, "the task Jacobian lost rank: the arm is at a singular configuration");
+            return core_fail(mb, "the task Jacobian lost rank: the arm is at a singular configuration");
         double step2 = 0.0;
         for (int k = 0; k < n; ++k) {
             double s = 0.0;
@@ -685,7 +668,7 @@ static int ctl_iterate(ctl_ik *ik, double *q, long *iterations, ctl_msgbuf *mb)
         if (step2 < CTL_STEP_TOL * CTL_STEP_TOL && e2 < CTL_TASK_TOL * CTL_TASK_TOL)
             return 0;
         if (it == CTL_MAX_ITERATIONS - 1)
-            return ctl_fail(mb, "%s: the inverse kinematics did not converge in %d iterations (task residual "
+            return core_fail(mb, "%s: the inverse kinematics did not converge in %d iterations (task residual "
                                 "%.3g): the desired pose is out of reach", ctl_arm_name(ik).s, CTL_MAX_ITERATIONS,
                             sqrt(e2));
     }
@@ -739,7 +722,7 @@ static void ctl_ik_target(ctl_ik *ik, const double X[6])
 
 /* ik.py DualArmIK.solve_arm_a / solve_arm_b: one arm's joints (into q17 at its offset) */
 static int ctl_solve_arm(ctl_ik *ik, const double X[6], const double guess[SAT_NQ], double q[SAT_NQ],
-                         long *iterations, ctl_msgbuf *mb)
+                         long *iterations, core_msgbuf *mb)
 {
     ctl_ik_target(ik, X);
     double qa[CTL_MAXN];
@@ -752,7 +735,7 @@ static int ctl_solve_arm(ctl_ik *ik, const double X[6], const double guess[SAT_N
 
 /* ik.py DualArmIK.solve_pose with planning.py desired_tips (docs/reference-model.md §6.1) */
 static int ctl_solve_pose(const satctl_model *model, satctl_data *data, const double X[6], const double guess[SAT_NQ],
-                          double q[SAT_NQ], long *iterations, long sample, ctl_msgbuf *mb)
+                          double q[SAT_NQ], long *iterations, long sample, core_msgbuf *mb)
 {
     for (int arm = 0; arm < 2; ++arm) {
         ctl_ik ik;
@@ -768,7 +751,7 @@ SATCTL_API int satctl_solve_pose(const satctl_model *model, satctl_data *data, c
                                  const double guess[SAT_NQ], double q[SAT_NQ], long *iterations,
                                  char *msg, size_t msg_len)
 {
-    ctl_msgbuf mb = {msg, msg_len};
+    core_msgbuf mb = {msg, msg_len};
     long it = 0;
     if (msg != NULL && msg_len > 0)
         msg[0] = '\0';
@@ -798,13 +781,13 @@ static void ctl_joint_name(int j, char out[24])
 SATCTL_API int satctl_plan(const satctl_model *model, satctl_data *data, double *q_plan, size_t n,
                            long *iterations, char *msg, size_t msg_len)
 {
-    ctl_msgbuf mb = {msg, msg_len};
+    core_msgbuf mb = {msg, msg_len};
     long it = 0;
     int rc = 0;
     if (msg != NULL && msg_len > 0)
         msg[0] = '\0';
     if (n != model->n_samples) {
-        rc = ctl_fail(&mb, "satctl_plan: the plan has %zu rows, expected satctl_plan_samples() = %zu", n,
+        rc = core_fail(&mb, "satctl_plan: the plan has %zu rows, expected satctl_plan_samples() = %zu", n,
                       model->n_samples);
         goto done;
     }
@@ -845,7 +828,7 @@ SATCTL_API int satctl_plan(const satctl_model *model, satctl_data *data, double 
     if (worst[jw] > 1.0) {
         char name[24];
         ctl_joint_name(jw, name);
-        rc = ctl_fail(&mb, "joint %s reaches %.2f deg, beyond its limit of %.1f deg: the mission is not feasible",
+        rc = core_fail(&mb, "joint %s reaches %.2f deg, beyond its limit of %.1f deg: the mission is not feasible",
                       name, CTL_RAD_TO_DEG * peak[jw], CTL_RAD_TO_DEG * model->joint_limit[jw]);
     }
 done:
@@ -1097,26 +1080,26 @@ SATCTL_API int satctl_sensor_active(const satctl_model *model) { return model->s
 
 SATCTL_API int satctl_sensor_check(const satctl_model *model, const satctl_sensor *sensor, char *msg, size_t msg_len)
 {
-    ctl_msgbuf mb = {msg, msg_len};
+    core_msgbuf mb = {msg, msg_len};
     if (msg != NULL && msg_len > 0)
         msg[0] = '\0';
     const int delay = (int)model->settings.sensor_delay;
     if (sensor->count < 0 || sensor->count > delay || sensor->head < 0 || (delay > 0 && sensor->head >= delay)
         || (delay == 0 && sensor->head != 0))
-        return ctl_fail(&mb, "sensor state does not fit this sensor (delay %d): %d delayed samples from index %d",
+        return core_fail(&mb, "sensor state does not fit this sensor (delay %d): %d delayed samples from index %d",
                         delay, (int)sensor->count, (int)sensor->head);
     for (int i = 0; i < SATCTL_NMEAS; ++i)
         if (!isfinite(sensor->noise[i]))
-            return ctl_fail(&mb, "sensor state: noise[%d] = %s is not finite", i, ctl_repr(sensor->noise[i]).s);
+            return core_fail(&mb, "sensor state: noise[%d] = %s is not finite", i, ctl_repr(sensor->noise[i]).s);
     if ((sensor->rng.s[0] | sensor->rng.s[1] | sensor->rng.s[2] | sensor->rng.s[3]) == 0)
-        return ctl_fail(&mb, "sensor state: the random generator's state is all zero");
+        return core_fail(&mb, "sensor state: the random generator's state is all zero");
     if (sensor->samples < 0)
-        return ctl_fail(&mb, "sensor state: %lld samples", (long long)sensor->samples);
+        return core_fail(&mb, "sensor state: %lld samples", (long long)sensor->samples);
     for (int i = 0; i < 6; ++i)
         if (!isfinite(sensor->rate_prev[i]) || !isfinite(sensor->accel[i]))
-            return ctl_fail(&mb, "sensor state: the base acceleration estimate is not finite");
+            return core_fail(&mb, "sensor state: the base acceleration estimate is not finite");
     if (!isfinite(sensor->time_prev) || (sensor->rates_held != 0 && sensor->rates_held != 1))
-        return ctl_fail(&mb, "sensor state: the last measured rates are not valid (time %s, flag %d)",
+        return core_fail(&mb, "sensor state: the last measured rates are not valid (time %s, flag %d)",
                         ctl_repr(sensor->time_prev).s, (int)sensor->rates_held);
     return 0;
 }
@@ -1252,7 +1235,7 @@ static int ctl_compensate(const satctl_model *model, satctl_data *data, const do
             sat_base bk;
             ctl_predict_base(base, accel, tk - t, &bk);
             ctl_ik ik;
-            ctl_msgbuf none = {NULL, 0};
+            core_msgbuf none = {NULL, 0};
             long it = 0;
             ctl_ik_setup(&ik, model, data, arm, &bk);
             ik.sample = -1;

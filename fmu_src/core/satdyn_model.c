@@ -15,44 +15,27 @@
 #include "satdyn.h"
 
 #include <math.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
+#include "core_msg.h"
 #include "spatial.h"
 
 /* relative tolerance of the inertia checks, as plant/parameters.py INERTIA_RTOL */
 #define SAT_INERTIA_RTOL 1e-9
 
-typedef struct {
-    char *msg;
-    size_t len;
-} msgbuf;
-
-static int fail(msgbuf *mb, const char *fmt, ...)
-{
-    if (mb->msg != NULL && mb->len > 0) {
-        va_list ap;
-        va_start(ap, fmt);
-        vsnprintf(mb->msg, mb->len, fmt, ap);
-        va_end(ap);
-        mb->msg[mb->len - 1] = '\0';
-    }
-    return 1;
-}
-
-static int check_finite(msgbuf *mb, const char *name, const double *v, int n)
+static int check_finite(core_msgbuf *mb, const char *name, const double *v, int n)
 {
     for (int i = 0; i < n; ++i)
         if (!isfinite(v[i])) {
             if (n == 1)
-                return fail(mb, "%s = %g: must be finite", name, v[i]);
-            return fail(mb, "%s[%d] = %g: must be finite", name, i, v[i]);
+                return core_fail(mb, "%s = %g: must be finite", name, v[i]);
+            return core_fail(mb, "%s[%d] = %g: must be finite", name, i, v[i]);
         }
     return 0;
 }
 
-static int check_inertia(msgbuf *mb, const char *name, const double I[9])
+static int check_inertia(core_msgbuf *mb, const char *name, const double I[9])
 {
     double scale = 0.0, asym = 0.0;
     for (int i = 0; i < 9; ++i)
@@ -61,26 +44,26 @@ static int check_inertia(msgbuf *mb, const char *name, const double I[9])
         for (int j = 0; j < 3; ++j)
             asym = fmax(asym, fabs(I[3 * i + j] - I[3 * j + i]));
     if (scale == 0.0 || asym > SAT_INERTIA_RTOL * scale)
-        return fail(mb, "%s = [%g %g %g; %g %g %g; %g %g %g]: inertia must be symmetric and non-zero", name,
+        return core_fail(mb, "%s = [%g %g %g; %g %g %g; %g %g %g]: inertia must be symmetric and non-zero", name,
                     I[0], I[1], I[2], I[3], I[4], I[5], I[6], I[7], I[8]);
     double eig[3];
     sp_sym_eigenvalues(I, eig);
     if (!(eig[0] > 0.0))
-        return fail(mb, "%s: inertia must be positive definite, eigenvalues %g %g %g", name, eig[0], eig[1], eig[2]);
+        return core_fail(mb, "%s: inertia must be positive definite, eigenvalues %g %g %g", name, eig[0], eig[1], eig[2]);
     if (eig[2] > (eig[0] + eig[1]) * (1.0 + SAT_INERTIA_RTOL))
-        return fail(mb, "%s: principal moments %g %g %g break the triangle inequality (%g > %g + %g)", name,
+        return core_fail(mb, "%s: principal moments %g %g %g break the triangle inequality (%g > %g + %g)", name,
                     eig[0], eig[1], eig[2], eig[2], eig[0], eig[1]);
     return 0;
 }
 
-static int check_body(msgbuf *mb, const char *name, const sat_body *b, int check_com)
+static int check_body(core_msgbuf *mb, const char *name, const sat_body *b, int check_com)
 {
     char field[96];
     snprintf(field, sizeof field, "%s.mass", name);
     if (check_finite(mb, field, &b->mass, 1))
         return 1;
     if (!(b->mass > 0.0))
-        return fail(mb, "%s = %g: must be > 0", field, b->mass);
+        return core_fail(mb, "%s = %g: must be > 0", field, b->mass);
     if (check_com) {
         snprintf(field, sizeof field, "%s.com", name);
         if (check_finite(mb, field, b->com, 3))
@@ -92,7 +75,7 @@ static int check_body(msgbuf *mb, const char *name, const sat_body *b, int check
     return check_inertia(mb, field, b->inertia);
 }
 
-static int check_dh(msgbuf *mb, const char *name, const sat_dh *r)
+static int check_dh(core_msgbuf *mb, const char *name, const sat_dh *r)
 {
     char field[96];
     const double *v[4] = {&r->a, &r->alpha, &r->d, &r->theta_offset};
@@ -105,7 +88,7 @@ static int check_dh(msgbuf *mb, const char *name, const sat_dh *r)
     return 0;
 }
 
-static int validate(msgbuf *mb, const sat_params *p)
+static int validate(core_msgbuf *mb, const sat_params *p)
 {
     char name[64];
     if (check_body(mb, "base", &p->base, 0))
@@ -185,11 +168,11 @@ SATDYN_API size_t sat_params_size(void) { return sizeof(sat_params); }
 
 SATDYN_API int sat_model_init(sat_model *model, const sat_params *p, char *msg, size_t msg_len)
 {
-    msgbuf mb = {msg, msg_len};
+    core_msgbuf mb = {msg, msg_len};
     if (msg != NULL && msg_len > 0)
         msg[0] = '\0';
     if (model == NULL || p == NULL)
-        return fail(&mb, "sat_model_init: model and params must not be NULL");
+        return core_fail(&mb, "sat_model_init: model and params must not be NULL");
     if (validate(&mb, p))
         return 1;
 
