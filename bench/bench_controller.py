@@ -191,7 +191,7 @@ def main() -> None:
         print(f"  {name:<13} {1e6 * py_steps[method]:8.1f} us")
 
     native_plans = native_planning_time(max(args.repeat, 5))
-    print(f"\nC controller (NativeController, fmu_src/core/satctl.c):")
+    print("\nC controller (NativeController, fmu_src/core/satctl.c):")
     print(f"  planning of the {plan.mission.tf:g} s mission: best {1e3 * min(native_plans):.1f} ms, median "
           f"{1e3 * statistics.median(native_plans):.1f} ms of {len(native_plans)} "
           f"(goal < 50 ms: {'met' if min(native_plans) < 0.05 else 'NOT met'}); "

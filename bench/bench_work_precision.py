@@ -101,8 +101,8 @@ def main() -> int:
             dr, de, rel = errors(tight, ref)
             print(f"\n{name}: reference RK4 h = 0.1 ms; DP5(4) at tol 1e-13 differs from it by {dr:.1e} m, "
                   f"{de:.1e} rad ({rel:.1e} relative)")
-            print(f"| method | setting | max base position error (m) | max attitude error (rad) | relative | "
-                  f"plant us / 10 ms step | evaluations / step | steps / step | rejected / step |")
+            print("| method | setting | max base position error (m) | max attitude error (rad) | relative | "
+                  "plant us / 10 ms step | evaluations / step | steps / step | rejected / step |")
             print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
             rows = []
             for s in [*settings(), {**default, "default": True}]:

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..plant.cdynamics import NA, NB, NQ, SatBase, SatParams, load_library, to_sat_params
+from ..plant.cdynamics import NA, NQ, SatBase, SatParams, load_library, to_sat_params
 from ..plant.parameters import Parameters, load_parameters
 from .planning import Plan, PlanningError, central_differences
 from .settings import SETTINGS, ControllerSettings, SettingsError

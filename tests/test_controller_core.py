@@ -22,7 +22,6 @@ from satfmu.controller.ik import CoreKinematics, DualArmIK
 from satfmu.controller.internal_model import InternalModel, scaled_parameters
 from satfmu.controller.laws import BACKSTEPPING, FF_PD, PD
 from satfmu.controller.planning import PlanningError, TipOffsets, central_differences, desired_tips, quintic
-from satfmu.controller.sensor import Sensor
 from satfmu.controller.settings import ControllerSettings, SettingsError
 from satfmu.plant import build_model
 from satfmu.plant import newton_euler as ne

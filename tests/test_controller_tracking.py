@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from satfmu.controller.ccontroller import NativeController
-from satfmu.controller.laws import BACKSTEPPING, FF_PD, backstepping_gains, backstepping_torque, euler_rate_matrix
+from satfmu.controller.laws import BACKSTEPPING, backstepping_gains, backstepping_torque, euler_rate_matrix
 from satfmu.controller.planning import target_frame
 from satfmu.controller.sensor import AccelerationEstimate
 from satfmu.controller.settings import ControllerSettings

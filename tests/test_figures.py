@@ -16,7 +16,6 @@ replaced), with every warning an error (a tight/constrained layout that could no
 """
 from __future__ import annotations
 
-import math
 import re
 import warnings
 from pathlib import Path

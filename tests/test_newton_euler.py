@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 from satfmu.plant import newton_euler as ne
 from satfmu.plant.model import Chain, Row, merge_bodies, spatial_inertia_about
 from satfmu.plant.parameters import Body, DHRow
-from satfmu.plant.rotations import euler_xyz_to_matrix, quat_derivative, quat_to_matrix, rot_x
+from satfmu.plant.rotations import euler_xyz_to_matrix, quat_derivative, quat_to_matrix
 
 # docs/reference-model.md §9.1: locked 6x6 inertia about the base CoM at t = 0 (printed to 0.01)
 H_REFERENCE = np.array([
