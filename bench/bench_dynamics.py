@@ -167,10 +167,14 @@ def _driver_inputs(folder: Path, model, states) -> list[str]:
 
 
 def core_at_revision(rev: str) -> Path:
-    """satdyn.c/.h as committed at git revision ``rev``, copied under build/bench/<rev>/."""
+    """The C core as committed at git revision ``rev`` (every file of fmu_src/core then: the dynamics were
+    satdyn.c/.h alone before they were split into satdyn.c, satdyn_model.c and spatial.h), copied under
+    build/bench/<rev>/."""
     folder = build_dir() / "bench" / rev
     folder.mkdir(parents=True, exist_ok=True)
-    for name in ("satdyn.c", "satdyn.h"):
+    names = subprocess.run(["git", "ls-tree", "--name-only", f"{rev}:fmu_src/core"], cwd=CORE_DIR,
+                           capture_output=True, text=True, check=True).stdout.split()
+    for name in names:
         text = subprocess.run(["git", "show", f"{rev}:fmu_src/core/{name}"], cwd=CORE_DIR, capture_output=True,
                               text=True, check=True).stdout
         target = folder / name
@@ -189,7 +193,7 @@ def build_driver(debug: bool = False, core_dir: Path | None = None):
         core_dir, sources, headers = CORE_DIR, CORE_SOURCES, CORE_HEADERS
         exe = folder / ("bench_core_g" if debug else "bench_core")
     else:
-        sources, headers = (core_dir / "satdyn.c",), (core_dir / "satdyn.h",)
+        sources, headers = sorted(core_dir.glob("satdyn*.c")), sorted(core_dir.glob("*.h"))
         exe = core_dir / "bench_core"
     if needs_rebuild(exe, (src, *sources, *headers)):
         compile_program([src, *sources], exe, include_dirs=[core_dir], extra_flags=["-g"] if debug else [])
