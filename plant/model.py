@@ -65,7 +65,27 @@ class Chain:
 
 @dataclass(frozen=True)
 class CombinedSystem:
-    """The constant part of the model: base, two chains, target and wheel data."""
+    """The constant part of the model: base, two chains, target and wheel data (made by :func:`build_model`).
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set the model was built from.
+    base : Body
+        The base body.
+    arm_a : Chain
+        Arm-a's seven rows; its last body carries the captured target.
+    arm_b : Chain
+        Arm-b's rows (pitch and yaw per joint of each segment); its last body carries the camera.
+    target_in_frame7 : tuple of ndarray
+        ``(R_7t, p_7t)``: the target frame's orientation and centroid in Arm-a's frame 7.
+    monitoring_point : ndarray
+        Arm-b's monitoring point in its last frame.
+    wheel_axes : ndarray
+        (4, 3) unit axes of the reaction wheels in the base frame.
+    wheel_inertia : ndarray
+        (4,) the wheels' axial inertias.
+    """
     params: Parameters
     base: Body
     arm_a: Chain
@@ -97,7 +117,18 @@ class CombinedSystem:
 
 
 def build_model(params: Parameters | None = None) -> CombinedSystem:
-    """Build the kinematic tree of the combined system from a parameter set."""
+    """Build the kinematic tree of the combined system from a parameter set.
+
+    Parameters
+    ----------
+    params : Parameters or None
+        The parameter set; None loads the reference set.
+
+    Returns
+    -------
+    CombinedSystem
+        The model: the target merged into Arm-a's last link, the camera into Arm-b's.
+    """
     if params is None:
         params = load_parameters()
     a, b, t = params.arm_a, params.arm_b, params.target

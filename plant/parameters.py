@@ -401,6 +401,33 @@ class Disturbance:
 
 @dataclass(frozen=True)
 class Parameters:
+    """A validated parameter set: every number of the model, typed and frozen (read by :func:`load_parameters`).
+
+    Parameters
+    ----------
+    description : str
+        Free text naming the set.
+    base : Base
+        The base body (mass, inertia, initial pose and rates).
+    arm_a : ArmA
+        Arm-a: the 7-DoF manipulator's DH rows, joint limits and links.
+    arm_b : ArmB
+        Arm-b: the serpentine arm's segments and monitoring point.
+    target : Target
+        The captured satellite held by Arm-a.
+    mission : Mission
+        The transposition's duration, path and initial joint angles (radians).
+    thrusters : tuple of Thruster
+        The base's thrusters.
+    thruster_pairs : dict
+        Thruster ids (1-based) by axis.
+    wheels : tuple of Wheel
+        The four reaction wheels (three orthogonal and a backup).
+    controller : Controller
+        The controller's reference tuning.
+    disturbance : Disturbance
+        The disturbance wrench at the base.
+    """
     description: str = _param("text")
     base: Base = _param(Base)
     arm_a: ArmA = _param(ArmA)
@@ -559,8 +586,23 @@ def read_json_file(path: str | Path, what: str, error: type[Exception] = Paramet
 def load_parameters(source: str | Path | dict | None = None) -> Parameters:
     """Load and validate a parameter set (path, parsed dict, or the reference set if None).
 
-    A file's problems (reading, encoding, JSON, a duplicate key, a bad value) raise
-    :class:`ParameterError` ``"<file>: <field>: <problem>"``; a dict's ``"<field>: <problem>"``."""
+    Parameters
+    ----------
+    source : str, Path, dict or None
+        A parameter file (JSON), an already-parsed dict of one, or None for the reference set
+        (``reference_model.json`` beside this module).
+
+    Returns
+    -------
+    Parameters
+        The validated, typed parameter set (angles in radians).
+
+    Raises
+    ------
+    ParameterError
+        A file's problems (reading, encoding, JSON, a duplicate key, a bad value) as
+        ``"<file>: <field>: <problem>"``; a dict's as ``"<field>: <problem>"``.
+    """
     if source is None:
         source = REFERENCE_FILE
     if isinstance(source, (str, Path)):

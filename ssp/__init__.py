@@ -21,7 +21,26 @@ __all__ = [
 
 
 def build_ssp(build_dir="build", **kwargs):
-    """Write build/ssp/Transposition.ssp (see :func:`satfmu.ssp.author.build_ssp`); returns its path."""
+    """Write ``<build_dir>/ssp/Transposition.ssp`` (see :func:`satfmu.ssp.author.build_ssp`); returns its path.
+
+    Parameters
+    ----------
+    build_dir : str or Path
+        The build folder holding ``fmus/``.
+    **kwargs
+        ``fmu_dir``, ``out``, ``force``, as :func:`satfmu.ssp.author.build_ssp` takes them.
+
+    Returns
+    -------
+    Path
+        The package written (or left alone, when identical).
+
+    Raises
+    ------
+    AuthoringError
+        An FMU is missing, lacks Co-Simulation or is of another FMI version than its name says, the
+        FMUs' connectors do not match, or the package written violates the SSP 1.0 schema.
+    """
     from .author import build_ssp as _build
 
     return _build(build_dir, **kwargs)[0]

@@ -276,6 +276,28 @@ def build_ssp(build_dir: str | Path = "build", fmu_dir: str | Path | None = None
     Returns (path, rebuilt): the archive is deterministic, and an identical existing file is left
     alone (``force`` rewrites it). The FMI 2 plant and both FMI 2 controller FMUs are required; the
     FMI 3 variants of a controller are written when the FMI 3 plant and that FMI 3 controller exist.
+
+    Parameters
+    ----------
+    build_dir : str or Path
+        The build folder.
+    fmu_dir : str, Path or None
+        The folder of the FMUs; None: ``<build_dir>/fmus``.
+    out : str, Path or None
+        The archive to write; None: ``<build_dir>/ssp/Transposition.ssp``.
+    force : bool
+        Rewrite the archive even when the existing one is identical.
+
+    Returns
+    -------
+    tuple of (Path, bool)
+        The archive's path and whether it was (re)written.
+
+    Raises
+    ------
+    AuthoringError
+        An FMU is missing, lacks Co-Simulation or is of another FMI version than its name says, the
+        FMUs' connectors do not match, or the package written violates the SSP 1.0 schema.
     """
     from satfmu.plant import load_parameters
 

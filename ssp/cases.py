@@ -52,6 +52,27 @@ CONTROLLER_FMUS = {("python", 2): "BaseController.fmu", ("python", 3): "BaseCont
 
 @dataclass(frozen=True)
 class Case:
+    """One case of the study: a control law and the settings it runs with; its :attr:`name` names its
+    SSP variant and parameter set.
+
+    Parameters
+    ----------
+    method : str
+        A command-line name of :data:`METHODS` (``ffpd``, ``pd``, ``backstepping``).
+    uncertainty : float
+        The controller's model error as a fraction in (-1, 1) (0.05: 5 %, negative: underestimated).
+    compensated : bool
+        Compensated arm tracking (``arm.tracking = 1``).
+    estimated_accel : bool
+        Feedforward with the estimated base acceleration (``ff.base_accel = 1``).
+    wheel_failure : tuple of (int, float) or None
+        ``(wheel 1..4, time in s)``: the plant's wheel failing at that time; None for none.
+
+    Raises
+    ------
+    ValueError
+        An unknown method, an uncertainty outside (-1, 1) or a bad wheel failure.
+    """
     method: str           # ffpd | pd | backstepping
     uncertainty: float = 0.0
     compensated: bool = False                       # arm.tracking = 1
@@ -159,6 +180,23 @@ NOMINAL = STUDY_CASES[0]
 
 
 def case_by_name(name: str) -> Case:
+    """The study case of :data:`STUDY_CASES` with that name.
+
+    Parameters
+    ----------
+    name : str
+        A case's :attr:`Case.name`, e.g. ``ffpd_u05``.
+
+    Returns
+    -------
+    Case
+        The case.
+
+    Raises
+    ------
+    ValueError
+        No study case has that name (the message lists them).
+    """
     for case in STUDY_CASES:
         if case.name == name:
             return case

@@ -62,7 +62,21 @@ ALGORITHMS = ("jacobi", "gauss-seidel")
 #: the hot loop: "c" (master_loop.c) or "python"
 LOOPS = ("c", "python")
 class MasterError(FMUError):
-    """A co-simulation stopped: FMU error, non-finite value, or a system the master cannot run."""
+    """A co-simulation stopped: FMU error, non-finite value, or a system the master cannot run.
+
+    Parameters
+    ----------
+    message : str
+        The one-line message.
+    component, variable : str or None
+        The component and the variable concerned, when known.
+    time : float or None
+        The simulation time of the failure.
+    status : str or None
+        The FMI status the failing call returned (e.g. ``Error``).
+    result : Result or None
+        The partial result: the rows recorded up to the failure.
+    """
 
     def __init__(self, message: str, *, component: str | None = None, variable: str | None = None,
                  time: float | None = None, status: str | None = None, result: Result | None = None):
@@ -146,6 +160,26 @@ class Master:
     The FMUs are extracted and loaded once; instances are created by the first :meth:`run` and
     reset (``fmi2Reset``/``fmi3Reset``) before each further run, so one master serves many runs
     (uncertainty sweeps, Monte Carlo). Use it as a context manager or call :meth:`close`.
+
+    Parameters
+    ----------
+    system : SystemDescription
+        The system to run (Co-Simulation FMUs only).
+    order : iterable of str or None
+        The components in Gauss-Seidel order, each exactly once; None: the SSD's order.
+    record : iterable of str or None
+        The ``component.variable`` Real outputs to record; None records every one.
+    debug_logging : bool
+        Ask the FMUs for debug logging.
+    loop : str or None
+        ``"c"`` (the compiled hot loop) or ``"python"``; None: ``$SATFMU_MASTER_LOOP``, else ``"c"``.
+
+    Raises
+    ------
+    MasterError
+        An unknown loop, an order that does not list every component once, a Model Exchange
+        component, an FMU that cannot be read, a connection to an unknown variable, or a recorded
+        name that is not a Real output.
     """
 
     def __init__(self, system: SystemDescription, order: Iterable[str] | None = None,

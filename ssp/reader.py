@@ -225,7 +225,23 @@ def open_package(path: str | Path, limits: PackageLimits | None = None) -> Packa
 
 
 def list_variants(path: str | Path) -> list[str]:
-    """The .ssd files at the root of a package, SystemStructure.ssd first."""
+    """The .ssd files at the root of a package, SystemStructure.ssd first.
+
+    Parameters
+    ----------
+    path : str or Path
+        An .ssp archive, a package directory or an .ssd file.
+
+    Returns
+    -------
+    list of str
+        The variants' file names (an .ssd file: its own name).
+
+    Raises
+    ------
+    SSPError
+        The path is not a readable SSP archive.
+    """
     path = Path(path)
     if path.is_file() and path.suffix == ".ssd":
         return [path.name]
@@ -671,6 +687,30 @@ def read_ssp(path: str | Path, variant: str | None = None, validate: bool = True
     variant shares it), after checking its members against ``limits`` (default
     :meth:`PackageLimits.from_env`). URIs (FMUs, parameter files) must stay inside the package unless
     ``allow_external`` (default: environment variable ``SATFMU_SSP_ALLOW_EXTERNAL=1``).
+
+    Parameters
+    ----------
+    path : str or Path
+        An .ssp archive, a package directory or an .ssd file.
+    variant : str or None
+        The .ssd file name inside the package; None: ``SystemStructure.ssd`` (or the .ssd given).
+    validate : bool
+        Check every XML document against the SSP 1.0 schemas.
+    allow_external : bool or None
+        Allow ``file:`` URIs outside the package; None: ``$SATFMU_SSP_ALLOW_EXTERNAL``.
+    limits : PackageLimits or None
+        Size limits of the archive and its FMUs; None: :meth:`PackageLimits.from_env`.
+
+    Returns
+    -------
+    SystemDescription
+        The flattened system with its bindings applied and the reader's warnings.
+
+    Raises
+    ------
+    SSPError
+        An unreadable or hostile package (over a limit, a URI leaving it), schema violations, an
+        unknown variant, or connections and connectors that disagree with the FMUs.
     """
     path = Path(path)
     limits = limits or PackageLimits.from_env()

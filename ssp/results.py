@@ -61,6 +61,21 @@ TIME_UNIT = "s"
 
 @dataclass
 class Result:
+    """The recorded time series of one co-simulation; ``result["component.variable"]`` is a column.
+
+    Parameters
+    ----------
+    time : ndarray
+        (n,) the communication points t_k (row 0: after initialisation).
+    columns : list of str
+        The recorded outputs, ``component.variable``.
+    data : ndarray
+        (n, len(columns)) the values read at each t_k.
+    info : dict
+        What ran (master algorithm, component order, step, ...), read by the metrics.
+    units : dict
+        Column to unit as the FMU declares it (``""`` unknown).
+    """
     time: np.ndarray                    # (n,)
     columns: list[str]
     data: np.ndarray                    # (n, len(columns))
@@ -348,7 +363,23 @@ class OutputLock:
 
 def read_csv(path: str | Path) -> Result:
     """A CSV written by :meth:`Result.write_csv`, back as a Result (no info), with the units of its
-    sidecar :func:`units_path` when it is there."""
+    sidecar :func:`units_path` when it is there.
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file.
+
+    Returns
+    -------
+    Result
+        Its series, with the sidecar's units (``info`` empty).
+
+    Raises
+    ------
+    ValueError
+        The file's first column is not ``time``.
+    """
     path = Path(path)
     with path.open() as f:
         header = f.readline().strip().split(",")
@@ -598,6 +629,18 @@ def compute_metrics(result: Result, plant: str = PLANT, controller: str = CONTRO
       which the plant applied another value than commanded to any thruster / working wheel
       (:func:`applied_pairs`, :func:`saturation`); ``warnings``: one line for each share > 0;
     * ``wheel_speed_absmax_rad_s`` / ``wheel_speed_extreme_rad_s``: per wheel.
+
+    Parameters
+    ----------
+    result : Result
+        The run's series.
+    plant, controller : str
+        The names of the plant and controller components.
+
+    Returns
+    -------
+    dict
+        The metrics by the keys above (JSON-serialisable).
     """
     m: dict = {}
     info = dict(result.info)

@@ -32,14 +32,31 @@ from .system import SystemDescription
 
 def default_build_dir() -> Path:
     """``$SATFMU_BUILD_DIR`` if set, else ``build`` in the current directory (:func:`satfmu.fmu_src.build_dir`:
-    one rule for the FMUs, the package, the compiled libraries and the runs)."""
+    one rule for the FMUs, the package, the compiled libraries and the runs).
+
+    Returns
+    -------
+    Path
+        The build folder.
+    """
     from ..fmu_src import build_dir
 
     return build_dir()
 
 
 def default_ssp(build_dir: str | Path | None = None) -> Path:
-    """The study's package in ``build_dir`` (default :func:`default_build_dir`)."""
+    """The study's package in ``build_dir`` (default :func:`default_build_dir`).
+
+    Parameters
+    ----------
+    build_dir : str, Path or None
+        The build folder; None: :func:`default_build_dir`.
+
+    Returns
+    -------
+    Path
+        ``<build_dir>/ssp/Transposition.ssp`` (whether it exists or not).
+    """
     return Path(build_dir if build_dir is not None else default_build_dir()) / "ssp" / PACKAGE_NAME
 
 
@@ -59,7 +76,34 @@ def as_case(case: Case | str, uncertainty: float | None = None) -> Case:
 def load_case(case: Case | str, fmi: int = 2, ssp: str | Path | None = None,
               uncertainty: float | None = None, controller: str = DEFAULT_CONTROLLER) -> SystemDescription:
     """The system description of a case (its variant, or the method's variant plus an override)
-    with the controller FMU ``controller`` ("c" native, "python" pythonfmu)."""
+    with the controller FMU ``controller`` ("c" native, "python" pythonfmu).
+
+    Parameters
+    ----------
+    case : Case or str
+        A case, a case name (``ffpd_u05``) or a method name.
+    fmi : int
+        The FMI version of the FMUs, 2 or 3.
+    ssp : str, Path or None
+        The package; None: :func:`default_ssp`.
+    uncertainty : float or None
+        Replaces the case's model uncertainty (a fraction).
+    controller : str
+        ``"c"`` (the native controller FMU) or ``"python"`` (pythonfmu).
+
+    Returns
+    -------
+    SystemDescription
+        The case's variant, or the method's variant with the case's values set as overrides (its
+        ``variant`` then names them).
+
+    Raises
+    ------
+    ValueError
+        An unknown case, FMI version or controller, or an uncertainty outside (-1, 1).
+    FileNotFoundError
+        No package at ``ssp``, or neither the case's variant nor its method's in it.
+    """
     c = as_case(case, uncertainty)
     check_fmi(fmi)
     check_controller(controller)
@@ -129,6 +173,49 @@ def run_case(case: Case | str = "ffpd", *, uncertainty: float | None = None, fmi
 
     If the run stops early, the partial result is written all the same and the
     :class:`MasterError` is raised with it (``err.result``).
+
+    Parameters
+    ----------
+    case : Case or str
+        A case, a case name (``ffpd_u05``) or a method name.
+    uncertainty : float or None
+        Replaces the case's model uncertainty (a fraction).
+    fmi : int
+        The FMI version of the FMUs, 2 or 3.
+    controller : str
+        ``"c"`` (the native controller FMU) or ``"python"`` (pythonfmu).
+    master : str
+        ``"jacobi"`` or ``"gauss-seidel"``.
+    step, stop : float or None
+        The communication step and stop time (s); None: the package's.
+    ssp : str, Path or None
+        The package; None: :func:`default_ssp`.
+    out : str, Path or None
+        The folder the series and metrics are written to; None writes nothing.
+    stem : str or None
+        The files' stem; None: the case name.
+    format : str
+        The series' file format, one of :data:`~.results.FORMATS`.
+    channels : optional
+        The columns stored, as :meth:`Result.write` takes them; None: every one.
+    parameters : dict or None
+        ``component.variable`` -> value, set for this run.
+    progress : bool or None
+        False hides the progress bar (shown for runs of over a second otherwise).
+    fmus : dict or None
+        Component -> FMU file run in place of the package's.
+    report : callable or None
+        Called with each warning line of the components' interface check.
+
+    Returns
+    -------
+    Result
+        The run's series, ``info`` naming what ran.
+
+    Raises
+    ------
+    MasterError
+        The run stopped early (the partial result in ``err.result``).
     """
     c = as_case(case, uncertainty)
     system = load_case(c, fmi, ssp, controller=controller)
@@ -188,7 +275,45 @@ def run_system(system: SystemDescription, *, master: str = "jacobi", step: float
     directory is checked writable before anything runs, a second run of the same name meanwhile is
     refused (OutputError), and the earlier files of that name are removed once the run has started
     (initialised, about to step): a run refused before that - a bad parameter, an FMU that does not
-    instantiate - leaves them as they were."""
+    instantiate - leaves them as they were.
+
+    Parameters
+    ----------
+    system : SystemDescription
+        The system to run.
+    master : str
+        ``"jacobi"`` or ``"gauss-seidel"``.
+    step, stop : float or None
+        The communication step and stop time (s); None: the system's default experiment.
+    out : str, Path or None
+        The folder the series and metrics are written to; None writes nothing.
+    stem : str
+        The files' stem.
+    parameters : dict or None
+        ``component.variable`` -> value, set for this run.
+    progress : bool or None
+        False hides the progress bar (shown for runs of over a second otherwise).
+    info : dict or None
+        Added to the result's ``info`` (and so to the metrics file).
+    description : str
+        The progress bar's label.
+    format : str
+        The series' file format, one of :data:`~.results.FORMATS`.
+    channels : optional
+        The columns stored, as :meth:`Result.write` takes them; None: every one.
+
+    Returns
+    -------
+    Result
+        The run's series with the outputs' units and ``info``.
+
+    Raises
+    ------
+    MasterError
+        The run stopped early (the partial result, written with ``out``, in ``err.result``).
+    OutputError
+        ``out`` is not writable, or another run of the same stem holds its lock.
+    """
     info = info or {}
     units = output_units(system)
     save = dict(format=format, channels=channels)

@@ -24,6 +24,19 @@ class SystemDescriptionError(PackageError):
 
 @dataclass(frozen=True)
 class Connector:
+    """One connector of a component as the SSD declares it.
+
+    Parameters
+    ----------
+    name : str
+        The FMU variable's name.
+    kind : str
+        ``input``, ``output``, ``parameter``, ``calculatedParameter`` or ``inout``.
+    type : str or None
+        One of :data:`SSP_TYPES`; None when the SSD leaves the connector untyped.
+    unit : str or None
+        The connector's unit, if the SSD gives one.
+    """
     name: str
     kind: str                 # input | output | parameter | calculatedParameter | inout
     type: str | None = None   # one of SSP_TYPES, None if the SSD leaves it untyped
@@ -32,7 +45,19 @@ class Connector:
 
 @dataclass(frozen=True)
 class Parameter:
-    """One value bound to a component variable, with where it came from (for messages)."""
+    """One value bound to a component variable, with where it came from (for messages).
+
+    Parameters
+    ----------
+    name : str
+        The FMU variable's name.
+    type : str
+        ``Real``, ``Integer``, ``Boolean`` or ``String``.
+    value : object
+        The value.
+    origin : str
+        Where the value came from (an .ssv file, an inline binding, ``override``), for messages.
+    """
     name: str
     type: str                 # Real | Integer | Boolean | String
     value: Any
@@ -41,6 +66,25 @@ class Parameter:
 
 @dataclass
 class Component:
+    """One FMU of the system with the parameter values its bindings give it.
+
+    Parameters
+    ----------
+    name : str
+        The component's name (``sub.component`` for one of a flattened sub-system).
+    source : str
+        The URI written in the SSD.
+    path : Path
+        The resolved FMU file.
+    implementation : str
+        ``any``, ``CoSimulation`` or ``ModelExchange``.
+    connectors : dict of str to Connector
+        The connectors by name.
+    parameters : dict of str to Parameter
+        The bound parameter values by variable name.
+    step_size_hint : float or None
+        A step size the SSD suggests for this component, if any.
+    """
     name: str
     source: str                          # the URI written in the SSD
     path: Path                           # the resolved FMU file
@@ -52,7 +96,17 @@ class Component:
 
 @dataclass(frozen=True)
 class Connection:
-    """Data flows from ``start`` (an output) to ``end`` (an input): end = factor * start + offset."""
+    """Data flows from ``start`` (an output) to ``end`` (an input): end = factor * start + offset.
+
+    Parameters
+    ----------
+    start_component, start_variable : str
+        The source: a component and its output.
+    end_component, end_variable : str
+        The destination: a component and its input.
+    factor, offset : float
+        The connection's linear transformation.
+    """
     start_component: str
     start_variable: str
     end_component: str
@@ -75,6 +129,31 @@ class Connection:
 
 @dataclass
 class SystemDescription:
+    """A flat system: components, connections and the default experiment (made by :func:`~.reader.read_ssp`).
+
+    Parameters
+    ----------
+    name : str
+        The system's name.
+    components : list of Component
+        The components in the SSD's order (the Gauss-Seidel order).
+    connections : list of Connection
+        The connections, each from an output to an input.
+    start_time : float
+        The default experiment's start time.
+    stop_time : float or None
+        Its stop time, if the SSD gives one.
+    step_size : float or None
+        A fixed master step named in the SSD (OSP annotation), if any.
+    source : Path or None
+        The .ssp / .ssd it was read from.
+    variant : str or None
+        The .ssd file name inside the package.
+    warnings : list of str
+        What the reader ignored, with the reason.
+    workdir : object
+        Keeps an extracted package alive as long as the description (the files of ``Component.path``).
+    """
     name: str
     components: list[Component]
     connections: list[Connection]
