@@ -16,6 +16,7 @@ out of the coverage. A message the script cannot read (built elsewhere, re-raise
     .venv/bin/python bench/raise_sites.py              # the summary per package
     .venv/bin/python bench/raise_sites.py --sites      # and one line per site
     .venv/bin/python bench/raise_sites.py --untested   # only the untested user-facing sites
+    .venv/bin/python bench/raise_sites.py --tests DIR  # against another tests folder (an older revision's)
 """
 from __future__ import annotations
 
@@ -172,6 +173,10 @@ def test_corpus(tests_dir: Path) -> str:
     return _unescape("\n".join(chunks))
 
 
+_EDGES = " \t\n:;,.()'\"="
+"""Stripped from a literal piece's ends before matching: the punctuation next to a formatted value."""
+
+
 def is_tested(pieces: tuple, corpus: str, min_run: int = MIN_RUN) -> bool:
     """Whether the corpus holds a run of ``min_run`` characters of one literal piece of a message.
 
@@ -183,13 +188,14 @@ def is_tested(pieces: tuple, corpus: str, min_run: int = MIN_RUN) -> bool:
         The tests' text (:func:`test_corpus`).
     min_run : int
         The shortest run that counts; a message whose longest piece is shorter counts when the
-        corpus holds that whole piece (stripped), if it has at least 8 characters.
+        corpus holds that whole piece (stripped of spaces and the punctuation next to a formatted
+        value), if it has at least 8 characters.
 
     Returns
     -------
     bool
     """
-    texts = [p.strip() for p in pieces if p and p.strip()]
+    texts = [p.strip(_EDGES) for p in pieces if p and p.strip(_EDGES)]
     if not texts:
         return False
     longest = max(len(t) for t in texts)
@@ -203,7 +209,7 @@ def is_tested(pieces: tuple, corpus: str, min_run: int = MIN_RUN) -> bool:
     return False
 
 
-def raise_sites(root: Path = ROOT, packages=PACKAGES) -> list:
+def raise_sites(root: Path = ROOT, packages=PACKAGES, tests: Path | None = None) -> list:
     """Every raise site of the packages' Python sources, with whether a test checks its message.
 
     Parameters
@@ -212,12 +218,14 @@ def raise_sites(root: Path = ROOT, packages=PACKAGES) -> list:
         The repository.
     packages : sequence of str
         Top-level folders to scan.
+    tests : Path or None
+        The tests folder to search (default ``root / "tests"``).
 
     Returns
     -------
     list of Site
     """
-    corpus = test_corpus(root / "tests")
+    corpus = test_corpus(tests or root / "tests")
     sites = []
     for package in packages:
         for path in sorted((root / package).rglob("*.py")):
@@ -238,8 +246,13 @@ def main(argv=None) -> int:
                     "a test under tests/ contains its message; print the coverage per package.")
     parser.add_argument("--sites", action="store_true", help="one line per site: status, class, file:line, message")
     parser.add_argument("--untested", action="store_true", help="one line per untested user-facing site only")
+    parser.add_argument("--tests", type=Path, default=None, metavar="DIR",
+                        help="search the tests in DIR instead of tests/ (e.g. an older revision's, "
+                             "exported with `git archive REV tests | tar -x -C DIR`, then DIR/tests)")
     args = parser.parse_args(argv)
-    sites = raise_sites()
+    if args.tests is not None and not args.tests.is_dir():
+        parser.error(f"--tests {args.tests}: not a directory")
+    sites = raise_sites(tests=args.tests)
     if args.sites or args.untested:
         for s in sites:
             status = "internal" if s.internal else ("tested" if s.tested else "UNTESTED")
