@@ -24,9 +24,9 @@ Plants:
 Margins (paper Eq. 47-49, gain and phase margins, delay margin, Ms, Mt,
 bandwidth) are those of any SISO loop: :mod:`.margins` (re-exported here).
 
-(About 470 lines: the loop assumptions, the plant, the loops, their closed-loop
-modes and the channel entries built from them are one model; split, each part
-would only be read with the others.)
+(About 470 lines, one module: the loop assumptions, the plant, the loops, their
+closed-loop modes and the channel entries built from them are one model; split,
+each part would only be read with the others.)
 """
 from __future__ import annotations
 

@@ -18,6 +18,11 @@
 Every number in the tables is computed from the runs of this invocation; the
 paper's values and the reference model's linearised predictions
 (``paper_reference.json``) are printed beside them for comparison only.
+
+It is one module because the tables and the driver share one vocabulary: the
+driver runs the cases the tables name and the tables read the metrics the driver collects, with
+the paper's reference values beside them; the table functions (``table4`` .. ``step_table``,
+``controller_check``) are the seam should it grow.
 """
 from __future__ import annotations
 

@@ -13,6 +13,10 @@ Nothing here imports SciPy (the pythonfmu controller FMUs' runtime uses this mod
 
 The ctypes mirrors (:class:`SatctlRobot`, :class:`SatctlSettings`, :class:`SatctlOutputs`,
 :class:`SatctlSensor`) are checked against the library's ``satctl_*_size()`` when it is loaded.
+
+It is one module because it is one binding: the struct mirrors, their size
+check at loading, the conversions into them and the controller that owns them change together
+whenever ``satctl.h`` does.
 """
 from __future__ import annotations
 

@@ -9,6 +9,12 @@ whose message names the field by its path in the file, e.g.
 
 Conventions: SI units. A file key ending in ``_deg`` is in degrees; the typed
 object holds the same quantity in radians under the name without ``_deg``.
+
+It is one module because the field kinds, the typed dataclasses declared with
+them and the checks that name a bad value by its path in the file are one schema. The bounded,
+strict JSON reading (:func:`read_text_file`, :func:`parse_json`, :func:`check_tree`,
+:func:`read_json_file`, shared with the Monte Carlo campaign files) is the part that could stand
+alone.
 """
 from __future__ import annotations
 

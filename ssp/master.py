@@ -26,8 +26,8 @@ names the component, the variable (when it is known), the time and the FMI statu
 the partial :class:`Result`.
 
 Loading and instantiating the FMUs, their logs and the conversion of parameter values are
-:mod:`.fmi`'s. The module is longer than the project's ~450 lines because the master algorithm is
-one state machine (instantiate or reset, parameters, initialisation, the loop in C or Python,
+:mod:`.fmi`'s. It is one module of more than the project's ~450 lines because the master algorithm
+is one state machine (instantiate or reset, parameters, initialisation, the loop in C or Python,
 failures turned into messages with the partial result, the private temporary folders its
 extractions live in) whose parts share the slots and the signal vector; split, each part would
 reach into the others' private state.

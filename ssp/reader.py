@@ -21,6 +21,12 @@ Hostile packages are refused (:class:`SSPError`, naming the member/component and
 archives over the :class:`PackageLimits` (the .ssp and each FMU in it), names and URIs that leave
 the package (``file:`` URIs outside it only with ``allow_external``), connections joining two
 outputs or two inputs, connectors whose type or kind disagrees with the FMU's variable.
+
+It is one module because reading an SSD is one recursive walk in which the
+package's files, the parameter bindings and the connectors are resolved against each other (a
+binding's file is a URI of the package, a connector is checked against its FMU's variables);
+package access (:class:`PackageLimits`, :func:`check_archive`, :func:`open_package`) is the part
+other modules use without the walk.
 """
 from __future__ import annotations
 

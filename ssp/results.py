@@ -32,6 +32,10 @@ sidecar ``<stem>.units.json`` (the CSV keeps one plain header line, which every 
 ``<stem>.mat`` (MATLAB, one variable per signal, a ``units`` struct and the metrics) or ``<stem>.npz``
 (compressed float64) - and always ``<stem>_metrics.json`` (docs/metrics.md). :func:`read_result` reads
 each of them back.
+
+It is one module because a Result, its files and its metrics share the column
+names, the units and the alignment rule above (:meth:`Result.write` writes the metrics beside the
+series); the metrics (from :func:`signed_max` on) are the seam should it be split.
 """
 from __future__ import annotations
 

@@ -23,6 +23,10 @@ the runtime imports needs SciPy):
   parameters, inputs, held outputs, time and phase, and the sensor (noise stream
   and delay line: the raw bytes of the C ``satctl_sensor``, base64 in the JSON
   state); the plan is rebuilt from the parameters.
+
+It is one module because it is what the FMU classes bundle and delegate to:
+the instance, its entry points and its state's serialisation are one FMU's behaviour, and the
+pythonfmu FMUs carry this file as their runtime.
 """
 from __future__ import annotations
 
