@@ -1,6 +1,29 @@
-"""Check data of docs/reference-model.md (not model parameters): values our computations must reproduce."""
+"""The regression snapshots of tests/data, loaded for the tests (how each is made and checked: tests/data/README.md)."""
+import json
+from pathlib import Path
 
-# docs/reference-model.md §6.2 / §6.3: final joint angles (degrees, printed to 1e-6)
-ARM_A_FINAL_DEG = [4.696349, 26.814936, -13.370807, -79.956598, 15.307610, 46.448951, 1.924217]
-ARM_B_FINAL_DEG = [1.712376, 2.940671, -6.212564, 1.110250, -7.686711, -5.601651, 0.114218, -6.107027,
-                   10.605791, 0.190045]
+DATA = Path(__file__).resolve().parent / "data"
+
+
+def load_snapshot(name: str) -> tuple[dict, float]:
+    """A snapshot made by tests/data/make_snapshots.py and the tolerance its README justifies.
+
+    Parameters
+    ----------
+    name : str
+        The snapshot's name: the file is ``tests/data/<name>_snapshot.json``.
+
+    Returns
+    -------
+    tuple of (dict, float)
+        The snapshot's values and its tolerance (unit and meaning: the file's ``tolerance_why``).
+    """
+    doc = json.loads((DATA / f"{name}_snapshot.json").read_text())
+    return doc["SNAPSHOT"], doc["tolerance"]
+
+
+#: the reference mission's plan at a few times (degrees): t_s, arm_a_deg, arm_b_deg
+PLAN_SNAPSHOT, PLAN_TOLERANCE_DEG = load_snapshot("plan")
+#: the final joint angles (t = tf), Arm-a's 7 and Arm-b's 10 (degrees)
+ARM_A_FINAL_DEG = PLAN_SNAPSHOT["arm_a_deg"][PLAN_SNAPSHOT["t_s"].index(60.0)]
+ARM_B_FINAL_DEG = PLAN_SNAPSHOT["arm_b_deg"][PLAN_SNAPSHOT["t_s"].index(60.0)]
