@@ -58,7 +58,24 @@ class Gains:
 
 def pd_gains(m_b: float, J_b: np.ndarray, kp_bar_p: float, kd_bar_p: float,
              kp_bar_o: float, kd_bar_o: float) -> Gains:
-    """Kp = m_b kp_bar (position) and kp_bar J_b (attitude); the same for Kd (docs/reference-model.md §8.2)."""
+    """Kp = m_b kp_bar (position) and kp_bar J_b (attitude); the same for Kd (docs/reference-model.md §8.2).
+
+    Parameters
+    ----------
+    m_b : float
+        The base's mass (kg).
+    J_b : ndarray
+        (3, 3) the base's inertia (kg m^2).
+    kp_bar_p, kd_bar_p : float
+        The normalised position gains (1/s^2, 1/s).
+    kp_bar_o, kd_bar_o : float
+        The normalised attitude gains (1/s^2, 1/s).
+
+    Returns
+    -------
+    Gains
+        Kp and Kd of position and attitude.
+    """
     E = np.eye(3)
     J_b = np.asarray(J_b, dtype=float)
     return Gains(m_b * kp_bar_p * E, m_b * kd_bar_p * E, kp_bar_o * J_b, kd_bar_o * J_b)
@@ -66,7 +83,24 @@ def pd_gains(m_b: float, J_b: np.ndarray, kp_bar_p: float, kd_bar_p: float,
 
 def backstepping_gains(m_b: float, J_b: np.ndarray, c1_p: float, c2_p: float,
                        c1_o: float, c2_o: float) -> Gains:
-    """u = -M[(1 + c1 c2) e + (c1 + c2) de], M = m_b I3 or J_b (docs/reference-model.md §8.5)."""
+    """u = -M[(1 + c1 c2) e + (c1 + c2) de], M = m_b I3 or J_b (docs/reference-model.md §8.5).
+
+    Parameters
+    ----------
+    m_b : float
+        The base's mass (kg).
+    J_b : ndarray
+        (3, 3) the base's inertia (kg m^2).
+    c1_p, c2_p : float
+        The position channels' backstepping gains.
+    c1_o, c2_o : float
+        The attitude channels' backstepping gains.
+
+    Returns
+    -------
+    Gains
+        The equivalent linear gains on e and de.
+    """
     E = np.eye(3)
     J_b = np.asarray(J_b, dtype=float)
     return Gains(m_b * (1.0 + c1_p * c2_p) * E, m_b * (c1_p + c2_p) * E,
@@ -74,15 +108,43 @@ def backstepping_gains(m_b: float, J_b: np.ndarray, c1_p: float, c2_p: float,
 
 
 def saturate(v: np.ndarray, lower: np.ndarray, upper: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """The feedforward limiter of Eq. 30: each component clipped to [lower, upper] (into ``out``)."""
+    """The feedforward limiter of Eq. 30: each component clipped to [lower, upper] (into ``out``).
+
+    Parameters
+    ----------
+    v : ndarray
+        The values to limit.
+    lower, upper : ndarray
+        The bounds, per component.
+    out : ndarray
+        Where the result is written (may be ``v``).
+
+    Returns
+    -------
+    ndarray
+        ``out``.
+    """
     return np.minimum(np.maximum(v, lower, out=out), upper, out=out)
 
 
 def control_wrench(G: np.ndarray, errors: np.ndarray, ff_limited: np.ndarray, out: np.ndarray) -> np.ndarray:
     """[F_c; T_c] (inertial) = -sat(ff) - G [e_p; e_o; de_p; de_o] (Eq. 21-22; Backstepping: docs/reference-model.md §8.5).
 
-    G: :meth:`Gains.matrix`; errors (12); ff_limited (6): the feedforward after the limiter
-    (zero for PD and Backstepping). Written into ``out`` (6).
+    Parameters
+    ----------
+    G : ndarray
+        (6, 12) the gain matrix, :meth:`Gains.matrix`.
+    errors : ndarray
+        (12,) [e_p; e_o; de_p; de_o].
+    ff_limited : ndarray
+        (6,) the feedforward after the limiter (zero for PD and Backstepping).
+    out : ndarray
+        (6,) where the wrench is written.
+
+    Returns
+    -------
+    ndarray
+        ``out``: [F_c; T_c] in the inertial frame.
     """
     np.matmul(G, errors, out=out)
     np.add(out, ff_limited, out=out)
@@ -102,6 +164,24 @@ def backstepping_torque(euler, w, euler_des, J_b, c1: float, c2: float) -> np.nd
     the wanted dw/dt = dalpha/dt - c2 z2 - E^-T z1 with dalpha/dt = -c1 (dE/dt z1 + E de) makes
     V = (|z1|^2 + |z2|^2)/2 decrease as -c1 |z1|^2 - c2 |z2|^2 for the base alone, whose torque is
     T = M dw/dt + w x (M w), M = R J_b R^T. Undefined at theta = +-90 deg (E singular).
+
+    Parameters
+    ----------
+    euler : array_like
+        The base's X-Y-Z Euler angles (rad).
+    w : array_like
+        Its inertial angular velocity (rad/s).
+    euler_des : array_like
+        The desired Euler angles (rad).
+    J_b : ndarray
+        (3, 3) the base's inertia in its own frame (kg m^2).
+    c1, c2 : float
+        The backstepping gains.
+
+    Returns
+    -------
+    ndarray
+        (3,) the torque T (N m).
     """
     from ..plant.rotations import euler_xyz_to_matrix
 

@@ -13,32 +13,101 @@ import numpy as np
 
 
 def rot_x(a: float) -> np.ndarray:
+    """The rotation by ``a`` about the x axis.
+
+    Parameters
+    ----------
+    a : float
+        The angle (rad).
+
+    Returns
+    -------
+    ndarray
+        (3, 3) rotation matrix.
+    """
     c, s = math.cos(a), math.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
 def rot_y(a: float) -> np.ndarray:
+    """The rotation by ``a`` about the y axis.
+
+    Parameters
+    ----------
+    a : float
+        The angle (rad).
+
+    Returns
+    -------
+    ndarray
+        (3, 3) rotation matrix.
+    """
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 def rot_z(a: float) -> np.ndarray:
+    """The rotation by ``a`` about the z axis.
+
+    Parameters
+    ----------
+    a : float
+        The angle (rad).
+
+    Returns
+    -------
+    ndarray
+        (3, 3) rotation matrix.
+    """
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def cross(a, b) -> np.ndarray:
-    """a x b for 3-vectors (np.cross is general and ~10x slower on single vectors)."""
+    """a x b for 3-vectors (np.cross is general and ~10x slower on single vectors).
+
+    Parameters
+    ----------
+    a, b : array_like
+        3-vectors.
+
+    Returns
+    -------
+    ndarray
+        (3,) their cross product.
+    """
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
 def skew(v: np.ndarray) -> np.ndarray:
-    """The cross-product matrix: skew(v) @ u == cross(v, u)."""
+    """The cross-product matrix: skew(v) @ u == cross(v, u).
+
+    Parameters
+    ----------
+    v : ndarray
+        A 3-vector.
+
+    Returns
+    -------
+    ndarray
+        (3, 3) skew-symmetric matrix.
+    """
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 def euler_xyz_to_matrix(angles) -> np.ndarray:
-    """R = Rx(a) Ry(b) Rz(c) (intrinsic x, then y', then z''), in closed form (evaluated every control step)."""
+    """R = Rx(a) Ry(b) Rz(c) (intrinsic x, then y', then z''), in closed form (evaluated every control step).
+
+    Parameters
+    ----------
+    angles : array_like
+        (a, b, c) in rad.
+
+    Returns
+    -------
+    ndarray
+        (3, 3) rotation matrix.
+    """
     a, b, c = angles
     ca, sa, cb, sb, cc, sc = math.cos(a), math.sin(a), math.cos(b), math.sin(b), math.cos(c), math.sin(c)
     return np.array([[cb * cc, -cb * sc, sb],
@@ -47,7 +116,18 @@ def euler_xyz_to_matrix(angles) -> np.ndarray:
 
 
 def matrix_to_euler_xyz(R: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`euler_xyz_to_matrix`, with b in [-pi/2, pi/2]."""
+    """Inverse of :func:`euler_xyz_to_matrix`, with b in [-pi/2, pi/2].
+
+    Parameters
+    ----------
+    R : ndarray
+        (3, 3) rotation matrix.
+
+    Returns
+    -------
+    ndarray
+        (a, b, c) in rad.
+    """
     b = math.asin(max(-1.0, min(1.0, R[0, 2])))
     a = math.atan2(-R[1, 2], R[2, 2])
     c = math.atan2(-R[0, 1], R[0, 0])
@@ -55,13 +135,35 @@ def matrix_to_euler_xyz(R: np.ndarray) -> np.ndarray:
 
 
 def euler_zyx_to_matrix(angles) -> np.ndarray:
-    """R = Rz(psi) Ry(theta) Rx(phi); angles are given as (psi, theta, phi)."""
+    """R = Rz(psi) Ry(theta) Rx(phi); angles are given as (psi, theta, phi).
+
+    Parameters
+    ----------
+    angles : array_like
+        (psi, theta, phi) in rad.
+
+    Returns
+    -------
+    ndarray
+        (3, 3) rotation matrix.
+    """
     psi, theta, phi = angles
     return rot_z(psi) @ rot_y(theta) @ rot_x(phi)
 
 
 def matrix_to_euler_zyx(R: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`euler_zyx_to_matrix`: (psi, theta, phi), theta in [-pi/2, pi/2]."""
+    """Inverse of :func:`euler_zyx_to_matrix`: (psi, theta, phi), theta in [-pi/2, pi/2].
+
+    Parameters
+    ----------
+    R : ndarray
+        (3, 3) rotation matrix.
+
+    Returns
+    -------
+    ndarray
+        (psi, theta, phi) in rad.
+    """
     theta = -math.asin(max(-1.0, min(1.0, R[2, 0])))
     phi = math.atan2(R[2, 1], R[2, 2])
     psi = math.atan2(R[1, 0], R[0, 0])
@@ -69,7 +171,18 @@ def matrix_to_euler_zyx(R: np.ndarray) -> np.ndarray:
 
 
 def quat_to_matrix(q) -> np.ndarray:
-    """Rotation matrix of a (not necessarily unit) scalar-first quaternion."""
+    """Rotation matrix of a (not necessarily unit) scalar-first quaternion.
+
+    Parameters
+    ----------
+    q : array_like
+        (w, x, y, z), normalised here.
+
+    Returns
+    -------
+    ndarray
+        (3, 3) rotation matrix.
+    """
     w, x, y, z = np.asarray(q, dtype=float) / np.linalg.norm(q)
     return np.array([
         [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
@@ -79,7 +192,18 @@ def quat_to_matrix(q) -> np.ndarray:
 
 
 def matrix_to_quat(R: np.ndarray) -> np.ndarray:
-    """Unit scalar-first quaternion (w >= 0) of a rotation matrix (Shepperd's method)."""
+    """Unit scalar-first quaternion (w >= 0) of a rotation matrix (Shepperd's method).
+
+    Parameters
+    ----------
+    R : ndarray
+        (3, 3) rotation matrix.
+
+    Returns
+    -------
+    ndarray
+        (w, x, y, z) with w >= 0.
+    """
     tr = np.trace(R)
     if tr > 0.0:
         s = 2.0 * math.sqrt(tr + 1.0)
@@ -98,7 +222,20 @@ def matrix_to_quat(R: np.ndarray) -> np.ndarray:
 
 
 def quat_derivative(q, w_inertial) -> np.ndarray:
-    """dq/dt for an angular velocity given in the inertial frame: 0.5 [0, w] (x) q."""
+    """dq/dt for an angular velocity given in the inertial frame: 0.5 [0, w] (x) q.
+
+    Parameters
+    ----------
+    q : array_like
+        Scalar-first quaternion (w, x, y, z).
+    w_inertial : array_like
+        Angular velocity in the inertial frame (rad/s).
+
+    Returns
+    -------
+    ndarray
+        (4,) dq/dt.
+    """
     w0, x, y, z = q
     wx, wy, wz = w_inertial
     return 0.5 * np.array([
@@ -116,7 +253,18 @@ def rotation_error(R_actual: np.ndarray, R_desired: np.ndarray) -> np.ndarray:
     2 atan2(|q_v|, w), axis q_v / |q_v|. Unlike acos of the trace it is accurate at every angle: near
     0 (where the result is 2 q_v) and near pi, where the skew part of E vanishes but q_v does not (at
     exactly pi either direction of the axis is the answer; this one has the sign Shepperd's
-    method gives)."""
+    method gives).
+
+    Parameters
+    ----------
+    R_actual, R_desired : ndarray
+        (3, 3) rotation matrices.
+
+    Returns
+    -------
+    ndarray
+        (3,) rotation vector (rad).
+    """
     q = matrix_to_quat(R_actual @ R_desired.T)
     n = math.sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     if n < 1e-300:
