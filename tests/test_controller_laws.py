@@ -6,6 +6,7 @@ from satfmu.controller.base_controller import BaseController, ControllerSettings
 from satfmu.controller.internal_model import InternalModel, UncertaintyError, scaled_parameters
 from satfmu.controller.laws import BACKSTEPPING, PD, backstepping_gains, pd_gains, saturate
 from satfmu.plant import build_model, load_parameters
+from satfmu.plant.parameters import reference_dict
 from satfmu.plant import newton_euler as ne
 from satfmu.plant.rotations import euler_xyz_to_matrix
 
@@ -21,34 +22,48 @@ def motion():
                 qd=rng.normal(0, 0.02, 17), qdd=rng.normal(0, 0.01, 17))
 
 
+def _raw_controller_and_base():
+    """The parameter file's own numbers (not the loaded set's derived kp_bar, kd_bar): controller and base."""
+    raw = reference_dict()
+    return raw["controller"], float(raw["base"]["mass"]), np.array(raw["base"]["inertia"], dtype=float)
+
+
 def test_gains_follow_the_rule_of_section_4_3_2(params):
-    """Kp = m_b kp_bar, attitude Kp = kp_bar J_b; the table of docs/reference-model.md §8.2."""
+    """Kp = m_b kp_bar, attitude Kp = kp_bar J_b with kp_bar = wn^2, kd_bar = 2 zeta wn (docs/reference-model.md
+    §8.2): the base alone under the PD law, M e'' + Kd e' + Kp e = 0, has M^-1 Kp = wn^2 I and
+    M^-1 Kd = 2 zeta wn I for the parameter file's wn and zeta (M = m_b I3, J_b)."""
     c = params.controller
     g = pd_gains(params.base.mass, params.base.inertia, c.position.kp_bar, c.position.kd_bar,
                  c.attitude.kp_bar, c.attitude.kd_bar)
-    np.testing.assert_allclose(g.Kp_p, 3380.0 * np.eye(3), rtol=1e-12)
-    np.testing.assert_allclose(g.Kd_p, 5200.0 * np.eye(3), rtol=1e-12)
-    np.testing.assert_allclose(g.Kp_o, [[774.4, -7.68, 5.12], [-7.68, 761.6, -3.84], [5.12, -3.84, 691.2]], rtol=1e-12)
-    np.testing.assert_allclose(g.Kd_o, [[5808, -57.6, 38.4], [-57.6, 5712, -28.8], [38.4, -28.8, 5184]], rtol=1e-12)
+    raw, m_b, J_b = _raw_controller_and_base()
+    for (Kp, Kd), M, channel in (((g.Kp_p, g.Kd_p), m_b * np.eye(3), raw["position"]),
+                                 ((g.Kp_o, g.Kd_o), J_b, raw["attitude"])):
+        wn, zeta = channel["wn"], channel["zeta"]
+        np.testing.assert_allclose(np.linalg.solve(M, Kp), wn ** 2 * np.eye(3), rtol=0, atol=1e-13 * wn ** 2)
+        np.testing.assert_allclose(np.linalg.solve(M, Kd), 2 * zeta * wn * np.eye(3), rtol=0, atol=1e-13 * zeta * wn)
+        np.testing.assert_array_equal(Kp, Kp.T)
 
 
 def test_backstepping_equivalent_gains(params):
-    """docs/reference-model.md §8.5: u = -M[(1 + c1 c2) e + (c1 + c2) de] is a PD with kp_bar = 3.035,
-    kd_bar = 3.49 (position) and 1.154, 6.444 (attitude)."""
+    """docs/reference-model.md §8.5: the two-step design per channel of M e'' = u, z1 = e, alpha = -c1 z1,
+    z2 = de - alpha, u chosen so that dz2/dt = -c2 z2 - z1, i.e. u = M (-c2 z2 - z1 - c1 de), is the PD
+    u = -Kp e - Kd de the code builds (kp_bar 3.035, kd_bar 3.49 in position, 1.154, 6.444 in attitude):
+    evaluated on e = I (de = 0) it gives -Kp, on de = I (e = 0) -Kd, with the parameter file's c1, c2."""
     b = params.controller.backstepping
     g = backstepping_gains(params.base.mass, params.base.inertia, b.c1_p, b.c2_p, b.c1_o, b.c2_o)
-    m, J = params.base.mass, params.base.inertia
-    np.testing.assert_allclose(g.Kp_p, m * 3.035 * np.eye(3), rtol=1e-12)
-    np.testing.assert_allclose(g.Kd_p, m * 3.49 * np.eye(3), rtol=1e-12)
-    np.testing.assert_allclose(g.Kp_o, 1.15408 * J, rtol=1e-12)
-    np.testing.assert_allclose(g.Kd_o, 6.444 * J, rtol=1e-12)
-    # the two-step design: z1 = e, alpha = -c1 z1, z2 = de - alpha; u chosen so that
-    # dz2/dt = -c2 z2 - z1, i.e. u = M (-c2 z2 - z1 - c1 de) (with M e'' = u)
-    e, de = np.array([1e-4, -2e-4, 3e-5]), np.array([-1e-5, 4e-6, 2e-5])
-    z1 = e
-    z2 = de - (-b.c1_p * z1)
-    u = m * (-b.c2_p * z2 - z1 - b.c1_p * de)
-    np.testing.assert_allclose(-g.Kp_p @ e - g.Kd_p @ de, u, rtol=1e-12)
+    raw, m_b, J_b = _raw_controller_and_base()
+    bs = raw["backstepping"]
+
+    def design(M, c1, c2, e, de):
+        z1 = e
+        z2 = de - (-c1 * z1)
+        return M @ (-c2 * z2 - z1 - c1 * de)
+
+    I, Z = np.eye(3), np.zeros((3, 3))
+    for (Kp, Kd), M, c1, c2 in (((g.Kp_p, g.Kd_p), m_b * I, bs["c1_p"], bs["c2_p"]),
+                                ((g.Kp_o, g.Kd_o), J_b, bs["c1_o"], bs["c2_o"])):
+        np.testing.assert_allclose(Kp, -design(M, c1, c2, I, Z), rtol=1e-14, atol=1e-14 * np.max(np.abs(Kp)))
+        np.testing.assert_allclose(Kd, -design(M, c1, c2, Z, I), rtol=1e-14, atol=1e-14 * np.max(np.abs(Kd)))
 
 
 def test_limiter_clips_each_axis():
@@ -109,8 +124,12 @@ def test_one_step_of_each_law(params):
     np.testing.assert_allclose(T2, -g.Kp_o @ euler - g.Kd_o @ w, rtol=1e-14)
     np.testing.assert_allclose(F1, F2 - ffF, rtol=1e-14)
     np.testing.assert_allclose(T1, T2 - ffT, rtol=1e-14)
-    # the reference model's feedforward peaks (docs/reference-model.md §9.4): 0.31/0.36/0.23 N and 0.25/0.82/1.73 N m
-    assert np.max(np.abs(ffT)) == pytest.approx(1.73, abs=0.01)
+    # the feedforward (its peak, docs/reference-model.md §9.4: 1.73 N m about z) is the numpy reaction wrench
+    # at the measured base and the plan's joints at t (measured 4e-16 of it)
+    q, qd, qdd = np.empty(17), np.empty(17), np.empty(17)
+    c.plan.joints_at(t, q, qd, qdd)
+    ref = ne.reaction_wrench(build_model(params), ne.BaseMotion(r, euler_xyz_to_matrix(euler), v, w), q, qd, qdd)
+    np.testing.assert_allclose(np.concatenate([ffF, ffT]), ref, rtol=0, atol=1e-13 * np.max(np.abs(ref)))
     F3, T3, _, _, gb = out[BACKSTEPPING]
     np.testing.assert_allclose(F3, -gb.Kp_p @ r - gb.Kd_p @ v, rtol=1e-14)
     # a tight limiter clips the feedforward (Eq. 30)
