@@ -269,7 +269,7 @@ def _bytes(root: etree._Element, label: str) -> bytes:
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 
 
-def build_ssp(build_dir: str | Path = "build", fmu_dir: str | Path | None = None,
+def build_ssp(build_dir: str | Path | None = None, fmu_dir: str | Path | None = None,
               out: str | Path | None = None, force: bool = False) -> tuple[Path, bool]:
     """Write ``<build_dir>/ssp/Transposition.ssp`` from the FMUs in ``<build_dir>/fmus``.
 
@@ -279,8 +279,8 @@ def build_ssp(build_dir: str | Path = "build", fmu_dir: str | Path | None = None
 
     Parameters
     ----------
-    build_dir : str or Path
-        The build folder.
+    build_dir : str, Path or None
+        The build folder; None: the build-folder rule (:func:`satfmu.fmu_src.build_dir`).
     fmu_dir : str, Path or None
         The folder of the FMUs; None: ``<build_dir>/fmus``.
     out : str, Path or None
@@ -299,9 +299,10 @@ def build_ssp(build_dir: str | Path = "build", fmu_dir: str | Path | None = None
         An FMU is missing, lacks Co-Simulation or is of another FMI version than its name says, the
         FMUs' connectors do not match, or the package written violates the SSP 1.0 schema.
     """
+    from satfmu.fmu_src import build_dir as default_build_dir
     from satfmu.plant import load_parameters
 
-    build_dir = Path(build_dir)
+    build_dir = Path(build_dir) if build_dir is not None else default_build_dir()
     fmu_dir = Path(fmu_dir) if fmu_dir is not None else build_dir / "fmus"
     out = Path(out) if out is not None else build_dir / "ssp" / PACKAGE_NAME
     params = load_parameters()

@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..controller import laws
+from ..errors import ParameterError
 
 #: command-line name -> value of the controller FMU's Integer parameter ``method`` (controller/laws.py)
 METHODS = {name: method for method, name in laws.METHOD_NAMES.items()}
@@ -70,7 +71,7 @@ class Case:
 
     Raises
     ------
-    ValueError
+    ParameterError
         An unknown method, an uncertainty outside (-1, 1) or a bad wheel failure.
     """
     method: str           # ffpd | pd | backstepping
@@ -81,15 +82,15 @@ class Case:
 
     def __post_init__(self):
         if self.method not in METHODS:
-            raise ValueError(f"unknown method {self.method!r} (choose from {', '.join(METHODS)})")
+            raise ParameterError(f"unknown method {self.method!r} (choose from {', '.join(METHODS)})")
         if not -1.0 < self.uncertainty < 1.0:
-            raise ValueError(f"model uncertainty must be a fraction in (-1, 1), e.g. 0.05 for 5 % (-0.05: "
+            raise ParameterError(f"model uncertainty must be a fraction in (-1, 1), e.g. 0.05 for 5 % (-0.05: "
                              f"underestimated), "
                              f"got {self.uncertainty!r}")
         if self.wheel_failure is not None:
             wheel, t = self.wheel_failure
             if wheel not in (1, 2, 3, 4) or not t >= 0.0:
-                raise ValueError(f"wheel failure {self.wheel_failure!r}: expected (wheel 1..4, time >= 0 s)")
+                raise ParameterError(f"wheel failure {self.wheel_failure!r}: expected (wheel 1..4, time >= 0 s)")
 
     @property
     def name(self) -> str:
@@ -157,13 +158,13 @@ class Case:
 
 def check_fmi(fmi: int) -> int:
     if fmi not in FMI_VERSIONS:
-        raise ValueError(f"FMI version must be 2 or 3, got {fmi!r}")
+        raise ParameterError(f"FMI version must be 2 or 3, got {fmi!r}")
     return fmi
 
 
 def check_controller(controller: str) -> str:
     if controller not in CONTROLLERS:
-        raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)} (c = the native C FMU, "
+        raise ParameterError(f"controller must be one of {', '.join(CONTROLLERS)} (c = the native C FMU, "
                          f"python = the pythonfmu FMU), got {controller!r}")
     return controller
 
@@ -194,10 +195,10 @@ def case_by_name(name: str) -> Case:
 
     Raises
     ------
-    ValueError
+    ParameterError
         No study case has that name (the message lists them).
     """
     for case in STUDY_CASES:
         if case.name == name:
             return case
-    raise ValueError(f"unknown case {name!r} (cases: {', '.join(c.name for c in STUDY_CASES)})")
+    raise ParameterError(f"unknown case {name!r} (cases: {', '.join(c.name for c in STUDY_CASES)})")
