@@ -11,8 +11,12 @@ import pytest
 from satfmu.analysis.paper import reference_values, run_paper, table4, table5
 from satfmu.ssp.cases import STUDY_CASES, UNCERTAINTIES, Case
 
+from reference_data import load_snapshot
+
 BASE = ("base_pos_extreme_mm", "base_att_extreme_deg")
 TARGET = ("target_pos_extreme_mm", "target_att_extreme_deg")
+#: Table 4's base columns (tests/data/table4_snapshot.json) and its relative tolerance
+SNAPSHOT, SNAPSHOT_RTOL = load_snapshot("table4")
 
 
 @pytest.fixture(scope="module")
@@ -39,6 +43,25 @@ def test_ffpd_beats_pd_and_backstepping_on_every_axis(study):
     # PD above 0.1 mm on x, y, z
     assert np.all(_mag(m, "ffpd", "base_pos_extreme_mm") < 0.1) and np.all(_mag(m, "ffpd", "base_att_extreme_deg") < 0.1)
     assert np.all(_mag(m, "pd", "base_pos_extreme_mm") > 0.1) and _mag(m, "pd", "base_att_extreme_deg")[2] > 0.1
+
+
+def test_table4_base_columns_are_the_snapshot(study):
+    """The study's FF+PD, PD and Backstepping base maxima (signed) are tests/data/table4_snapshot.json's."""
+    _, m = study
+    for method, want in SNAPSHOT.items():
+        for key, values in want.items():
+            np.testing.assert_allclose(m[method][key], values, rtol=SNAPSHOT_RTOL, atol=0, err_msg=f"{method} {key}")
+
+
+def test_the_prediction_is_the_snapshot_to_0_7_percent():
+    """analysis/paper_reference.json's "prediction" of Table 4 (docs/reference-model.md §9.5, the design-time
+    linearised simulation) agrees with today's co-simulation (the snapshot) to 0.7 % on every entry (measured
+    0.62 %, PD's attitude about x: 0.0243 against 0.02415 deg): it checks the co-simulation no closer than that."""
+    pred = reference_values()["prediction"]["table4"]
+    assert set(pred) == set(SNAPSHOT)
+    for method, want in SNAPSHOT.items():
+        for key, pred_key in (("base_pos_extreme_mm", "base_pos_mm"), ("base_att_extreme_deg", "base_att_deg")):
+            np.testing.assert_allclose(np.abs(want[key]), pred[method][pred_key], rtol=0.007, err_msg=method)
 
 
 def test_the_base_error_grows_with_model_uncertainty(study):
