@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from satfmu.plant.parameters import ParameterError, load_parameters, reference_dict
+from satfmu.plant.parameters import REFERENCE_FILE, ParameterError, load_parameters, reference_dict
 
 
 def test_reference_set_loads_with_radians_and_unit_axes():
@@ -17,8 +17,19 @@ def test_reference_set_loads_with_radians_and_unit_axes():
     assert p.arm_b.mount_euler_xyz[0] == pytest.approx(-math.pi / 2, abs=1e-15)
     # the printed backup-wheel axis (0.57735, ...) has norm 0.9999995; it is normalised on load
     assert np.linalg.norm(p.wheels[3].axis) == pytest.approx(1.0, abs=1e-15)
-    assert p.total_mass == pytest.approx(2560.2, abs=1e-9)
+    assert p.total_mass == pytest.approx(raw_total_mass(), abs=1e-9)
     assert p.arm_b.n_rows == 60 and p.arm_b.n_active == 10
+
+
+def raw_total_mass() -> float:
+    """The combined system's mass summed straight from the JSON file, not through the loader: base, Arm-a's
+    links, the target, and Arm-b's universal joints (segments x joints per segment, each a cross on its
+    pitch row and a link on its yaw row) plus the camera (2560.2 kg for the reference set)."""
+    d = json.loads(REFERENCE_FILE.read_text())
+    b = d["arm_b"]
+    joints = b["segments"] * b["joints_per_segment"]
+    return (d["base"]["mass"] + sum(link["mass"] for link in d["arm_a"]["links"]) + d["target"]["mass"]
+            + joints * (b["cross"]["mass"] + b["link"]["mass"]) + b["camera"]["mass"])
 
 
 def test_parameter_arrays_are_read_only():
@@ -124,8 +135,10 @@ def test_cli_model_json_summary():
     proc = subprocess.run([sys.executable, "-m", "satfmu.cli", "model", "--json"],
                           capture_output=True, text=True, check=True)
     s = json.loads(proc.stdout)
-    assert s["mass_kg"]["total"] == pytest.approx(2560.2, abs=1e-9)
-    assert s["payload_ratio"]["target_to_base"] == pytest.approx(0.2, abs=1e-12)
+    raw = json.loads(REFERENCE_FILE.read_text())
+    assert s["mass_kg"]["total"] == pytest.approx(raw_total_mass(), abs=1e-9)
+    assert s["payload_ratio"]["target_to_base"] == pytest.approx(raw["target"]["mass"] / raw["base"]["mass"],
+                                                                 abs=1e-12)
     # docs/reference-model.md §9.2: shoulder-to-wrist grows from 1.79 m to 2.30 m of 3.0 m
     assert s["arm_a_reach"]["initial_m"] == pytest.approx(1.79, abs=0.005)
     assert s["arm_a_reach"]["final_m"] == pytest.approx(2.30, abs=0.005)
