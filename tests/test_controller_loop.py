@@ -110,12 +110,13 @@ def test_feedforward_cancels_the_coupling_numpy_plant():
     assert np.min(np.abs(pd)) > 1e-7, pd
 
 
-# docs/reference-model.md §9.5 (linearised prediction of this design): max base deviations (mm, degrees)
-PREDICTED = {
-    1: ([0.042, 0.052, 0.030], [0.0074, 0.027, 0.056]),
-    2: ([0.133, 0.164, 0.102], [0.024, 0.079, 0.184]),
-    3: ([0.074, 0.090, 0.056], [0.014, 0.046, 0.106]),
-}
+def predicted(method: int) -> tuple[list, list]:
+    """The linearised prediction of this design (docs/reference-model.md §9.5), max base deviations in mm
+    and degrees, as analysis/paper_reference.json records it (the one copy the paper's tables use too)."""
+    from satfmu.analysis.paper import reference_values
+
+    pred = reference_values()["prediction"]["table4"][{1: "ffpd", 2: "pd", 3: "backstepping"}[method]]
+    return pred["base_pos_mm"], pred["base_att_deg"]
 
 
 @pytest.mark.parametrize("method", [1, 2, 3])
@@ -126,6 +127,6 @@ def test_sampled_loop_with_disturbance_matches_the_reference_prediction(method):
     up to 10 %."""
     worst = ClosedLoop(controller(method=method), disturbance=True).run(0.0, 60.0, 0.01, continuous=False)
     pos_mm, att_deg = np.abs(worst[:3]) * 1e3, np.degrees(np.abs(worst[3:]))
-    want_pos, want_att = PREDICTED[method]
+    want_pos, want_att = predicted(method)
     np.testing.assert_allclose(pos_mm, want_pos, rtol=0.10)
     np.testing.assert_allclose(att_deg, want_att, rtol=0.10)
