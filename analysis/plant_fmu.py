@@ -163,7 +163,7 @@ def reduced_plant(lin: LinearModel) -> LinearModel:
     expected = names("base.r", 3) + [None] * 3 + names("base.v", 3) + names("base.w", 3)
     got = [None if n.startswith("theta(") else n for n in red.states]
     if got != expected:
-        raise AnalysisError(f"the plant's states are not [base.r, base.quat, base.v, base.w, wheel.speed]: {lin.states}")
+        raise AnalysisError(f"the plant's states are not [base.r, base.quat, base.v, base.w, wheel.speed]: {lin.states}")  # internal
     return red
 
 

@@ -10,8 +10,11 @@ has no longer one). The tests' text is compared as written and as its string con
 concatenation joined), with the backslashes of a regex escape (``\\(``, ``\\.``) removed.
 
 A site whose raise statement carries the comment ``# internal`` (on any of its lines) is an
-internal assertion (a C-binding size mismatch, a state that cannot happen): it is listed but left
-out of the coverage. A message the script cannot read (built elsewhere, re-raised) is ``?``.
+internal assertion (a C-binding size mismatch, a generator's self-check, a signal a caller catches):
+it is listed but left out of the coverage. A site whose message the script cannot read is
+*relayed*: it passes on a message written elsewhere (``str(exc)`` of a caught error, the C core's
+message buffer, a stored text); it is listed as ``relayed`` and left out of the coverage too, since
+its words are those of the site or the C function that wrote them.
 
     .venv/bin/python bench/raise_sites.py              # the summary per package
     .venv/bin/python bench/raise_sites.py --sites      # and one line per site
@@ -52,6 +55,7 @@ class Site:
         A test contains a run of the message's literal text (see :func:`is_tested`).
     """
 
+
     package: str
     path: str
     line: int
@@ -59,6 +63,15 @@ class Site:
     parts: tuple
     internal: bool
     tested: bool
+
+    @property
+    def status(self) -> str:
+        """``internal``, ``relayed`` (no literal text to look for), ``tested`` or ``UNTESTED``."""
+        if self.internal:
+            return "internal"
+        if not any(p.strip() for p in self.parts):
+            return "relayed"
+        return "tested" if self.tested else "UNTESTED"
 
     @property
     def start(self) -> str:
@@ -255,22 +268,19 @@ def main(argv=None) -> int:
     sites = raise_sites(tests=args.tests)
     if args.sites or args.untested:
         for s in sites:
-            status = "internal" if s.internal else ("tested" if s.tested else "UNTESTED")
-            if args.untested and status != "UNTESTED":
+            if args.untested and s.status != "UNTESTED":
                 continue
-            print(f"{status:9s} {s.cls:28s} {s.path}:{s.line}  {s.start!r}")
+            print(f"{s.status:9s} {s.cls:28s} {s.path}:{s.line}  {s.start!r}")
         print()
-    print(f"{'package':12s} {'tested':>7s} {'user-facing':>12s} {'coverage':>9s} {'internal':>9s} {'all sites':>10s}")
-    totals = [0, 0, 0, 0]
+    print(f"{'package':12s} {'tested':>7s} {'user-facing':>12s} {'coverage':>9s} {'internal':>9s} {'relayed':>8s} "
+          f"{'all sites':>10s}")
     for package in PACKAGES + ("all",):
         group = sites if package == "all" else [s for s in sites if s.package == package]
-        user = [s for s in group if not s.internal]
-        tested = sum(s.tested for s in user)
-        internal = len(group) - len(user)
-        share = f"{100 * tested / len(user):.0f} %" if user else "-"
-        print(f"{package:12s} {tested:7d} {len(user):12d} {share:>9s} {internal:9d} {len(group):10d}")
-        if package != "all":
-            totals = [a + b for a, b in zip(totals, (tested, len(user), internal, len(group)))]
+        count = {k: sum(s.status == k for s in group) for k in ("tested", "UNTESTED", "internal", "relayed")}
+        user = count["tested"] + count["UNTESTED"]
+        share = f"{100 * count['tested'] / user:.0f} %" if user else "-"
+        print(f"{package:12s} {count['tested']:7d} {user:12d} {share:>9s} {count['internal']:9d} "
+              f"{count['relayed']:8d} {len(group):10d}")
     return 0
 
 

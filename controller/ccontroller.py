@@ -159,7 +159,7 @@ def load_controller_library(path: str | Path | None = None) -> ctypes.CDLL:
                                f"rebuild it (satfmu.plant.cdynamics.build_library(force=True))") from None
         for fn, cls in _STRUCTS.items():
             if getattr(lib, fn)() != ctypes.sizeof(cls):
-                raise RuntimeError(f"{lib._name}: {fn[:-5]} is {getattr(lib, fn)()} bytes in C but "
+                raise RuntimeError(f"{lib._name}: {fn[:-5]} is {getattr(lib, fn)()} bytes in C but "  # internal
                                    f"{ctypes.sizeof(cls)} in {__name__}: the binding is out of date")
         _READY.add(id(lib))
     return lib
@@ -252,7 +252,7 @@ def settings_struct(settings: ControllerSettings) -> SatctlSettings:
                 setattr(s, d.c, _c_int(value) if d.type == "Integer" else _c_float(value))
     except _Unrepresentable:
         settings.validate()   # raises the reference's message
-        raise SettingsError("the settings hold a value the C controller cannot represent") from None
+        raise SettingsError("the settings hold a value the C controller cannot represent") from None  # internal
     return s
 
 
@@ -364,14 +364,14 @@ class NativeController:
             self._bind_input(x)
         qp = self._qp
         if qp is None:
-            raise RuntimeError("NativeController.step before initialize(): there is no plan yet")
+            raise RuntimeError("NativeController.step before initialize(): there is no plan yet")  # internal
         self.failed_arms = self._c_step(self._m, self._d, qp, self._s, t, self._xp, self._okp, commit, self._o)
         return self.outputs
 
     def _bind_input(self, x: np.ndarray) -> None:
         if not (isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape in ((NMEAS,), (NINPUTS,))
                 and x.flags.c_contiguous):
-            raise TypeError(f"step_x: x must be a C-contiguous float64 array of {NMEAS} or {NINPUTS} numbers, got "
+            raise TypeError(f"step_x: x must be a C-contiguous float64 array of {NMEAS} or {NINPUTS} numbers, got "  # internal
                             f"{type(x).__name__} {getattr(x, 'dtype', '')} {getattr(x, 'shape', '')}")
         self._xa, self._xp = x, x.ctypes.data
         self._okp = x.ctypes.data + 8 * NMEAS if x.shape == (NINPUTS,) else None
@@ -412,7 +412,7 @@ class NativeController:
 
     def joints_at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if self._qp is None:
-            raise RuntimeError("NativeController.joints_at before initialize(): there is no plan yet")
+            raise RuntimeError("NativeController.joints_at before initialize(): there is no plan yet")  # internal
         q, qd, qdd = np.empty(NQ), np.empty(NQ), np.empty(NQ)
         self._lib.satctl_joints_at(self._m, self._qp, t, q.ctypes.data, qd.ctypes.data, qdd.ctypes.data)
         return q, qd, qdd
@@ -451,7 +451,7 @@ class NativeController:
         """The wheel the step allocates around for the plant's wheel.ok flags (satctl_failed_wheel)."""
         ok = np.ascontiguousarray(wheel_ok, dtype=float)
         if ok.shape != (NWHEEL,):
-            raise ValueError(f"wheel_ok: expected {NWHEEL} flags, got shape {ok.shape}")
+            raise ValueError(f"wheel_ok: expected {NWHEEL} flags, got shape {ok.shape}")  # internal
         return int(self._lib.satctl_failed_wheel(self._m, ok.ctypes.data))
 
     def backstepping_torque(self, euler, w) -> np.ndarray:

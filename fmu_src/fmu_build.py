@@ -186,12 +186,12 @@ def build_c_fmu(output: str | Path, *, model_identifier: str, fmi_version: int,
         for path in [*sources.files, *sources.headers]:
             path = Path(path)
             if path.name in names:
-                raise ValueError(f"two source files named {path.name}: sources/ is flat")
+                raise ValueError(f"two source files named {path.name}: sources/ is flat")  # internal
             names.add(path.name)
             shutil.copyfile(path, src / path.name)
         for name, text in sources.generated.items():
             if name in names:
-                raise ValueError(f"generated file {name} clashes with a source file")
+                raise ValueError(f"generated file {name} clashes with a source file")  # internal
             names.add(name)
             (src / name).write_text(text)
         (src / unity).write_text(unity_source(unity, sources, fmi_version))

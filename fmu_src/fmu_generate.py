@@ -75,7 +75,7 @@ def format_real(x: float) -> str:
     """The shortest text that reads back as the same double."""
     x = float(x)
     if not math.isfinite(x):
-        raise ValueError(f"start value {x!r} is not finite")
+        raise ValueError(f"start value {x!r} is not finite")  # internal
     return repr(x)
 
 
@@ -121,14 +121,14 @@ def check_variables(variables: list[Variable]) -> None:
     names = set()
     for i, v in enumerate(variables):
         if v.vr != i:
-            raise ValueError(f"{v.name}: value reference {v.vr} at position {i} (they must be 0, 1, 2, ...)")
+            raise ValueError(f"{v.name}: value reference {v.vr} at position {i} (they must be 0, 1, 2, ...)")  # internal
         if v.name in names:
-            raise ValueError(f"variable name {v.name} is defined twice")
+            raise ValueError(f"variable name {v.name} is defined twice")  # internal
         if v.type not in TYPES:
-            raise ValueError(f"{v.name}: type {v.type!r}, expected one of {TYPES}")
+            raise ValueError(f"{v.name}: type {v.type!r}, expected one of {TYPES}")  # internal
         names.add(v.name)
     if not variables or variables[0].causality != "independent":
-        raise ValueError("value reference 0 must be the independent variable time")
+        raise ValueError("value reference 0 must be the independent variable time")  # internal
 
 
 def c_variable_table(variables: list[Variable]) -> list[str]:

@@ -173,7 +173,7 @@ def to_sat_params(params: Parameters) -> SatParams:
                     obj = obj[int(index)]
     n_scalars = ctypes.sizeof(SatParams) // ctypes.sizeof(ctypes.c_double)
     if len(fields) != n_scalars:
-        raise AssertionError(f"param_fields gives {len(fields)} values for {n_scalars} doubles of sat_params")
+        raise AssertionError(f"param_fields gives {len(fields)} values for {n_scalars} doubles of sat_params")  # internal
     return p
 
 
@@ -234,7 +234,7 @@ def load_library(path: str | Path | None = None) -> ctypes.CDLL:
                 fn.restype = res
                 fn.argtypes = args
             if lib.sat_params_size() != ctypes.sizeof(SatParams):
-                raise RuntimeError(f"{path}: sat_params is {lib.sat_params_size()} bytes in C but "
+                raise RuntimeError(f"{path}: sat_params is {lib.sat_params_size()} bytes in C but "  # internal
                                    f"{ctypes.sizeof(SatParams)} in {__name__}: the binding is out of date")
             _LIBS[path] = lib
         return lib

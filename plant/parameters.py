@@ -194,7 +194,7 @@ def _convert(kind: str, value: Any, path: str) -> Any:
         if not isinstance(value, str):
             raise ParameterError(f"{path}: expected text, got {value!r}")
         return value
-    raise AssertionError(f"unknown field kind {kind}")
+    raise AssertionError(f"unknown field kind {kind}")  # internal
 
 
 def _param(kind: str, key: str | None = None) -> Any:

@@ -265,7 +265,7 @@ def _ssd(case: Case, fmi: int, impl: str, plant: _FmuInfo, controller: _FmuInfo,
 def _bytes(root: etree._Element, label: str) -> bytes:
     problems = validate_tree(root, label)
     if problems:
-        raise AuthoringError("the generated file violates the SSP 1.0 schema:\n  " + "\n  ".join(problems))
+        raise AuthoringError("the generated file violates the SSP 1.0 schema:\n  " + "\n  ".join(problems))  # internal
     return etree.tostring(root, xml_declaration=True, encoding="UTF-8", pretty_print=True)
 
 

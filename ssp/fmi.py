@@ -269,18 +269,18 @@ def instantiate(md, unzipdir, interface: str, instance_name: str, log: FMULog, l
 def _typed(type_: str, value: Any) -> Any:
     if type_ in FLOAT_TYPES:
         if isinstance(value, bool):
-            raise TypeError(value)
+            raise TypeError(value)  # internal
         return float(value)
     if type_ == "Boolean":
         if isinstance(value, str):
             if value.lower() not in ("true", "false", "1", "0"):
-                raise ValueError(value)
+                raise ValueError(value)  # internal
             return value.lower() in ("true", "1")
         return bool(value)
     if type_ == "String":
         return str(value)
     if isinstance(value, bool) or float(value) != int(float(value)):
-        raise ValueError(value)
+        raise ValueError(value)  # internal
     return int(float(value))
 
 

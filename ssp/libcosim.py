@@ -102,7 +102,7 @@ def run_libcosim(ssp: str | Path, variant: str = DEFAULT_VARIANT, step: float | 
             if times is None:
                 times = t
             elif len(t) != len(times) or np.any(t != times):
-                raise LibcosimError("libcosim returned samples at different times for different variables")
+                raise LibcosimError("libcosim returned samples at different times for different variables")  # internal
             columns.append(values)
         data = np.column_stack(columns) if columns else np.zeros((len(times), 0))
         del ex, observer
@@ -129,5 +129,5 @@ def _real_samples(observer, index: int, ref: int, count: int) -> tuple[np.ndarra
     values, steps, times = (c_double * count)(), (c_int64 * count)(), (c_int64 * count)()
     got = get(observer.ptr(), index, ref, 0, count, values, steps, times)
     if got < 0:
-        raise LibcosimError(f"libcosim returned no samples for slave {index}, variable {ref}")
+        raise LibcosimError(f"libcosim returned no samples for slave {index}, variable {ref}")  # internal
     return np.array(times[:got], dtype=float) / NS_PER_S, np.array(values[:got], dtype=float)

@@ -614,7 +614,7 @@ class Master:
         rec = None if record is None else np.ascontiguousarray(record, dtype=np.int64)
         n_cols = rows.shape[1]
         if not (rows.flags.c_contiguous and rows.dtype == np.float64):
-            raise MasterError("internal: the result rows must be a C-contiguous float64 array")
+            raise MasterError("internal: the result rows must be a C-contiguous float64 array")  # internal
         run = self._kernel.sm_run
         args = (ctypes.addressof(arr), len(slots), self._v.ctypes.data, t0, h)
         tail = (int(gauss_seidel), rows.ctypes.data, n_cols, None if rec is None else rec.ctypes.data,

@@ -75,7 +75,7 @@ def kernel_library() -> ctypes.CDLL:
             for name, cls in (("sm_slot_size", KernelSlot), ("sm_failure_size", KernelFailure)):
                 getattr(lib, name).restype = c_size_t
                 if getattr(lib, name)() != ctypes.sizeof(cls):
-                    raise BuildError(f"{path}: {name[:-5]} is {getattr(lib, name)()} bytes in C but "
+                    raise BuildError(f"{path}: {name[:-5]} is {getattr(lib, name)()} bytes in C but "  # internal
                                      f"{ctypes.sizeof(cls)} in {__name__}: rebuild it")
             _KERNEL[path] = lib
         return lib

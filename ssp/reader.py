@@ -103,9 +103,9 @@ class PackageLimits:
                     unit = text[-1:] if text[-1:] in _UNITS else ""
                     values[key] = int(float(text[:len(text) - len(unit)]) * _UNITS[unit])
                 else:
-                    raise ValueError(key)
+                    raise ValueError(key)  # internal
                 if not values[key] > 0:
-                    raise ValueError(text)
+                    raise ValueError(text)  # internal
             except (ValueError, IndexError):
                 raise SSPError(f"{LIMITS_ENV}={spec!r}: expected comma-separated total=, member=, xml= (bytes, "
                                f"K/M/G suffixes), ratio= and members= with positive values; {item!r} is not "
@@ -367,7 +367,7 @@ def _convert(kind: str, text: str, where: str) -> Any:
                 return True
             if text in ("false", "0"):
                 return False
-            raise ValueError(text)
+            raise ValueError(text)  # internal
         return text
     except (TypeError, ValueError):
         raise SSPError(f"{where}: {text!r} is not a valid {kind}") from None

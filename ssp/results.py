@@ -443,7 +443,7 @@ def _json_default(x):
         return x.item()
     if isinstance(x, np.ndarray):
         return x.tolist()
-    raise TypeError(f"not JSON serialisable: {x!r}")
+    raise TypeError(f"not JSON serialisable: {x!r}")  # internal
 
 
 def _clean(x: float) -> float | None:
@@ -500,7 +500,7 @@ def plan_rows(result: Result, plant: str = PLANT, controller: str = CONTROLLER) 
     Gauss-Seidel with the controller first). Raises ValueError if ``info`` does not name the master."""
     d = actuation_delay(result.info, plant, controller)
     if d is None:
-        raise ValueError(f"the result's info does not say which master algorithm ran it (master = "
+        raise ValueError(f"the result's info does not say which master algorithm ran it (master = "  # internal
                          f"{result.info.get('master')!r}, components = {list(result.info.get('components') or ())}"
                          f"): the plant and the plan cannot be paired")
     n = len(result)

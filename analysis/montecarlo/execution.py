@@ -70,7 +70,7 @@ def package_copy(sha: str, data: bytes | str) -> Path:
             path = Path(data)
         else:
             if hashlib.sha256(data).hexdigest() != sha:
-                raise RuntimeError(f"the SSP package received by this worker does not match its SHA-256 {sha}")
+                raise RuntimeError(f"the SSP package received by this worker does not match its SHA-256 {sha}")  # internal
             from satfmu.ssp.master import private_tmp
 
             folder = private_tmp("montecarlo")      # 0700, named after this process: swept if it is killed
@@ -78,7 +78,7 @@ def package_copy(sha: str, data: bytes | str) -> Path:
             path = folder / f"{sha[:16]}.ssp"
             path.write_bytes(data)
             if hashlib.sha256(path.read_bytes()).hexdigest() != sha:
-                raise RuntimeError(f"{path}: the package written does not read back with its SHA-256 {sha}")
+                raise RuntimeError(f"{path}: the package written does not read back with its SHA-256 {sha}")  # internal
         _PACKAGES[sha] = path
         return path
 

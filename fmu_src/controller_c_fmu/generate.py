@@ -97,7 +97,7 @@ def inputs_block(rows: list[fg.Variable]) -> int:
     n = ccontroller.NINPUTS
     if [v.index for _, v in table] != list(range(n)) or [r.vr for r, _ in table] != list(range(first, first + n)) \
             or not all(v.name.startswith("wheel.ok[") for _, v in table[ccontroller.NMEAS:]):
-        raise GenerateError("the inputs must be base.r, base.euler, base.v, base.w (satctl's x[12]) and then "
+        raise GenerateError("the inputs must be base.r, base.euler, base.v, base.w (satctl's x[12]) and then "  # internal
                             "wheel.ok[1..4], in one block")
     return first
 
@@ -152,13 +152,13 @@ def settings_targets(params) -> list[tuple[int, str]]:
             getattr(probe, v.field)[v.index] = float(_MARKER)
         hits = [p for p, x in struct_fields(ccontroller.settings_struct(probe)) if x == _MARKER]
         if len(hits) != 1:
-            raise GenerateError(f"{v.name}: reaches {len(hits)} fields of satctl_settings through the binding "
+            raise GenerateError(f"{v.name}: reaches {len(hits)} fields of satctl_settings through the binding "  # internal
                                 f"({hits}), expected exactly one")
         out.append((pos, hits[0]))
         reached.add(hits[0])
     missed = [p for p, _ in struct_fields(ccontroller.SatctlSettings()) if p not in reached]
     if missed:
-        raise GenerateError(f"satctl_settings fields no parameter sets: {missed}")
+        raise GenerateError(f"satctl_settings fields no parameter sets: {missed}")  # internal
     return out
 
 
@@ -168,7 +168,7 @@ def output_sources(rows: list[fg.Variable]) -> list[tuple[int, str]]:
     o = ccontroller.NativeOutputs()
     paths = [p for p, _ in struct_fields(o.struct)]
     if ctypes.sizeof(o.struct) != ctypes.sizeof(ctypes.c_double) * len(paths):
-        raise GenerateError("satctl_outputs is expected to hold doubles only")
+        raise GenerateError("satctl_outputs is expected to hold doubles only")  # internal
     flat = np.ctypeslib.as_array(ctypes.cast(ctypes.pointer(o.struct), ctypes.POINTER(ctypes.c_double)),
                                  shape=(len(paths),))
     flat[:] = np.arange(len(paths))
@@ -177,7 +177,7 @@ def output_sources(rows: list[fg.Variable]) -> list[tuple[int, str]]:
         if v.causality == "output":
             out.append((row.vr, paths[int(getattr(o, v.field)[v.index])]))
     if len({path for _, path in out}) != len(out):
-        raise GenerateError("two outputs read the same element of satctl_outputs")
+        raise GenerateError("two outputs read the same element of satctl_outputs")  # internal
     return out
 
 

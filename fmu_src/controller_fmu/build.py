@@ -210,7 +210,7 @@ def set_root_attributes(xml: bytes, values: dict[str, str]) -> bytes:
         tag, n = re.subn(rb'(\s' + re.escape(name.encode()) + rb'=)"[^"]*"',
                          lambda m: m.group(1) + b'"' + value.encode() + b'"', tag)
         if n != 1:
-            raise ControllerBuildError(f"the fmiModelDescription element has {n} {name!r} attributes, not 1")
+            raise ControllerBuildError(f"the fmiModelDescription element has {n} {name!r} attributes, not 1")  # internal
     return xml[:root.start()] + tag + xml[root.end():]
 
 

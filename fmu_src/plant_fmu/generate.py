@@ -44,7 +44,7 @@ def _starts(group: vt.Group, params) -> list:
         return [int(value)]
     arr = np.asarray(value, dtype=float)
     if arr.shape != group.shape:
-        raise ValueError(f"{group.name}: start values of shape {arr.shape}, the group has shape {group.shape}")
+        raise ValueError(f"{group.name}: start values of shape {arr.shape}, the group has shape {group.shape}")  # internal
     return [float(x) for x in arr.reshape(-1)]
 
 
@@ -56,7 +56,7 @@ def scalars(params) -> list[Scalar]:
     for group in vt.TABLE:
         for idx, name, start in zip(group.element_indices(), group.element_names(), _starts(group, params)):
             if name in seen:
-                raise ValueError(f"variable name {name} is defined twice")
+                raise ValueError(f"variable name {name} is defined twice")  # internal
             seen.add(name)
             out.append(Scalar(len(out), name, group, idx, start))
     return out
@@ -78,11 +78,11 @@ def _states_and_derivatives(scalars_: list[Scalar]) -> tuple[list[Scalar], list[
         if s.group is not None and s.group.derivative_of:
             key = (s.group.derivative_of, s.index)
             if key not in by_state:
-                raise ValueError(f"{s.name}: derivative of an unknown state {key}")
+                raise ValueError(f"{s.name}: derivative of an unknown state {key}")  # internal
             der_of[key] = s
     missing = [s.name for s in states if (s.group.c, s.index) not in der_of]
     if missing:
-        raise ValueError(f"states without a derivative: {missing}")
+        raise ValueError(f"states without a derivative: {missing}")  # internal
     return states, [der_of[(s.group.c, s.index)] for s in states]
 
 
