@@ -56,6 +56,17 @@ def test_the_fmu_builders_name_the_fmi_version(tmp_path):
                     model_identifier="x", fmi_version=1, model_description=None, sources=None)
 
 
+def test_the_native_controller_generator_names_the_parameter_set():
+    import dataclasses
+
+    from satfmu.fmu_src.controller_c_fmu.generate import GenerateError, check_parameters
+    from satfmu.plant.parameters import load_parameters
+    p = load_parameters()
+    five = dataclasses.replace(p, wheels=p.wheels + (p.wheels[3],))
+    raises_one_line(GenerateError, "the native controller FMU cannot be built for this parameter set: wheels: "
+                    "expected 4 reaction wheels (3 on the axes + 1 backup), got 5", check_parameters, five)
+
+
 # -- the SSP author (ssp/author.py) -----------------------------------------------------------
 
 def test_the_author_names_a_missing_fmu(tmp_path):
