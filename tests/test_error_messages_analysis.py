@@ -7,22 +7,13 @@ takes and checks the words that say what is wrong, on one line.
 from __future__ import annotations
 
 import json
-import re
 
 import numpy as np
-import pytest
 
 from satfmu.analysis.montecarlo.campaign import Campaign, CampaignError, Spec
 from satfmu.errors import AnalysisError
 
-
-def raises_one_line(cls, text: str, call, *args, **kwargs) -> str:
-    """Call, expect ``cls`` with ``text`` (literally) in its message, a message of one line; return it."""
-    with pytest.raises(cls, match=re.escape(text)) as info:
-        call(*args, **kwargs)
-    message = str(info.value)
-    assert "\n" not in message, message
-    return message
+from test_error_messages_helpers import raises_one_line
 
 
 # -- loops and channels (analysis/channels.py, sensitivity.py, error_bound.py) -------------------

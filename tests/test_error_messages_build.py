@@ -7,19 +7,11 @@ checks the words that say what is wrong, on one line.
 """
 from __future__ import annotations
 
-import re
 
 import numpy as np
 import pytest
 
-
-def raises_one_line(cls, text: str, call, *args, **kwargs) -> str:
-    """Call, expect ``cls`` with ``text`` (literally) in its message, a message of one line; return it."""
-    with pytest.raises(cls, match=re.escape(text)) as info:
-        call(*args, **kwargs)
-    message = str(info.value)
-    assert "\n" not in message, message
-    return message
+from test_error_messages_helpers import raises_one_line
 
 
 # -- the compiler (fmu_src/cc.py) -------------------------------------------------------------

@@ -21,14 +21,7 @@ from satfmu.ssp.system import Connection
 
 from ssp_helpers import MASS_CONNECTORS, SPRING_CONNECTORS, oscillator_system, ssd, write_package
 
-
-def raises_one_line(cls, text: str, call, *args, **kwargs) -> str:
-    """Call, expect ``cls`` with ``text`` (literally) in its message, a message of one line; return it."""
-    with pytest.raises(cls, match=re.escape(text)) as info:
-        call(*args, **kwargs)
-    message = str(info.value)
-    assert "\n" not in message, message
-    return message
+from test_error_messages_helpers import raises_one_line
 
 
 @pytest.fixture()

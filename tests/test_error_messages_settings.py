@@ -6,7 +6,6 @@ prints it after its name). bench/raise_sites.py lists the raise sites these cove
 """
 from __future__ import annotations
 
-import re
 
 import numpy as np
 import pytest
@@ -19,15 +18,7 @@ from satfmu.controller.sensor import Sensor, SensorError, Xoshiro256pp
 from satfmu.controller.settings import ControllerSettings, SettingsError
 from satfmu.plant.parameters import ParameterError, load_parameters, reference_dict
 
-
-def raises_one_line(cls, text: str, call, *args, **kwargs) -> str:
-    """Call, expect ``cls`` with ``text`` (literally) in its message, a message of one line; return it."""
-    with pytest.raises(cls, match=re.escape(text)) as info:
-        call(*args, **kwargs)
-    assert type(info.value) is cls or issubclass(type(info.value), cls)
-    message = str(info.value)
-    assert "\n" not in message, message
-    return message
+from test_error_messages_helpers import raises_one_line
 
 
 def _load(mutate):

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import re
-import zipfile
 
 import numpy as np
 import pytest
@@ -19,16 +18,9 @@ from satfmu.ssp.results import OutputError, OutputLock, Result, check_output_dir
     read_result, result_paths
 from satfmu.ssp.system import Component, Connection, SystemDescription, SystemDescriptionError
 
-from ssp_helpers import NS, binding, oscillator_system, ssd, ssv, write_package
+from ssp_helpers import NS, binding, oscillator_system, ssd, write_package
 
-
-def raises_one_line(cls, text: str, call, *args, **kwargs) -> str:
-    """Call, expect ``cls`` with ``text`` (literally) in its message, a message of one line; return it."""
-    with pytest.raises(cls, match=re.escape(text)) as info:
-        call(*args, **kwargs)
-    message = str(info.value)
-    assert "\n" not in message, message
-    return message
+from test_error_messages_helpers import raises_one_line
 
 
 def _package(tmp_path, body: str, extra: dict | None = None):
