@@ -302,7 +302,7 @@ def run(m: Mutant, keep: bool = False) -> tuple[str, float]:
         if proc.returncode == 0:
             verdict = "survived" + (f" (equivalent: {m.equivalent})" if m.equivalent else "")
         elif proc.returncode == 1:
-            failed = [ln.split(" ", 1)[1].split(" - ")[0] for ln in proc.stdout.splitlines() if ln.startswith("FAILED")]
+            failed = [ln.split(" ", 1)[1].split(" - ")[0] for ln in proc.stdout.splitlines() if ln.startswith(("FAILED", "ERROR"))]
             verdict = "killed by " + (failed[0] if failed else "a failing test")
         else:
             verdict = f"ERROR (pytest exit {proc.returncode}): {proc.stdout[-400:]}{proc.stderr[-400:]}"
