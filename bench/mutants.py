@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -107,8 +108,8 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("core: Arm-b's backward pass stops before its first joint", "fmu_src/core/satdyn.c",
            "for (int n = NU - 1; n >= 0; --n) {", "for (int n = NU - 1; n > 0; --n) {",
            ("tests/test_core.py", "-k", "arm_b_alone or composite_inertia")),
-    Mutant("core: lumped body's parallel axis about the wrong centre (Eq. 19)", "fmu_src/core/satdyn_model.c",
-           "sp_parallel_axis(I, b2->mass, d2);", "sp_parallel_axis(I, b2->mass, d1);",
+    Mutant("core: lumped body's parallel axis with the other body's mass (Eq. 19)", "fmu_src/core/satdyn_model.c",
+           "sp_parallel_axis(I, b2->mass, d2);", "sp_parallel_axis(I, b1->mass, d2);",
            ("tests/test_core.py", "-k", "composite_inertia or forward_dynamics_and_reaction")),
     Mutant("core: first moment from the unsymmetrised inertia's centre off by the mass", "fmu_src/core/satdyn_model.c",
            "out->mcom[i] = mass * com[i];", "out->mcom[i] = com[i];",
@@ -128,13 +129,13 @@ MUTANTS: tuple[Mutant, ...] = (
            ("tests/test_controller_allocation.py",)),
     Mutant("controller core: backup wheel 4 replaced by wheel 3", "fmu_src/core/satctl.c",
            "working[n] = 3;", "working[n] = 2;",
-           ("tests/test_controller_allocation.py",)),
+           ("tests/test_controller_core.py", "-k", "allocation_is_the_allocator")),
     Mutant("controller core: feedforward clipped to the lower bound from above", "fmu_src/core/satctl.c",
            "out->ff[i] = v > hi ? hi : v;", "out->ff[i] = v > hi ? lo : v;",
            ("tests/test_controller_core.py",)),
-    Mutant("controller core: attitude damping gain from kp", "fmu_src/core/satctl.c",
+    Mutant("controller core: attitude damping gain halved", "fmu_src/core/satctl.c",
            "model->gain_de[3 + i][3 + j] = kd_o * J_b[3 * i + j];",
-           "model->gain_de[3 + i][3 + j] = kp_o * J_b[3 * i + j];",
+           "model->gain_de[3 + i][3 + j] = 0.5 * kd_o * J_b[3 * i + j];",
            ("tests/test_controller_core.py",)),
     Mutant("controller core: force to the base frame with R instead of R^T", "fmu_src/core/satctl.c",
            "F0[j] = out->cmd[0] * b.R[j] + out->cmd[1] * b.R[3 + j] + out->cmd[2] * b.R[6 + j];",
@@ -144,16 +145,16 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("plant FMU: wheel torque above tau_max clipped to -tau_max", "fmu_src/plant_fmu/model.c",
            "tau = tau < -tmax ? -tmax : (tau > tmax ? tmax : tau);",
            "tau = tau < -tmax ? -tmax : (tau > tmax ? -tmax : tau);",
-           ("tests/test_plant_fmu.py", "tests/test_plant_fmu_outputs.py")),
+           ("tests/test_plant_fmu.py", "tests/test_plant_fmu_outputs.py", "tests/test_mutants_plant.py")),
     Mutant("plant FMU: speed limit cuts the braking torque", "fmu_src/plant_fmu/model.c",
            "(speed >= smax && tau > 0.0)", "(speed >= smax && tau < 0.0)",
            ("tests/test_plant_fmu.py", "-k", "speed_limit")),
     Mutant("plant FMU: wheel reaction on the base with the wrong sign", "fmu_src/plant_fmu/model.c",
            "T0[j] -= tau * a[j];", "T0[j] += tau * a[j];",
            ("tests/test_plant_fmu.py", "-k", "model_exchange_derivatives")),
-    Mutant("plant FMU: thruster force not limited to Fmax", "fmu_src/plant_fmu/model.c",
-           "f = f < 0.0 ? 0.0 : (f > fmax ? fmax : f);", "f = f < 0.0 ? 0.0 : f;",
-           ("tests/test_plant_fmu.py", "tests/test_plant_fmu_outputs.py")),
+    Mutant("plant FMU: thruster force limited at twice Fmax", "fmu_src/plant_fmu/model.c",
+           "f = f < 0.0 ? 0.0 : (f > fmax ? fmax : f);", "f = f < 0.0 ? 0.0 : (f > 2.0 * fmax ? fmax : f);",
+           ("tests/test_plant_fmu.py", "tests/test_plant_fmu_outputs.py", "tests/test_mutants_plant.py")),
     # -- the master's C loop (ssp/master_loop.c) -------------------------------------------------
     Mutant("master: Jacobi steps every slot before pushing its inputs (C loop)", "ssp/master_loop.c",
            "            for (int32_t i = 0; i < n_slots; ++i)\n                if (sm_push(&slots[i], i, v, k, t, f))\n"
@@ -299,7 +300,10 @@ def run(m: Mutant, keep: bool = False) -> tuple[str, float]:
         proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider",
                                *(str(src / t) if t.startswith("tests/") else t for t in m.tests)],
                               cwd=scratch, env=env, capture_output=True, text=True, timeout=3600)
-        if proc.returncode == 0:
+        if re.search(r"\.[ch]:\d+:\d+: error:", proc.stdout + proc.stderr):
+            # the strict flags (-Werror) refused the edit: no test judged it, so it is not scored
+            verdict = "NOT COMPILED: " + re.findall(r"\S+\.[ch]:\d+:\d+: error:.*", proc.stdout + proc.stderr)[0]
+        elif proc.returncode == 0:
             verdict = "survived" + (f" (equivalent: {m.equivalent})" if m.equivalent else "")
         elif proc.returncode == 1:
             failed = [ln.split(" ", 1)[1].split(" - ")[0] for ln in proc.stdout.splitlines() if ln.startswith(("FAILED", "ERROR"))]
@@ -336,7 +340,7 @@ def main(argv=None) -> int:
     for m in chosen:
         verdict, seconds = run(m, args.keep)
         print(f"{m.name}: {verdict} ({seconds:.0f} s)", flush=True)
-        if m.equivalent or verdict.startswith(("NOT APPLIED", "ERROR")):
+        if m.equivalent or verdict.startswith(("NOT APPLIED", "NOT COMPILED", "ERROR")):
             continue
         s = score.setdefault(m.package, [0, 0])
         s[0] += verdict.startswith("killed")
