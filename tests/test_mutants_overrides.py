@@ -1,0 +1,53 @@
+"""--set items and parameter files (ssp/overrides.py), against mutmut's survivors (bench/mutation.md)."""
+import json
+import re
+
+import pytest
+
+from satfmu.plant.parameters import reference_dict
+from satfmu.ssp.overrides import ParameterFileError, parameter_values, read_parameter_file
+
+NAME_HELP = "is not COMPONENT.VARIABLE (e.g. controller.gain.pos.kp_bar)"
+
+
+def test_set_items_are_typed_and_win_over_the_file(tmp_path):
+    f = tmp_path / "p.json"
+    f.write_text(json.dumps({"plant": {"base.mass": 2100.0}, "controller.gain.pos.kp_bar": 2.0}))
+    got = parameter_values(f, [("controller.gain.pos.kp_bar", "2.5"), ("controller.method", "3"),
+                               ("controller.label", "x"), ("plant.dist.builtin", True)])
+    assert got == {"plant.base.mass": 2100.0, "controller.gain.pos.kp_bar": 2.5, "controller.method": 3,
+                   "controller.label": "x", "plant.dist.builtin": True}
+    assert type(got["controller.method"]) is int
+    assert parameter_values() == {}
+
+
+@pytest.mark.parametrize("name", ["mass", "plant.", ".base.mass", ""])
+def test_a_name_that_is_not_component_dot_variable_is_refused(name):
+    with pytest.raises(ParameterFileError, match=re.escape(f"--set: {name!r} {NAME_HELP}")):
+        parameter_values(None, [(name, "1")])
+
+
+def test_a_file_entry_names_the_file_and_the_entry(tmp_path):
+    f = tmp_path / "p.json"
+    f.write_text(json.dumps({"plant": {"base": 1.0, "gains": [1, 2]}}))
+    with pytest.raises(ParameterFileError, match=re.escape(f"{f}: plant.gains: expected a number, a boolean or a "
+                                                           "string, got list [1, 2]")):
+        read_parameter_file(f)
+    f.write_text(json.dumps({"plant.x": 1.0, "plant": {"x": 2.0}}))
+    with pytest.raises(ParameterFileError, match=re.escape(f"{f}: plant.x: given twice")):
+        read_parameter_file(f)
+    f.write_text(json.dumps({".x": 1.0}))
+    with pytest.raises(ParameterFileError, match=re.escape(f"{f}: .x: '.x' {NAME_HELP}")):
+        read_parameter_file(f)
+
+
+def test_a_full_parameter_set_gives_the_fmu_values_it_changes(tmp_path):
+    f = tmp_path / "set.json"
+    f.write_text(json.dumps(reference_dict()))
+    assert read_parameter_file(f) == {}
+    d = reference_dict()
+    d["base"]["mass"] = 2100.0
+    f.write_text(json.dumps(d))
+    got = read_parameter_file(f)
+    assert 2100.0 in got.values()
+    assert got and all(k.split(".", 1)[0] in ("plant", "controller") for k in got)
