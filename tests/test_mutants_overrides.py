@@ -51,3 +51,33 @@ def test_a_full_parameter_set_gives_the_fmu_values_it_changes(tmp_path):
     got = read_parameter_file(f)
     assert 2100.0 in got.values()
     assert got and all(k.split(".", 1)[0] in ("plant", "controller") for k in got)
+
+
+def test_a_missing_or_malformed_file_is_named_as_a_parameter_file(tmp_path):
+    for name in ("none.json", "none.toml"):
+        with pytest.raises(ParameterFileError, match=re.escape(f"{tmp_path / name}: no such parameter file")):
+            read_parameter_file(tmp_path / name)
+    f = tmp_path / "list.json"
+    f.write_text("[1, 2]")
+    with pytest.raises(ParameterFileError, match=re.escape(f"{f}: expected an object of COMPONENT.VARIABLE = "
+                                                           "value entries, or a parameter set, got list")):
+        read_parameter_file(f)
+    f.write_text(json.dumps({"plant.base": {"mass": 1.0}}))    # a dotted key is an entry, not a component
+    with pytest.raises(ParameterFileError, match=re.escape(f"{f}: plant.base: expected a number, a boolean or "
+                                                           "a string, got dict")):
+        read_parameter_file(f)
+
+
+def test_set_values_that_are_not_text_are_kept_as_given():
+    got = parameter_values(None, [("plant.dist.builtin", True), ("plant.base.mass", 2)])
+    assert type(got["plant.dist.builtin"]) is bool and type(got["plant.base.mass"]) is int
+
+
+def test_a_parameter_set_with_other_controller_gains_changes_controller_parameters(tmp_path):
+    d = reference_dict()
+    d["controller"]["position"]["wn"] = 1.5
+    f = tmp_path / "set.json"
+    f.write_text(json.dumps(d))
+    got = read_parameter_file(f)
+    assert got and all(k.startswith("controller.") for k in got)
+    assert all(v is not None for v in got.values())

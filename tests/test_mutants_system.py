@@ -1,4 +1,6 @@
 """The system description's lookups and typing (ssp/system.py), against mutmut's survivors (bench/mutation.md)."""
+import re
+
 import pytest
 
 from satfmu.ssp.system import Component, Connection, Parameter, SystemDescription
@@ -35,3 +37,9 @@ def test_a_connection_is_the_identity_only_with_factor_one_and_no_offset(factor,
     assert con.is_identity is identity
     assert (con.start, con.end) == ("a.y", "b.u")
     assert Connection("a", "y", "b", "u").is_identity
+
+
+def test_duplicate_component_names_are_listed_once_each():
+    from satfmu.ssp.system import SystemDescriptionError
+    with pytest.raises(SystemDescriptionError, match=re.escape("component names are not unique: ['a']")):
+        _system("a", "b", "a").check()
