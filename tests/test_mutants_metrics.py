@@ -13,6 +13,7 @@ def test_signed_max_keeps_the_sign_of_the_largest_magnitude_per_column_and_ignor
     assert signed_max([0.5, -0.7, 0.6]) == [-0.7]
     assert signed_max(np.zeros((0, 4))) == [None] * 4
     assert signed_max(np.zeros(0)) == [None]
+    assert signed_max([[-2.0]]) == [-2.0]                      # one sample is a sample, not none
     assert signed_max([[np.inf], [1.0]]) == [1.0]
 
 
@@ -43,3 +44,4 @@ def test_saturation_counts_the_steps_with_any_working_actuator_limited():
     # the tolerance is relative to the command above 1 and absolute below it
     assert saturation(np.array([[1e6]]), np.array([[1e6 + 1e-4]]))[0] == 0.0
     assert saturation(np.array([[1e-3]]), np.array([[1e-3 + 1e-8]]))[0] == 1.0
+    assert saturation(np.array([[1e-3]]), np.array([[1e-3 + 1.5e-9]]))[0] == 1.0   # floor 1e-9, not more
