@@ -45,3 +45,11 @@ def test_saturation_counts_the_steps_with_any_working_actuator_limited():
     assert saturation(np.array([[1e6]]), np.array([[1e6 + 1e-4]]))[0] == 0.0
     assert saturation(np.array([[1e-3]]), np.array([[1e-3 + 1e-8]]))[0] == 1.0
     assert saturation(np.array([[1e-3]]), np.array([[1e-3 + 1.5e-9]]))[0] == 1.0   # floor 1e-9, not more
+
+
+def test_a_metric_that_is_not_finite_is_written_as_none():
+    # compute_metrics passes np.nanmax of a signal through _clean: a run that diverged to inf
+    # must give null in metrics.json (strict JSON has no Infinity), not inf
+    from satfmu.ssp.results import _clean
+    assert _clean(math.inf) is None and _clean(-math.inf) is None and _clean(math.nan) is None
+    assert _clean(np.float64(2.5)) == 2.5 and type(_clean(np.float64(2.5))) is float
