@@ -81,3 +81,10 @@ def test_a_parameter_set_with_other_controller_gains_changes_controller_paramete
     got = read_parameter_file(f)
     assert got and all(k.startswith("controller.") for k in got)
     assert all(v is not None for v in got.values())
+
+
+def test_the_known_variable_names_are_the_plants_and_the_controllers():
+    from satfmu.ssp.overrides import fmu_variable_names
+    names = fmu_variable_names()
+    assert {"plant.base.mass", "plant.wheel.tau[1]", "controller.method", "controller.gain.pos.kp_bar"} <= names
+    assert all(n.split(".", 1)[0] in ("plant", "controller") for n in names)
