@@ -42,16 +42,58 @@ WHEEL_STATES = names("wheel.speed", 4)
 
 
 def thrust_inputs(params: Parameters) -> list[str]:
+    """The plant FMU's thruster input names, ``thruster.F[1]`` ... ``thruster.F[n]``.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set; its thrusters give the count.
+
+    Returns
+    -------
+    list of str
+        One input name per thruster, in the plant's order.
+    """
     return names("thruster.F", len(params.thrusters))
 
 
 def wheel_inputs(params: Parameters) -> list[str]:
+    """The plant FMU's reaction-wheel torque input names, ``wheel.tau[1]`` ... ``wheel.tau[n]``.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set; its wheels give the count.
+
+    Returns
+    -------
+    list of str
+        One input name per wheel, in the plant's order.
+    """
     return names("wheel.tau", len(params.wheels))
 
 
 def fmu_path(fmi_version: int = 2, directory: str | Path | None = None) -> Path:
     """Path of the plant FMU of an FMI version in `directory` (default: ``fmus`` in the build folder,
-    :func:`satfmu.ssp.run.default_build_dir`)."""
+    :func:`satfmu.ssp.run.default_build_dir`).
+
+    Parameters
+    ----------
+    fmi_version : int, optional
+        2 or 3 (default 2).
+    directory : str or Path, optional
+        Folder holding the FMU; default ``fmus`` in the build folder.
+
+    Returns
+    -------
+    Path
+        The FMU's path (not checked to exist).
+
+    Raises
+    ------
+    AnalysisError
+        When `fmi_version` is not one the plant FMU is built for.
+    """
     from satfmu.fmu_src.plant_fmu.build import FMU_NAMES
 
     if fmi_version not in FMU_NAMES:
@@ -134,14 +176,42 @@ def bias_wrench(params: Parameters, thrust: np.ndarray) -> np.ndarray:
 
 
 def initial_operating_point(params: Parameters, thrust_bias_fraction: float = 0.5) -> OperatingPoint:
-    """Arms at rest in the mission's initial configuration."""
+    """Arms at rest in the mission's initial configuration.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set; its mission gives both arms' initial joint angles.
+    thrust_bias_fraction : float, optional
+        Thrust bias as a fraction of each thruster's Fmax (default 0.5).
+
+    Returns
+    -------
+    OperatingPoint
+        At t = 0 with zero joint rates and accelerations.
+    """
     m = params.mission
     q = np.concatenate([m.arm_a_initial, m.arm_b_initial])
     return OperatingPoint(0.0, q, np.zeros_like(q), np.zeros_like(q), thrust_bias_fraction)
 
 
 def plan_operating_point(plan, t: float, thrust_bias_fraction: float = 0.5) -> OperatingPoint:
-    """Joint motion of the planned mission at time t (a controller :class:`Plan`), replayed."""
+    """Joint motion of the planned mission at time t (a controller :class:`Plan`), replayed.
+
+    Parameters
+    ----------
+    plan : Plan
+        The controller's planned mission (:func:`mission_plan`).
+    t : float
+        Mission time (s) at which the plan is sampled.
+    thrust_bias_fraction : float, optional
+        Thrust bias as a fraction of each thruster's Fmax (default 0.5).
+
+    Returns
+    -------
+    OperatingPoint
+        The planned joint angles, rates and accelerations at `t`.
+    """
     n = plan.q.shape[1]
     q, qd, qdd = np.empty(n), np.empty(n), np.empty(n)
     plan.joints_at(t, q, qd, qdd)
@@ -149,7 +219,24 @@ def plan_operating_point(plan, t: float, thrust_bias_fraction: float = 0.5) -> O
 
 
 def linearize_plant(params: Parameters, op: OperatingPoint, path: str | Path, method: str = "auto") -> LinearModel:
-    """Full linear model of the plant FMU: inputs wrench, thrusters, wheels; outputs base pose and rate."""
+    """Full linear model of the plant FMU: inputs wrench, thrusters, wheels; outputs base pose and rate.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set the FMU's start values come from.
+    op : OperatingPoint
+        The operating point (joint motion, thrust bias, time).
+    path : str or Path
+        The plant FMU (Model Exchange).
+    method : str, optional
+        Linearisation method passed to :func:`linearize` (default ``"auto"``).
+
+    Returns
+    -------
+    LinearModel
+        With the operating point's description in ``notes["operating_point"]``.
+    """
     inputs = WRENCH_INPUTS + thrust_inputs(params) + wheel_inputs(params)
     lin = linearize(path, inputs, POSE_OUTPUTS + RATE_OUTPUTS, start_values=op.start_values(params, True),
                     operating_inputs=op.inputs(params, True), time=op.time, method=method)
@@ -168,7 +255,18 @@ def reduced_plant(lin: LinearModel) -> LinearModel:
 
 
 def base_plant(lin: LinearModel) -> BasePlant:
-    """The plant as the six channels see it: wrench at the base CoM to base pose and rate."""
+    """The plant as the six channels see it: wrench at the base CoM to base pose and rate.
+
+    Parameters
+    ----------
+    lin : LinearModel
+        The plant's full linear model (:func:`linearize_plant`).
+
+    Returns
+    -------
+    BasePlant
+        The reduced model from the six wrench inputs to base pose and rate, with its source named.
+    """
     red = reduced_plant(lin).select(WRENCH_INPUTS, POSE_OUTPUTS + RATE_OUTPUTS)
     return BasePlant(red.A, red.B, red.C, red.D, source=f"plant FMU (FMI {lin.fmi_version}), {lin.method} "
                                                         f"linearisation at t = {lin.time:g} s")
@@ -193,6 +291,33 @@ def simulate(path: str | Path, params: Parameters, op: OperatingPoint, duration:
     The joints are held at the operating point's motion, thrusters start off.
     drive returns the inputs to set for the step (held over it, like a
     zero-order-hold controller under the Jacobi master).
+
+    Parameters
+    ----------
+    path : str or Path
+        The plant FMU (Co-Simulation).
+    params : Parameters
+        The parameter set the FMU's start values come from.
+    op : OperatingPoint
+        The operating point: joint motion held, start time.
+    duration : float
+        Length of the run (s), > 0.
+    step : float
+        Communication step (s), > 0.
+    drive : callable
+        ``drive(t, y) -> dict`` of input name to value, held over the step.
+    outputs : sequence of str, optional
+        Output names sampled at each communication point (default base pose and rate).
+
+    Returns
+    -------
+    Run
+        The outputs at every communication point, ``round(duration / step) + 1`` samples.
+
+    Raises
+    ------
+    AnalysisError
+        When `duration` or `step` is not positive, or an output is not finite.
     """
     if not (duration > 0.0 and step > 0.0):
         raise AnalysisError(f"simulate: duration and step must be > 0, got {duration!r}, {step!r}")
@@ -236,6 +361,38 @@ def pulse_check(params: Parameters, path: str | Path, lin: LinearModel, thruster
     discretised exactly with a zero-order hold at the same step. Agreement is
     the largest deviation over the run relative to the largest response of
     the group (positions, attitudes).
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set.
+    path : str or Path
+        The plant FMU (Co-Simulation).
+    lin : LinearModel
+        The plant's linear model whose thruster columns are compared.
+    thrusters : sequence of int, optional
+        The thrusters fired (1-based; default 1, 5, 9).
+    amplitude : float, optional
+        Pulse thrust (N), in (0, Fmax] (default 1).
+    start : float, optional
+        Pulse start (s, default 1).
+    width : float, optional
+        Pulse length (s, default 0.5).
+    duration : float, optional
+        Length of the run (s, default 20).
+    step : float, optional
+        Communication step (s); default the control period.
+
+    Returns
+    -------
+    dict
+        The pulse's settings, ``max_rel_error``, ``max_abs_error`` and ``peak_response`` per group
+        (position, attitude), the nonlinear ``run`` and the ``linear`` response.
+
+    Raises
+    ------
+    AnalysisError
+        When `amplitude` is outside (0, Fmax].
     """
     step = params.controller.control_period if step is None else step
     if not 0.0 < amplitude <= min(t.max_thrust for t in params.thrusters):
@@ -275,6 +432,16 @@ def mission_plan(params: Parameters):
     Planned as the controller plans it (controller.planning, IK relative to
     the base's desired pose, sampled at the control period), on the C core's
     kinematics.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set (model, mission, control period).
+
+    Returns
+    -------
+    Plan
+        The planned joint trajectories of both arms.
     """
     from satfmu.controller.ik import CoreKinematics, DualArmIK
     from satfmu.controller.planning import Mission, plan_mission

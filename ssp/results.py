@@ -243,7 +243,23 @@ def _matlab_value(x):
 
 
 def check_stem(stem: str) -> str:
-    """A file name stem for the results: a plain name, so that they stay in the output directory."""
+    """A file name stem for the results: a plain name, so that they stay in the output directory.
+
+    Parameters
+    ----------
+    stem : str
+        The proposed stem.
+
+    Returns
+    -------
+    str
+        `stem`, unchanged.
+
+    Raises
+    ------
+    OutputError
+        When `stem` is empty, ``.`` or ``..``, or holds a path separator or a NUL.
+    """
     bad = not stem or stem in (".", "..") or "\0" in stem or any(
         sep and sep in stem for sep in ("/", os.sep, os.altsep))
     if bad:
@@ -254,7 +270,29 @@ def check_stem(stem: str) -> str:
 
 def result_paths(out_dir: str | Path, stem: str, partial: bool = False, format: str = "csv") -> tuple[Path, Path]:
     """The time series (``<stem>.<format>``) and metrics files of ``stem`` in ``out_dir``
-    (``<stem>.partial.*`` for an interrupted run)."""
+    (``<stem>.partial.*`` for an interrupted run).
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The output directory.
+    stem : str
+        The results' file name stem (:func:`check_stem`).
+    partial : bool, optional
+        The names of an interrupted run's files (default False).
+    format : str, optional
+        The time series' format, one of :data:`FORMATS` (default ``"csv"``).
+
+    Returns
+    -------
+    tuple of Path
+        The time series' path and the metrics file's path.
+
+    Raises
+    ------
+    OutputError
+        When `format` is unknown or `stem` is not a plain file name.
+    """
     if format not in FORMATS:
         raise OutputError(f"unknown results format {format!r} (choose {', '.join(FORMATS)})")
     base = check_stem(stem) + (".partial" if partial else "")
@@ -262,7 +300,18 @@ def result_paths(out_dir: str | Path, stem: str, partial: bool = False, format: 
 
 
 def units_path(csv: str | Path) -> Path:
-    """The units sidecar of a CSV time series: ``<stem>.units.json`` beside ``<stem>.csv``."""
+    """The units sidecar of a CSV time series: ``<stem>.units.json`` beside ``<stem>.csv``.
+
+    Parameters
+    ----------
+    csv : str or Path
+        The CSV time series.
+
+    Returns
+    -------
+    Path
+        The sidecar's path (not checked to exist).
+    """
     csv = Path(csv)
     return csv.with_name(csv.stem + ".units.json")
 
@@ -314,7 +363,21 @@ class OutputLock:
     directory (:func:`check_output_dir`, and a file created in it) and refuses with OutputError while
     another process holds it; :meth:`clear_earlier`, called when the run starts, removes the files of
     an earlier run of the same name: whatever carries ``stem`` afterwards is this run's. Released
-    (file removed) on exit; a lock file a killed run left is taken over."""
+    (file removed) on exit; a lock file a killed run left is taken over.
+
+    Parameters
+    ----------
+    out_dir : str or Path
+        The output directory the results go into.
+    stem : str
+        The results' file name stem, a plain name (:func:`check_stem`).
+
+    Raises
+    ------
+    OutputError
+        When `stem` is not a plain file name; on entering, when the directory cannot be written or
+        another process holds the lock.
+    """
 
     def __init__(self, out_dir: str | Path, stem: str):
         self.out, self.stem = Path(out_dir), check_stem(stem)
@@ -425,7 +488,18 @@ def read_result(path: str | Path) -> Result:
 
 def output_units(system) -> dict:
     """``component.variable`` -> unit of every output of a system description's FMUs, as their
-    modelDescriptions declare it (the variable's own unit, else its declared type's; "" for none)."""
+    modelDescriptions declare it (the variable's own unit, else its declared type's; "" for none).
+
+    Parameters
+    ----------
+    system : SystemDescription
+        The system whose components' FMUs are read.
+
+    Returns
+    -------
+    dict of str to str
+        The unit of each output, ``""`` where none is declared.
+    """
     from fmpy import read_model_description
 
     units = {}
@@ -471,7 +545,18 @@ def extremes(quantity: str, unit: str, x: np.ndarray) -> dict:
 
 
 def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Into [-pi, pi)."""
+    """Into [-pi, pi).
+
+    Parameters
+    ----------
+    a : array_like
+        Angles (rad).
+
+    Returns
+    -------
+    numpy.ndarray
+        The same angles wrapped into [-pi, pi).
+    """
     return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
 
 
@@ -497,7 +582,27 @@ def plan_rows(result: Result, plant: str = PLANT, controller: str = CONTROLLER) 
     j >= 1 follows the plan of t_max(j-d, 1), recorded in row max(j - d, 1) + CONTROLLER_OUTPUT_LAG;
     row 0 follows the plan of t_0 (row 0). That is row j + 1 - d except for Jacobi's row 1 (row 2).
     M: the plant rows whose plan is recorded (all of them under Jacobi, all but the last under
-    Gauss-Seidel with the controller first). Raises ValueError if ``info`` does not name the master."""
+    Gauss-Seidel with the controller first). Raises ValueError if ``info`` does not name the master.
+
+    Parameters
+    ----------
+    result : Result
+        A co-simulation's result, its ``info`` naming the master and the components.
+    plant : str, optional
+        The plant component's name (default ``PLANT``).
+    controller : str, optional
+        The controller component's name (default ``CONTROLLER``).
+
+    Returns
+    -------
+    numpy.ndarray
+        The controller row for each plant row 0 .. M-1 (integers).
+
+    Raises
+    ------
+    ValueError
+        When the result's ``info`` does not name the master algorithm.
+    """
     d = actuation_delay(result.info, plant, controller)
     if d is None:
         raise ValueError(f"the result's info does not say which master algorithm ran it (master = "  # internal
@@ -512,7 +617,26 @@ def plan_rows(result: Result, plant: str = PLANT, controller: str = CONTROLLER) 
 def tracking_error(result: Result, actual: str, planned: str, n: int = 3,
                    rows: np.ndarray | None = None) -> np.ndarray:
     """``actual`` (a plant output) minus the controller's ``planned`` vector the plant follows at the
-    same instant, for the plant's rows 0 .. M-1 (``rows``: default :func:`plan_rows`)."""
+    same instant, for the plant's rows 0 .. M-1 (``rows``: default :func:`plan_rows`).
+
+    Parameters
+    ----------
+    result : Result
+        A co-simulation's result.
+    actual : str
+        The plant output's name (``component.variable``, a vector of `n`).
+    planned : str
+        The controller output's name holding the plan.
+    n : int, optional
+        The vectors' length (default 3).
+    rows : numpy.ndarray, optional
+        The controller row for each plant row; default :func:`plan_rows` of `result`.
+
+    Returns
+    -------
+    numpy.ndarray
+        The (M, n) error.
+    """
     rows = plan_rows(result) if rows is None else rows
     return result.vector(actual, n)[:len(rows)] - result.vector(planned, n)[rows]
 
@@ -545,6 +669,27 @@ def target_error_parts(result: Result, plant: str = PLANT, controller: str = CON
     set (``ControllerSettings.from_parameters``), which the result does not record.
 
     Returns ``time`` and, for ``total`` and each of :data:`TARGET_ERROR_PARTS`, an (rows, 3) array.
+
+    Parameters
+    ----------
+    result : Result
+        A co-simulation's result.
+    plant : str, optional
+        The plant component's name (default ``PLANT``).
+    controller : str, optional
+        The controller component's name (default ``CONTROLLER``).
+    base_desired : tuple, optional
+        The desired base pose (r_d, X-Y-Z Euler angles); default the plant's base pose at row 0.
+
+    Returns
+    -------
+    dict
+        ``time`` (M,) and ``total`` and each of :data:`TARGET_ERROR_PARTS` as (M, 3) arrays (m).
+
+    Raises
+    ------
+    ValueError
+        When the result's ``info`` does not name the master algorithm (:func:`plan_rows`).
     """
     from satfmu.plant.rotations import euler_xyz_to_matrix
 
