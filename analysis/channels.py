@@ -49,7 +49,26 @@ DELAY_MODELS = ("pade", "zoh")
 
 @dataclass(frozen=True)
 class LoopAssumptions:
-    """What the channel loops add to the plant: actuator lags and the control-period delay."""
+    """What the channel loops add to the plant: actuator lags and the control-period delay.
+
+    Parameters
+    ----------
+    thruster_lag_s : float, optional
+        First-order lag of the thrusters (s, >= 0; default 0.02).
+    wheel_lag_s : float, optional
+        First-order lag of the wheels (s, >= 0; default 0.05).
+    delay_s : float, optional
+        The control-period delay (s, >= 0; default 0.01).
+    delay_model : str, optional
+        How the delay is modelled, one of :data:`DELAY_MODELS` (default ``"pade"``).
+    pade_order : int, optional
+        Order of the Pade approximation, 1..10 (default 6).
+
+    Raises
+    ------
+    AnalysisError
+        When a value is out of its range, or the ``zoh`` model has no delay.
+    """
     thruster_lag_s: float = 0.02
     wheel_lag_s: float = 0.05
     delay_s: float = 0.01
@@ -90,14 +109,36 @@ class LoopAssumptions:
 
 
 def pd_gain_matrix(params: Parameters) -> np.ndarray:
-    """6x12 G of the PD law, [F; T] = -G [e_p; e_o; de_p; de_o] (docs/reference-model.md §8.2)."""
+    """6x12 G of the PD law, [F; T] = -G [e_p; e_o; de_p; de_o] (docs/reference-model.md §8.2).
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set: base mass and inertia, the controller's normalised gains.
+
+    Returns
+    -------
+    numpy.ndarray
+        The 6x12 gain matrix G.
+    """
     c = params.controller
     return pd_gains(params.base.mass, params.base.inertia, c.position.kp_bar, c.position.kd_bar,
                     c.attitude.kp_bar, c.attitude.kd_bar).matrix()
 
 
 def gain_matrices(params: Parameters) -> tuple[np.ndarray, np.ndarray]:
-    """6x6 Kp and Kd of the PD law on e = [e_p; e_o] (:func:`pd_gain_matrix` split)."""
+    """6x6 Kp and Kd of the PD law on e = [e_p; e_o] (:func:`pd_gain_matrix` split).
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set (:func:`pd_gain_matrix`).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The 6x6 Kp and the 6x6 Kd.
+    """
     G = pd_gain_matrix(params)
     return G[:, :6].copy(), G[:, 6:].copy()
 
@@ -113,6 +154,20 @@ class BasePlant:
     State z = [pose(6); rate(6)] with pose = [r; attitude], input the wrench
     [F; T] at the base CoM (inertial axes), outputs y = [pose(6); rate(6)]:
     dz/dt = A z + B w, y = C z + D w.
+
+    Parameters
+    ----------
+    A, C : numpy.ndarray
+        12x12 state and output matrices.
+    B, D : numpy.ndarray
+        12x6 input and feedthrough matrices.
+    source : str, optional
+        Where the model comes from, for the report (default ``""``).
+
+    Raises
+    ------
+    AnalysisError
+        When a matrix is not finite or not of its shape.
     """
     A: np.ndarray
     B: np.ndarray
@@ -204,7 +259,29 @@ def _lag_delay_tf(tau: float, asm: LoopAssumptions) -> ct.TransferFunction:
 
 
 def decoupled_loop(kp: float, kd: float, inertia: float, tau: float, asm: LoopAssumptions | None):
-    """SISO loop of one decoupled channel: (Kd s + Kp)/(M s^2), then lag and delay (None: pure, Eq. 36-37)."""
+    """SISO loop of one decoupled channel: (Kd s + Kp)/(M s^2), then lag and delay (None: pure, Eq. 36-37).
+
+    Parameters
+    ----------
+    kp, kd : float
+        The channel's proportional and derivative gains, > 0.
+    inertia : float
+        The channel's mass or moment of inertia M, > 0.
+    tau : float
+        The channel's actuator lag (s).
+    asm : LoopAssumptions or None
+        Lag and delay added to the loop; None for the pure loop.
+
+    Returns
+    -------
+    control.TransferFunction or control.StateSpace
+        The open loop L (continuous, or discrete for the sampled-data delay model).
+
+    Raises
+    ------
+    AnalysisError
+        When `kp`, `kd` or `inertia` is not positive.
+    """
     if inertia <= 0.0 or kp <= 0.0 or kd <= 0.0:
         raise AnalysisError(f"channel needs Kp, Kd, M > 0, got Kp={kp!r}, Kd={kd!r}, M={inertia!r}")
     if asm is None:
@@ -345,6 +422,22 @@ def dominant_mode(poles) -> tuple[float | None, float | None, str]:
     mode with the next real pole (an overdamped pair, zeta >= 1, as in the
     paper's attitude design); a real pole followed by a complex pair is no
     second-order mode (None, None).
+
+    Parameters
+    ----------
+    poles : array_like
+        The closed loop's poles (s-plane).
+
+    Returns
+    -------
+    tuple
+        (zeta, wn, kind): the damping ratio and natural frequency (rad/s), or None, None, and a
+        description of the mode.
+
+    Raises
+    ------
+    AnalysisError
+        When fewer than two poles are given.
     """
     p = sorted((complex(x) for x in np.asarray(poles, dtype=complex)), key=abs)
     if len(p) < 2:
@@ -369,7 +462,18 @@ def modes(poles, below: float) -> list:
 
 
 def closed_loop_poles(L) -> np.ndarray:
-    """Poles of L/(1+L) in the s-plane (discrete poles mapped by s = ln z / T)."""
+    """Poles of L/(1+L) in the s-plane (discrete poles mapped by s = ln z / T).
+
+    Parameters
+    ----------
+    L : control.LTI
+        The open loop, continuous or discrete.
+
+    Returns
+    -------
+    numpy.ndarray
+        The closed loop's poles (complex, s-plane).
+    """
     poles = ct.feedback(L, 1).poles()
     if L.isdtime(strict=True):
         poles = np.log(poles.astype(complex)) / L.dt

@@ -33,7 +33,22 @@ class PlanningError(ParameterError):
 
 @dataclass(frozen=True)
 class Mission:
-    """Transposition of the target centroid: inertial position and Z-Y-X Euler angles (rad)."""
+    """Transposition of the target centroid: inertial position and Z-Y-X Euler angles (rad).
+
+    Parameters
+    ----------
+    tf : float
+        The transposition time (s), finite and > 0.
+    target_initial_position, target_final_position : array_like
+        The target centroid's inertial position at 0 and tf (m, 3 numbers).
+    target_initial_euler_zyx, target_final_euler_zyx : array_like
+        The target's Z-Y-X Euler angles at 0 and tf (rad, 3 numbers).
+
+    Raises
+    ------
+    PlanningError
+        When `tf` is not finite and positive or a vector is not 3 finite numbers.
+    """
     tf: float
     target_initial_position: np.ndarray
     target_initial_euler_zyx: np.ndarray
@@ -72,6 +87,16 @@ def quintic(tau: float) -> tuple[float, float, float]:
     """s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 and its first two derivatives in tau (Eq. 16-17).
 
     Clamped outside [0, 1]: s = 0 before, s = 1 after, derivatives zero.
+
+    Parameters
+    ----------
+    tau : float
+        Normalised time t / tf.
+
+    Returns
+    -------
+    tuple of float
+        s, ds/dtau and d2s/dtau2.
     """
     if tau <= 0.0:
         return 0.0, 0.0, 0.0
@@ -98,7 +123,15 @@ def target_frame(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class TipOffsets:
-    """The fixed poses of Arm-a frame {7} and of Arm-b's monitoring frame in the target frame."""
+    """The fixed poses of Arm-a frame {7} and of Arm-b's monitoring frame in the target frame.
+
+    Parameters
+    ----------
+    R_t7, p_t7 : numpy.ndarray
+        Rotation (3x3) and position (3) of Arm-a frame {7} in the target frame.
+    R_tm, p_tm : numpy.ndarray
+        Rotation (3x3) and position (3) of Arm-b's monitoring frame in the target frame.
+    """
     R_t7: np.ndarray
     p_t7: np.ndarray
     R_tm: np.ndarray
@@ -113,7 +146,20 @@ class TipOffsets:
 
 
 def desired_tips(offsets: TipOffsets, X: np.ndarray):
-    """((R, p) of Arm-a frame {7}, (R, p) of Arm-b's monitoring frame) for target pose X (docs/reference-model.md §6.1)."""
+    """((R, p) of Arm-a frame {7}, (R, p) of Arm-b's monitoring frame) for target pose X (docs/reference-model.md §6.1).
+
+    Parameters
+    ----------
+    offsets : TipOffsets
+        The tips' fixed poses in the target frame.
+    X : numpy.ndarray
+        The target pose [x, y, z, psi, theta, phi].
+
+    Returns
+    -------
+    tuple
+        ((R, p) of Arm-a frame {7}, (R, p) of Arm-b's monitoring frame), inertial.
+    """
     R_It, p_It = target_frame(X)
     return ((R_It @ offsets.R_t7, p_It + R_It @ offsets.p_t7),
             (R_It @ offsets.R_tm, p_It + R_It @ offsets.p_tm))
@@ -132,6 +178,18 @@ def central_differences(q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarra
 
     The arms rest before the first and after the last sample (the mission holds
     its end poses), so the samples are extended by one copy at each end.
+
+    Parameters
+    ----------
+    q : numpy.ndarray
+        (K + 1, n) joint angles sampled every `dt`.
+    dt : float
+        The sample period (s).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The rates and the accelerations, each of `q`'s shape.
     """
     ext = np.concatenate([q[:1], q, q[-1:]])
     qd = (ext[2:] - ext[:-2]) / (2.0 * dt)
@@ -145,6 +203,21 @@ class Plan:
 
     q, qd, qdd: (K + 1, 17) = Arm-a q1..q7 then Arm-b p1, y1, ..., p5, y5 at t = k dt;
     target: (K + 1, 6) desired target centroid [x, y, z, psi, theta, phi].
+
+    Parameters
+    ----------
+    dt : float
+        The sample period (s).
+    mission : Mission
+        The mission planned.
+    t : numpy.ndarray
+        The sample instants (K + 1,).
+    q, qd, qdd : numpy.ndarray
+        (K + 1, 17) joint angles, rates and accelerations.
+    target : numpy.ndarray
+        (K + 1, 6) desired target centroid pose.
+    ik_iterations : int
+        The IK solver's iterations over the plan.
     """
     dt: float
     mission: Mission
@@ -190,6 +263,22 @@ def plan_mission(solver, mission: Mission, dt: float, q_initial: np.ndarray) -> 
     solver: an :class:`~satfmu.controller.ik.DualArmIK` (IK of both arms relative to
     the base's desired pose); q_initial: the 17 initial joint angles, the rest
     posture towards which redundancy is resolved and the first warm start.
+
+    Parameters
+    ----------
+    solver : DualArmIK
+        The IK of both arms.
+    mission : Mission
+        The transposition.
+    dt : float
+        The sample period (s), the control period.
+    q_initial : numpy.ndarray
+        The 17 initial joint angles.
+
+    Returns
+    -------
+    Plan
+        The joint trajectories sampled at `dt` over [0, tf].
     """
     t = sample_times(mission.tf, dt)
     n = len(t)
