@@ -1,24 +1,101 @@
 """The numpy Newton-Euler reference: closed forms, the reference numbers, and physics invariants."""
+import json
 import math
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from scipy.spatial.transform import Rotation
 
 from satfmu.plant import newton_euler as ne
 from satfmu.plant.model import Chain, Row, merge_bodies, spatial_inertia_about
-from satfmu.plant.parameters import Body, DHRow
+from satfmu.plant.parameters import REFERENCE_FILE, Body, DHRow
 from satfmu.plant.rotations import euler_xyz_to_matrix, quat_derivative, quat_to_matrix
 
-# docs/reference-model.md §9.1: locked 6x6 inertia about the base CoM at t = 0 (printed to 0.01)
-H_REFERENCE = np.array([
-    [2560.2, 0.0, 0.0, 0.0, 226.29, 170.52],
-    [0.0, 2560.2, 0.0, -226.29, 0.0, 2111.58],
-    [0.0, 0.0, 2560.2, -170.52, -2111.58, 0.0],
-    [0.0, -226.29, -170.52, 1548.76, 626.77, -975.79],
-    [226.29, 0.0, -2111.58, 626.77, 10070.67, 52.71],
-    [170.52, 2111.58, 0.0, -975.79, 52.71, 9856.29],
-])
+#: the reference parameter file as JSON, read past the loader and the model builder (the independent route)
+RAW = json.loads(REFERENCE_FILE.read_text())
+
+
+def _raw_dh(q_deg, row):
+    """^{i-1}T_i of one standard D-H row of the raw file, the textbook homogeneous matrix (Spong, Ch. 3)."""
+    th, al = np.radians(q_deg + row["theta_offset_deg"]), np.radians(row["alpha_deg"])
+    ct, st, ca, sa = math.cos(th), math.sin(th), math.cos(al), math.sin(al)
+    return np.array([[ct, -st * ca, st * sa, row["a"] * ct], [st, ct * ca, -ct * sa, row["a"] * st],
+                     [0.0, sa, ca, row["d"]], [0.0, 0.0, 0.0, 1.0]])
+
+
+def _raw_frame(euler_xyz_deg, position):
+    """The homogeneous frame at ``position`` turned by X-Y-Z Euler angles (intrinsic, scipy's "XYZ")."""
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_euler("XYZ", euler_xyz_deg, degrees=True).as_matrix()
+    T[:3, 3] = position
+    return T
+
+
+def _raw_bodies_at_t0():
+    """Every body of the combined system at t = 0 as (mass, CoM, inertia about the CoM), base frame = inertial.
+
+    Straight from the raw file: the base; Arm-a's seven links and the target as a body of its own (not lumped);
+    Arm-b's 5 x 6 universal joints, a cross on each pitch row and a link on each yaw row, every row of
+    segment i at p_i or y_i (docs/reference-model.md §4.1), and the camera on the last frame.
+    """
+    a, b, t, mission = RAW["arm_a"], RAW["arm_b"], RAW["target"], RAW["mission"]
+    placed = [(RAW["base"], np.eye(4))]
+    T = _raw_frame(a["mount_euler_xyz_deg"], a["mount_position"])
+    for joint, link, q in zip(a["joints"], a["links"], mission["arm_a_initial_deg"]):
+        T = T @ _raw_dh(q, joint)
+        placed.append((link, T))
+    placed.append((dict(t, com=[0.0, 0.0, 0.0]), T @ _raw_frame(t["euler_xyz_in_frame7_deg"], t["centroid_in_frame7"])))
+    T = _raw_frame(b["mount_euler_xyz_deg"], b["mount_position"])
+    q_b = mission["arm_b_initial_deg"]
+    for seg in range(b["segments"]):
+        for _ in range(b["joints_per_segment"]):
+            for row, body, q in ((b["pitch_row"], b["cross"], q_b[2 * seg]), (b["yaw_row"], b["link"], q_b[2 * seg + 1])):
+                T = T @ _raw_dh(q, row)
+                placed.append((body, T))
+    placed.append((b["camera"], T))
+    out = []
+    for body, T in placed:
+        R = T[:3, :3]
+        out.append((body["mass"], T[:3, 3] + R @ np.asarray(body.get("com", [0.0, 0.0, 0.0])),
+                    R @ np.asarray(body["inertia"]) @ R.T))
+    return out
+
+
+def _raw_composite_inertia_at_t0():
+    """The locked 6x6 inertia about the base CoM at t = 0 as the Hessian of the kinetic energy.
+
+    A body at c (from the base CoM) moving with the base twist [v; w] has v_c = v + w x c = J [v; w] with
+    J = [E, -[c]x; 0, E], so it adds J^T diag(m E, I) J = [m E, -m [c]x; m [c]x, I + m [c]x^T [c]x].
+    """
+    H = np.zeros((6, 6))
+    for mass, c, inertia in _raw_bodies_at_t0():
+        J = np.eye(6)
+        J[:3, 3:] = np.cross(np.eye(3), c).T        # column j: e_j x c, so the block is -[c]x
+        D = np.zeros((6, 6))
+        D[:3, :3], D[3:, 3:] = mass * np.eye(3), inertia
+        H += J.T @ D @ J
+    return H
+
+
+def _raw_lumped_link7():
+    """Arm-a's link 7 with the target (paper Eq. 18-19) from the raw entries, by the parallel-axis theorem twice.
+
+    Each part's inertia is moved to frame {7}'s origin, I_O = I_c + m (|c|^2 E - c c^T), the two summed, and
+    the sum moved back to the joint CoM; ``merge_bodies`` shifts each part to the joint CoM directly.
+    """
+    link, t = RAW["arm_a"]["links"][-1], RAW["target"]
+    R_7t = _raw_frame(t["euler_xyz_in_frame7_deg"], [0.0, 0.0, 0.0])[:3, :3]
+    parts = [(link["mass"], np.asarray(link["com"]), np.asarray(link["inertia"])),
+             (t["mass"], np.asarray(t["centroid_in_frame7"]), R_7t @ np.asarray(t["inertia"]) @ R_7t.T)]
+
+    def steiner(m, c):
+        return m * (c @ c * np.eye(3) - np.outer(c, c))
+
+    mass = sum(m for m, _, _ in parts)
+    com = sum(m * c for m, c, _ in parts) / mass
+    about_origin = sum(inertia + steiner(m, c) for m, c, inertia in parts)
+    return mass, com, about_origin - steiner(mass, com)
 
 
 def _random_state(rng, q0):
@@ -66,12 +143,15 @@ def test_two_link_planar_chain_matches_the_textbook_torques():
 
 
 def test_merge_bodies_is_the_parallel_axis_sum(model):
-    """Eq. 18-19 on the reference model: link 7 + target (docs/reference-model.md §5)."""
+    """Eq. 18-19 on the reference model: link 7 + target (docs/reference-model.md §5: 420 kg, CoM [0, 0, 0.849524]
+    m in {7}), against the raw file's two entries lumped by the parallel-axis theorem about {7}'s origin."""
     merged = model.arm_a.rows[6].body
-    assert merged.mass == pytest.approx(420.0, abs=1e-12)
-    assert np.allclose(merged.com, [0, 0, 0.849524], atol=5e-7)
-    I_ref = np.array([[117.740571, 0.9, -1.2], [0.9, 131.740571, -1.8], [-1.2, -1.8, 115.144]])
-    assert np.allclose(merged.inertia, I_ref, atol=5e-6)
+    mass, com, inertia = _raw_lumped_link7()
+    assert merged.mass == mass
+    # measured: CoM equal, inertia 1.5 ulp of its largest entry (131.7 kg m^2) apart, the routes rounding
+    # differently; 10 ulp (2.8e-13 kg m^2) is 5e11 times below link 7's own smallest moment, 0.144 kg m^2
+    assert np.max(np.abs(merged.com - com)) <= 10 * np.spacing(np.max(np.abs(com)))
+    assert np.max(np.abs(merged.inertia - inertia)) <= 10 * np.spacing(np.max(np.abs(inertia)))
     # merging is associative: (a + b) + c == a + (b + c) for a rigid arrangement
     rng = np.random.default_rng(3)
     bodies = [Body(rng.uniform(1, 5), rng.uniform(-1, 1, 3), np.diag(rng.uniform(1, 2, 3))) for _ in range(3)]
@@ -102,10 +182,15 @@ def test_composite_inertia_equals_the_recursion_column_by_column(model, q0):
 
 
 def test_composite_inertia_of_the_reference_model(model, q0):
-    """docs/reference-model.md §9.1: total mass and the 6x6 locked inertia at t = 0, to the printed precision."""
-    assert model.total_mass == pytest.approx(2560.2, abs=1e-9)
+    """docs/reference-model.md §9.1: total mass and the 6x6 locked inertia at t = 0, against the body-by-body
+    kinetic-energy sum over the raw file's bodies (own D-H chain, the target and camera not lumped)."""
+    H_raw = _raw_composite_inertia_at_t0()
+    # the 70 bodies' masses summed in another order: measured 6.4e-12 kg apart; 1e-10 is 15 times that
+    assert model.total_mass == pytest.approx(H_raw[0, 0], abs=1e-10)
     H = ne.composite_inertia(model, np.eye(3), q0)
-    assert np.max(np.abs(H - H_REFERENCE)) < 0.005 + 1e-9
+    # measured 1.8e-12, one ulp of the largest entry (10070.67 kg m^2): other formulas, other summation order;
+    # 10 ulp (1.8e-11) is 1e5 times below the smallest term of the sum, a cross's own 2e-6 kg m^2
+    assert np.max(np.abs(H - H_raw)) <= 10 * np.spacing(np.max(np.abs(H_raw)))
     # and a rotated base carries it along: H(R) = diag(R, R) H(I) diag(R, R)^T
     R = euler_xyz_to_matrix([0.3, -0.2, 0.5])
     T = np.kron(np.eye(2), R)
