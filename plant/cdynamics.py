@@ -60,6 +60,7 @@ class SatDH(ctypes.Structure):
 
 
 class SatParams(ctypes.Structure):
+    """The C core's ``sat_params`` struct (satdyn.h), field for field; filled by :func:`to_sat_params`."""
     _fields_ = [
         ("base", SatBody),
         ("arm_a_mount_position", ctypes.c_double * 3),
@@ -81,6 +82,7 @@ class SatParams(ctypes.Structure):
 
 
 class SatBase(ctypes.Structure):
+    """The C core's ``sat_base`` struct: base position r, rotation R (row-major), velocity v, angular velocity w."""
     _fields_ = [("r", ctypes.c_double * 3), ("R", ctypes.c_double * 9),
                 ("v", ctypes.c_double * 3), ("w", ctypes.c_double * 3)]
 
@@ -91,7 +93,18 @@ class SatBase(ctypes.Structure):
 
 def check_core_shape(params: Parameters) -> None:
     """Reject a parameter set whose structure the C core cannot represent (its arrays have fixed sizes:
-    7 Arm-a joints, Arm-b of 5 segments x 6 universal joints)."""
+    7 Arm-a joints, Arm-b of 5 segments x 6 universal joints).
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set.
+
+    Raises
+    ------
+    ParameterError
+        When Arm-a has not 7 joints or Arm-b not 5 segments x 6 universal joints.
+    """
     b = params.arm_b
     if (b.segments, b.joints_per_segment) != (NB_SEG, NB_UJ):
         raise ParameterError(f"arm_b: the C core is built for {NB_SEG} segments x {NB_UJ} universal joints, "
@@ -105,6 +118,21 @@ def param_fields(params: Parameters) -> dict[str, float]:
 
     The one mapping from the parameter set to the C core; angles in radians,
     matrices row-major. The arms must have the core's fixed shape (:func:`check_core_shape`).
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set, of the core's shape.
+
+    Returns
+    -------
+    dict of str to float
+        Each scalar of ``sat_params`` by its C path.
+
+    Raises
+    ------
+    ParameterError
+        When the arms do not have the core's shape.
     """
     check_core_shape(params)
     b = params.arm_b
@@ -154,7 +182,23 @@ _TOKEN = re.compile(r"^(\w+)(?:\[(\d+)\])?$")
 
 
 def to_sat_params(params: Parameters) -> SatParams:
-    """A filled ctypes ``sat_params`` (every field set from :func:`param_fields`)."""
+    """A filled ctypes ``sat_params`` (every field set from :func:`param_fields`).
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set, of the core's shape.
+
+    Returns
+    -------
+    SatParams
+        The struct, every double set.
+
+    Raises
+    ------
+    ParameterError
+        When the arms do not have the core's shape.
+    """
     p = SatParams()
     fields = param_fields(params)
     for path, value in fields.items():
@@ -222,7 +266,18 @@ _LOCK = threading.Lock()
 
 
 def load_library(path: str | Path | None = None) -> ctypes.CDLL:
-    """The loaded core library (built first when ``path`` is None); cached per path."""
+    """The loaded core library (built first when ``path`` is None); cached per path.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        The shared library; default the one :func:`build_library` builds.
+
+    Returns
+    -------
+    ctypes.CDLL
+        The library with its functions' signatures declared.
+    """
     with _LOCK:
         path = Path(path) if path is not None else build_library()
         path = path.resolve()
@@ -253,6 +308,18 @@ class CoreModel:
 
     Methods mirror the numpy reference; see the module docstring. Not
     thread-safe: give each thread its own CoreModel.
+
+    Parameters
+    ----------
+    params : Parameters or SatParams, optional
+        The parameter set (default the reference one), or a filled C struct.
+    library : str or Path, optional
+        The core library (:func:`load_library`).
+
+    Raises
+    ------
+    ParameterError
+        When the parameter set does not have the core's shape or the C core rejects it.
     """
 
     def __init__(self, params: Parameters | SatParams | None = None, library: str | Path | None = None):

@@ -241,7 +241,17 @@ def _build(cls: type, obj: Any, path: str) -> Any:
 
 @dataclass(frozen=True)
 class Body:
-    """A rigid body: mass, CoM in its frame, inertia about the CoM in its frame."""
+    """A rigid body: mass, CoM in its frame, inertia about the CoM in its frame.
+
+    Parameters
+    ----------
+    mass : float
+        Mass (kg).
+    com : numpy.ndarray
+        CoM in the body's frame (m, 3).
+    inertia : numpy.ndarray
+        Inertia about the CoM in the body's frame (kg m^2, 3x3).
+    """
     mass: float = _param("mass")
     com: np.ndarray = _param("vec3")
     inertia: np.ndarray = _param("inertia")
@@ -249,7 +259,19 @@ class Body:
 
 @dataclass(frozen=True)
 class DHRow:
-    """One standard (distal) D-H row: T = Rz(q + theta_offset) Tz(d) Tx(a) Rx(alpha)."""
+    """One standard (distal) D-H row: T = Rz(q + theta_offset) Tz(d) Tx(a) Rx(alpha).
+
+    Parameters
+    ----------
+    a : float
+        Link length (m).
+    alpha : float
+        Link twist (rad; ``alpha_deg`` in the file).
+    d : float
+        Link offset (m).
+    theta_offset : float
+        Joint angle offset (rad; ``theta_offset_deg`` in the file).
+    """
     a: float = _param("number")
     alpha: float = _param("angle", "alpha_deg")
     d: float = _param("number")
@@ -477,7 +499,22 @@ def read_text_file(path: str | Path, what: str, error: type[Exception] = Paramet
     """The text of ``path`` as UTF-8 (a UTF-8 byte-order mark is dropped), at most :data:`MAX_FILE_BYTES`.
 
     Every problem raises ``error("<path>: <problem>")``: missing, a directory, unreadable, too large,
-    binary (NUL bytes), UTF-16/32 or another encoding than UTF-8 (with the line and column)."""
+    binary (NUL bytes), UTF-16/32 or another encoding than UTF-8 (with the line and column).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str
+        What the file is, for the messages (``"parameter file"``).
+    error : type of Exception, optional
+        The exception class raised (default :class:`ParameterError`).
+
+    Returns
+    -------
+    str
+        The file's text.
+    """
     path = Path(path)
     try:
         with open(path, "rb") as f:
@@ -538,7 +575,19 @@ def _field_path(parent: str, key: str | int) -> str:
 
 def check_tree(value: Any, error: type[Exception] = ParameterError, path: str = "", depth: int = 0) -> None:
     """Refuse what :func:`json.loads` lets through: a key given twice, an integer beyond the float range,
-    nesting deeper than :data:`MAX_NESTING`; ``error("<field>: <problem>")``."""
+    nesting deeper than :data:`MAX_NESTING`; ``error("<field>: <problem>")``.
+
+    Parameters
+    ----------
+    value : Any
+        A parsed JSON value (:func:`parse_json`'s hooks mark duplicates and huge integers).
+    error : type of Exception, optional
+        The exception class raised (default :class:`ParameterError`).
+    path : str, optional
+        The field path of `value`, for the messages (default the top level).
+    depth : int, optional
+        The nesting depth of `value` (default 0).
+    """
     where = path or "the top level"
     if depth > MAX_NESTING:
         raise error(f"{where}: arrays and objects nested deeper than {MAX_NESTING} levels")
@@ -570,7 +619,22 @@ def _parse_int(text: str) -> int | _HugeInt:
 
 def parse_json(text: str, where: str, error: type[Exception] = ParameterError) -> Any:
     """Strict JSON: duplicate keys, integers beyond the float range and deep nesting refused, the
-    message ``<where>: <field>: <problem>``."""
+    message ``<where>: <field>: <problem>``.
+
+    Parameters
+    ----------
+    text : str
+        The JSON text.
+    where : str
+        Where it comes from, the messages' prefix.
+    error : type of Exception, optional
+        The exception class raised (default :class:`ParameterError`).
+
+    Returns
+    -------
+    Any
+        The parsed value.
+    """
     try:
         data = json.loads(text, object_pairs_hook=_pairs, parse_int=_parse_int)
     except json.JSONDecodeError as exc:
@@ -585,7 +649,22 @@ def parse_json(text: str, where: str, error: type[Exception] = ParameterError) -
 
 
 def read_json_file(path: str | Path, what: str, error: type[Exception] = ParameterError) -> Any:
-    """:func:`read_text_file` then :func:`parse_json`."""
+    """:func:`read_text_file` then :func:`parse_json`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str
+        What the file is, for the messages.
+    error : type of Exception, optional
+        The exception class raised (default :class:`ParameterError`).
+
+    Returns
+    -------
+    Any
+        The parsed value.
+    """
     return parse_json(read_text_file(path, what, error), str(path), error)
 
 
@@ -628,5 +707,11 @@ def _validate(data: Any) -> Parameters:
 
 
 def reference_dict() -> dict:
-    """The reference parameter file as a plain dict (a fresh copy, safe to modify)."""
+    """The reference parameter file as a plain dict (a fresh copy, safe to modify).
+
+    Returns
+    -------
+    dict
+        The parsed ``reference_model.json``.
+    """
     return json.loads(REFERENCE_FILE.read_text())
