@@ -75,7 +75,15 @@ def _setting(text: str) -> tuple[str, str]:
 
 def add_parameter_options(p: argparse.ArgumentParser, what: str = "this run") -> None:
     """``--set COMPONENT.VARIABLE=VALUE`` (repeatable) and ``--params FILE``: parameter values for the
-    co-simulations of a command (:mod:`satfmu.ssp.overrides`); read with :func:`parameter_values`."""
+    co-simulations of a command (:mod:`satfmu.ssp.overrides`); read with :func:`parameter_values`.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    what : str, optional
+        What the values are for, in the help texts (default ``"this run"``).
+    """
     p.add_argument("--set", action="append", type=_setting, default=[], metavar="COMPONENT.VARIABLE=VALUE",
                    help=f"set a parameter of {what}, e.g. --set controller.gain.pos.kp_bar=2.0 --set "
                         f"plant.base.mass=2100 (repeatable; checked against the FMU's variables, types and ranges; "
@@ -87,7 +95,23 @@ def add_parameter_options(p: argparse.ArgumentParser, what: str = "this run") ->
 
 
 def parameter_values(args: argparse.Namespace) -> dict:
-    """The merged ``--params`` and ``--set`` values of a command's arguments (ParameterFileError if bad)."""
+    """The merged ``--params`` and ``--set`` values of a command's arguments (ParameterFileError if bad).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed arguments, with ``params`` and ``set``.
+
+    Returns
+    -------
+    dict
+        ``component.variable`` -> value, ``--set`` winning over ``--params``.
+
+    Raises
+    ------
+    ParameterFileError
+        When the file or a ``--set`` item is bad (:func:`satfmu.ssp.overrides.parameter_values`).
+    """
     from .overrides import parameter_values as merge
 
     return merge(args.params, args.set)
@@ -96,7 +120,17 @@ def parameter_values(args: argparse.Namespace) -> dict:
 def add_run_options(p: argparse.ArgumentParser, *, unset: bool = False, step: float | None = None) -> None:
     """``--master``, ``--step``, ``--stop``, ``--fmi``: how the commands that co-simulate run each
     co-simulation, with one validation. ``unset``: no defaults (a campaign file decides); ``step``: a
-    default step instead of the package's."""
+    default step instead of the package's.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    unset : bool, optional
+        No defaults, keyword only (default False).
+    step : float, optional
+        The default of ``--step``, keyword only; None for the package's.
+    """
     from .master import ALGORITHMS
 
     p.add_argument("--master", choices=list(ALGORITHMS), default=None if unset else "jacobi",
@@ -113,7 +147,15 @@ def add_run_options(p: argparse.ArgumentParser, *, unset: bool = False, step: fl
 
 def add_controller_option(p: argparse.ArgumentParser, default: str | None = "") -> None:
     """``--controller c|python``: which controller FMU runs (the commands that co-simulate share it).
-    ``default``: "" = the project's default controller; None = unset (a campaign file decides)."""
+    ``default``: "" = the project's default controller; None = unset (a campaign file decides).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    default : str or None, optional
+        The option's default: ``""`` the project's default controller, None unset.
+    """
     from .cases import CONTROLLER_LABELS, CONTROLLERS, DEFAULT_CONTROLLER
 
     p.add_argument("--controller", choices=list(CONTROLLERS), default=DEFAULT_CONTROLLER if default == "" else default,
@@ -122,7 +164,15 @@ def add_controller_option(p: argparse.ArgumentParser, default: str | None = "") 
 
 
 def add_format_option(p: argparse.ArgumentParser, default: str = "csv") -> None:
-    """``--format csv|mat|npz``: the file format of the time series a run writes (docs/results.md)."""
+    """``--format csv|mat|npz``: the file format of the time series a run writes (docs/results.md).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The command's parser.
+    default : str, optional
+        The option's default (``"csv"``).
+    """
     from .results import FORMATS
 
     p.add_argument("--format", choices=list(FORMATS), default=default,

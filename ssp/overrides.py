@@ -57,7 +57,24 @@ def is_parameter_set(data) -> bool:
 
 def read_parameter_source(path: str | Path) -> tuple[dict | None, dict]:
     """A parameter file as (the full parameter set's dict, validated, or None; the
-    ``{"component.variable": value}`` entries of a settings file, else {})."""
+    ``{"component.variable": value}`` entries of a settings file, else {}).
+
+    Parameters
+    ----------
+    path : str or Path
+        A JSON or TOML file (``.toml`` by its suffix).
+
+    Returns
+    -------
+    tuple
+        (the parameter set's dict or None, the settings' dict or {}).
+
+    Raises
+    ------
+    ParameterFileError
+        When the file does not read or parse, is not an object, is an invalid parameter set, or
+        names an entry badly or twice.
+    """
     path = Path(path)
     where = str(path)
     if path.suffix.lower() == ".toml":
@@ -110,7 +127,18 @@ def read_parameter_file(path: str | Path) -> dict:
 
 def fmu_values(params) -> dict:
     """Every parameter value of the plant and the controller FMU for a parameter set, by
-    ``component.variable``, as the FMU builders generate the start values."""
+    ``component.variable``, as the FMU builders generate the start values.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set.
+
+    Returns
+    -------
+    dict
+        ``component.variable`` -> start value of every parameter of both FMUs.
+    """
     from satfmu.fmu_src.controller_c_fmu.generate import start_values
     from satfmu.fmu_src.controller_fmu.variables import VARIABLES
     from satfmu.fmu_src.plant_fmu.generate import scalars
@@ -124,7 +152,13 @@ def fmu_values(params) -> dict:
 
 
 def fmu_variable_names() -> set[str]:
-    """Every variable of the plant and the controller FMU, ``component.variable``, of any causality."""
+    """Every variable of the plant and the controller FMU, ``component.variable``, of any causality.
+
+    Returns
+    -------
+    set of str
+        The ``component.variable`` names.
+    """
     from satfmu.fmu_src.controller_fmu.variables import VARIABLES
     from satfmu.fmu_src.plant_fmu.variables import TABLE
 
@@ -150,7 +184,25 @@ def _typed(text: str):
 
 
 def parameter_values(params_file: str | Path | None = None, settings=()) -> dict:
-    """``--params FILE`` then ``--set`` items ((name, text) pairs; they win), one flat mapping."""
+    """``--params FILE`` then ``--set`` items ((name, text) pairs; they win), one flat mapping.
+
+    Parameters
+    ----------
+    params_file : str or Path, optional
+        The ``--params`` file, if any.
+    settings : iterable of tuple, optional
+        The ``--set`` (name, value) pairs; a text value is typed as the command line's.
+
+    Returns
+    -------
+    dict
+        ``component.variable`` -> value.
+
+    Raises
+    ------
+    ParameterFileError
+        When the file is bad or a name is not ``COMPONENT.VARIABLE``.
+    """
     out = read_parameter_file(params_file) if params_file is not None else {}
     for name, value in settings:
         out[_check_name(name, "--set")] = _typed(value) if isinstance(value, str) else value

@@ -80,6 +80,19 @@ class PackageLimits:
     to 16 (its .ssd files); an FMU's members compress at most 12:1. Raise the limits with the
     environment variable ``SATFMU_SSP_LIMITS`` ("total=2G,member=1G,ratio=500") or the ``limits``
     argument of :func:`read_ssp`.
+
+    Parameters
+    ----------
+    total : int, optional
+        Uncompressed bytes of all members (default 512 MiB).
+    member : int, optional
+        Uncompressed bytes of one member (default 256 MiB).
+    xml : int, optional
+        Bytes of one XML document (default 64 MiB).
+    ratio : float, optional
+        Largest uncompressed / compressed size of a member over 1 MiB (default 100).
+    members : int, optional
+        Number of members (default 10 000).
     """
     total: int = 512 * 2**20      # uncompressed bytes of all members
     member: int = 256 * 2**20     # uncompressed bytes of one member
@@ -121,7 +134,27 @@ def _mib(n: float) -> str:
 
 
 def check_archive(zf: zipfile.ZipFile, label: str, limits: PackageLimits | None = None) -> list[zipfile.ZipInfo]:
-    """The members of an archive, after checking their names (relative, no ``..``) and the limits."""
+    """The members of an archive, after checking their names (relative, no ``..``) and the limits.
+
+    Parameters
+    ----------
+    zf : zipfile.ZipFile
+        The open archive.
+    label : str
+        The archive's name, for the messages.
+    limits : PackageLimits, optional
+        The limits; default :meth:`PackageLimits.from_env`.
+
+    Returns
+    -------
+    list of zipfile.ZipInfo
+        The archive's members.
+
+    Raises
+    ------
+    SSPError
+        When a member's name leaves the folder or a limit is exceeded.
+    """
     limits = limits or PackageLimits.from_env()
     hint = f"(raise it with {LIMITS_ENV})"
     infos = zf.infolist()
@@ -227,6 +260,20 @@ class Package:
 
 
 def open_package(path: str | Path, limits: PackageLimits | None = None) -> Package:
+    """An opened SSP package or folder (:class:`Package`), to use in a ``with`` block.
+
+    Parameters
+    ----------
+    path : str or Path
+        The .ssp archive or an extracted package folder.
+    limits : PackageLimits, optional
+        The archive's limits; default :meth:`PackageLimits.from_env`.
+
+    Returns
+    -------
+    Package
+        The package, extracted once for every :func:`read_ssp` of it.
+    """
     return Package(Path(path), limits)
 
 
@@ -344,6 +391,23 @@ def _fmu_variables_cached(path: str, mtime: float) -> dict[str, _Var]:
 
 
 def fmu_variables(path: Path) -> dict[str, _Var]:
+    """The variables of an FMU's modelDescription.xml by name, read once per file version (path, mtime).
+
+    Parameters
+    ----------
+    path : Path
+        The FMU.
+
+    Returns
+    -------
+    dict
+        Variable name -> its SSP type, causality, variability, initial and unit.
+
+    Raises
+    ------
+    SSPError
+        When the FMU is missing or its modelDescription.xml cannot be read.
+    """
     try:
         return _fmu_variables_cached(str(path), path.stat().st_mtime)
     except FileNotFoundError:
@@ -828,7 +892,20 @@ def _owner(name: str, components: dict[str, Component]) -> Component | None:
 
 
 def compatible_types(given: str, variable: str) -> bool:
-    """A connector or parameter of SSP type ``given`` may stand for an FMU variable of SSP type ``variable``."""
+    """A connector or parameter of SSP type ``given`` may stand for an FMU variable of SSP type ``variable``.
+
+    Parameters
+    ----------
+    given : str
+        The SSP type of the connector or parameter.
+    variable : str
+        The SSP type of the FMU variable.
+
+    Returns
+    -------
+    bool
+        True when they are the same or `given` may stand for `variable`.
+    """
     if given == variable:
         return True
     return (given, variable) in {("Integer", "Enumeration"), ("Integer", "Real"), ("String", "Enumeration")}
