@@ -36,7 +36,26 @@ def constant_disturbance(params: Parameters) -> np.ndarray:
 
 
 def eq44(params: Parameters, d: np.ndarray) -> dict:
-    """The bound |d| / lambda_min(Kp) and the exact linear steady state Kp^-1 d (position, attitude)."""
+    """The bound |d| / lambda_min(Kp) and the exact linear steady state Kp^-1 d (position, attitude).
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set (the PD gains).
+    d : array_like
+        The constant disturbance wrench [F; T], 6 finite numbers.
+
+    Returns
+    -------
+    dict
+        Per group (``position``, ``attitude``): ``lambda_min_Kp``, the disturbance and its norm,
+        ``bound``, ``predicted_error`` and its norm.
+
+    Raises
+    ------
+    AnalysisError
+        When `d` is not 6 finite numbers.
+    """
     d = np.asarray(d, dtype=float)
     if d.shape != (6,) or not np.all(np.isfinite(d)):
         raise AnalysisError(f"disturbance: expected 6 finite numbers [F; T], got {d!r}")
@@ -87,6 +106,25 @@ def error_bound_check(params: Parameters, path: str | Path, d: np.ndarray | None
     within_bound allows the settling tolerance SETTLE_RTOL: with the isotropic
     Kp_p = m_b kp_bar I the bound is an equality for position, so the check is
     |e| <= bound (1 + SETTLE_RTOL).
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set.
+    path : str or Path
+        The plant FMU (Co-Simulation).
+    d : array_like, optional
+        The disturbance wrench [F; T]; default :func:`constant_disturbance`.
+    duration : float, optional
+        Length of the run (s, default 90).
+    average : float, optional
+        The settled error's averaging window at the end (s, default 1).
+
+    Returns
+    -------
+    dict
+        The settings, the Eq. 44 ``bound``, the ``run`` and its ``error``, and per group the settled
+        error against the bound and the prediction.
     """
     d = constant_disturbance(params) if d is None else np.asarray(d, dtype=float)
     bound = eq44(params, d)

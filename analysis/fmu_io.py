@@ -92,7 +92,27 @@ class VariableIndex:
 
 
 class Instance:
-    """One instantiated, initialised FMU (Model Exchange or Co-Simulation; FMI 2 or 3)."""
+    """One instantiated, initialised FMU (Model Exchange or Co-Simulation; FMI 2 or 3).
+
+    Parameters
+    ----------
+    path : str or Path
+        The .fmu file.
+    interface : str, optional
+        ``"ME"`` (Model Exchange, default) or ``"CS"`` (Co-Simulation).
+    start_values : dict, optional
+        Variable name -> value, set before initialisation.
+    start_time : float, optional
+        The start time (s, default 0).
+    instance_name : str, optional
+        The FMU instance's name.
+
+    Raises
+    ------
+    FMUError
+        When the file is missing, the interface unknown, a start value's name not a variable, or the
+        event iteration at initialisation does not converge.
+    """
 
     def __init__(self, path: str | Path, interface: str = "ME", start_values: dict | None = None,
                  start_time: float = 0.0, instance_name: str = "satfmu_analysis"):

@@ -41,7 +41,27 @@ METHODS = ("auto", "central", "directional")
 
 @dataclass
 class LinearModel:
-    """A linear model of an FMU around an operating point."""
+    """A linear model of an FMU around an operating point.
+
+    Parameters
+    ----------
+    A, B, C, D : numpy.ndarray
+        dx = A x + B u, y = C x + D u (deviations from the operating point).
+    states, inputs, outputs : list of str
+        The variable names of x, u and y.
+    x0, u0, y0, dx0 : numpy.ndarray
+        The operating point: states, inputs, outputs and state derivatives.
+    time : float, optional
+        The operating point's time (s).
+    method : str, optional
+        How it was linearised (``"central"`` or ``"directional"``).
+    steps : dict, optional
+        The finite-difference step of each state and input.
+    fmi_version : int, optional
+        The FMU's FMI version.
+    notes : dict, optional
+        Free-form notes (the operating point's description).
+    """
     A: np.ndarray
     B: np.ndarray
     C: np.ndarray
@@ -104,6 +124,37 @@ def linearize(path: str | Path, inputs, outputs, start_values: dict | None = Non
     time: the operating point's time;
     method: "central", "directional", or "auto" (directional derivatives if
         the FMU provides them, else central differences).
+
+    Parameters
+    ----------
+    path : str or Path
+        The FMU.
+    inputs, outputs : iterable of str
+        The linear model's input and output names.
+    start_values : dict, optional
+        Set before initialisation.
+    operating_inputs : dict, optional
+        Input values set after initialisation.
+    states : numpy.ndarray, optional
+        The state vector x0.
+    time : float, optional
+        The operating point's time (s, default 0).
+    method : str, optional
+        ``"central"``, ``"directional"`` or ``"auto"`` (default).
+    step_factor : float, optional
+        The finite-difference step relative to a value's magnitude or nominal, in (0, 0.01).
+
+    Returns
+    -------
+    LinearModel
+        The model at the operating point.
+
+    Raises
+    ------
+    AnalysisError
+        When `method`, `step_factor`, an input name or the state vector's length is wrong.
+    FMUError
+        When the FMU has no directional derivatives for ``"directional"``, or the result is not finite.
     """
     if method not in METHODS:
         raise AnalysisError(f"method: one of {METHODS}, got {method!r}")
@@ -179,6 +230,28 @@ def reduce_states(lin: LinearModel, quaternions=(), drop=(), coupling_tol: float
     drop: states to remove. They must not act on the kept states and outputs
         (columns of A and C below coupling_tol relative), e.g. wheel speeds
         at zero base rate.
+
+    Parameters
+    ----------
+    lin : LinearModel
+        The model.
+    quaternions : iterable of sequence of str, optional
+        The quaternions' state-name groups.
+    drop : iterable of str, optional
+        The states to remove.
+    coupling_tol : float, optional
+        The relative size below which a dropped state's columns count as decoupled (default 1e-9).
+
+    Returns
+    -------
+    LinearModel
+        The reduced model (states renamed for the rotation vectors).
+
+    Raises
+    ------
+    AnalysisError
+        When a group or name is not a state, a quaternion is not unit or rotates at the operating
+        point, or a dropped state acts on the kept ones.
     """
     names = list(lin.states)
     index = {n: i for i, n in enumerate(names)}

@@ -204,7 +204,29 @@ def analysis_parameters(params_file=None, settings=()) -> tuple:
     """The parameter set of ``satfmu analyze --params FILE --set ...``: a full parameter set from the
     file (else the reference set), then the file's settings and the ``--set`` items (they win) expressed
     in it. Returns (Parameters, the record for analysis.json: the settings as applied and the names the
-    analysis does not use)."""
+    analysis does not use).
+
+    Parameters
+    ----------
+    params_file : str or Path, optional
+        The ``--params`` file, if any.
+    settings : iterable of tuple, optional
+        The ``--set`` (name, value) pairs.
+
+    Returns
+    -------
+    tuple
+        (Parameters, dict of the record).
+
+    Raises
+    ------
+    ParameterFileError
+        When the file or a ``--set`` item is bad.
+    AnalysisError
+        When a setting names no FMU variable, is not a number, or cannot be expressed in the set.
+    ParameterError
+        When the settings make the parameter set invalid.
+    """
     from satfmu.plant.parameters import reference_dict
     from satfmu.ssp.overrides import parameter_values, read_parameter_source
 

@@ -15,7 +15,13 @@ DPI = 110
 
 
 def pyplot():
-    """``matplotlib.pyplot`` on the Agg backend."""
+    """``matplotlib.pyplot`` on the Agg backend.
+
+    Returns
+    -------
+    module
+        ``matplotlib.pyplot``.
+    """
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -28,7 +34,26 @@ def save(fig, path, grid: bool = True, dpi: int = DPI, rect=(0, 0, 1, 1)) -> Pat
     ``grid``: a light grid on every 2-D panel (panels that set their own grid, e.g. a log axis with
     minor lines, pass False). The layout is the figure's own engine when it was created with one
     (``layout="constrained"``, which makes room for legends beside the panels), otherwise
-    tight_layout within ``rect`` (figure fractions left, bottom, right, top: room for a figure legend)."""
+    tight_layout within ``rect`` (figure fractions left, bottom, right, top: room for a figure legend).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure; closed afterwards.
+    path : str or Path
+        The PNG file.
+    grid : bool, optional
+        A light grid on every 2-D panel (default True).
+    dpi : int, optional
+        Resolution (default :data:`DPI`).
+    rect : tuple of float, optional
+        The tight_layout rectangle (default the whole figure).
+
+    Returns
+    -------
+    Path
+        `path`.
+    """
     if grid:
         for ax in fig.axes:
             if ax.name == "rectilinear":
@@ -44,5 +69,20 @@ def save(fig, path, grid: bool = True, dpi: int = DPI, rect=(0, 0, 1, 1)) -> Pat
 
 def legend_right(ax, fontsize: float = 8, **kwargs):
     """The panel's legend beside it, outside the data (a figure made with ``layout="constrained"``
-    makes room for it)."""
+    makes room for it).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The panel.
+    fontsize : float, optional
+        The legend's font size (default 8).
+    **kwargs
+        Passed to ``ax.legend``.
+
+    Returns
+    -------
+    matplotlib.legend.Legend
+        The legend.
+    """
     return ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0, fontsize=fontsize, **kwargs)

@@ -89,6 +89,21 @@ def analyse_sensitivity(params: Parameters, asm: LoopAssumptions, plant_inertia:
     identical within each group, since Kp = M kp_bar). With `plant_inertia`
     (the 6x6 locked inertia of the linear plant) each channel is also
     evaluated around its own M_ii.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set (gains, base mass and inertia).
+    asm : LoopAssumptions
+        The actuator lags and the delay.
+    plant_inertia : numpy.ndarray, optional
+        The linear plant's 6x6 locked inertia.
+
+    Returns
+    -------
+    dict
+        ``position`` and ``attitude`` groups (with their ``curves``), and per channel when
+        `plant_inertia` is given.
     """
     Kp, Kd = gain_matrices(params)
     J = params.base.inertia
@@ -108,7 +123,18 @@ def analyse_sensitivity(params: Parameters, asm: LoopAssumptions, plant_inertia:
 
 
 def json_ready(sens: dict) -> dict:
-    """The sensitivity result without the bulky pole lists (curves as plain lists)."""
+    """The sensitivity result without the bulky pole lists (curves as plain lists).
+
+    Parameters
+    ----------
+    sens : dict
+        :func:`analyse_sensitivity`'s result.
+
+    Returns
+    -------
+    dict
+        The same with the curves as lists.
+    """
     out = {}
     for key, group in sens.items():
         if key not in ("position", "attitude"):

@@ -56,7 +56,24 @@ def draw_system(ax, model: CombinedSystem, r_base, R_base, q, color_alpha: float
 
 def snapshot_figure(model: CombinedSystem, samples, path: Path, title: str | None = None) -> Path:
     """samples: iterable of (t, r_base, R_base, q). One 3-D panel per sample, same axes limits, and a
-    legend of the parts (base, arms, target, camera, line of sight from the camera to the capture point)."""
+    legend of the parts (base, arms, target, camera, line of sight from the camera to the capture point).
+
+    Parameters
+    ----------
+    model : CombinedSystem
+        The kinematic model drawn.
+    samples : iterable of tuple
+        (t, r_base, R_base, q) of each panel.
+    path : Path
+        The PNG file.
+    title : str, optional
+        The figure's title.
+
+    Returns
+    -------
+    Path
+        The file written (:func:`save`).
+    """
     from matplotlib.lines import Line2D
 
     samples = list(samples)
