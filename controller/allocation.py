@@ -36,7 +36,21 @@ class AllocationError(ParameterError):
 
 
 class Allocator:
-    """Maps a body-frame wrench [F0; T0] to 12 thrusts and 4 wheel motor torques."""
+    """Maps a body-frame wrench [F0; T0] to 12 thrusts and 4 wheel motor torques.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set: thrusters, thruster pairs, wheels.
+    failed_wheel : int, optional
+        0 (none, default) or the failed wheel 1, 2 or 3, replaced by the backup.
+
+    Raises
+    ------
+    AllocationError
+        When a thruster pair does not push along its axis both ways, there are not 4 wheels,
+        `failed_wheel` is not 0-3, or the working wheels do not span 3-D.
+    """
 
     def __init__(self, params: Parameters, failed_wheel: int = 0):
         thrusters = params.thrusters

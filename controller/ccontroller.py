@@ -85,6 +85,7 @@ class SatctlSettings(ctypes.Structure):
 
 
 class SatctlOutputs(ctypes.Structure):
+    """The C controller's ``satctl_outputs`` struct: thrusts, wheel torques, joint commands, wrench command, feedforward, target."""
     _fields_ = [
         ("thrust", _d * NTHR), ("wheel_tau", _d * NWHEEL),
         ("q", _d * NQ), ("qd", _d * NQ), ("qdd", _d * NQ),
@@ -280,7 +281,22 @@ def _message(buf) -> str:
 
 
 class NativeController:
-    """Planning, control law and allocation of the base controller, in C (see the module docstring)."""
+    """Planning, control law and allocation of the base controller, in C (see the module docstring).
+
+    Parameters
+    ----------
+    settings : ControllerSettings
+        The controller's settings.
+    params : Parameters, optional
+        The parameter set (default the reference one).
+    library : str or Path, optional
+        The controller's C library (built when None).
+
+    Raises
+    ------
+    SettingsError
+        When the C controller rejects the settings.
+    """
 
     def __init__(self, settings: ControllerSettings, params: Parameters | None = None,
                  library: str | Path | None = None):

@@ -80,7 +80,17 @@ class NumpyKinematics:
 
 
 class CoreKinematics:
-    """Kinematics provider on the C core's binding (:class:`satfmu.plant.cdynamics.CoreModel`)."""
+    """Kinematics provider on the C core's binding (:class:`satfmu.plant.cdynamics.CoreModel`).
+
+    Parameters
+    ----------
+    core : CoreModel
+        The C core's model.
+    r_base : array_like
+        The base position (m, 3) the kinematics are taken at.
+    R_base : array_like
+        The base rotation (3x3).
+    """
 
     def __init__(self, core, r_base, R_base):
         self.core = core
@@ -120,7 +130,22 @@ def perpendicular_basis(x: np.ndarray) -> np.ndarray:
 
 
 class DualArmIK:
-    """Solves both arms' IK along a path of target poses (docs/reference-model.md §6.3)."""
+    """Solves both arms' IK along a path of target poses (docs/reference-model.md §6.3).
+
+    Parameters
+    ----------
+    model : CombinedSystem
+        The kinematic model.
+    kinematics : CoreKinematics
+        The provider of both arms' tip poses and Jacobians.
+    q_rest : numpy.ndarray
+        The rest posture, one angle per joint (``model.n_q``).
+
+    Raises
+    ------
+    IKError
+        When `q_rest` has not one angle per joint.
+    """
 
     def __init__(self, model: CombinedSystem, kinematics, q_rest: np.ndarray):
         self.model = model

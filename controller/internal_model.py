@@ -49,6 +49,23 @@ class UncertaintyError(ParameterError):
 
 
 def check_uncertainty(u) -> float:
+    """The model uncertainty u as a float, checked: finite and in (-1, 1).
+
+    Parameters
+    ----------
+    u : float
+        The relative error of every mass and inertia.
+
+    Returns
+    -------
+    float
+        `u`.
+
+    Raises
+    ------
+    UncertaintyError
+        When `u` is not a finite number in (-1, 1).
+    """
     if isinstance(u, bool) or not isinstance(u, (int, float)) or not math.isfinite(u):
         raise UncertaintyError(f"model.uncertainty = {u!r}: must be a finite number")
     if not -1.0 < u < 1.0:
@@ -65,7 +82,15 @@ def body_names(params: Parameters) -> tuple[str, ...]:
 
 @dataclass(frozen=True)
 class ModelError:
-    """Relative errors of the internal model per body (names of :func:`body_names`; absent = 0)."""
+    """Relative errors of the internal model per body (names of :func:`body_names`; absent = 0).
+
+    Parameters
+    ----------
+    mass : dict, optional
+        Body name -> relative mass error (> -1).
+    inertia : dict, optional
+        Body name -> relative inertia error (> -1).
+    """
     mass: dict = field(default_factory=dict)
     inertia: dict = field(default_factory=dict)
 
@@ -105,7 +130,24 @@ def scaled_parameters(params: Parameters, factor: float, errors: ModelError | No
 
 
 class InternalModel:
-    """The controller's (possibly perturbed) model on the C core, and the feedforward of Eq. 20."""
+    """The controller's (possibly perturbed) model on the C core, and the feedforward of Eq. 20.
+
+    Parameters
+    ----------
+    params : Parameters
+        The true parameter set.
+    uncertainty : float, optional
+        The relative error of every mass and inertia, in (-1, 1) (default 0).
+    library : str or Path, optional
+        The C core library.
+    errors : ModelError, optional
+        Per-body errors on top of `uncertainty`.
+
+    Raises
+    ------
+    UncertaintyError
+        When `uncertainty` or an error is out of range.
+    """
 
     def __init__(self, params: Parameters, uncertainty: float = 0.0, library=None, errors: ModelError | None = None):
         from ..plant.cdynamics import CoreModel

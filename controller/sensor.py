@@ -111,7 +111,19 @@ class Xoshiro256pp:
 
 
 class Sensor:
-    """White noise + bias + a delay line of whole control periods on the 12 measured numbers."""
+    """White noise + bias + a delay line of whole control periods on the 12 measured numbers.
+
+    Parameters
+    ----------
+    std : array_like
+        The noise's standard deviation of each of the 12 measured numbers.
+    bias : array_like
+        The bias of each of the 12 measured numbers.
+    delay : int
+        The delay in whole control periods.
+    seed : int
+        The noise stream's seed.
+    """
 
     def __init__(self, std, bias, delay: int, seed: int):
         self.std = np.array(std, dtype=float).reshape(N_MEASURED)
@@ -165,7 +177,22 @@ class Sensor:
 
 
 def sensor_for(std, bias, delay: int, seed: int) -> Sensor | None:
-    """The sensor of these settings, or None if it would change nothing (no noise, bias or delay)."""
+    """The sensor of these settings, or None if it would change nothing (no noise, bias or delay).
+
+    Parameters
+    ----------
+    std, bias : array_like
+        The 12 measured numbers' noise standard deviations and biases.
+    delay : int
+        The delay in whole control periods.
+    seed : int
+        The noise stream's seed.
+
+    Returns
+    -------
+    Sensor or None
+        The sensor, None for a perfect one.
+    """
     std, bias = np.asarray(std, dtype=float), np.asarray(bias, dtype=float)
     if not np.any(std != 0.0) and not np.any(bias != 0.0) and int(delay) == 0:
         return None
@@ -181,6 +208,11 @@ class AccelerationEstimate:
 
     starting at zero; the held estimate when there is no difference to take (the first step, or a
     step not after the last one). It lags the true acceleration by about half a period plus tau.
+
+    Parameters
+    ----------
+    tau : float
+        The low-pass filter's time constant (s).
     """
 
     def __init__(self, tau: float):

@@ -49,13 +49,48 @@ def rotate(R: np.ndarray, phi_rate: np.ndarray, s: float) -> np.ndarray:
 
 
 def predict_base(r, R, v, w, accel, s: float):
-    """(r, R) of the base at t + s from its state at t and acceleration accel = [a; alpha] (None: zero)."""
+    """(r, R) of the base at t + s from its state at t and acceleration accel = [a; alpha] (None: zero).
+
+    Parameters
+    ----------
+    r : numpy.ndarray
+        The base position (m).
+    R : numpy.ndarray
+        The base rotation (3x3).
+    v, w : numpy.ndarray
+        The base velocity and angular velocity (inertial).
+    accel : numpy.ndarray or None
+        The base acceleration [a; alpha].
+    s : float
+        The look-ahead (s).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (r, R) at t + s.
+    """
     a = np.zeros(6) if accel is None else np.asarray(accel, dtype=float)
     return r + s * (v + 0.5 * s * a[:3]), rotate(R, w + 0.5 * s * a[3:], s)
 
 
 class CompensatedTracking:
-    """The joint command of compensated mode for one controller (see the module docstring)."""
+    """The joint command of compensated mode for one controller (see the module docstring).
+
+    Parameters
+    ----------
+    model : CombinedSystem
+        The controller's kinematic model.
+    core : CoreModel
+        The C core whose kinematics the IK uses.
+    q_rest : numpy.ndarray
+        The rest posture.
+    plan : Plan
+        The planned mission.
+    mission : Mission
+        The transposition.
+    dt : float
+        The control period (s).
+    """
 
     def __init__(self, model, core, q_rest: np.ndarray, plan, mission, dt: float):
         self.model = model
