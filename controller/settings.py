@@ -272,7 +272,47 @@ class ControllerSettings:
     """Every controller parameter, SI units and radians (the module docstring: one declaration each).
 
     The defaults are the FMU's values where the parameter set has none; :meth:`from_parameters` gives
-    the reference values.
+    the reference values. Each field's unit, range and FMU variable are in its declaration below;
+    :meth:`validate` checks the ranges.
+
+    Parameters
+    ----------
+    method, wheel_failed : int
+        The control law; the failed reaction wheel (0 = none).
+    kp_bar_p, kd_bar_p, kp_bar_o, kd_bar_o : float
+        The PD law's normalised position and attitude gains.
+    c1_p, c2_p, c1_o, c2_o : float
+        The Backstepping gains.
+    uncertainty : float
+        The internal model's relative error of every mass and inertia.
+    ff_limit_force, ff_limit_torque : float
+        The feedforward limiter per axis (N, N.m).
+    control_period, tf : float
+        The planned trajectories' sample period and the transposition's duration (s).
+    target_initial_position, target_initial_euler_zyx, target_final_position, target_final_euler_zyx : numpy.ndarray
+        The mission's target centroid poses (m, rad).
+    base_desired_position, base_desired_euler_xyz : numpy.ndarray
+        The desired base pose (m, rad).
+    base_mass_error, base_inertia_error, target_mass_error, target_inertia_error : float
+        Per-body relative errors of the internal model.
+    arm_a_mass_error, arm_a_inertia_error : numpy.ndarray
+        The same per Arm-a link.
+    arm_b_cross_mass_error, arm_b_cross_inertia_error, arm_b_link_mass_error, arm_b_link_inertia_error : float
+        The same per Arm-b body kind.
+    arm_b_camera_mass_error, arm_b_camera_inertia_error : float
+        The same for Arm-b's camera.
+    sensor_r_std, sensor_euler_std, sensor_v_std, sensor_w_std : numpy.ndarray
+        The measurement noise's standard deviations.
+    sensor_r_bias, sensor_euler_bias, sensor_v_bias, sensor_w_bias : numpy.ndarray
+        The measurement biases.
+    sensor_delay, sensor_seed : int
+        The measurement delay (control periods) and the noise stream's seed.
+    arm_tracking, arm_lead : int
+        Planned (0) or compensated (1) arm tracking, and its lead (control periods).
+    ff_base_accel : int
+        The base acceleration in the feedforward: 0 = zero, 1 = estimated.
+    ff_accel_tau : float
+        The estimate's filter time constant (s).
     """
     method: int = _setting("method", _INT, "", f"control law: {FF_PD} = FF+PD (Newton-Euler feedforward + PD, "
                            f"Eq. 20-22), {PD} = PD, {BACKSTEPPING} = Backstepping", _METHOD, default=FF_PD)
