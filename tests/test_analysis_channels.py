@@ -4,6 +4,7 @@ import math
 import control as ct
 import numpy as np
 import pytest
+import scipy.linalg
 
 from satfmu.analysis import channels as ch
 from satfmu.analysis.sensitivity import PAPER_SENSITIVITY, analyse_sensitivity, normalised_sensitivity, sweep
@@ -113,20 +114,33 @@ def test_fast_loop_response_equals_the_state_space_loop(params, composite, model
 
 
 def test_reference_model_margins_and_poles(params, composite):
-    """docs/reference-model.md §8.2: 35.6 / 30.3 dB base-only and 37.7 / 49.5 dB composite, one 10 ms delay, no lag;
-    closed-loop poles of H e'' + Kd e' + Kp e = 0 between 0.138 and 4.05 rad/s, zeta >= 0.88."""
+    """docs/reference-model.md §8.2 (35.6 / 30.3 dB base-only and 37.7 / 49.5 dB composite, one 10 ms delay, no
+    lag; closed-loop poles of H e'' + Kd e' + Kp e = 0 between 0.138 and 4.05 rad/s, zeta >= 0.88), each derived
+    here: the margins by bisection on the exact phase (no Pade), the poles as the eigenvalues of the pencil
+    ([0, E; -Kp, -Kd], [E, 0; 0, H]) with scipy (not the closed-loop state space)."""
     Kp, Kd = ch.gain_matrices(params)
+    # the loops' gains are §8.2's rule on the base alone: M_b^-1 Kp = wn^2 E, M_b^-1 Kd = 2 zeta wn E per channel
+    c, M_b = params.controller, np.zeros((6, 6))
+    M_b[:3, :3], M_b[3:, 3:] = params.base.mass * np.eye(3), params.base.inertia
+    for K, rule in ((Kp, lambda g: g.wn ** 2), (Kd, lambda g: 2 * g.zeta * g.wn)):
+        want = np.diag([rule(c.position)] * 3 + [rule(c.attitude)] * 3)
+        np.testing.assert_allclose(np.linalg.solve(M_b, K), want, rtol=0, atol=1e-13 * np.max(want))
     asm = ch.LoopAssumptions(thruster_lag_s=0.0, wheel_lag_s=0.0, delay_s=0.01)
-    gm = {}
     for tag, i, M in (("x", 0, params.base.mass), ("yaw", 5, params.base.inertia[2, 2]),
                       ("x_c", 0, composite[0, 0]), ("yaw_c", 5, composite[5, 5])):
-        gm[tag] = ch.loop_margins(ch.decoupled_loop(Kp[i, i], Kd[i, i], M, 0.0, asm))["gain_margin_db"]
-    assert gm == pytest.approx({"x": 35.6, "yaw": 30.3, "x_c": 37.7, "yaw_c": 49.5}, abs=0.05)
+        gm = ch.loop_margins(ch.decoupled_loop(Kp[i, i], Kd[i, i], M, 0.0, asm))["gain_margin_db"]
+        # measured 3.2e-10 dB apart (the order-6 Pade delay against the exact phase); 1e-8 dB is 30 times that
+        assert gm == pytest.approx(20 * math.log10(hand_gain_margin(Kp[i, i], Kd[i, i], M, 0.0, 0.01)[0]),
+                                   abs=1e-8), tag
     res = ch.analyse_channels(ch.BasePlant.rigid_body(composite), params, ch.LoopAssumptions.from_parameters(params))
     pure = res["closed_loop"]["pure_second_order"]
-    assert pure["slowest_rad_s"] == pytest.approx(0.138, abs=5e-4)
-    assert pure["fastest_rad_s"] == pytest.approx(4.05, abs=5e-3)
-    assert pure["min_zeta_complex"] >= 0.88
+    Z, E = np.zeros((6, 6)), np.eye(6)
+    poles = scipy.linalg.eigvals(np.block([[Z, E], [-Kp, -Kd]]), np.block([[E, Z], [Z, composite]]))
+    pairs = poles[poles.imag > 1e-9 * np.abs(poles)]
+    # measured 5e-14 relative at most (two eigenvalue routes); 1e-12 is 20 times that
+    assert pure["slowest_rad_s"] == pytest.approx(np.abs(poles).min(), rel=1e-12)
+    assert pure["fastest_rad_s"] == pytest.approx(np.abs(poles).max(), rel=1e-12)
+    assert pure["min_zeta_complex"] == pytest.approx(np.min(-pairs.real / np.abs(pairs)), rel=1e-12)
     assert res["closed_loop"]["stable"]
     for name, entry in res["channels"].items():
         assert math.isfinite(entry["gain_margin"]) and entry["gain_margin_db"] > 20.0, name
