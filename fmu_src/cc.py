@@ -70,6 +70,26 @@ def compile_shared(sources: Iterable[str | Path], output: str | Path, *,
     defines: ``{"NAME": value}`` (value None for a bare ``-DNAME``) or ``["NAME", "NAME=value"]``.
     extra_flags: appended after the standard flags (e.g. ``-fvisibility=hidden``, ``-g``).
     libraries: linked with ``-l`` (default: libm).
+
+    Parameters
+    ----------
+    sources : iterable of str or Path
+        The C files.
+    output : str or Path
+        The library to write.
+    include_dirs : iterable of str or Path, optional
+        Folders for ``-I``, keyword only.
+    defines : mapping or iterable of str, optional
+        Preprocessor definitions, keyword only.
+    extra_flags : iterable of str, optional
+        Flags after the standard ones, keyword only.
+    libraries : iterable of str, optional
+        Libraries for ``-l``, keyword only (default ``("m",)``).
+
+    Returns
+    -------
+    Path
+        The library's path.
     """
     shared = ["-dynamiclib"] if sys.platform == "darwin" else ["-shared"]
     return _compile(sources, output, shared, include_dirs, defines, extra_flags, libraries)
@@ -112,7 +132,20 @@ def _compile(sources, output, mode_flags, include_dirs, defines, extra_flags, li
 
 
 def needs_rebuild(output: str | Path, inputs: Iterable[str | Path]) -> bool:
-    """True if ``output`` is missing or older than any of ``inputs``."""
+    """True if ``output`` is missing or older than any of ``inputs``.
+
+    Parameters
+    ----------
+    output : str or Path
+        The built file.
+    inputs : iterable of str or Path
+        The files it is built from (they must exist).
+
+    Returns
+    -------
+    bool
+        Whether `output` must be built again.
+    """
     output = Path(output)
     if not output.exists():
         return True

@@ -93,6 +93,17 @@ class CSources:
     headers: ``.h`` files the sources include (copied flat into ``sources/``).
     generated: ``{file name: text}`` of generated files (copied into ``sources/``).
     preamble: lines at the top of the unity file (e.g. ``#define SATDYN_STATIC``).
+
+    Parameters
+    ----------
+    files : list of Path
+        The ``.c`` files.
+    headers : list of Path, optional
+        The ``.h`` files.
+    generated : dict of str to str, optional
+        The generated files.
+    preamble : list of str, optional
+        The unity file's first lines.
     """
     files: list[Path]
     headers: list[Path] = field(default_factory=list)
@@ -173,6 +184,31 @@ def build_c_fmu(output: str | Path, *, model_identifier: str, fmi_version: int,
 
     model_description: called with the list of source files to declare (the unity
         file), returns the modelDescription.xml text.
+
+    Parameters
+    ----------
+    output : str or Path
+        The .fmu to write.
+    model_identifier : str
+        The FMU's model identifier (keyword only, as the rest).
+    fmi_version : int
+        2 or 3.
+    model_description : callable
+        Source files -> modelDescription.xml text.
+    sources : CSources
+        The C sources.
+    force : bool, optional
+        Build even when the FMU is up to date (default False).
+
+    Returns
+    -------
+    tuple
+        (the FMU's path, whether it was built).
+
+    Raises
+    ------
+    ValueError
+        When `fmi_version` is not 2 or 3.
     """
     if fmi_version not in (2, 3):
         raise ValueError(f"fmi_version must be 2 or 3, got {fmi_version!r}")

@@ -95,7 +95,20 @@ def effective_initial(causality: str, initial: str | None) -> str | None:
 
 
 def instantiation_token(salt: bytes, parts: Iterable[str]) -> str:
-    """A GUID from `salt` (e.g. a hash of the C sources) and the texts that describe the model."""
+    """A GUID from `salt` (e.g. a hash of the C sources) and the texts that describe the model.
+
+    Parameters
+    ----------
+    salt : bytes
+        The hash's seed.
+    parts : iterable of str
+        The texts hashed after it.
+
+    Returns
+    -------
+    str
+        The GUID in braces.
+    """
     h = hashlib.sha256(salt)
     for part in parts:
         h.update(part.encode())

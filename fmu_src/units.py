@@ -22,7 +22,7 @@ from ..errors import BuildError
 class Unit:
     """An SI unit.
 
-    Attributes
+    Parameters
     ----------
     name : str
         The unit's name in the modelDescriptions (``"N.m"``, ``"rad/s2"``, ``"1"`` for a ratio).

@@ -32,6 +32,18 @@ BUILDERS: list[str] = [
 
 
 def resolve(entry: str):
+    """The builder function an entry of :data:`BUILDERS` names (``module:function``).
+
+    Parameters
+    ----------
+    entry : str
+        ``"module:function"``.
+
+    Returns
+    -------
+    callable
+        The function, its module imported.
+    """
     module, func = entry.split(":")
     return getattr(importlib.import_module(module), func)
 
@@ -56,7 +68,18 @@ def build_all(build_dir: str | Path = "build", force: bool = False, only: list[s
 
 def ensure_built(build_dir: str | Path | None = None) -> Path:
     """Build what is missing or out of date in ``build_dir`` (default: the build-folder rule), quietly;
-    returns the folder. The commands call it before they use the FMUs or the package."""
+    returns the folder. The commands call it before they use the FMUs or the package.
+
+    Parameters
+    ----------
+    build_dir : str or Path, optional
+        The build folder; default :func:`satfmu.ssp.run.default_build_dir`.
+
+    Returns
+    -------
+    Path
+        The build folder.
+    """
     from satfmu.ssp.run import default_build_dir
 
     build_dir = Path(build_dir) if build_dir is not None else default_build_dir()

@@ -106,6 +106,19 @@ def _stopped(command: str, term: _Terminate) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The ``satfmu`` program: parse `argv`, run the command, one line on stderr for a satfmu error.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments; default ``sys.argv[1:]`` (the program: SIGINT and SIGTERM then stay ignored
+        after the command).
+
+    Returns
+    -------
+    int
+        The exit status: the command's, 2 for a satfmu error, 130 when interrupted, 143 when terminated.
+    """
     import os
     import signal
 

@@ -62,7 +62,18 @@ def check_parameters(params) -> None:
 def start_values(params) -> list:
     """The start value of each table variable (None for outputs): parameters from
     ControllerSettings.from_parameters, inputs from the base's initial state, as the pythonfmu
-    runtime (fmu_src/controller_fmu/runtime.py, ControllerInstance) starts them."""
+    runtime (fmu_src/controller_fmu/runtime.py, ControllerInstance) starts them.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set.
+
+    Returns
+    -------
+    list
+        One start value per table variable (int, float or None).
+    """
     settings = ControllerSettings.from_parameters(params)
     inputs = input_starts(params)
     out = []

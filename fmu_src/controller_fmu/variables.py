@@ -52,7 +52,18 @@ VARIABILITY = {"parameter": "fixed", "input": "continuous", "output": "discrete"
 
 
 def input_starts(params) -> np.ndarray:
-    """Start values of the inputs (in table order): the base's initial state of the parameter set."""
+    """Start values of the inputs (in table order): the base's initial state of the parameter set.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set.
+
+    Returns
+    -------
+    numpy.ndarray
+        One start value per input: base r, Euler angles, v, w, then one per wheel (1 = working).
+    """
     b = params.base
     x = np.concatenate([b.initial_position, b.initial_euler_xyz, b.initial_velocity,
                         b.initial_angular_velocity, np.ones(len(params.wheels))]).astype(float)
@@ -63,6 +74,25 @@ def input_starts(params) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Variable:
+    """One variable of the controller FMUs' table (both FMUs' modelDescriptions are generated from it).
+
+    Parameters
+    ----------
+    name : str
+        The FMU variable's name.
+    causality : str
+        ``"parameter"``, ``"input"`` or ``"output"``.
+    type : str
+        ``"Real"`` or ``"Integer"``.
+    unit : str
+        The SI unit (``""`` for none).
+    description : str
+        The modelDescription's description.
+    field : str
+        The ControllerSettings field, ``"inputs"`` array or ControllerOutputs attribute it maps to.
+    index : int or None
+        The element of that field (None: a scalar field).
+    """
     name: str
     causality: str       # "parameter" | "input" | "output"
     type: str            # "Real" | "Integer"

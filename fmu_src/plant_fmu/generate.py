@@ -49,7 +49,18 @@ def _starts(group: vt.Group, params) -> list:
 
 
 def scalars(params) -> list[Scalar]:
-    """Every scalar variable in value-reference order (vr 0 = time)."""
+    """Every scalar variable in value-reference order (vr 0 = time).
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set the start values come from.
+
+    Returns
+    -------
+    list of Scalar
+        The scalars, ``out[vr].vr == vr``.
+    """
     vt.check_parameters(params)
     out = [Scalar(0, "time", None, (), None)]
     seen = {"time"}
