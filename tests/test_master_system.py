@@ -15,6 +15,7 @@ import pytest
 from satfmu.plant import load_parameters
 from satfmu.ssp import Master, MasterError, load_case, read_csv, run_case
 
+from reference_data import load_snapshot
 from ssp_helpers import transposition_package
 
 METRIC_KEYS = ("base_pos_absmax_mm", "base_pos_extreme_mm", "base_att_absmax_deg", "base_att_extreme_deg",
@@ -42,11 +43,12 @@ def test_a_short_ffpd_run_completes_with_sound_metrics(ffpd_run):
         assert key in m, key
     assert (m["master"], m["fmi_version"], m["step_s"]) == ("jacobi", 2, 0.01)
     # the base starts at the desired pose; FF+PD keeps it within the whole mission's maxima
-    # (docs/reference-model.md §9.5: <= 0.06 mm, 0.06 deg; Table 4: 0.052 mm, 0.056 deg), and the first
-    # 2 s (measured 0.026 mm, 0.0048 deg) are already a measurable part of them
+    # (docs/reference-model.md §9.5: <= 0.06 mm, 0.06 deg; Table 4, tests/data/table4_snapshot.json: 0.052 mm,
+    # 0.056 deg), and the first 2 s (measured 0.026 mm, 0.0048 deg) are already a measurable part of them
+    mission = load_snapshot("table4")[0]["ffpd"]
     assert np.all(r.vector("plant.base.r")[0] == 0.0)
-    assert 0.005 < max(map(abs, m["base_pos_extreme_mm"])) < 0.052
-    assert 0.001 < max(map(abs, m["base_att_extreme_deg"])) < 0.056
+    assert 0.005 < max(map(abs, m["base_pos_extreme_mm"])) < max(map(abs, mission["base_pos_extreme_mm"]))
+    assert 0.001 < max(map(abs, m["base_att_extreme_deg"])) < max(map(abs, mission["base_att_extreme_deg"]))
     # thrusters push only and stay far below their 5 N; wheels below their 4 N m
     assert 0 < m["peak_thrust_N"] < 5.0 and 0 < m["peak_wheel_torque_Nm"] < 4.0
     F = np.column_stack([r[f"controller.thruster.F[{i}]"] for i in range(1, 13)])
