@@ -170,3 +170,25 @@ def test_the_channels_refuse_a_plant_with_feedthrough(params):
     leaky = BasePlant(rigid.A, rigid.B, rigid.C, D)
     raises_one_line(AnalysisError, "the loop has a direct feedthrough; the channels need a strictly proper plant",
                     mimo_loops, leaky, Kp, Kd, None)
+
+
+# -- the Monte Carlo campaign: replaying a run, a TOML file nested too deep ---------------------------
+
+def test_a_replay_names_the_campaigns_methods():
+    from satfmu.analysis.montecarlo.campaign import Campaign, CampaignError
+    from satfmu.analysis.montecarlo.execution import replay
+    campaign = Campaign.from_dict({"methods": ["ffpd", "pd"]}, "c.json")
+    raises_one_line(CampaignError, "method 'backstepping' is not one of the campaign's (ffpd, pd)", replay, campaign,
+                    0, "backstepping")
+
+
+@pytest.mark.parametrize("depth, words", [
+    (5000, "not valid TOML: arrays and tables nested too deep"),              # deeper than the TOML parser goes
+    (40, "a[0][0][0]"),                                                       # deeper than a campaign may nest
+])
+def test_a_campaign_file_nested_too_deep_is_named(tmp_path, depth, words):
+    from satfmu.analysis.montecarlo.campaign import Campaign, CampaignError
+    path = tmp_path / "deep.toml"
+    path.write_text("a = " + "[" * depth + "]" * depth + "\n")
+    msg = raises_one_line(CampaignError, f"{path}: {words}", Campaign.from_file, path)
+    assert depth > 1000 or msg.endswith(": arrays and objects nested deeper than 32 levels"), msg
