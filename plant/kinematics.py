@@ -16,7 +16,20 @@ from .rotations import cross, matrix_to_euler_zyx, rot_x, rot_z
 
 
 def dh_transform(q: float, a: float, alpha: float, d: float, offset: float) -> tuple[np.ndarray, np.ndarray]:
-    """(R, p) of ^{i-1}T_i for one standard D-H row."""
+    """(R, p) of ^{i-1}T_i for one standard D-H row.
+
+    Parameters
+    ----------
+    q : float
+        The joint angle (rad).
+    a, alpha, d, offset : float
+        The row's link length (m), twist (rad), offset (m) and joint angle offset (rad).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (R, p).
+    """
     theta = q + offset
     R = rot_z(theta) @ rot_x(alpha)
     p = np.array([a * math.cos(theta), a * math.sin(theta), d])
@@ -49,6 +62,15 @@ def chain_frames(chain: Chain, r_base: np.ndarray, R_base: np.ndarray, q: np.nda
 
 @dataclass
 class Pose:
+    """A rigid transform: rotation R (3x3) and position p (3), of a frame in its parent's.
+
+    Parameters
+    ----------
+    R : numpy.ndarray
+        The rotation (3x3).
+    p : numpy.ndarray
+        The position (3).
+    """
     R: np.ndarray
     p: np.ndarray
 
