@@ -53,6 +53,19 @@ class Row:
 
 @dataclass(frozen=True)
 class Chain:
+    """One kinematic chain (an arm) mounted on the base: its mount and its D-H rows.
+
+    Parameters
+    ----------
+    name : str
+        The chain's name.
+    mount_position : numpy.ndarray
+        The origin of the chain's frame {0} in the base frame (m).
+    mount_rotation : numpy.ndarray
+        R_base,mount (3x3).
+    rows : tuple of Row
+        The D-H rows, base to tip.
+    """
     name: str
     mount_position: np.ndarray   # origin of the chain's frame {0} in the base frame
     mount_rotation: np.ndarray   # R_base,mount
@@ -160,6 +173,20 @@ def spatial_inertia_about(body_mass: float, com: np.ndarray, inertia_com: np.nda
 
     Maps [a_ref; alpha] to [F; tau_ref] for a rigid motion: F = m (a_ref + alpha x c) and
     tau_ref = c x F + I_c alpha (velocity terms aside), with c the CoM relative to the point.
+
+    Parameters
+    ----------
+    body_mass : float
+        The body's mass (kg).
+    com : numpy.ndarray
+        c, the CoM relative to the reference point (m).
+    inertia_com : numpy.ndarray
+        I_c, the inertia about the CoM (3x3, inertial axes).
+
+    Returns
+    -------
+    numpy.ndarray
+        The 6x6 spatial inertia.
     """
     S = skew(com)
     M = np.zeros((6, 6))

@@ -30,7 +30,17 @@ from .rotations import cross
 
 @dataclass
 class BaseMotion:
-    """Pose, twist and acceleration of the base (inertial frame, at the base CoM)."""
+    """Pose, twist and acceleration of the base (inertial frame, at the base CoM).
+
+    Parameters
+    ----------
+    r, R : numpy.ndarray, optional
+        The base position and rotation (default origin, identity).
+    v, w : numpy.ndarray, optional
+        The velocity and angular velocity (default zero).
+    a, alpha : numpy.ndarray, optional
+        The acceleration and angular acceleration (default zero).
+    """
     r: np.ndarray = field(default_factory=lambda: np.zeros(3))
     R: np.ndarray = field(default_factory=lambda: np.eye(3))
     v: np.ndarray = field(default_factory=lambda: np.zeros(3))

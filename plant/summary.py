@@ -33,6 +33,19 @@ def wrist_reach(model: CombinedSystem, position, euler_zyx) -> float:
 
 
 def summary(model: CombinedSystem) -> dict:
+    """The facts of ``satfmu model`` about a model: masses, payload ratios, system CoM and composite inertia at t = 0, Arm-a's reach along the mission.
+
+    Parameters
+    ----------
+    model : CombinedSystem
+        The model.
+
+    Returns
+    -------
+    dict
+        ``mass_kg``, ``payload_ratio``, ``system_com_t0_in_base_m``, the composite inertia and its
+        eigenvalues, ``arm_a_reach`` and the rest of the keys :func:`format_summary` reads.
+    """
     p = model.params
     q0 = initial_joints(model)
     zero3, eye3 = np.zeros(3), np.eye(3)
@@ -69,6 +82,18 @@ def summary(model: CombinedSystem) -> dict:
 
 
 def format_summary(s: dict) -> str:
+    """The text ``satfmu model`` prints for a :func:`summary`.
+
+    Parameters
+    ----------
+    s : dict
+        :func:`summary`'s result.
+
+    Returns
+    -------
+    str
+        The lines of the text.
+    """
     mass, ratio, reach = s["mass_kg"], s["payload_ratio"], s["arm_a_reach"]
     H = np.array(s["composite_inertia_t0_about_base_com"])
     lines = [

@@ -157,12 +157,46 @@ class Case:
 
 
 def check_fmi(fmi: int) -> int:
+    """An FMI version the FMUs are built for (2 or 3), checked.
+
+    Parameters
+    ----------
+    fmi : int
+        The version.
+
+    Returns
+    -------
+    int
+        `fmi`.
+
+    Raises
+    ------
+    ParameterError
+        When `fmi` is not 2 or 3.
+    """
     if fmi not in FMI_VERSIONS:
         raise ParameterError(f"FMI version must be 2 or 3, got {fmi!r}")
     return fmi
 
 
 def check_controller(controller: str) -> str:
+    """A controller FMU's name (``c`` or ``python``), checked.
+
+    Parameters
+    ----------
+    controller : str
+        The name.
+
+    Returns
+    -------
+    str
+        `controller`.
+
+    Raises
+    ------
+    ParameterError
+        When `controller` is not one of :data:`CONTROLLERS`.
+    """
     if controller not in CONTROLLERS:
         raise ParameterError(f"controller must be one of {', '.join(CONTROLLERS)} (c = the native C FMU, "
                          f"python = the pythonfmu FMU), got {controller!r}")

@@ -103,7 +103,20 @@ def status_label(status: int) -> str:
 
 
 def status_name(fmi: int, status: int) -> str:
-    """An FMI status code as the standard names it in FMI ``fmi``: ``fmi2Error``, ``fmi3OK``, ..."""
+    """An FMI status code as the standard names it in FMI ``fmi``: ``fmi2Error``, ``fmi3OK``, ...
+
+    Parameters
+    ----------
+    fmi : int
+        The FMI version, 2 or 3.
+    status : int
+        The status code.
+
+    Returns
+    -------
+    str
+        The status's name.
+    """
     return f"fmi{fmi}{status_label(status)}"
 
 

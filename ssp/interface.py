@@ -99,7 +99,19 @@ def interface_of(system: SystemDescription, component: str) -> Interface:
 
 @dataclass(frozen=True)
 class ModelInfo:
-    """What an FMU says it is (modelDescription.xml)."""
+    """What an FMU says it is (modelDescription.xml).
+
+    Parameters
+    ----------
+    name : str
+        The model name.
+    fmi_version : str
+        The FMI version the FMU declares.
+    generation_tool : str or None
+        The tool that generated it.
+    path : str
+        The FMU file.
+    """
     name: str
     fmi_version: str
     generation_tool: str | None
@@ -255,7 +267,26 @@ _READER_IGNORED = re.compile(r"component '(?P<comp>[^']*)' has no variable '(?P<
 def check_components(system: SystemDescription, replace: dict[str, str | Path] | None = None) -> dict[str, FmuCheck]:
     """Every component of a system: those of ``replace`` (component -> FMU file) by :func:`use_fmu`, the
     others as read (the reader has applied the bindings their FMU has and put the others in the
-    system's warnings): the interface holds, and what was not applied is said once, by :meth:`FmuCheck.warnings`."""
+    system's warnings): the interface holds, and what was not applied is said once, by :meth:`FmuCheck.warnings`.
+
+    Parameters
+    ----------
+    system : SystemDescription
+        The system read from the package.
+    replace : dict, optional
+        Component name -> FMU file to use instead (``--fmu``).
+
+    Returns
+    -------
+    dict of str to FmuCheck
+        The check of every component.
+
+    Raises
+    ------
+    InterfaceError
+        When `replace` names a component the system does not have, or an FMU does not fit its
+        component's interface.
+    """
     replace = dict(replace or {})
     names = [c.name for c in system.components]
     unknown = sorted(set(replace) - set(names))

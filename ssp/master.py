@@ -89,7 +89,13 @@ class MasterError(FMUError):
 
 
 class MasterTimeout(MasterError):
-    """A run took longer than the ``timeout`` it was given; ``.result`` holds the steps done."""
+    """A run took longer than the ``timeout`` it was given; ``.result`` holds the steps done.
+
+    Parameters
+    ----------
+    message, component, variable, time, status, result
+        As for :class:`MasterError`.
+    """
 
 
 class _Failure(Exception):
@@ -828,7 +834,18 @@ _SWEPT: set = set()
 def private_tmp(kind: str) -> Path:
     """A new private temporary folder (mkdtemp: mode 0700) named after this process,
     ``satfmu_<kind>_pid<pid>-...``; the first one of a process in a temp dir sweeps the folders
-    that killed processes left there (:func:`sweep_stale_tmp`)."""
+    that killed processes left there (:func:`sweep_stale_tmp`).
+
+    Parameters
+    ----------
+    kind : str
+        What the folder is for, in its name.
+
+    Returns
+    -------
+    Path
+        The new folder.
+    """
     root = tempfile.gettempdir()
     if root not in _SWEPT:
         _SWEPT.add(root)

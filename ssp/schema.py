@@ -36,7 +36,20 @@ def _schema(filename: str) -> etree.XMLSchema:
 
 
 def validate_tree(root: etree._Element, label: str) -> list[str]:
-    """Problems of one SSP XML document (empty list = valid)."""
+    """Problems of one SSP XML document (empty list = valid).
+
+    Parameters
+    ----------
+    root : lxml.etree._Element
+        The document's root element.
+    label : str
+        The document's name, for the messages.
+
+    Returns
+    -------
+    list of str
+        One message per problem.
+    """
     qname = etree.QName(root)
     key = (qname.namespace, qname.localname)
     if key not in _SCHEMAS:
@@ -48,7 +61,18 @@ def validate_tree(root: etree._Element, label: str) -> list[str]:
 
 
 def validate_ssp(path: str | Path) -> list[str]:
-    """Schema problems of every .ssd, .ssv and .ssm in an .ssp archive or directory, or of one file."""
+    """Schema problems of every .ssd, .ssv and .ssm in an .ssp archive or directory, or of one file.
+
+    Parameters
+    ----------
+    path : str or Path
+        An .ssp archive, a package folder, or one .ssd/.ssv/.ssm/.ssb file.
+
+    Returns
+    -------
+    list of str
+        One message per problem (empty = valid).
+    """
     path = Path(path)
     problems: list[str] = []
     suffixes = (".ssd", ".ssv", ".ssm", ".ssb")

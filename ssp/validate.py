@@ -141,6 +141,24 @@ def validate_fmu_file(path: Path, stop: float = 0.1, step: float | None = None) 
 
 def validate_path(path: str | Path, stop: float = 1.0, step: float | None = None,
                   all_variants: bool = False) -> list[Report]:
+    """The reports of ``satfmu validate PATH``: an FMU, an .ssp or .ssd package, or every .ssp and .fmu below a folder.
+
+    Parameters
+    ----------
+    path : str or Path
+        What to validate.
+    stop : float, optional
+        The stop time of the short runs (s, default 1; at most 0.1 for a single FMU).
+    step : float, optional
+        The communication step; default the package's.
+    all_variants : bool, optional
+        Run every .ssd variant of a package, not only the default (default False).
+
+    Returns
+    -------
+    list of Report
+        One report per FMU or package; a path that cannot be validated gives one failing report.
+    """
     path = Path(path)
     if not path.exists():
         r = Report(path)
