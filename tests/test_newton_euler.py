@@ -49,8 +49,9 @@ def _raw_bodies_at_t0():
     T = _raw_frame(b["mount_euler_xyz_deg"], b["mount_position"])
     q_b = mission["arm_b_initial_deg"]
     for seg in range(b["segments"]):
+        pitch, yaw = (b["pitch_row"], b["cross"], q_b[2 * seg]), (b["yaw_row"], b["link"], q_b[2 * seg + 1])
         for _ in range(b["joints_per_segment"]):
-            for row, body, q in ((b["pitch_row"], b["cross"], q_b[2 * seg]), (b["yaw_row"], b["link"], q_b[2 * seg + 1])):
+            for row, body, q in (pitch, yaw):
                 T = T @ _raw_dh(q, row)
                 placed.append((body, T))
     placed.append((b["camera"], T))

@@ -7,7 +7,10 @@ import sys
 import numpy as np
 import pytest
 
+from satfmu.plant import kinematics as kin
 from satfmu.plant.parameters import REFERENCE_FILE, ParameterError, load_parameters, reference_dict
+
+from reference_data import ARM_A_FINAL_DEG, ARM_B_FINAL_DEG
 
 
 def test_reference_set_loads_with_radians_and_unit_axes():
@@ -131,7 +134,7 @@ def test_cli_model_reports_a_bad_file_and_exits_2(tmp_path):
     assert "base.mass: must be > 0, got -2000.0" in proc.stderr
 
 
-def test_cli_model_json_summary():
+def test_cli_model_json_summary(model, q0):
     proc = subprocess.run([sys.executable, "-m", "satfmu.cli", "model", "--json"],
                           capture_output=True, text=True, check=True)
     s = json.loads(proc.stdout)
@@ -139,9 +142,19 @@ def test_cli_model_json_summary():
     assert s["mass_kg"]["total"] == pytest.approx(raw_total_mass(), abs=1e-9)
     assert s["payload_ratio"]["target_to_base"] == pytest.approx(raw["target"]["mass"] / raw["base"]["mass"],
                                                                  abs=1e-12)
-    # docs/reference-model.md §9.2: shoulder-to-wrist grows from 1.79 m to 2.30 m of 3.0 m
-    assert s["arm_a_reach"]["initial_m"] == pytest.approx(1.79, abs=0.005)
-    assert s["arm_a_reach"]["final_m"] == pytest.approx(2.30, abs=0.005)
+    # docs/reference-model.md §9.2: shoulder-to-wrist grows from 1.79 m to 2.30 m of 3.0 m. The summary solves
+    # it from the target's poses; here forward kinematics of the joints gives it, shoulder = frame {1}'s origin
+    # (axes 1-2-3 meet), wrist = frame {5}'s (axes 5-6-7). At t = 0 the file's angles, printed to 1e-6 deg, move
+    # the wrist by at most 2.1e-7 m (test_kinematics.py; measured 8e-9); at tf the plan snapshot's angles
+    # (1e-9 deg on 7 joints at <= 3.4 m: 4.2e-10 m; measured 0)
+    def reach(q):
+        frames = kin.chain_frames(model.arm_a, np.zeros(3), np.eye(3), q)
+        return np.linalg.norm(frames.p[5] - frames.p[1])
+
+    assert s["arm_a_reach"]["initial_m"] == pytest.approx(reach(q0), abs=3e-7)
+    assert s["arm_a_reach"]["final_m"] == pytest.approx(reach(np.radians(ARM_A_FINAL_DEG + ARM_B_FINAL_DEG)), abs=1e-9)
     assert s["arm_a_reach"]["reachable"] is True
-    # docs/reference-model.md §9.2: manipulability w(0) = 3.581
-    assert s["arm_a_manipulability_t0"] == pytest.approx(3.581, abs=5e-4)
+    # docs/reference-model.md §9.2: manipulability w(0) = 3.581, sqrt(det J J^T) there, here the product of J's
+    # singular values (J against finite differences: test_kinematics.py); measured 2.7e-15 apart, held to 1e-13
+    J = kin.arm_a_tip_jacobian(model, np.zeros(3), np.eye(3), q0)
+    assert s["arm_a_manipulability_t0"] == pytest.approx(np.prod(np.linalg.svd(J, compute_uv=False)), abs=1e-13)
