@@ -12,6 +12,9 @@ every thruster at a bias inside the range (default Fmax/2); the reference
 layout's pairs cancel, so the bias exerts no net wrench and the base stays at
 rest. The thrust enters the dynamics linearly, so the slope at the bias is the
 slope for any thrust in (0, Fmax).
+
+It is one module because its parts address the one FMU through the same variable names and
+operating point: the linearisation and the runs that check it must agree on both.
 """
 from __future__ import annotations
 

@@ -14,7 +14,8 @@ know about it, in the manner of ``plant/parameters.py``'s ``_param(kind, key)``:
 * its field of the C struct ``satctl_settings`` (``controller/ccontroller.py`` ``settings_struct``).
 
 The values are in SI units and radians. This module imports no SciPy: the controller FMUs'
-runtime uses it.
+runtime uses it. It is one module because it is the one declaration of every setting: the
+fields, the :func:`_setting` helpers that declare them and the checks those declarations carry.
 """
 from __future__ import annotations
 

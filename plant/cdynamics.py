@@ -16,6 +16,9 @@ costs a few microseconds of Python on top of the C time.
 :func:`param_fields` is the one mapping from a :class:`Parameters` set to the
 C ``sat_params`` fields (by their C path, e.g. ``arm_a_link[6].inertia[8]``);
 :func:`to_sat_params` fills the ctypes struct from it.
+
+It is one module because it is one binding: the ctypes mirrors of the C structs, the library's
+function signatures and :class:`CoreModel`'s calls change together with ``satdyn.h``.
 """
 from __future__ import annotations
 
