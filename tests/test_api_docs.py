@@ -1,7 +1,9 @@
 """The public API has numpydoc docstrings; a long module says why it is one module (issue 15).
 
 The public names are those the packages' ``__init__.py`` export (their ``__all__``, else the names
-they import). Each callable's own docstring (a class's, not an inherited one) has
+they import), and the functions and classes one module imports from another (``from M import name``
+anywhere in a module of the source folders below, relative or absolute, at the top or inside a
+function; not underscore names, not submodules). Each callable's own docstring (a class's, not an inherited one) has
 
 * a ``Parameters`` section naming every parameter when it takes any (a class: its ``__init__``'s,
   unless that is inherited from a built-in such as ``Exception``);
@@ -134,7 +136,56 @@ def satfmu_errors_raised(fn) -> set[str]:
     return found
 
 
+def module_name(path: Path) -> str:
+    """The installed name of a source file: ``plant/x.py`` -> ``satfmu.plant.x`` (a package: its folder's)."""
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    if parts[0] != "satfmu":
+        parts.insert(0, "satfmu")
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def source_modules() -> dict[str, Path]:
+    """Installed module name -> source file, for every Python file of :data:`MODULE_GLOBS`."""
+    return {module_name(p): p for p in sorted({p for pattern in MODULE_GLOBS for p in ROOT.glob(pattern)})}
+
+
+def imported_names(tree: ast.AST, importer: str, is_package: bool) -> set[tuple[str, str]]:
+    """(module, name) of every ``from module import name`` of a module's syntax tree, relative imports
+    resolved against ``importer`` (a package's own name when ``is_package``); satfmu's modules only."""
+    here = importer.split(".") if is_package else importer.split(".")[:-1]
+    found = set()
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.ImportFrom):
+            continue
+        if node.level:
+            base = here[:len(here) - (node.level - 1)]
+            module = ".".join(base + ([node.module] if node.module else []))
+        else:
+            module = node.module or ""
+        if module == "satfmu" or module.startswith("satfmu."):
+            found.update((module, alias.name) for alias in node.names)
+    return found
+
+
+def cross_module_callables() -> list[tuple[str, object]]:
+    """The satfmu functions and classes one source module imports from another, by defining module."""
+    modules = source_modules()
+    out = {}
+    for importer, path in modules.items():
+        for module, name in imported_names(ast.parse(path.read_text()), importer, path.name == "__init__.py"):
+            if name.startswith("_") or f"{module}.{name}" in modules:      # private, or a submodule
+                continue
+            obj = getattr(importlib.import_module(module), name)
+            if ((inspect.isclass(obj) or inspect.isfunction(obj)) and obj.__module__.startswith("satfmu")
+                    and obj.__module__ != importer):
+                out[f"{obj.__module__}.{obj.__qualname__}"] = obj
+    return sorted(out.items())
+
+
 API = public_callables()
+CROSS = [(name, obj) for name, obj in cross_module_callables() if all(obj is not o for _, o in API)]
 
 
 def test_the_api_is_found():
@@ -145,8 +196,32 @@ def test_the_api_is_found():
     assert len(API) >= 40
 
 
+def test_the_cross_module_names_are_found():
+    names = {name for name, _ in CROSS}
+    # a relative import at the top (plant_fmu: from .channels import BasePlant), an absolute one
+    # inside a function (plant_fmu.mission_plan: from satfmu.controller.ik import ...), a class
+    # imported from a module of fmu_src/, a helper of satfmu/
+    assert {"satfmu.analysis.channels.BasePlant", "satfmu.controller.ik.CoreKinematics",
+            "satfmu.plant.parameters.read_text_file", "satfmu.ssp.results.plan_rows",
+            "satfmu.fmu_src.fmu_build.CSources", "satfmu.build.ensure_built"} <= names
+    # exported names are checked once, with the API; private names and submodules are not in it
+    assert "satfmu.plant.parameters.load_parameters" not in names
+    assert not any(name.rsplit(".", 1)[1].startswith("_") for name in names)
+    assert len(CROSS) >= 100
+
+
 @pytest.mark.parametrize("name, obj", API, ids=[n for n, _ in API])
 def test_public_docstring_is_numpydoc(name, obj):
+    check_numpydoc(name, obj)
+
+
+@pytest.mark.parametrize("name, obj", CROSS, ids=[n for n, _ in CROSS])
+def test_cross_module_docstring_is_numpydoc(name, obj):
+    check_numpydoc(name, obj)
+
+
+def check_numpydoc(name: str, obj) -> None:
+    """The docstring checks of the module docstring, on one function or class."""
     doc = own_doc(obj)
     assert doc and doc.strip(), f"{name}: no docstring"
     found = sections(doc)
@@ -167,8 +242,7 @@ def test_public_docstring_is_numpydoc(name, obj):
 
 
 def long_modules() -> list[Path]:
-    files = sorted({p for pattern in MODULE_GLOBS for p in ROOT.glob(pattern)})
-    return [p for p in files if len(p.read_text().splitlines()) > LONG_MODULE]
+    return [p for p in sorted(source_modules().values()) if len(p.read_text().splitlines()) > LONG_MODULE]
 
 
 def test_long_modules_are_found():
@@ -217,3 +291,12 @@ def test_the_checks_catch_their_slips():
     from satfmu.plant import parameters
     assert satfmu_errors_raised(parameters.load_parameters) == {"ParameterError"}
     assert parameter_names(SatfmuError) == []
+    # relative imports resolve against the importer's package (a package's __init__: itself)
+    tree = ast.parse("from ..errors import AnalysisError\nfrom .channels import CHANNELS\n"
+                     "def f():\n    from satfmu.plant import cdynamics\nfrom numpy import pi\n")
+    assert imported_names(tree, "satfmu.analysis.plant_fmu", False) == {
+        ("satfmu.errors", "AnalysisError"), ("satfmu.analysis.channels", "CHANNELS"), ("satfmu.plant", "cdynamics")}
+    assert imported_names(ast.parse("from .ik import DualArmIK"), "satfmu.controller", True) == {
+        ("satfmu.controller.ik", "DualArmIK")}
+    assert module_name(ROOT / "analysis" / "montecarlo" / "__init__.py") == "satfmu.analysis.montecarlo"
+    assert module_name(ROOT / "satfmu" / "build.py") == "satfmu.build"
