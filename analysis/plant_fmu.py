@@ -121,7 +121,10 @@ class OperatingPoint:
         for name in ("q", "qd", "qdd"):
             v = np.asarray(getattr(self, name), dtype=float)
             if v.ndim != 1 or not np.all(np.isfinite(v)):
-                raise AnalysisError(f"operating point {name}: expected a finite vector, got {getattr(self, name)!r}")
+                given = np.asarray(getattr(self, name))
+                text = repr(given.tolist())
+                raise AnalysisError(f"operating point {name}: expected a finite vector, got shape {given.shape}: "
+                                    f"{text if len(text) <= 80 else text[:77] + '...'}")
             object.__setattr__(self, name, v)
         if not 0.0 < self.thrust_bias_fraction < 1.0:
             raise AnalysisError(f"thrust_bias_fraction: must be in (0, 1), got {self.thrust_bias_fraction!r}")

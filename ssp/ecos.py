@@ -220,6 +220,8 @@ def run_ecos_fmu(fmu: str | Path, record: list[str], step: float, stop: float, s
     ecospy = _ecospy()
     n = _steps(start_time, stop, step)
     fmu = Path(fmu).resolve()
+    if fmu.is_file() and not zipfile.is_zipfile(fmu):   # Ecos's loader crashes the process on such a file
+        raise EcosError(f"{fmu}: not an FMU (not a zip archive)")
     typed = _typed_start(fmu, start or {})
     log = _EcosLog({str(fmu): instance})
     with log.captured():

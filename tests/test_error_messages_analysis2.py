@@ -121,10 +121,13 @@ def test_the_plant_fmu_path_names_the_fmi_version(tmp_path):
 
 def test_an_operating_point_names_its_bad_entries():
     z = np.zeros(17)
-    raises_one_line(AnalysisError, "operating point qd: expected a finite vector, got [0.0, nan]", OperatingPoint,
-                    0.0, z, [0.0, float("nan")], z)
-    raises_one_line(AnalysisError, "operating point q: expected a finite vector, got [[0.0], [0.0]]",
+    raises_one_line(AnalysisError, "operating point qd: expected a finite vector, got shape (2,): [0.0, nan]",
+                    OperatingPoint, 0.0, z, [0.0, float("nan")], z)
+    raises_one_line(AnalysisError, "operating point q: expected a finite vector, got shape (2, 1): [[0.0], [0.0]]",
                     OperatingPoint, 0.0, [[0.0], [0.0]], z, z)
+    # a 2-D numpy array: still one line (its repr would span two)
+    raises_one_line(AnalysisError, "operating point q: expected a finite vector, got shape (2, 3): [[1.0, 1.0, 1.0], "
+                    "[1.0, 1.0, 1.0]]", OperatingPoint, 0.0, np.ones((2, 3)), z, z)
     raises_one_line(AnalysisError, "thrust_bias_fraction: must be in (0, 1), got 1.0", OperatingPoint, 0.0, z, z, z,
                     1.0)
     short = OperatingPoint(0.0, np.zeros(7), np.zeros(7), np.zeros(7))

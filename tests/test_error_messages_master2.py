@@ -111,6 +111,13 @@ def test_ecos_names_an_fmu_it_cannot_find(ecos, tmp_path):
     assert all(line.startswith("  Ecos: ") for line in lines[1:]), lines
 
 
+def test_ecos_refuses_a_file_that_is_not_an_fmu_before_its_loader_crashes(ecos, tmp_path):
+    """Ecos's loader ends the process (SIGSEGV) on a file that is not a zip archive: the runner refuses it."""
+    bogus = tmp_path / "Bogus.fmu"
+    bogus.write_text("not a zip")
+    assert _ecos_error(fmu=str(bogus), record=["x"]) == [f"EcosError: {bogus.resolve()}: not an FMU (not a zip archive)"]
+
+
 def test_ecos_names_a_package_its_loader_cannot_read(ecos, tmp_path):
     """A sub-system: our reader flattens it, Ecos's loader looks for the top level's components only."""
     sub = ('<ssd:System name="sub"><ssd:Connectors>'
