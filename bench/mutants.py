@@ -65,9 +65,7 @@ MUTANTS: tuple[Mutant, ...] = (
     Mutant("master: inputs not re-sorted by source", "ssp/master.py",
            "order = sorted(range(len(s.in_src)), key=lambda i: s.in_src[i])",
            "order = list(range(len(s.in_src)))",
-           ("tests/test_master_couplings.py", "tests/test_master.py"),
-           equivalent="the sort only lets contiguous sources skip the gather: without it the inputs are "
-                      "gathered by index, the same values (a slower path, not a different result)"),
+           ("tests/test_master_couplings.py",)),      # the values stay right; the in-place slice is lost
     # -- the controller's frame change (controller/base_controller.py) ---------------------------
     Mutant("controller: body wrench with R instead of R^T (Python reference)", "controller/base_controller.py",
            "body = u.reshape(2, 3) @ R ", "body = u.reshape(2, 3) @ R.T ",

@@ -89,3 +89,20 @@ def test_the_recursions_are_far_enough_apart_to_tell_the_couplings_apart():
     finally:
         OFFSET_X = saved
     assert np.max(np.abs(gs - flipped)) > 1e-4
+
+
+@pytest.mark.parametrize("loop", LOOPS)
+def test_contiguous_sources_reach_the_fmu_as_one_slice_whatever_the_listing_order(loop):
+    """The master orders a component's inputs by their sources, so that inputs fed by consecutive outputs
+    (S's x and v from A's x and v) are set from the output vector in place, without a gather, also when
+    the SSD lists those connections the other way round. (The values are the same either way - the
+    recursion test above - but the gather costs a copy per step in the hot loop.)"""
+    from satfmu.ssp.master_loop import IN_CONTIGUOUS
+
+    f = synthetic_fmus()
+    cons = [Connection("A", "v", "S", "v"), Connection("A", "x", "S", "x"), Connection("S", "F", "B", "F")]
+    comps = [Component("A", "A", f["mass"]), Component("S", "S", f["spring"]), Component("B", "B", f["mass"])]
+    with Master(SystemDescription("listed", comps, cons, 0.0, 10 * H, H), loop=loop) as m:
+        m.run(progress=False)
+        modes = {s.name: s.kernel.in_mode for s in m._slots}
+    assert modes["S"] == IN_CONTIGUOUS and modes["B"] == IN_CONTIGUOUS
