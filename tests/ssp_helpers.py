@@ -239,3 +239,22 @@ def with_parameter_value(package: Path, member: str, name: str, value: float, ou
                 data = etree.tostring(root, xml_declaration=True, encoding="UTF-8")
             dst.writestr(info, data)
     return out
+
+
+def nested_package(path: Path) -> Path:
+    """The oscillator with the spring inside a sub-system ``sub`` (connectors ``xin``, ``Fout``): our reader
+    flattens it to components ``sub.spring`` and ``mass``; importers that read flat systems only refuse it."""
+    sub = ('<ssd:System name="sub"><ssd:Connectors>'
+           '<ssd:Connector name="xin" kind="input"><ssc:Real/></ssd:Connector>'
+           '<ssd:Connector name="Fout" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>'
+           '<ssd:Elements><ssd:Component name="spring" source="resources/SatfmuTestSpring.fmu">'
+           + SPRING_CONNECTORS + '</ssd:Component></ssd:Elements><ssd:Connections>'
+           '<ssd:Connection startConnector="xin" endElement="spring" endConnector="x"/>'
+           '<ssd:Connection startElement="spring" startConnector="F" endConnector="Fout"/>'
+           '</ssd:Connections></ssd:System>')
+    mass = '<ssd:Component name="mass" source="resources/SatfmuTestMass.fmu">' + MASS_CONNECTORS + '</ssd:Component>'
+    body = ('<ssd:System name="top"><ssd:Elements>' + sub + mass + '</ssd:Elements><ssd:Connections>'
+            '<ssd:Connection startElement="mass" startConnector="x" endElement="sub" endConnector="xin"/>'
+            '<ssd:Connection startElement="sub" startConnector="Fout" endElement="mass" endConnector="F"/>'
+            '</ssd:Connections></ssd:System>')
+    return write_package(path, {"SystemStructure.ssd": ssd(body)})

@@ -19,7 +19,7 @@ from satfmu.ssp.master import Master, MasterError
 from satfmu.ssp.reader import read_ssp
 from satfmu.ssp.system import Connection
 
-from ssp_helpers import MASS_CONNECTORS, SPRING_CONNECTORS, oscillator_system, ssd, write_package
+from ssp_helpers import nested_package, oscillator_system, ssd, write_package
 
 from test_error_messages_helpers import raises_one_line
 
@@ -131,20 +131,7 @@ def test_libcosim_names_a_missing_step_and_unknown_recordings(tmp_path, package)
 
 def test_libcosim_names_a_variant_it_cannot_load(tmp_path):
     """A sub-system: our reader flattens it, libcosim reads flat systems only."""
-    sub = ('<ssd:System name="sub"><ssd:Connectors>'
-           '<ssd:Connector name="xin" kind="input"><ssc:Real/></ssd:Connector>'
-           '<ssd:Connector name="Fout" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>'
-           '<ssd:Elements><ssd:Component name="spring" source="resources/SatfmuTestSpring.fmu">'
-           + SPRING_CONNECTORS + '</ssd:Component></ssd:Elements><ssd:Connections>'
-           '<ssd:Connection startConnector="xin" endElement="spring" endConnector="x"/>'
-           '<ssd:Connection startElement="spring" startConnector="F" endConnector="Fout"/>'
-           '</ssd:Connections></ssd:System>')
-    mass = '<ssd:Component name="mass" source="resources/SatfmuTestMass.fmu">' + MASS_CONNECTORS + '</ssd:Component>'
-    body = ('<ssd:System name="top"><ssd:Elements>' + sub + mass + '</ssd:Elements><ssd:Connections>'
-            '<ssd:Connection startElement="mass" startConnector="x" endElement="sub" endConnector="xin"/>'
-            '<ssd:Connection startElement="sub" startConnector="Fout" endElement="mass" endConnector="F"/>'
-            '</ssd:Connections></ssd:System>')
-    pkg = write_package(tmp_path / "nested.ssp", {"SystemStructure.ssd": ssd(body)})
+    pkg = nested_package(tmp_path / "nested.ssp")
     assert [c.name for c in read_ssp(pkg).components] == ["sub.spring", "mass"]
     line = _libcosim_error(pkg, step="0.01", stop="0.1")
     assert line.startswith("LibcosimError: libcosim could not load SystemStructure.ssd: "), line

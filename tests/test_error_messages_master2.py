@@ -22,7 +22,7 @@ from satfmu.ssp.master import Master, MasterError
 from satfmu.ssp.reader import read_ssp
 from satfmu.ssp.system import Connection
 
-from ssp_helpers import MASS_CONNECTORS, SPRING_CONNECTORS, oscillator_system, ssd, write_package
+from ssp_helpers import nested_package, oscillator_system, ssd, write_package
 
 from test_error_messages_helpers import raises_one_line
 
@@ -120,20 +120,7 @@ def test_ecos_refuses_a_file_that_is_not_an_fmu_before_its_loader_crashes(ecos, 
 
 def test_ecos_names_a_package_its_loader_cannot_read(ecos, tmp_path):
     """A sub-system: our reader flattens it, Ecos's loader looks for the top level's components only."""
-    sub = ('<ssd:System name="sub"><ssd:Connectors>'
-           '<ssd:Connector name="xin" kind="input"><ssc:Real/></ssd:Connector>'
-           '<ssd:Connector name="Fout" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors>'
-           '<ssd:Elements><ssd:Component name="spring" source="resources/SatfmuTestSpring.fmu">'
-           + SPRING_CONNECTORS + '</ssd:Component></ssd:Elements><ssd:Connections>'
-           '<ssd:Connection startConnector="xin" endElement="spring" endConnector="x"/>'
-           '<ssd:Connection startElement="spring" startConnector="F" endConnector="Fout"/>'
-           '</ssd:Connections></ssd:System>')
-    mass = '<ssd:Component name="mass" source="resources/SatfmuTestMass.fmu">' + MASS_CONNECTORS + '</ssd:Component>'
-    body = ('<ssd:System name="top"><ssd:Elements>' + sub + mass + '</ssd:Elements><ssd:Connections>'
-            '<ssd:Connection startElement="mass" startConnector="x" endElement="sub" endConnector="xin"/>'
-            '<ssd:Connection startElement="sub" startConnector="Fout" endElement="mass" endConnector="F"/>'
-            '</ssd:Connections></ssd:System>')
-    pkg = write_package(tmp_path / "nested.ssp", {"SystemStructure.ssd": ssd(body)})
+    pkg = nested_package(tmp_path / "nested.ssp")
     lines = _ecos_error(ssp=str(pkg), record=["mass.x"])
     assert lines[0].startswith("EcosError: Ecos could not load SystemStructure.ssd: "), lines
     assert "mass" in lines[0] and all(line.startswith("  Ecos: ") for line in lines[1:]), lines
