@@ -43,7 +43,22 @@ def target_error(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def fig_target_trajectory(result, path, title: str | None = None) -> Path:
-    """Fig. 13: the target centroid's planned and simulated pose; ``title``: the run (its controller)."""
+    """Fig. 13: the target centroid's planned and simulated pose; ``title``: the run (its controller).
+
+    Parameters
+    ----------
+    result : satfmu.ssp.Result
+        The run.
+    path : str or Path
+        The PNG to write.
+    title : str or None
+        The run named in the suptitle (none when None).
+
+    Returns
+    -------
+    Path
+        The PNG written.
+    """
     fig, axes = _panels(1, 2, (11, 3.8), title)
     t = result.time
     rows = plan_rows(result)               # the plan the plant's joints follow at each instant
@@ -62,7 +77,22 @@ def fig_target_trajectory(result, path, title: str | None = None) -> Path:
 
 
 def fig_joint_angles(result, path, title: str | None = None) -> Path:
-    """Figs. 14-15: planned joint angles of Arm-a (7) and Arm-b (10 active); ``title``: the run."""
+    """Figs. 14-15: planned joint angles of Arm-a (7) and Arm-b (10 active); ``title``: the run.
+
+    Parameters
+    ----------
+    result : satfmu.ssp.Result
+        The run.
+    path : str or Path
+        The PNG to write.
+    title : str or None
+        The run named in the suptitle (none when None).
+
+    Returns
+    -------
+    Path
+        The PNG written.
+    """
     fig, axes = _panels(1, 2, (12, 3.9), title)
     t = result.time
     for i in range(7):
@@ -95,7 +125,22 @@ def _pose_grid(results: dict, labels: dict, series, titles, path) -> Path:
 
 
 def fig_base_deviation(results: dict, labels: dict, path) -> Path:
-    """Figs. 16, 20, 22: base position and attitude deviations, one line style per controller."""
+    """Figs. 16, 20, 22: base position and attitude deviations, one line style per controller.
+
+    Parameters
+    ----------
+    results : dict
+        Name -> :class:`satfmu.ssp.Result`, one line each.
+    labels : dict
+        Name -> the legend label of its line.
+    path : str or Path
+        The PNG to write.
+
+    Returns
+    -------
+    Path
+        The PNG written.
+    """
     return _pose_grid(results, labels, lambda res: (res.time, *base_deviation(res)),
                       [(f"base position, inertial {a}", f"base attitude about {a} (X-Y-Z Euler)") for a in AXES], path)
 
@@ -103,7 +148,22 @@ def fig_base_deviation(results: dict, labels: dict, path) -> Path:
 def fig_target_error(results: dict, labels: dict, path) -> Path:
     """Figs. 17, 21, 23: target centroid tracking errors against the plan the joints follow; one
     column per axis x, y, z: the Z-Y-X Euler errors (psi, theta, phi) are drawn reversed, phi (about
-    x) under x, as in the tables."""
+    x) under x, as in the tables.
+
+    Parameters
+    ----------
+    results : dict
+        Name -> :class:`satfmu.ssp.Result`, one line each.
+    labels : dict
+        Name -> the legend label of its line.
+    path : str or Path
+        The PNG to write.
+
+    Returns
+    -------
+    Path
+        The PNG written.
+    """
     def series(res):
         t, dp, de = target_error(res)
         return t, dp, de[:, ::-1]
@@ -119,7 +179,22 @@ PART_FORMULAS = {"base_translation": r"$r_b - r_d$", "base_rotation": r"$(R_b - 
 
 def fig_target_error_parts(result, path, title: str | None = None) -> Path:
     """The target centroid position error p_t - p_d and its three parts
-    (:func:`satfmu.ssp.results.target_error_parts`), one panel per inertial axis; ``title``: the case."""
+    (:func:`satfmu.ssp.results.target_error_parts`), one panel per inertial axis; ``title``: the case.
+
+    Parameters
+    ----------
+    result : satfmu.ssp.Result
+        The run.
+    path : str or Path
+        The PNG to write.
+    title : str or None
+        The run named in the suptitle (none when None).
+
+    Returns
+    -------
+    Path
+        The PNG written.
+    """
     parts = target_error_parts(result)
     fig, axes = _panels(1, 3, (13, 4.2), f"{title}: target position error" if title else None, sharex=True)
     for i, a in enumerate(AXES):
@@ -134,7 +209,22 @@ def fig_target_error_parts(result, path, title: str | None = None) -> Path:
 
 
 def fig_control(result, path, title: str | None = None) -> Path:
-    """Fig. 18: commanded force and torque, the feedforward part, and the wheels' torques; ``title``: the run."""
+    """Fig. 18: commanded force and torque, the feedforward part, and the wheels' torques; ``title``: the run.
+
+    Parameters
+    ----------
+    result : satfmu.ssp.Result
+        The run.
+    path : str or Path
+        The PNG to write.
+    title : str or None
+        The run named in the suptitle (none when None).
+
+    Returns
+    -------
+    Path
+        The PNG written.
+    """
     fig, axes = _panels(1, 3, (14, 3.9), title)
     t = result.time
     for i, a in enumerate(AXES):
@@ -155,7 +245,26 @@ def fig_control(result, path, title: str | None = None) -> Path:
 def fig_wheel_failure(failed, nominal, wheel: int, t_fail: float, path, window: float = 10.0) -> Path:
     """The wheel failure's transient: the plant's applied wheel torques and wheel speeds over the mission,
     and the base attitude of the failed run minus the nominal one around the failure (``window`` s each
-    side), the failure marked."""
+    side), the failure marked.
+
+    Parameters
+    ----------
+    failed, nominal : satfmu.ssp.Result
+        The run with the failing wheel and the one without.
+    wheel : int
+        The failing wheel's number.
+    t_fail : float
+        When it fails (s).
+    path : str or Path
+        The PNG to write.
+    window : float
+        The seconds shown each side of the failure.
+
+    Returns
+    -------
+    Path
+        The PNG written.
+    """
     fig, axes = _panels(1, 3, (14, 3.9))
     t = failed.time
     for k in range(4):
@@ -176,7 +285,20 @@ def fig_wheel_failure(failed, nominal, wheel: int, t_fail: float, path, window: 
 
 
 def snapshot_samples(result, times=(0, 12, 24, 36, 48, 60)):
-    """(t, r_base, R_base, q) at the given times from a result (base from the plant, joints from the plan)."""
+    """(t, r_base, R_base, q) at the given times from a result (base from the plant, joints from the plan).
+
+    Parameters
+    ----------
+    result : satfmu.ssp.Result
+        The run.
+    times : sequence of float
+        The sample times (s); a time no sample of the result falls on (within half a step) is left out.
+
+    Returns
+    -------
+    list of tuple
+        (t, r_base (3,), R_base (3, 3), q (17,)) per time kept.
+    """
     out = []
     rows = plan_rows(result)
     for t in times:

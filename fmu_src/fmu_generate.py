@@ -33,6 +33,31 @@ class Variable:
     initial: as declared in the modelDescription (None: the FMI default, see :func:`effective_initial`).
     derivative: for a state derivative, the value reference of its state.
     dependencies: for an output, the value references of the knowns it depends on (None: not declared).
+
+    Parameters
+    ----------
+    vr : int
+        The value reference, the variable's index in the C table (0 is ``time``).
+    name : str
+        The variable's name in the modelDescription.
+    type : str
+        ``Float64``, ``Int32`` or ``Boolean``.
+    causality, variability : str
+        The FMI causality and variability.
+    description : str or None
+        The modelDescription's description attribute.
+    initial : str or None
+        ``exact``, ``approx``, ``calculated`` or None (the FMI default).
+    start : float, int, bool or None
+        The start value.
+    unit, display_unit : str or None
+        The unit and display unit of a Float64 variable.
+    nominal : float or None
+        The nominal value of a Float64 variable.
+    derivative : int or None
+        For a state derivative, the value reference of its state.
+    dependencies : tuple of int or None
+        For an output, the value references of the knowns it depends on.
     """
     vr: int
     name: str
@@ -54,6 +79,25 @@ class Model:
     """What a modelDescription says about the model besides its variables.
 
     units: unit name -> (base-unit exponents, display units {name: factor}) for every unit used.
+
+    Parameters
+    ----------
+    name : str
+        The modelName.
+    identifier : str
+        The modelIdentifier (the name of the binary).
+    description : str
+        The model's description attribute.
+    token : str
+        The GUID (FMI 2) or instantiationToken (FMI 3), see :func:`instantiation_token`.
+    generator : str
+        The generationTool attribute.
+    units : mapping
+        Unit name -> (base-unit exponents, display units {name: factor}) for every unit used.
+    stop_time, step_size : float
+        The DefaultExperiment's stopTime and stepSize.
+    model_exchange : bool
+        Whether the FMU also declares Model Exchange.
     """
     name: str
     identifier: str
@@ -67,12 +111,29 @@ class Model:
 
 
 def time_variable() -> Variable:
-    """The independent variable, vr 0."""
+    """The independent variable, vr 0.
+
+    Returns
+    -------
+    Variable
+        ``time`` in seconds, causality independent.
+    """
     return Variable(0, "time", "Float64", "independent", "continuous", "simulation time", unit="s")
 
 
 def format_real(x: float) -> str:
-    """The shortest text that reads back as the same double."""
+    """The shortest text that reads back as the same double.
+
+    Parameters
+    ----------
+    x : float
+        A finite number.
+
+    Returns
+    -------
+    str
+        Its ``repr`` as a double.
+    """
     x = float(x)
     if not math.isfinite(x):
         raise ValueError(f"start value {x!r} is not finite")  # internal
@@ -80,6 +141,18 @@ def format_real(x: float) -> str:
 
 
 def c_string(s: str) -> str:
+    """A C string literal of a text, its backslashes and double quotes escaped.
+
+    Parameters
+    ----------
+    s : str
+        The text.
+
+    Returns
+    -------
+    str
+        The literal, in double quotes.
+    """
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
@@ -130,7 +203,13 @@ _C_INITIAL = {None: "InitialNone", "exact": "InitialExact", "approx": "InitialAp
 
 
 def check_variables(variables: list[Variable]) -> None:
-    """Value references 0..n-1 in order (vr 0 = time), unique names, known types."""
+    """Value references 0..n-1 in order (vr 0 = time), unique names, known types.
+
+    Parameters
+    ----------
+    variables : list of Variable
+        The model's variables by value reference.
+    """
     names = set()
     for i, v in enumerate(variables):
         if v.vr != i:
@@ -145,7 +224,18 @@ def check_variables(variables: list[Variable]) -> None:
 
 
 def c_variable_table(variables: list[Variable]) -> list[str]:
-    """``MODEL_VARIABLES``: one VariableInfo per value reference."""
+    """``MODEL_VARIABLES``: one VariableInfo per value reference.
+
+    Parameters
+    ----------
+    variables : list of Variable
+        The model's variables by value reference (checked by :func:`check_variables`).
+
+    Returns
+    -------
+    list of str
+        The C lines of the table.
+    """
     check_variables(variables)
     out = ["static const VariableInfo MODEL_VARIABLES[N_VARIABLES] = {"]
     for v in variables:
@@ -157,7 +247,18 @@ def c_variable_table(variables: list[Variable]) -> list[str]:
 
 
 def c_start_float64(variables: list[Variable]) -> list[str]:
-    """``START_FLOAT64``: the start value of every Float64 variable by vr (0 elsewhere)."""
+    """``START_FLOAT64``: the start value of every Float64 variable by vr (0 elsewhere).
+
+    Parameters
+    ----------
+    variables : list of Variable
+        The model's variables by value reference.
+
+    Returns
+    -------
+    list of str
+        The C lines of the array.
+    """
     reals = [format_real(v.start) if v.type == "Float64" and v.start is not None else "0.0" for v in variables]
     out = ["static const double START_FLOAT64[N_VARIABLES] = {"]
     out += ["    " + ", ".join(reals[k:k + 6]) + "," for k in range(0, len(reals), 6)]
@@ -165,7 +266,20 @@ def c_start_float64(variables: list[Variable]) -> list[str]:
 
 
 def c_start_sparse(variables: list[Variable], type_: str) -> list[str]:
-    """``START_BOOLEAN`` (bool) or ``START_INT32`` (int32_t): the non-zero start values by vr."""
+    """``START_BOOLEAN`` (bool) or ``START_INT32`` (int32_t): the non-zero start values by vr.
+
+    Parameters
+    ----------
+    variables : list of Variable
+        The model's variables by value reference.
+    type_ : str
+        ``Boolean`` or ``Int32``.
+
+    Returns
+    -------
+    list of str
+        The C lines of the array (a designated initialiser).
+    """
     ctype, zero = {"Boolean": ("bool", "false"), "Int32": ("int32_t", "0")}[type_]
     if type_ == "Boolean":
         entries = [f"[{v.vr}] = true" for v in variables if v.type == type_ and v.start is True]
@@ -244,6 +358,22 @@ def _structure(variables: list[Variable]) -> tuple[list[Variable], list[Variable
 
 
 def model_description_fmi2(model: Model, variables: list[Variable], source_files: list[str]) -> str:
+    """The FMI 2.0 modelDescription.xml of a model (Co-Simulation, and Model Exchange if it says so).
+
+    Parameters
+    ----------
+    model : Model
+        What the modelDescription says besides the variables.
+    variables : list of Variable
+        The variables by value reference, vr 0 ``time`` (left implicit in FMI 2).
+    source_files : list of str
+        The C files the SourceFiles elements list.
+
+    Returns
+    -------
+    str
+        The XML text.
+    """
     # The independent variable is left implicit in FMI 2 (allowed, FMI 2.0.4 §2.2.7): the FMI Library
     # (libcosim's parser) reports a declared "time" without a start value as an error.
     check_variables(variables)
@@ -290,6 +420,20 @@ def model_description_fmi2(model: Model, variables: list[Variable], source_files
 
 
 def model_description_fmi3(model: Model, variables: list[Variable]) -> str:
+    """The FMI 3.0 modelDescription.xml of a model (Co-Simulation, and Model Exchange if it says so).
+
+    Parameters
+    ----------
+    model : Model
+        What the modelDescription says besides the variables.
+    variables : list of Variable
+        The variables by value reference, vr 0 ``time``.
+
+    Returns
+    -------
+    str
+        The XML text.
+    """
     check_variables(variables)
     caps = dict(canGetAndSetFMUState=True, canSerializeFMUState=True, providesDirectionalDerivatives=False,
                 providesAdjointDerivatives=False, canBeInstantiatedOnlyOncePerProcess=False)
