@@ -49,6 +49,11 @@ this module, bundled in the FMU's resources, works around them from the Python s
 Each bundled copy of this module (one per FMU, PythonFMU issue #228) guards its own classes; the
 SIGINT handler is one per process, shared by every FMU that finds it installed, and registering the
 exit handler twice for one binary is harmless.
+
+The three guards are one module because they share the record of the binary's entry points
+(:data:`ENTRY_CODES`: the guarded wrappers add themselves, the interrupt handler looks a frame up
+in it to tell whether FMU code runs), and the slave module imports this one first, before the
+rest of the FMU, so that interrupts are held while the rest loads.
 """
 from __future__ import annotations
 
@@ -78,7 +83,18 @@ ENTRY_CODES: set = set()
 
 
 def entry_point(func):
-    """Mark ``func`` as called by the pythonfmu binary (for :func:`defer_interrupts`)."""
+    """Mark ``func`` as called by the pythonfmu binary (for :func:`defer_interrupts`).
+
+    Parameters
+    ----------
+    func : function
+        The function the binary calls.
+
+    Returns
+    -------
+    function
+        ``func`` itself (a decorator), its code object recorded in :data:`ENTRY_CODES`.
+    """
     ENTRY_CODES.add(func.__code__)
     return func
 
@@ -90,7 +106,18 @@ def _pythonfmu_refs(slave) -> tuple[int, ...]:
 
 
 def describe(exc: BaseException) -> str:
-    """The message logged for an exception leaving an entry point."""
+    """The message logged for an exception leaving an entry point.
+
+    Parameters
+    ----------
+    exc : BaseException
+        The exception.
+
+    Returns
+    -------
+    str
+        Its message (an ``Exception``'s text, else its class name first).
+    """
     if isinstance(exc, KeyboardInterrupt):
         return "interrupted (KeyboardInterrupt): the call did not complete"
     if isinstance(exc, Exception):
@@ -115,7 +142,20 @@ class FailedInstance(RuntimeError):
 def guarded(method, error_status):
     """Wrap a slave method the binary calls: any exception is logged (``error_status``) and
     re-raised (pythonfmu turns it into fmi2Fatal / fmi3Fatal) after the extra references that
-    keep pythonfmu's double release harmless have been taken (see the module docstring)."""
+    keep pythonfmu's double release harmless have been taken (see the module docstring).
+
+    Parameters
+    ----------
+    method : function
+        The slave method.
+    error_status : object
+        The log status of the failure message (pythonfmu's Fmi2Status.error or Fmi3Status.error).
+
+    Returns
+    -------
+    function
+        The wrapper, with the method's name, docstring and ``__wrapped__``.
+    """
     def call(self, *args):
         try:
             host = _getframe().f_back         # the host's frame that called the FMU (through C), if any
@@ -140,7 +180,20 @@ def binary_init(init, error_status):
     """Wrap a slave class's ``__init__``: instantiated by the pythonfmu binary (which passes
     ``logger``) it never raises; a failure is logged and every later guarded call fails with
     it. Instantiated by pythonfmu's builder (no ``logger``) it raises as usual. From the binary
-    it also installs the interrupt and exit guards (:func:`defer_interrupts`, :func:`protect_binary`)."""
+    it also installs the interrupt and exit guards (:func:`defer_interrupts`, :func:`protect_binary`).
+
+    Parameters
+    ----------
+    init : function
+        The slave class's ``__init__``.
+    error_status : object
+        The log status of the failure message (pythonfmu's Fmi2Status.error or Fmi3Status.error).
+
+    Returns
+    -------
+    function
+        The wrapping ``__init__``, with the original's docstring and ``__wrapped__``.
+    """
     def __init__(self, **kwargs):
         from_binary = "logger" in kwargs
         self._init_error = None
@@ -181,7 +234,18 @@ def drop_repeated_path() -> None:
 
 
 def get_log_queue(self):
-    """pythonfmu's ``_get_log_queue``, recording the queue the binary will release."""
+    """pythonfmu's ``_get_log_queue``, recording the queue the binary will release.
+
+    Parameters
+    ----------
+    self : Fmi2Slave or Fmi3Slave
+        The slave instance (this function is installed as its method).
+
+    Returns
+    -------
+    list
+        The slave's ``log_queue``.
+    """
     if self._pythonfmu_refs:
         self._pythonfmu_refs = _pythonfmu_refs(self)
     return self.log_queue
@@ -297,7 +361,13 @@ def defer_interrupts(host=None) -> None:
     callable; elsewhere (a native host, another thread, SIG_DFL, SIG_IGN) nothing changes. Called
     while the FMU's modules are imported, at instantiation and by every doStep (a host may install
     its own handler after loading the FMU; it is wrapped in turn), in ~0.05 us when nothing changed.
-    ``host``: the host's handler to wrap when a temporary one is installed (see :func:`hold_interrupts_in`)."""
+    ``host``: the host's handler to wrap when a temporary one is installed (see :func:`hold_interrupts_in`).
+
+    Parameters
+    ----------
+    host : callable or None
+        The host's handler to wrap; None: the SIGINT handler installed now.
+    """
     try:
         current = _signal.getsignal(_SIGINT) if host is None else host   # the C function (signal.getsignal
         if current is _installed[0] and host is None:                      # maps enums, ~2 us)
