@@ -82,20 +82,71 @@ def arm_a_tip(model: CombinedSystem, r_base, R_base, q) -> Pose:
 
 
 def target_pose(model: CombinedSystem, r_base, R_base, q) -> Pose:
-    """Target centroid frame: fixed in Arm-a frame {7} (docs/reference-model.md §5)."""
+    """Target centroid frame: fixed in Arm-a frame {7} (docs/reference-model.md §5).
+
+    Parameters
+    ----------
+    model : CombinedSystem
+        The kinematic tree.
+    r_base : array_like, shape (3,)
+        Base frame origin (m, inertial).
+    R_base : array_like, shape (3, 3)
+        Base attitude (base to inertial).
+    q : array_like, shape (n_q,)
+        Joint angles (rad), Arm-a first.
+
+    Returns
+    -------
+    Pose
+        The target centroid's frame (inertial).
+    """
     tip = arm_a_tip(model, r_base, R_base, q)
     R_7t, p_7t = model.target_in_frame7
     return Pose(tip.R @ R_7t, tip.p + tip.R @ p_7t)
 
 
 def monitoring_pose(model: CombinedSystem, r_base, R_base, q) -> Pose:
-    """Arm-b monitoring point (camera optical centre); optical axis = x of the returned frame."""
+    """Arm-b monitoring point (camera optical centre); optical axis = x of the returned frame.
+
+    Parameters
+    ----------
+    model : CombinedSystem
+        The kinematic tree.
+    r_base : array_like, shape (3,)
+        Base frame origin (m, inertial).
+    R_base : array_like, shape (3, 3)
+        Base attitude (base to inertial).
+    q : array_like, shape (n_q,)
+        Joint angles (rad), Arm-a first.
+
+    Returns
+    -------
+    Pose
+        The monitoring point's frame (inertial).
+    """
     f = chain_frames(model.arm_b, r_base, R_base, q)
     return Pose(f.R[-1], f.p[-1] + f.R[-1] @ model.monitoring_point)
 
 
 def target_pose_vector(model: CombinedSystem, r_base, R_base, q) -> np.ndarray:
-    """[x, y, z, psi, theta, phi] of the target centroid (Z-Y-X Euler), as the mission is planned."""
+    """[x, y, z, psi, theta, phi] of the target centroid (Z-Y-X Euler), as the mission is planned.
+
+    Parameters
+    ----------
+    model : CombinedSystem
+        The kinematic tree.
+    r_base : array_like, shape (3,)
+        Base frame origin (m, inertial).
+    R_base : array_like, shape (3, 3)
+        Base attitude (base to inertial).
+    q : array_like, shape (n_q,)
+        Joint angles (rad), Arm-a first.
+
+    Returns
+    -------
+    ndarray, shape (6,)
+        Position (m) and Z-Y-X Euler angles (rad).
+    """
     pose = target_pose(model, r_base, R_base, q)
     return np.concatenate([pose.p, matrix_to_euler_zyx(pose.R)])
 
@@ -112,7 +163,24 @@ def point_jacobian(chain: Chain, frames: ChainFrames, point: np.ndarray, n_q: in
 
 
 def arm_a_tip_jacobian(model: CombinedSystem, r_base, R_base, q) -> np.ndarray:
-    """6 x 7 Jacobian of frame {7} (capture point) w.r.t. Arm-a's joints."""
+    """6 x 7 Jacobian of frame {7} (capture point) w.r.t. Arm-a's joints.
+
+    Parameters
+    ----------
+    model : CombinedSystem
+        The kinematic tree.
+    r_base : array_like, shape (3,)
+        Base frame origin (m, inertial).
+    R_base : array_like, shape (3, 3)
+        Base attitude (base to inertial).
+    q : array_like, shape (n_q,)
+        Joint angles (rad), Arm-a first.
+
+    Returns
+    -------
+    ndarray, shape (6, 7)
+        The linear and angular velocity rows of the capture point.
+    """
     f = chain_frames(model.arm_a, r_base, R_base, q)
     return point_jacobian(model.arm_a, f, f.p[-1], model.n_q)[:, :N_ARM_A]
 
@@ -132,5 +200,22 @@ def arm_b_tip_jacobian(model: CombinedSystem, r_base, R_base, q) -> np.ndarray:
 
 
 def body_poses(model: CombinedSystem, r_base, R_base, q) -> dict[str, ChainFrames]:
-    """Frames of both chains (for CoM positions, drawing, clearances)."""
+    """Frames of both chains (for CoM positions, drawing, clearances).
+
+    Parameters
+    ----------
+    model : CombinedSystem
+        The kinematic tree.
+    r_base : array_like, shape (3,)
+        Base frame origin (m, inertial).
+    R_base : array_like, shape (3, 3)
+        Base attitude (base to inertial).
+    q : array_like, shape (n_q,)
+        Joint angles (rad), Arm-a first.
+
+    Returns
+    -------
+    dict of str to ChainFrames
+        Chain name -> its frames.
+    """
     return {chain.name: chain_frames(chain, r_base, R_base, q) for chain in model.chains}

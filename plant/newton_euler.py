@@ -155,6 +155,20 @@ def composite_inertia(model: CombinedSystem, R_base, q) -> np.ndarray:
 
     Parallel-axis sum of every body's spatial inertia: maps [a_b; alpha_b] to [F; T].
     Computed from body positions only, independently of the force recursion.
+
+    Parameters
+    ----------
+    model : CombinedSystem
+        The kinematic tree.
+    R_base : array_like, shape (3, 3)
+        Base attitude (base to inertial).
+    q : array_like, shape (n_q,)
+        Joint angles (rad), Arm-a first.
+
+    Returns
+    -------
+    ndarray, shape (6, 6)
+        The locked inertia.
     """
     zero = BaseMotion(R=np.asarray(R_base, float))
     states = [chain_recursion(chain, zero, q, np.zeros_like(q), np.zeros_like(q)) for chain in model.chains]
@@ -219,6 +233,24 @@ def momentum(model: CombinedSystem, r_base, R_base, v_base, w_base, q, qd, h_whe
 
 
 def center_of_mass(model: CombinedSystem, r_base, R_base, q) -> np.ndarray:
+    """The centre of mass of the whole system.
+
+    Parameters
+    ----------
+    model : CombinedSystem
+        The kinematic tree.
+    r_base : array_like, shape (3,)
+        Base frame origin (m, inertial).
+    R_base : array_like, shape (3, 3)
+        Base attitude (base to inertial).
+    q : array_like, shape (n_q,)
+        Joint angles (rad), Arm-a first.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        Its inertial position (m).
+    """
     base = BaseMotion(np.asarray(r_base, float), np.asarray(R_base, float))
     total = np.zeros(3)
     mass = 0.0
