@@ -215,6 +215,19 @@ def decoupling(plant: BasePlant, Kp: np.ndarray, Kd: np.ndarray) -> dict:
     in each block (1 would be complete coupling). The plant's own stiffness
     and damping (d acc / d pose, d acc / d rate: zero for a body at rest) are
     compared with what the PD law adds, H^-1 Kp and H^-1 Kd.
+
+    Parameters
+    ----------
+    plant : BasePlant
+        The linear base dynamics.
+    Kp, Kd : ndarray, shape (6, 6)
+        The PD law's stiffness and damping gains.
+
+    Returns
+    -------
+    dict
+        The definition, the off-diagonal norms of N by block, N itself, the system CoM's offset from
+        the base CoM and the relative stiffness and damping.
     """
     Minv = plant.inverse_inertia
     d = 1.0 / np.sqrt(np.abs(np.diag(Minv)))
@@ -373,7 +386,27 @@ class MimoLoop:
 
 
 def mimo_loops(plant: BasePlant, Kp: np.ndarray, Kd: np.ndarray, asm: LoopAssumptions | None) -> MimoLoop:
-    """The loop-at-a-time model of the full plant (asm None: pure second order, no lag, no delay)."""
+    """The loop-at-a-time model of the full plant (asm None: pure second order, no lag, no delay).
+
+    Parameters
+    ----------
+    plant : BasePlant
+        The linear base dynamics.
+    Kp, Kd : ndarray, shape (6, 6)
+        The PD law's stiffness and damping gains.
+    asm : LoopAssumptions or None
+        The actuator lags and the delay (discrete: the delay as a zero-order hold period).
+
+    Returns
+    -------
+    MimoLoop
+        The loop and its closed-loop poles (continuous time).
+
+    Raises
+    ------
+    AnalysisError
+        When the loop has a direct feedthrough.
+    """
     taus = [asm.lag(i) if asm is not None else 0.0 for i in range(6)]
     K = np.hstack([Kp, Kd])
     Kss = ct.ss(np.zeros((0, 0)), np.zeros((0, 12)), np.zeros((6, 0)), K)
@@ -398,7 +431,23 @@ def mimo_loops(plant: BasePlant, Kp: np.ndarray, Kd: np.ndarray, asm: LoopAssump
 # --------------------------------------------------------------------------
 
 def pair_zeta_wn(p1: complex, p2: complex) -> tuple[float, float]:
-    """zeta and wn of s^2 + 2 zeta wn s + wn^2 = (s - p1)(s - p2): a complex pair or two real poles."""
+    """zeta and wn of s^2 + 2 zeta wn s + wn^2 = (s - p1)(s - p2): a complex pair or two real poles.
+
+    Parameters
+    ----------
+    p1, p2 : complex
+        The two poles.
+
+    Returns
+    -------
+    tuple of float
+        (zeta, wn).
+
+    Raises
+    ------
+    AnalysisError
+        When the poles are neither a complex conjugate pair nor both real.
+    """
     if abs(p1.imag) > 0.0 or abs(p2.imag) > 0.0:
         if not np.isclose(p1, np.conj(p2), rtol=1e-9, atol=0.0):
             raise AnalysisError(f"poles {p1} and {p2} are neither a complex pair nor both real")
@@ -523,6 +572,20 @@ def analyse_channels(plant: BasePlant, params: Parameters, asm: LoopAssumptions)
     Variants: the paper's base-only channel (m_b, J_b,ii) with and without the
     actuators, the plant's diagonal as six decoupled channels, and the pure
     second-order channel (infinite gain margin).
+
+    Parameters
+    ----------
+    plant : BasePlant
+        The linear base dynamics.
+    params : Parameters
+        The parameter set (the gains and the base's mass and inertia).
+    asm : LoopAssumptions
+        The actuator lags and the delay.
+
+    Returns
+    -------
+    dict
+        ``channels`` (one entry per channel), ``closed_loop`` (the closed loop's modes) and ``mimo``.
     """
     Kp, Kd = gain_matrices(params)
     H = plant.inertia
