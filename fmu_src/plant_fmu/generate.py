@@ -165,6 +165,22 @@ def _core_names(scalars_: list[Scalar]) -> list[tuple[str, str]]:
 
 
 def c_header(params, salt: bytes = b"") -> str:
+    """The C header ``variables.h`` of the plant (CombinedSystem) FMU: value references, the
+    variable table, start values, the state vector, the parameters' mapping onto the core, the
+    instantiation token.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set the FMU is built for.
+    salt : bytes
+        The hash of the C sources the instantiation token starts from.
+
+    Returns
+    -------
+    str
+        The header's text.
+    """
     sc = scalars(params)
     states, ders = _states_and_derivatives(sc)
     first = group_first_vr(sc)
@@ -225,12 +241,42 @@ def _model(params, salt: bytes) -> fg.Model:
 
 
 def model_description_fmi2(params, source_files: list[str], salt: bytes = b"") -> str:
+    """The FMI 2.0 modelDescription.xml of the plant (CombinedSystem) FMU.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set the FMU is built for.
+    source_files : list of str
+        The C files the SourceFiles elements list.
+    salt : bytes
+        The hash of the C sources the instantiation token starts from.
+
+    Returns
+    -------
+    str
+        The XML text.
+    """
     sc = scalars(params)
     _states_and_derivatives(sc)
     return fg.model_description_fmi2(_model(params, salt), described(sc), source_files)
 
 
 def model_description_fmi3(params, salt: bytes = b"") -> str:
+    """The FMI 3.0 modelDescription.xml of the plant (CombinedSystem) FMU.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set the FMU is built for.
+    salt : bytes
+        The hash of the C sources the instantiation token starts from.
+
+    Returns
+    -------
+    str
+        The XML text.
+    """
     sc = scalars(params)
     _states_and_derivatives(sc)
     return fg.model_description_fmi3(_model(params, salt), described(sc))
