@@ -59,6 +59,9 @@ class SatctlRobot(ctypes.Structure):
 
 
 class SatctlSettings(ctypes.Structure):
+    """The ctypes mirror of satctl.h's ``satctl_settings``: the controller's method, gains, feedforward
+    limits, mission plan, model errors and sensor model (:func:`settings_struct` fills it); its size is
+    checked against ``satctl_settings_size()`` when the library is loaded."""
     _fields_ = [
         ("method", _i32),
         ("kp_bar_p", _d), ("kd_bar_p", _d), ("kp_bar_o", _d), ("kd_bar_o", _d),
@@ -172,7 +175,24 @@ def load_controller_library(path: str | Path | None = None) -> ctypes.CDLL:
 
 def robot_struct(params: Parameters) -> SatctlRobot:
     """The ``satctl_robot`` of a parameter set: the C core's sat_params, thrusters and their firing pairs,
-    wheels, initial joint angles (rest posture), joint limits (as ik.DualArmIK.limits), monitoring frame."""
+    wheels, initial joint angles (rest posture), joint limits (as ik.DualArmIK.limits), monitoring frame.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set.
+
+    Returns
+    -------
+    SatctlRobot
+        The filled struct.
+
+    Raises
+    ------
+    SettingsError
+        When the parameter set has another number of thrusters or wheels than the C controller is
+        built for.
+    """
     r = SatctlRobot()
     r.model = to_sat_params(params)
     if len(params.thrusters) != NTHR:

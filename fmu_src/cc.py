@@ -35,7 +35,18 @@ class CompilerError(BuildError):
 
 
 def find_compiler() -> list[str]:
-    """The compiler command as an argument list: ``$CC`` (may carry flags) or cc/gcc/clang from PATH."""
+    """The compiler command as an argument list: ``$CC`` (may carry flags) or cc/gcc/clang from PATH.
+
+    Returns
+    -------
+    list of str
+        The command and its flags.
+
+    Raises
+    ------
+    CompilerError
+        When ``$CC`` names no executable on PATH, or no compiler is found.
+    """
     env = os.environ.get("CC")
     if env:
         cmd = shlex.split(env)

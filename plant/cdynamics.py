@@ -233,7 +233,20 @@ def library_path() -> Path:
 
 
 def build_library(output: str | Path | None = None, force: bool = False) -> Path:
-    """Compile the core into a shared library (if missing or older than its sources); return its path."""
+    """Compile the core into a shared library (if missing or older than its sources); return its path.
+
+    Parameters
+    ----------
+    output : str, Path or None
+        The library to write; None: :func:`library_path`.
+    force : bool
+        Compile even when the library is newer than its sources.
+
+    Returns
+    -------
+    Path
+        The library.
+    """
     from satfmu.fmu_src.cc import compile_shared, needs_rebuild
 
     output = Path(output) if output is not None else library_path()
