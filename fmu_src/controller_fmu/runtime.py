@@ -122,6 +122,13 @@ def install_entry_points(cls, error_status) -> None:
       fmi3Fatal) after the compensation of pythonfmu's double release;
     * ``__init__`` never raises when the binary calls it, and installs the interrupt and exit guards;
     * the FMU state's (de)serialization never raises (it has no instance to protect).
+
+    Parameters
+    ----------
+    cls : type
+        The slave class (a pythonfmu ``Fmi2Slave`` or pythonfmu3 ``Fmi3Slave`` subclass), changed in place.
+    error_status : object
+        The log status of a failure (``Fmi2Status.error`` or ``Fmi3Status.error``).
     """
     def setup_experiment(self, start_time, *args):
         self._instance.setup_experiment(start_time)
@@ -600,7 +607,13 @@ def release_pythonfmu_reexecution(module_globals: dict) -> None:
     fmi2_slave.py). Its findClass ends with ``Py_DECREF`` of the module's dict, a borrowed reference
     (``PyModule_GetDict``): one reference is given back here, in place of the one the leaked class used
     to hold (without it the module's dict is freed after a few instances and the host crashes).
-    Never raises."""
+    Never raises.
+
+    Parameters
+    ----------
+    module_globals : dict
+        The slave module's ``globals()``.
+    """
     try:
         guard._INCREF(id(module_globals))
     except Exception:                          # noqa: BLE001 - a clean-up must never be the failure

@@ -73,6 +73,9 @@ the mission and controller sections (the controller's business), the
 monitoring frame fixed in the target (Arm-b's IK task), and the Arm-b
 segment counts (5 x 6, fixed in the C core: a parameter file with other
 counts is rejected by the generator).
+
+It is one module because it is the one variable table: the groups, the name
+scheme above and the check of a parameter set against the table change together.
 """
 from __future__ import annotations
 
@@ -107,6 +110,37 @@ class Group:
     state: the group is part of the continuous state vector (in table order).
     depends: for outputs without direct feedthrough, what they are a function of (declared in the
         ModelStructure, so a master knows base pose and twist need no fresh inputs).
+
+    Parameters
+    ----------
+    name : str
+        The name template, a placeholder per dimension.
+    c : str
+        The C identifier suffix.
+    causality, variability : str
+        The FMI causality and variability.
+    description : str
+        The variables' description.
+    unit, display_unit : str or None
+        Their unit and display unit.
+    type : str
+        ``Float64``, ``Int32`` or ``Boolean``.
+    dims : tuple
+        Per dimension, a tuple of labels.
+    initial : str or None
+        The FMI ``initial`` (None: the FMI default).
+    start : callable or None
+        ``start(params)`` -> the start values.
+    core : str or None
+        The ``sat_params`` field template of a core parameter.
+    derivative_of : str or None
+        For a state derivative, the ``c`` of the state group.
+    state : bool
+        Whether the group is part of the continuous state vector.
+    nominal : float or None
+        The nominal value of the group's variables.
+    depends : str or None
+        For an output, ``"self"``, the ``c`` of a state group, ``"none"`` or None (direct feedthrough).
     """
     name: str
     c: str
@@ -438,7 +472,18 @@ DESCRIPTION = (
 
 
 def check_parameters(params) -> None:
-    """Reject a parameter set whose structure the C core or this FMU's variable table cannot represent."""
+    """Reject a parameter set whose structure the C core or this FMU's variable table cannot represent.
+
+    Parameters
+    ----------
+    params : Parameters
+        The parameter set.
+
+    Raises
+    ------
+    ParameterError
+        When its arms have another structure than the C core's or it has not 12 thrusters.
+    """
     from satfmu.plant import ParameterError
     from satfmu.plant.cdynamics import check_core_shape
 
