@@ -7,6 +7,10 @@ token, and the formatting both need.
 A model's generator turns its own variable table into :class:`Variable` rows
 (value references index the C table; vr 0 is ``time``) and a :class:`Model`;
 everything here is deterministic, so equal inputs give equal bytes.
+
+It is one module because the C table and the two modelDescription writers read the same
+:class:`Variable` rows with the same FMI defaults (:func:`effective_initial`): what the C layer
+and the XML say about a variable change together.
 """
 from __future__ import annotations
 

@@ -3,7 +3,9 @@
 The public names are those the packages' ``__init__.py`` export (their ``__all__``, else the names
 they import), and the functions and classes one module imports from another (``from M import name``
 anywhere in a module of the source folders below, relative or absolute, at the top or inside a
-function; not underscore names, not submodules). Each callable's own docstring (a class's, not an inherited one) has
+function; not underscore names, not submodules) or uses through a module it imports under a name
+(``from . import guard`` / ``import satfmu.fmu_src.fmu_generate as fg``, then ``guard.X`` / ``fg.X``).
+Each callable's own docstring (a class's, not an inherited one) has
 
 * a ``Parameters`` section naming every parameter when it takes any (a class: its ``__init__``'s,
   unless that is inherited from a built-in such as ``Exception``);
@@ -151,30 +153,57 @@ def source_modules() -> dict[str, Path]:
     return {module_name(p): p for p in sorted({p for pattern in MODULE_GLOBS for p in ROOT.glob(pattern)})}
 
 
+def _from_module(node: ast.ImportFrom, importer: str, is_package: bool) -> str:
+    """The absolute name of the module a ``from ... import`` reads, relative levels resolved against
+    ``importer`` (a package's own name when ``is_package``)."""
+    if not node.level:
+        return node.module or ""
+    here = importer.split(".") if is_package else importer.split(".")[:-1]
+    return ".".join(here[:len(here) - (node.level - 1)] + ([node.module] if node.module else []))
+
+
+def _is_satfmu(module: str) -> bool:
+    return module == "satfmu" or module.startswith("satfmu.")
+
+
 def imported_names(tree: ast.AST, importer: str, is_package: bool) -> set[tuple[str, str]]:
     """(module, name) of every ``from module import name`` of a module's syntax tree, relative imports
     resolved against ``importer`` (a package's own name when ``is_package``); satfmu's modules only."""
-    here = importer.split(".") if is_package else importer.split(".")[:-1]
     found = set()
     for node in ast.walk(tree):
-        if not isinstance(node, ast.ImportFrom):
-            continue
-        if node.level:
-            base = here[:len(here) - (node.level - 1)]
-            module = ".".join(base + ([node.module] if node.module else []))
-        else:
-            module = node.module or ""
-        if module == "satfmu" or module.startswith("satfmu."):
-            found.update((module, alias.name) for alias in node.names)
+        if isinstance(node, ast.ImportFrom):
+            module = _from_module(node, importer, is_package)
+            if _is_satfmu(module):
+                found.update((module, alias.name) for alias in node.names)
     return found
 
 
+def attribute_names(tree: ast.AST, importer: str, is_package: bool, modules) -> set[tuple[str, str]]:
+    """(module, name) of every ``alias.name`` of a module's syntax tree where ``alias`` is a satfmu
+    module of ``modules`` it imports under a name (``from P import M [as alias]``, ``import M as alias``)."""
+    aliases = {}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            package = _from_module(node, importer, is_package)
+            for alias in node.names:
+                if f"{package}.{alias.name}" in modules:
+                    aliases[alias.asname or alias.name] = f"{package}.{alias.name}"
+        elif isinstance(node, ast.Import):
+            aliases.update((alias.asname, alias.name) for alias in node.names
+                           if alias.asname and alias.name in modules and _is_satfmu(alias.name))
+    return {(aliases[node.value.id], node.attr) for node in ast.walk(tree)
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in aliases}
+
+
 def cross_module_callables() -> list[tuple[str, object]]:
-    """The satfmu functions and classes one source module imports from another, by defining module."""
+    """The satfmu functions and classes one source module imports from another or uses through a module
+    it imports, by defining module."""
     modules = source_modules()
     out = {}
     for importer, path in modules.items():
-        for module, name in imported_names(ast.parse(path.read_text()), importer, path.name == "__init__.py"):
+        tree, is_package = ast.parse(path.read_text()), path.name == "__init__.py"
+        for module, name in (imported_names(tree, importer, is_package)
+                             | attribute_names(tree, importer, is_package, modules)):
             if name.startswith("_") or f"{module}.{name}" in modules:      # private, or a submodule
                 continue
             obj = getattr(importlib.import_module(module), name)
@@ -204,10 +233,14 @@ def test_the_cross_module_names_are_found():
     assert {"satfmu.analysis.channels.BasePlant", "satfmu.controller.ik.CoreKinematics",
             "satfmu.plant.parameters.read_text_file", "satfmu.ssp.results.plan_rows",
             "satfmu.fmu_src.fmu_build.CSources", "satfmu.build.ensure_built"} <= names
+    # names used through an imported module: `import ... fmu_generate as fg` (fg.model_description_fmi2),
+    # `from . import guard` (guard.guarded), `from . import kinematics as kin` (kin.target_pose)
+    assert {"satfmu.fmu_src.fmu_generate.model_description_fmi2", "satfmu.fmu_src.controller_fmu.guard.guarded",
+            "satfmu.plant.kinematics.target_pose", "satfmu.analysis.paper_figures.fig_control"} <= names
     # exported names are checked once, with the API; private names and submodules are not in it
     assert "satfmu.plant.parameters.load_parameters" not in names
     assert not any(name.rsplit(".", 1)[1].startswith("_") for name in names)
-    assert len(CROSS) >= 100
+    assert len(CROSS) >= 150
 
 
 @pytest.mark.parametrize("name, obj", API, ids=[n for n, _ in API])
@@ -298,5 +331,12 @@ def test_the_checks_catch_their_slips():
         ("satfmu.errors", "AnalysisError"), ("satfmu.analysis.channels", "CHANNELS"), ("satfmu.plant", "cdynamics")}
     assert imported_names(ast.parse("from .ik import DualArmIK"), "satfmu.controller", True) == {
         ("satfmu.controller.ik", "DualArmIK")}
+    # names used through a module imported under a name; not through an object, not through numpy
+    tree = ast.parse("import satfmu.fmu_src.fmu_generate as fg\nfrom . import kinematics as kin\n"
+                     "from .. import ssp\nimport numpy as np\nfrom .model import Pose\n"
+                     "def f(m):\n    return fg.format_real(kin.target_pose(m).p), np.pi, Pose.R, m.kin.x\n")
+    modules = {"satfmu.fmu_src.fmu_generate", "satfmu.plant.kinematics", "satfmu.ssp", "satfmu.plant.model"}
+    assert attribute_names(tree, "satfmu.plant.summary", False, modules) == {
+        ("satfmu.fmu_src.fmu_generate", "format_real"), ("satfmu.plant.kinematics", "target_pose")}
     assert module_name(ROOT / "analysis" / "montecarlo" / "__init__.py") == "satfmu.analysis.montecarlo"
     assert module_name(ROOT / "satfmu" / "build.py") == "satfmu.build"
