@@ -668,6 +668,49 @@ def read_json_file(path: str | Path, what: str, error: type[Exception] = Paramet
     return parse_json(read_text_file(path, what, error), str(path), error)
 
 
+def read_data_file(path: str | Path, what: str, error: type[Exception] = ParameterError) -> Any:
+    """A JSON file, or a TOML file when its name ends in ``.toml``, read as strictly as
+    :func:`read_json_file` (bounded, UTF-8, duplicate keys and deep nesting refused); the parameter
+    files of ``--params`` and the Monte Carlo campaign files.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    what : str
+        What the file is, for the messages.
+    error : type of Exception, optional
+        The exception class raised (default :class:`ParameterError`).
+
+    Returns
+    -------
+    Any
+        The parsed value.
+
+    Raises
+    ------
+    ParameterError
+        (or ``error``) ``<file>: <problem>`` for a file that cannot be read or is not valid JSON or TOML.
+    """
+    import tomllib
+
+    path = Path(path)
+    if path.suffix.lower() != ".toml":
+        return read_json_file(path, what, error)
+    text = read_text_file(path, what, error)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise error(f"{path}: not valid TOML: arrays and tables nested too deep") from None
+    try:
+        check_tree(data, error)
+    except error as exc:
+        raise error(f"{path}: {exc}") from None
+    return data
+
+
 def load_parameters(source: str | Path | dict | None = None) -> Parameters:
     """Load and validate a parameter set (path, parsed dict, or the reference set if None).
 

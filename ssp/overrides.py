@@ -20,10 +20,9 @@ against the FMU's range (:class:`~satfmu.ssp.master.Master`), with did-you-mean 
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from pathlib import Path
 
-from satfmu.plant.parameters import Parameters, check_tree, read_json_file, read_text_file
+from satfmu.plant.parameters import Parameters, read_data_file
 
 from ..errors import ParameterError
 from .cases import CONTROLLER, PLANT
@@ -75,20 +74,8 @@ def read_parameter_source(path: str | Path) -> tuple[dict | None, dict]:
         When the file does not read or parse, is not an object, is an invalid parameter set, or
         names an entry badly or twice.
     """
-    path = Path(path)
     where = str(path)
-    if path.suffix.lower() == ".toml":
-        text = read_text_file(path, "parameter file", ParameterFileError)
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise ParameterFileError(f"{where}: not valid TOML ({exc})") from None
-        try:
-            check_tree(data, ParameterFileError)
-        except ParameterFileError as exc:
-            raise ParameterFileError(f"{where}: {exc}") from None
-    else:
-        data = read_json_file(path, "parameter file", ParameterFileError)
+    data = read_data_file(path, "parameter file", ParameterFileError)
     if not isinstance(data, dict):
         raise ParameterFileError(f"{where}: expected an object of COMPONENT.VARIABLE = value entries, or a "
                                  f"parameter set, got {type(data).__name__}")

@@ -231,7 +231,7 @@ def test_the_cross_module_names_are_found():
     # inside a function (plant_fmu.mission_plan: from satfmu.controller.ik import ...), a class
     # imported from a module of fmu_src/, a helper of satfmu/
     assert {"satfmu.analysis.channels.BasePlant", "satfmu.controller.ik.CoreKinematics",
-            "satfmu.plant.parameters.read_text_file", "satfmu.ssp.results.plan_rows",
+            "satfmu.plant.parameters.read_data_file", "satfmu.ssp.results.plan_rows",
             "satfmu.fmu_src.fmu_build.CSources", "satfmu.build.ensure_built"} <= names
     # names used through an imported module: `import ... fmu_generate as fg` (fg.model_description_fmi2),
     # `from . import guard` (guard.guarded), `from . import kinematics as kin` (kin.target_pose)

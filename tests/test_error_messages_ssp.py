@@ -155,7 +155,7 @@ def test_fmu_replacements_name_the_file_and_the_component(tmp_path):
 def test_parameter_files_name_the_file_and_the_entry(tmp_path):
     bad_toml = tmp_path / "bad.toml"
     bad_toml.write_text("plant = [1, 2\n")
-    raises_one_line(ParameterFileError, f"{bad_toml}: not valid TOML (", read_parameter_source, bad_toml)
+    raises_one_line(ParameterFileError, f"{bad_toml}: not valid TOML: ", read_parameter_source, bad_toml)
     nan_toml = tmp_path / "nan.toml"
     nan_toml.write_text('"plant.base.mass" = %d\n' % 10**400)      # TOML reads it; the float range does not
     msg = raises_one_line(ParameterFileError, f"{nan_toml}: ", read_parameter_source, nan_toml)

@@ -241,3 +241,13 @@ def test_an_underestimating_internal_model_runs_under_its_own_name(ssp, tmp_path
     assert m["uncertainty"] == -0.05 and m["case"] == "ffpd_um05"
     bad = _satfmu("run", "--ssp", str(ssp), "--uncertainty", "1", "--no-progress")
     assert bad.returncode == 2 and "model uncertainty is a fraction in (-1, 1)" in bad.stderr
+
+
+def test_a_parameter_file_nested_deeper_than_the_toml_parser_goes_is_one_line(tmp_path):
+    """The parameter and campaign files share one reader (plant/parameters.py read_data_file): a TOML
+    file nested past the parser's recursion limit is refused with its name, not a RecursionError."""
+    f = tmp_path / "deep.toml"
+    f.write_text("a = " + "[" * 5000 + "]" * 5000 + "\n")
+    with pytest.raises(ParameterFileError, match="not valid TOML: arrays and tables nested too deep") as info:
+        read_parameter_file(f)
+    assert str(info.value).startswith(str(f)) and "\n" not in str(info.value)

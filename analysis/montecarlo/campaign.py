@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from satfmu.plant.parameters import check_tree, parse_json, read_text_file
+from satfmu.plant.parameters import read_data_file
 from satfmu.ssp.cases import CONTROLLER, CONTROLLERS, DEFAULT_CONTROLLER, METHODS
 
 from ...errors import ParameterError
@@ -397,21 +397,7 @@ class Campaign:
             ``<file>: <problem>`` for a file that cannot be read, is not valid JSON or TOML, or
             describes an invalid campaign.
         """
-        path = Path(path)
-        text = read_text_file(path, "campaign file", CampaignError)   # bounded, UTF-8: "<file>: <problem>"
-        if path.suffix.lower() != ".toml":
-            return cls.from_dict(parse_json(text, str(path), CampaignError), str(path))
-        import tomllib
-        try:
-            d = tomllib.loads(text)
-            check_tree(d, CampaignError)
-        except tomllib.TOMLDecodeError as exc:
-            raise CampaignError(f"{path}: not valid TOML: {exc}") from None
-        except RecursionError:
-            raise CampaignError(f"{path}: not valid TOML: arrays and tables nested too deep") from None
-        except CampaignError as exc:
-            raise CampaignError(f"{path}: {exc}") from None
-        return cls.from_dict(d, str(path))
+        return cls.from_dict(read_data_file(path, "campaign file", CampaignError), str(path))
 
     def to_dict(self) -> dict:
         """The campaign as a table :meth:`from_dict` reads back (campaign.json, summary.json)."""

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from satfmu.plant.parameters import parse_json, read_text_file
+from satfmu.plant.parameters import read_json_file
 
 from .campaign import Campaign, CampaignError, short_repr
 from .draws import Variable, draw_parameters, parameter_catalogue, resolve
@@ -392,7 +392,7 @@ def read_description(path: Path) -> dict:
     """
     hint = "use --fresh to start over or another --out"
     try:
-        d = parse_json(read_text_file(path, "campaign description", CampaignError), str(path), CampaignError)
+        d = read_json_file(path, "campaign description", CampaignError)
     except CampaignError as exc:
         raise CampaignError(f"{exc}; {hint}") from None
     if not isinstance(d, dict):
