@@ -23,6 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..controller import laws
+from ..controller.internal_model import check_uncertainty
 from ..errors import ParameterError
 
 #: command-line name -> value of the controller FMU's Integer parameter ``method`` (controller/laws.py)
@@ -83,10 +84,7 @@ class Case:
     def __post_init__(self):
         if self.method not in METHODS:
             raise ParameterError(f"unknown method {self.method!r} (choose from {', '.join(METHODS)})")
-        if not -1.0 < self.uncertainty < 1.0:
-            raise ParameterError(f"model uncertainty must be a fraction in (-1, 1), e.g. 0.05 for 5 % (-0.05: "
-                             f"underestimated), "
-                             f"got {self.uncertainty!r}")
+        check_uncertainty(self.uncertainty)            # the controller's own rule (UncertaintyError)
         if self.wheel_failure is not None:
             wheel, t = self.wheel_failure
             if wheel not in (1, 2, 3, 4) or not t >= 0.0:

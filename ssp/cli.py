@@ -17,14 +17,17 @@ def _positive(text: str) -> float:
 
 
 def _fraction(text: str) -> float:
+    """--uncertainty: a number, checked as the controller checks model.uncertainty (one rule)."""
+    from satfmu.controller.internal_model import UncertaintyError, check_uncertainty
+
     try:
         x = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not -1.0 < x < 1.0:
-        raise argparse.ArgumentTypeError(f"model uncertainty is a fraction in (-1, 1), e.g. 0.05 for 5 % "
-                                         f"overestimated, -0.05 underestimated; got {text}")
-    return x
+    try:
+        return check_uncertainty(x)
+    except UncertaintyError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _wheel_failure(text: str) -> tuple[int, float]:

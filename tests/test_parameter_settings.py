@@ -240,7 +240,7 @@ def test_an_underestimating_internal_model_runs_under_its_own_name(ssp, tmp_path
     m = json.loads((tmp_path / "ffpd_um05_c_jacobi_fmi2_metrics.json").read_text())
     assert m["uncertainty"] == -0.05 and m["case"] == "ffpd_um05"
     bad = _satfmu("run", "--ssp", str(ssp), "--uncertainty", "1", "--no-progress")
-    assert bad.returncode == 2 and "model uncertainty is a fraction in (-1, 1)" in bad.stderr
+    assert bad.returncode == 2 and "model.uncertainty = 1.0: must be in (-1, 1)" in bad.stderr
 
 
 def test_a_parameter_file_nested_deeper_than_the_toml_parser_goes_is_one_line(tmp_path):
