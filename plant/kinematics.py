@@ -6,13 +6,49 @@ T_I,k = T_I0 (base pose) . T_0,mount . ^0T_1 ... ^{k-1}T_k.
 """
 from __future__ import annotations
 
+import inspect
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from .model import Chain, CombinedSystem, N_ARM_A
 from .rotations import cross, matrix_to_euler_zyx, rot_x, rot_z
+
+#: the numpydoc entries of the configuration arguments the pose functions share, written once
+POSE_PARAMETERS = {
+    "model": ("CombinedSystem", "The kinematic tree."),
+    "r_base": ("array_like, shape (3,)", "Base frame origin (m, inertial)."),
+    "R_base": ("array_like, shape (3, 3)", "Base attitude (base to inertial)."),
+    "q": ("array_like, shape (n_q,)", "Joint angles (rad), Arm-a first."),
+}
+
+
+def pose_parameters(fn):
+    """Give ``fn``'s docstring the Parameters section of :data:`POSE_PARAMETERS`, before its Returns.
+
+    Parameters
+    ----------
+    fn : callable
+        A function that takes only arguments :data:`POSE_PARAMETERS` describes, in any order.
+
+    Returns
+    -------
+    callable
+        ``fn``, its docstring completed (left alone when docstrings are stripped, ``python -OO``).
+    """
+    names = list(inspect.signature(fn).parameters)
+    if not set(names) <= POSE_PARAMETERS.keys():
+        raise TypeError(f"pose_parameters: {fn.__name__} takes {names}, not only {list(POSE_PARAMETERS)}")
+    if fn.__doc__:
+        def section(returns):
+            indent = returns.group(1)
+            entries = "".join(f"{indent}{n} : {POSE_PARAMETERS[n][0]}\n{indent}    {POSE_PARAMETERS[n][1]}\n"
+                              for n in names)
+            return f"{indent}Parameters\n{indent}----------\n{entries}\n{returns.group(0)}"
+        fn.__doc__ = re.sub(r"^([ \t]*)Returns$", section, fn.__doc__, count=1, flags=re.M)
+    return fn
 
 
 def dh_transform(q: float, a: float, alpha: float, d: float, offset: float) -> tuple[np.ndarray, np.ndarray]:
@@ -81,19 +117,9 @@ def arm_a_tip(model: CombinedSystem, r_base, R_base, q) -> Pose:
     return Pose(f.R[-1], f.p[-1])
 
 
+@pose_parameters
 def target_pose(model: CombinedSystem, r_base, R_base, q) -> Pose:
     """Target centroid frame: fixed in Arm-a frame {7} (docs/reference-model.md §5).
-
-    Parameters
-    ----------
-    model : CombinedSystem
-        The kinematic tree.
-    r_base : array_like, shape (3,)
-        Base frame origin (m, inertial).
-    R_base : array_like, shape (3, 3)
-        Base attitude (base to inertial).
-    q : array_like, shape (n_q,)
-        Joint angles (rad), Arm-a first.
 
     Returns
     -------
@@ -105,19 +131,9 @@ def target_pose(model: CombinedSystem, r_base, R_base, q) -> Pose:
     return Pose(tip.R @ R_7t, tip.p + tip.R @ p_7t)
 
 
+@pose_parameters
 def monitoring_pose(model: CombinedSystem, r_base, R_base, q) -> Pose:
     """Arm-b monitoring point (camera optical centre); optical axis = x of the returned frame.
-
-    Parameters
-    ----------
-    model : CombinedSystem
-        The kinematic tree.
-    r_base : array_like, shape (3,)
-        Base frame origin (m, inertial).
-    R_base : array_like, shape (3, 3)
-        Base attitude (base to inertial).
-    q : array_like, shape (n_q,)
-        Joint angles (rad), Arm-a first.
 
     Returns
     -------
@@ -128,19 +144,9 @@ def monitoring_pose(model: CombinedSystem, r_base, R_base, q) -> Pose:
     return Pose(f.R[-1], f.p[-1] + f.R[-1] @ model.monitoring_point)
 
 
+@pose_parameters
 def target_pose_vector(model: CombinedSystem, r_base, R_base, q) -> np.ndarray:
     """[x, y, z, psi, theta, phi] of the target centroid (Z-Y-X Euler), as the mission is planned.
-
-    Parameters
-    ----------
-    model : CombinedSystem
-        The kinematic tree.
-    r_base : array_like, shape (3,)
-        Base frame origin (m, inertial).
-    R_base : array_like, shape (3, 3)
-        Base attitude (base to inertial).
-    q : array_like, shape (n_q,)
-        Joint angles (rad), Arm-a first.
 
     Returns
     -------
@@ -162,19 +168,9 @@ def point_jacobian(chain: Chain, frames: ChainFrames, point: np.ndarray, n_q: in
     return J
 
 
+@pose_parameters
 def arm_a_tip_jacobian(model: CombinedSystem, r_base, R_base, q) -> np.ndarray:
     """6 x 7 Jacobian of frame {7} (capture point) w.r.t. Arm-a's joints.
-
-    Parameters
-    ----------
-    model : CombinedSystem
-        The kinematic tree.
-    r_base : array_like, shape (3,)
-        Base frame origin (m, inertial).
-    R_base : array_like, shape (3, 3)
-        Base attitude (base to inertial).
-    q : array_like, shape (n_q,)
-        Joint angles (rad), Arm-a first.
 
     Returns
     -------
@@ -199,19 +195,9 @@ def arm_b_tip_jacobian(model: CombinedSystem, r_base, R_base, q) -> np.ndarray:
     return point_jacobian(model.arm_b, f, point, model.n_q)[:, N_ARM_A:]
 
 
+@pose_parameters
 def body_poses(model: CombinedSystem, r_base, R_base, q) -> dict[str, ChainFrames]:
     """Frames of both chains (for CoM positions, drawing, clearances).
-
-    Parameters
-    ----------
-    model : CombinedSystem
-        The kinematic tree.
-    r_base : array_like, shape (3,)
-        Base frame origin (m, inertial).
-    R_base : array_like, shape (3, 3)
-        Base attitude (base to inertial).
-    q : array_like, shape (n_q,)
-        Joint angles (rad), Arm-a first.
 
     Returns
     -------

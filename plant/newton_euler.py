@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .kinematics import dh_transform
+from .kinematics import dh_transform, pose_parameters
 from .model import Chain, CombinedSystem, spatial_inertia_about
 from .rotations import cross
 
@@ -150,20 +150,12 @@ def _locked_inertia(model: CombinedSystem, R_base, states: list[ChainState]) -> 
     return H
 
 
+@pose_parameters
 def composite_inertia(model: CombinedSystem, R_base, q) -> np.ndarray:
     """6x6 inertia of the whole system, joints locked, about the base CoM (inertial axes).
 
     Parallel-axis sum of every body's spatial inertia: maps [a_b; alpha_b] to [F; T].
     Computed from body positions only, independently of the force recursion.
-
-    Parameters
-    ----------
-    model : CombinedSystem
-        The kinematic tree.
-    R_base : array_like, shape (3, 3)
-        Base attitude (base to inertial).
-    q : array_like, shape (n_q,)
-        Joint angles (rad), Arm-a first.
 
     Returns
     -------
@@ -232,19 +224,9 @@ def momentum(model: CombinedSystem, r_base, R_base, v_base, w_base, q, qd, h_whe
     return P, L
 
 
+@pose_parameters
 def center_of_mass(model: CombinedSystem, r_base, R_base, q) -> np.ndarray:
     """The centre of mass of the whole system.
-
-    Parameters
-    ----------
-    model : CombinedSystem
-        The kinematic tree.
-    r_base : array_like, shape (3,)
-        Base frame origin (m, inertial).
-    R_base : array_like, shape (3, 3)
-        Base attitude (base to inertial).
-    q : array_like, shape (n_q,)
-        Joint angles (rad), Arm-a first.
 
     Returns
     -------
