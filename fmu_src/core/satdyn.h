@@ -22,7 +22,8 @@
  *   - satdyn_model.c: sat_model_init (checks the parameters, builds the model);
  *   - satdyn.c: kinematics and the Newton-Euler dynamics on a model;
  *   - spatial.h: the 3-vector / 3x3 / rigid-body algebra both use (and satctl.c).
- *   - core_msg.h: the message a failed check writes (also satctl.c's).
+ *   - core_msg.h: the message a failed check writes (also satctl.c's);
+ *   - core_check.h: the parameter checks (finite numbers, bodies; also sattree_model.c's).
  */
 #ifndef SATDYN_H
 #define SATDYN_H

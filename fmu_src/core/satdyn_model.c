@@ -18,61 +18,13 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "core_check.h"
 #include "core_msg.h"
 #include "spatial.h"
 
-/* relative tolerance of the inertia checks, as plant/parameters.py INERTIA_RTOL */
-#define SAT_INERTIA_RTOL 1e-9
-
-static int check_finite(core_msgbuf *mb, const char *name, const double *v, int n)
-{
-    for (int i = 0; i < n; ++i)
-        if (!isfinite(v[i])) {
-            if (n == 1)
-                return core_fail(mb, "%s = %g: must be finite", name, v[i]);
-            return core_fail(mb, "%s[%d] = %g: must be finite", name, i, v[i]);
-        }
-    return 0;
-}
-
-static int check_inertia(core_msgbuf *mb, const char *name, const double I[9])
-{
-    double scale = 0.0, asym = 0.0;
-    for (int i = 0; i < 9; ++i)
-        scale = fmax(scale, fabs(I[i]));
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            asym = fmax(asym, fabs(I[3 * i + j] - I[3 * j + i]));
-    if (scale == 0.0 || asym > SAT_INERTIA_RTOL * scale)
-        return core_fail(mb, "%s = [%g %g %g; %g %g %g; %g %g %g]: inertia must be symmetric and non-zero", name,
-                    I[0], I[1], I[2], I[3], I[4], I[5], I[6], I[7], I[8]);
-    double eig[3];
-    sp_sym_eigenvalues(I, eig);
-    if (!(eig[0] > 0.0))
-        return core_fail(mb, "%s: inertia must be positive definite, eigenvalues %g %g %g", name, eig[0], eig[1], eig[2]);
-    if (eig[2] > (eig[0] + eig[1]) * (1.0 + SAT_INERTIA_RTOL))
-        return core_fail(mb, "%s: principal moments %g %g %g break the triangle inequality (%g > %g + %g)", name,
-                    eig[0], eig[1], eig[2], eig[2], eig[0], eig[1]);
-    return 0;
-}
-
 static int check_body(core_msgbuf *mb, const char *name, const sat_body *b, int check_com)
 {
-    char field[96];
-    snprintf(field, sizeof field, "%s.mass", name);
-    if (check_finite(mb, field, &b->mass, 1))
-        return 1;
-    if (!(b->mass > 0.0))
-        return core_fail(mb, "%s = %g: must be > 0", field, b->mass);
-    if (check_com) {
-        snprintf(field, sizeof field, "%s.com", name);
-        if (check_finite(mb, field, b->com, 3))
-            return 1;
-    }
-    snprintf(field, sizeof field, "%s.inertia", name);
-    if (check_finite(mb, field, b->inertia, 9))
-        return 1;
-    return check_inertia(mb, field, b->inertia);
+    return core_check_body(mb, name, b->mass, check_com ? b->com : NULL, b->inertia);
 }
 
 static int check_dh(core_msgbuf *mb, const char *name, const sat_dh *r)
@@ -82,7 +34,7 @@ static int check_dh(core_msgbuf *mb, const char *name, const sat_dh *r)
     const char *n[4] = {"a", "alpha", "d", "theta_offset"};
     for (int i = 0; i < 4; ++i) {
         snprintf(field, sizeof field, "%s.%s", name, n[i]);
-        if (check_finite(mb, field, v[i], 1))
+        if (core_check_finite(mb, field, v[i], 1))
             return 1;
     }
     return 0;
@@ -93,8 +45,8 @@ static int validate(core_msgbuf *mb, const sat_params *p)
     char name[64];
     if (check_body(mb, "base", &p->base, 0))
         return 1;
-    if (check_finite(mb, "arm_a_mount_position", p->arm_a_mount_position, 3) ||
-        check_finite(mb, "arm_a_mount_euler_xyz", p->arm_a_mount_euler_xyz, 3))
+    if (core_check_finite(mb, "arm_a_mount_position", p->arm_a_mount_position, 3) ||
+        core_check_finite(mb, "arm_a_mount_euler_xyz", p->arm_a_mount_euler_xyz, 3))
         return 1;
     for (int i = 0; i < SAT_NA; ++i) {
         snprintf(name, sizeof name, "arm_a_dh[%d]", i);
@@ -104,17 +56,17 @@ static int validate(core_msgbuf *mb, const sat_params *p)
         if (check_body(mb, name, &p->arm_a_link[i], 1))
             return 1;
     }
-    if (check_finite(mb, "arm_b_mount_position", p->arm_b_mount_position, 3) ||
-        check_finite(mb, "arm_b_mount_euler_xyz", p->arm_b_mount_euler_xyz, 3) ||
+    if (core_check_finite(mb, "arm_b_mount_position", p->arm_b_mount_position, 3) ||
+        core_check_finite(mb, "arm_b_mount_euler_xyz", p->arm_b_mount_euler_xyz, 3) ||
         check_dh(mb, "arm_b_pitch_row", &p->arm_b_pitch_row) ||
         check_dh(mb, "arm_b_yaw_row", &p->arm_b_yaw_row) ||
         check_body(mb, "arm_b_cross", &p->arm_b_cross, 1) ||
         check_body(mb, "arm_b_link", &p->arm_b_link, 1) ||
         check_body(mb, "arm_b_camera", &p->arm_b_camera, 1) ||
-        check_finite(mb, "monitoring_point", p->monitoring_point, 3) ||
+        core_check_finite(mb, "monitoring_point", p->monitoring_point, 3) ||
         check_body(mb, "target", &p->target, 0) ||
-        check_finite(mb, "target_centroid_in_frame7", p->target_centroid_in_frame7, 3) ||
-        check_finite(mb, "target_euler_xyz_in_frame7", p->target_euler_xyz_in_frame7, 3))
+        core_check_finite(mb, "target_centroid_in_frame7", p->target_centroid_in_frame7, 3) ||
+        core_check_finite(mb, "target_euler_xyz_in_frame7", p->target_euler_xyz_in_frame7, 3))
         return 1;
     return 0;
 }
