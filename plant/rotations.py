@@ -170,6 +170,30 @@ def matrix_to_euler_zyx(R: np.ndarray) -> np.ndarray:
     return np.array([psi, theta, phi])
 
 
+def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
+    """URDF's roll-pitch-yaw of a rotation, R = Rz(yaw) Ry(pitch) Rx(roll), accurate at gimbal lock.
+
+    The same angles as :func:`matrix_to_euler_zyx` reversed, but roll is taken from Rz(-yaw) R, a
+    rotation about y then x only, so that at and near pitch = +-90 deg (where yaw and roll are
+    ill-determined apart) the three angles still rebuild R to rounding.
+
+    Parameters
+    ----------
+    R : ndarray
+        (3, 3) rotation matrix.
+
+    Returns
+    -------
+    ndarray
+        (roll, pitch, yaw) in rad, pitch in [-pi/2, pi/2].
+    """
+    yaw = math.atan2(R[1, 0], R[0, 0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    pitch = math.atan2(-R[2, 0], c * R[0, 0] + s * R[1, 0])
+    roll = math.atan2(s * R[0, 2] - c * R[1, 2], c * R[1, 1] - s * R[0, 1])
+    return np.array([roll, pitch, yaw])
+
+
 def quat_to_matrix(q) -> np.ndarray:
     """Rotation matrix of a (not necessarily unit) scalar-first quaternion.
 
