@@ -6,12 +6,12 @@ T_I,k = T_I0 (base pose) . T_0,mount . ^0T_1 ... ^{k-1}T_k.
 """
 from __future__ import annotations
 
-import inspect
 import math
-import re
 from dataclasses import dataclass
 
 import numpy as np
+
+from ..docstrings import parameters_from
 
 from .model import Chain, CombinedSystem, N_ARM_A
 from .rotations import cross, matrix_to_euler_zyx, rot_x, rot_z
@@ -25,30 +25,8 @@ POSE_PARAMETERS = {
 }
 
 
-def pose_parameters(fn):
-    """Give ``fn``'s docstring the Parameters section of :data:`POSE_PARAMETERS`, before its Returns.
-
-    Parameters
-    ----------
-    fn : callable
-        A function that takes only arguments :data:`POSE_PARAMETERS` describes, in any order.
-
-    Returns
-    -------
-    callable
-        ``fn``, its docstring completed (left alone when docstrings are stripped, ``python -OO``).
-    """
-    names = list(inspect.signature(fn).parameters)
-    if not set(names) <= POSE_PARAMETERS.keys():
-        raise TypeError(f"pose_parameters: {fn.__name__} takes {names}, not only {list(POSE_PARAMETERS)}")
-    if fn.__doc__:
-        def section(returns):
-            indent = returns.group(1)
-            entries = "".join(f"{indent}{n} : {POSE_PARAMETERS[n][0]}\n{indent}    {POSE_PARAMETERS[n][1]}\n"
-                              for n in names)
-            return f"{indent}Parameters\n{indent}----------\n{entries}\n{returns.group(0)}"
-        fn.__doc__ = re.sub(r"^([ \t]*)Returns$", section, fn.__doc__, count=1, flags=re.M)
-    return fn
+#: the decorator that gives a pose function the Parameters section of its arguments
+pose_parameters = parameters_from(POSE_PARAMETERS)
 
 
 def dh_transform(q: float, a: float, alpha: float, d: float, offset: float) -> tuple[np.ndarray, np.ndarray]:
