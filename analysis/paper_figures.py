@@ -13,9 +13,19 @@ from satfmu.plant.rotations import euler_xyz_to_matrix
 from satfmu.ssp.results import (TARGET_ERROR_PART_LABELS, TARGET_ERROR_PARTS, plan_rows, target_error_parts,
                                 tracking_error, wrap_angle)
 
+from ..docstrings import parameters_from
 from .plotting import legend_right, pyplot, save
 
 AXES = ("x", "y", "z")
+#: the arguments the figure functions share, described once
+FIGURE_PARAMETERS = {
+    "result": ("satfmu.ssp.Result", "The run."),
+    "results": ("dict", "Name -> :class:`satfmu.ssp.Result`, one line each."),
+    "labels": ("dict", "Name -> the legend label of its line."),
+    "path": ("str or Path", "The PNG to write."),
+    "title": ("str or None", "The run named in the suptitle (none when None)."),
+}
+figure_parameters = parameters_from(FIGURE_PARAMETERS, returns=("Path", "The PNG written."))
 
 
 def _panels(nrows: int, ncols: int, figsize, title: str | None = None, **kwargs):
@@ -25,6 +35,15 @@ def _panels(nrows: int, ncols: int, figsize, title: str | None = None, **kwargs)
     if title:
         fig.suptitle(title)
     return fig, axes
+
+
+def _finish(fig, axes, path, labels, ncols=(1, 1, 1)) -> Path:
+    """Label each panel of a row against time, ``labels``: its (ylabel, title); put its legend
+    (``ncols`` columns) on its right; write the PNG."""
+    for ax, (ylabel, title), ncol in zip(axes, labels, ncols):
+        ax.set(xlabel="t (s)", ylabel=ylabel, title=title)
+        legend_right(ax, ncol=ncol)
+    return save(fig, path)
 
 
 def base_deviation(result) -> tuple[np.ndarray, np.ndarray]:
@@ -42,23 +61,9 @@ def target_error(result) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return result.time[:len(dp)], dp * 1e3, np.degrees(wrap_angle(de))
 
 
+@figure_parameters
 def fig_target_trajectory(result, path, title: str | None = None) -> Path:
-    """Fig. 13: the target centroid's planned and simulated pose; ``title``: the run (its controller).
-
-    Parameters
-    ----------
-    result : satfmu.ssp.Result
-        The run.
-    path : str or Path
-        The PNG to write.
-    title : str or None
-        The run named in the suptitle (none when None).
-
-    Returns
-    -------
-    Path
-        The PNG written.
-    """
+    """Fig. 13: the target centroid's planned and simulated pose; ``title``: the run (its controller)."""
     fig, axes = _panels(1, 2, (11, 3.8), title)
     t = result.time
     rows = plan_rows(result)               # the plan the plant's joints follow at each instant
@@ -69,30 +74,13 @@ def fig_target_trajectory(result, path, title: str | None = None) -> Path:
     for i, name in enumerate(("psi (z)", "theta (y)", "phi (x)")):
         axes[1].plot(t, np.degrees(result.vector("plant.target.euler")[:, i]), label=name)
         axes[1].plot(t[:len(rows)], np.degrees(des_e[:, i]), "k:", lw=1)
-    axes[0].set(xlabel="t (s)", ylabel="position (m)", title="target centroid position (dotted: plan)")
-    axes[1].set(xlabel="t (s)", ylabel="Z-Y-X Euler (deg)", title="target attitude (dotted: plan)")
-    for ax in axes:
-        legend_right(ax)
-    return save(fig, path)
+    return _finish(fig, axes, path, [("position (m)", "target centroid position (dotted: plan)"),
+                                     ("Z-Y-X Euler (deg)", "target attitude (dotted: plan)")])
 
 
+@figure_parameters
 def fig_joint_angles(result, path, title: str | None = None) -> Path:
-    """Figs. 14-15: planned joint angles of Arm-a (7) and Arm-b (10 active); ``title``: the run.
-
-    Parameters
-    ----------
-    result : satfmu.ssp.Result
-        The run.
-    path : str or Path
-        The PNG to write.
-    title : str or None
-        The run named in the suptitle (none when None).
-
-    Returns
-    -------
-    Path
-        The PNG written.
-    """
+    """Figs. 14-15: planned joint angles of Arm-a (7) and Arm-b (10 active); ``title``: the run."""
     fig, axes = _panels(1, 2, (12, 3.9), title)
     t = result.time
     for i in range(7):
@@ -100,11 +88,8 @@ def fig_joint_angles(result, path, title: str | None = None) -> Path:
     for i in range(10):
         seg, kind = divmod(i, 2)
         axes[1].plot(t, np.degrees(result[f"controller.armB.q[{i + 1}]"]), label=f"{'py'[kind]}{seg + 1}")
-    axes[0].set(xlabel="t (s)", ylabel="deg", title="Arm-a joint angles")
-    axes[1].set(xlabel="t (s)", ylabel="deg", title="Arm-b active joint angles (pitch p, yaw y)")
-    legend_right(axes[0])
-    legend_right(axes[1], ncol=2)
-    return save(fig, path)
+    return _finish(fig, axes, path, [("deg", "Arm-a joint angles"), ("deg", "Arm-b active joint angles (pitch p, yaw y)")],
+                   ncols=(1, 2))
 
 
 def _pose_grid(results: dict, labels: dict, series, titles, path) -> Path:
@@ -124,46 +109,18 @@ def _pose_grid(results: dict, labels: dict, series, titles, path) -> Path:
     return save(fig, path)
 
 
+@figure_parameters
 def fig_base_deviation(results: dict, labels: dict, path) -> Path:
-    """Figs. 16, 20, 22: base position and attitude deviations, one line style per controller.
-
-    Parameters
-    ----------
-    results : dict
-        Name -> :class:`satfmu.ssp.Result`, one line each.
-    labels : dict
-        Name -> the legend label of its line.
-    path : str or Path
-        The PNG to write.
-
-    Returns
-    -------
-    Path
-        The PNG written.
-    """
+    """Figs. 16, 20, 22: base position and attitude deviations, one line style per controller."""
     return _pose_grid(results, labels, lambda res: (res.time, *base_deviation(res)),
                       [(f"base position, inertial {a}", f"base attitude about {a} (X-Y-Z Euler)") for a in AXES], path)
 
 
+@figure_parameters
 def fig_target_error(results: dict, labels: dict, path) -> Path:
     """Figs. 17, 21, 23: target centroid tracking errors against the plan the joints follow; one
     column per axis x, y, z: the Z-Y-X Euler errors (psi, theta, phi) are drawn reversed, phi (about
-    x) under x, as in the tables.
-
-    Parameters
-    ----------
-    results : dict
-        Name -> :class:`satfmu.ssp.Result`, one line each.
-    labels : dict
-        Name -> the legend label of its line.
-    path : str or Path
-        The PNG to write.
-
-    Returns
-    -------
-    Path
-        The PNG written.
-    """
+    x) under x, as in the tables."""
     def series(res):
         t, dp, de = target_error(res)
         return t, dp, de[:, ::-1]
@@ -177,24 +134,10 @@ PART_FORMULAS = {"base_translation": r"$r_b - r_d$", "base_rotation": r"$(R_b - 
                  "arm_tracking": r"$R_b\,(\rho - \rho_d)$"}
 
 
+@figure_parameters
 def fig_target_error_parts(result, path, title: str | None = None) -> Path:
     """The target centroid position error p_t - p_d and its three parts
-    (:func:`satfmu.ssp.results.target_error_parts`), one panel per inertial axis; ``title``: the case.
-
-    Parameters
-    ----------
-    result : satfmu.ssp.Result
-        The run.
-    path : str or Path
-        The PNG to write.
-    title : str or None
-        The run named in the suptitle (none when None).
-
-    Returns
-    -------
-    Path
-        The PNG written.
-    """
+    (:func:`satfmu.ssp.results.target_error_parts`), one panel per inertial axis; ``title``: the case."""
     parts = target_error_parts(result)
     fig, axes = _panels(1, 3, (13, 4.2), f"{title}: target position error" if title else None, sharex=True)
     for i, a in enumerate(AXES):
@@ -208,23 +151,9 @@ def fig_target_error_parts(result, path, title: str | None = None) -> Path:
     return save(fig, path)
 
 
+@figure_parameters
 def fig_control(result, path, title: str | None = None) -> Path:
-    """Fig. 18: commanded force and torque, the feedforward part, and the wheels' torques; ``title``: the run.
-
-    Parameters
-    ----------
-    result : satfmu.ssp.Result
-        The run.
-    path : str or Path
-        The PNG to write.
-    title : str or None
-        The run named in the suptitle (none when None).
-
-    Returns
-    -------
-    Path
-        The PNG written.
-    """
+    """Fig. 18: commanded force and torque, the feedforward part, and the wheels' torques; ``title``: the run."""
     fig, axes = _panels(1, 3, (14, 3.9), title)
     t = result.time
     for i, a in enumerate(AXES):
@@ -234,12 +163,9 @@ def fig_control(result, path, title: str | None = None) -> Path:
         axes[1].plot(t, -result[f"controller.ff.T[{i + 1}]"], ":", color=f"C{i}", lw=1)
     for k in range(4):
         axes[2].plot(t, result[f"controller.wheel.tau[{k + 1}]"], label=f"wheel {k + 1}")
-    axes[0].set(xlabel="t (s)", ylabel="N", title="control force (dotted: -feedforward)")
-    axes[1].set(xlabel="t (s)", ylabel="N m", title="control torque (dotted: -feedforward)")
-    axes[2].set(xlabel="t (s)", ylabel="N m", title="reaction-wheel motor torques")
-    for ax in axes:
-        legend_right(ax)
-    return save(fig, path)
+    return _finish(fig, axes, path, [("N", "control force (dotted: -feedforward)"),
+                                     ("N m", "control torque (dotted: -feedforward)"),
+                                     ("N m", "reaction-wheel motor torques")])
 
 
 def fig_wheel_failure(failed, nominal, wheel: int, t_fail: float, path, window: float = 10.0) -> Path:
@@ -275,13 +201,11 @@ def fig_wheel_failure(failed, nominal, wheel: int, t_fail: float, path, window: 
     near = np.abs(t[:n] - t_fail) <= window
     for i, a in enumerate(AXES):
         axes[2].plot(t[:n][near], (e_f - e_n)[near, i] * 3600.0, lw=1, label=f"about inertial {a}")
-    axes[0].set(xlabel="t (s)", ylabel="N m", title=f"applied wheel motor torques (wheel {wheel} fails)")
-    axes[1].set(xlabel="t (s)", ylabel="rad/s", title="wheel speeds relative to the base")
-    axes[2].set(xlabel="t (s)", ylabel="arcsec", title="base attitude: failed minus nominal run")
     for ax in axes:
         ax.axvline(t_fail, color="k", lw=0.8, ls="--")
-        legend_right(ax)
-    return save(fig, path)
+    return _finish(fig, axes, path, [("N m", f"applied wheel motor torques (wheel {wheel} fails)"),
+                                     ("rad/s", "wheel speeds relative to the base"),
+                                     ("arcsec", "base attitude: failed minus nominal run")])
 
 
 def snapshot_samples(result, times=(0, 12, 24, 36, 48, 60)):
