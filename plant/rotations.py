@@ -11,54 +11,33 @@ import math
 
 import numpy as np
 
+from ..docstrings import parameters_from
 
+#: the arguments the functions of this module share, described once
+ARGUMENTS = {"a": ("float", "The angle (rad)."), "R": ("ndarray", "(3, 3) rotation matrix.")}
+#: a rotation about a coordinate axis: its Parameters and Returns sections
+_about_axis = parameters_from(ARGUMENTS, returns=("ndarray", "(3, 3) rotation matrix."))
+#: a function of a rotation matrix: its Parameters section
+_of_matrix = parameters_from(ARGUMENTS)
+
+
+@_about_axis
 def rot_x(a: float) -> np.ndarray:
-    """The rotation by ``a`` about the x axis.
-
-    Parameters
-    ----------
-    a : float
-        The angle (rad).
-
-    Returns
-    -------
-    ndarray
-        (3, 3) rotation matrix.
-    """
+    """The rotation by ``a`` about the x axis."""
     c, s = math.cos(a), math.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
+@_about_axis
 def rot_y(a: float) -> np.ndarray:
-    """The rotation by ``a`` about the y axis.
-
-    Parameters
-    ----------
-    a : float
-        The angle (rad).
-
-    Returns
-    -------
-    ndarray
-        (3, 3) rotation matrix.
-    """
+    """The rotation by ``a`` about the y axis."""
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
+@_about_axis
 def rot_z(a: float) -> np.ndarray:
-    """The rotation by ``a`` about the z axis.
-
-    Parameters
-    ----------
-    a : float
-        The angle (rad).
-
-    Returns
-    -------
-    ndarray
-        (3, 3) rotation matrix.
-    """
+    """The rotation by ``a`` about the z axis."""
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
@@ -115,13 +94,9 @@ def euler_xyz_to_matrix(angles) -> np.ndarray:
                      [sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb]])
 
 
+@_of_matrix
 def matrix_to_euler_xyz(R: np.ndarray) -> np.ndarray:
     """Inverse of :func:`euler_xyz_to_matrix`, with b in [-pi/2, pi/2].
-
-    Parameters
-    ----------
-    R : ndarray
-        (3, 3) rotation matrix.
 
     Returns
     -------
@@ -151,13 +126,9 @@ def euler_zyx_to_matrix(angles) -> np.ndarray:
     return rot_z(psi) @ rot_y(theta) @ rot_x(phi)
 
 
+@_of_matrix
 def matrix_to_euler_zyx(R: np.ndarray) -> np.ndarray:
     """Inverse of :func:`euler_zyx_to_matrix`: (psi, theta, phi), theta in [-pi/2, pi/2].
-
-    Parameters
-    ----------
-    R : ndarray
-        (3, 3) rotation matrix.
 
     Returns
     -------
@@ -170,17 +141,13 @@ def matrix_to_euler_zyx(R: np.ndarray) -> np.ndarray:
     return np.array([psi, theta, phi])
 
 
+@_of_matrix
 def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
     """URDF's roll-pitch-yaw of a rotation, R = Rz(yaw) Ry(pitch) Rx(roll), accurate at gimbal lock.
 
     The same angles as :func:`matrix_to_euler_zyx` reversed, but roll is taken from Rz(-yaw) R, a
     rotation about y then x only, so that at and near pitch = +-90 deg (where yaw and roll are
     ill-determined apart) the three angles still rebuild R to rounding.
-
-    Parameters
-    ----------
-    R : ndarray
-        (3, 3) rotation matrix.
 
     Returns
     -------
@@ -215,13 +182,9 @@ def quat_to_matrix(q) -> np.ndarray:
     ])
 
 
+@_of_matrix
 def matrix_to_quat(R: np.ndarray) -> np.ndarray:
     """Unit scalar-first quaternion (w >= 0) of a rotation matrix (Shepperd's method).
-
-    Parameters
-    ----------
-    R : ndarray
-        (3, 3) rotation matrix.
 
     Returns
     -------
