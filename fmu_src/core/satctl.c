@@ -529,40 +529,6 @@ SATCTL_API size_t satctl_plan_samples(const satctl_model *model) { return model-
  * Inverse kinematics (controller/ik.py, docs/reference-model.md §6.3)
  * ====================================================================== */
 
-/* Solves A y = b for the s.p.d. A (n x n, row-major) by Cholesky A = U^T U; A is overwritten.
- * Returns non-zero if A is not positive definite (a pivot <= 0 or NaN, as LAPACK dpotrf). */
-static int ctl_cholesky_solve(double *A, int n, double *b)
-{
-    for (int j = 0; j < n; ++j) {
-        double ajj = A[n * j + j];
-        for (int k = 0; k < j; ++k)
-            ajj -= A[n * k + j] * A[n * k + j];
-        if (!(ajj > 0.0))
-            return 1;
-        ajj = sqrt(ajj);
-        A[n * j + j] = ajj;
-        for (int i = j + 1; i < n; ++i) {
-            double a = A[n * j + i];
-            for (int k = 0; k < j; ++k)
-                a -= A[n * k + j] * A[n * k + i];
-            A[n * j + i] = a / ajj;
-        }
-    }
-    for (int i = 0; i < n; ++i) {          /* U^T z = b */
-        double z = b[i];
-        for (int k = 0; k < i; ++k)
-            z -= A[n * k + i] * b[k];
-        b[i] = z / A[n * i + i];
-    }
-    for (int i = n - 1; i >= 0; --i) {     /* U y = z */
-        double y = b[i];
-        for (int k = i + 1; k < n; ++k)
-            y -= A[n * i + k] * b[k];
-        b[i] = y / A[n * i + i];
-    }
-    return 0;
-}
-
 #define CTL_MAXN SAT_NB    /* joints of the larger arm */
 
 /* One arm's IK problem at one pose. */
@@ -645,7 +611,7 @@ static int ctl_iterate(ctl_ik *ik, double *q, long *iterations, core_msgbuf *mb)
                 A[m * i + j] = sp_dot(J + n * i, J + n * j, n);
             y[i] = e[i] + sp_dot(J + n * i, d, n);
         }
-        if (ctl_cholesky_solve(A, m, y))   /* J J^T is s.p.d. away from singularities */
+        if (sp_cholesky_solve(A, m, y))   /* J J^T is s.p.d. away from singularities */
             return core_fail(mb, "the task Jacobian lost rank: the arm is at a singular configuration");
         double step2 = 0.0;
         for (int k = 0; k < n; ++k) {

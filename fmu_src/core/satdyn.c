@@ -636,36 +636,8 @@ SATDYN_API void sat_forward_dynamics(const sat_model *model, sat_data *data, con
         rhs[3 + i] = (wrench_ext ? wrench_ext[3 + i] : 0.0) + data->reaction0[3 + i] - g[i];
     }
 
-    /* solve [[M E, -[h]], [[h], J]] [a; alpha] = [F; T] by the Schur complement:
-     * a = (F + h x alpha) / M;  (J + [h][h] / M) alpha = T - h x F / M  (J about the system CoM, SPD) */
-    const double *h = S.J.h;
-    double hF[3], Jc[9], t[3];
-    sp_cross(h, rhs, hF);
-    for (int i = 0; i < 3; ++i)
-        t[i] = rhs[3 + i] - hF[i] / M;
-    const double hh = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
-    for (int i = 0; i < 3; ++i)
-        for (int j = 0; j < 3; ++j)
-            Jc[3 * i + j] = Jsys[3 * i + j] + (h[i] * h[j] - (i == j ? hh : 0.0)) / M;
-    /* Cholesky of the 3x3 SPD Jc */
-    const double l00 = sqrt(Jc[0]);
-    const double l10 = Jc[3] / l00, l20 = Jc[6] / l00;
-    const double l11 = sqrt(Jc[4] - l10 * l10);
-    const double l21 = (Jc[7] - l20 * l10) / l11;
-    const double l22 = sqrt(Jc[8] - l20 * l20 - l21 * l21);
-    const double y0 = t[0] / l00;
-    const double y1 = (t[1] - l10 * y0) / l11;
-    const double y2 = (t[2] - l20 * y0 - l21 * y1) / l22;
-    double alpha[3];
-    alpha[2] = y2 / l22;
-    alpha[1] = (y1 - l21 * alpha[2]) / l11;
-    alpha[0] = (y0 - l10 * alpha[1] - l20 * alpha[2]) / l00;
-    double ha[3];
-    sp_cross(h, alpha, ha);
-    for (int i = 0; i < 3; ++i) {
-        acc[i] = (rhs[i] + ha[i]) / M;
-        acc[3 + i] = alpha[i];
-    }
+    /* solve [[M E, -[h]], [[h], J]] [a; alpha] = [F; T] (spatial.h) */
+    sp_composite_solve(M, S.J.h, Jsys, rhs, acc);
 
     /* the reaction is affine in the base acceleration: W(acc) = W(0) - H_arms acc */
     for (int i = 0; i < 6; ++i) {

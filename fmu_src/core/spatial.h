@@ -277,4 +277,76 @@ static inline void sp_wrench_carry(const double R[9], const double p[3], const d
     }
 }
 
+/* ---------------------------------------------------------------------- solves */
+
+/* Solves A y = b for the s.p.d. A (n x n, row-major) by Cholesky A = U^T U; A is overwritten, b becomes y.
+ * Returns non-zero if A is not positive definite (a pivot <= 0 or NaN, as LAPACK dpotrf). */
+static inline int sp_cholesky_solve(double *A, int n, double *b)
+{
+    for (int j = 0; j < n; ++j) {
+        double ajj = A[n * j + j];
+        for (int k = 0; k < j; ++k)
+            ajj -= A[n * k + j] * A[n * k + j];
+        if (!(ajj > 0.0))
+            return 1;
+        ajj = sqrt(ajj);
+        A[n * j + j] = ajj;
+        for (int i = j + 1; i < n; ++i) {
+            double a = A[n * j + i];
+            for (int k = 0; k < j; ++k)
+                a -= A[n * k + j] * A[n * k + i];
+            A[n * j + i] = a / ajj;
+        }
+    }
+    for (int i = 0; i < n; ++i) {          /* U^T z = b */
+        double z = b[i];
+        for (int k = 0; k < i; ++k)
+            z -= A[n * k + i] * b[k];
+        b[i] = z / A[n * i + i];
+    }
+    for (int i = n - 1; i >= 0; --i) {     /* U y = z */
+        double y = b[i];
+        for (int k = i + 1; k < n; ++k)
+            y -= A[n * i + k] * b[k];
+        b[i] = y / A[n * i + i];
+    }
+    return 0;
+}
+
+/* The motion of a locked body set (mass M, first moment h and inertia J about a point O, one frame)
+ * under the wrench rhs = [F; T] (T about O): solves [[M E, -[h]], [[h], J]] [a; alpha] = [F; T] by the
+ * Schur complement: a = (F + h x alpha) / M; (J + [h][h] / M) alpha = T - h x F / M (J about the set's
+ * CoM, s.p.d.). acc = [a; alpha]; a is the acceleration of O. */
+static inline void sp_composite_solve(double M, const double h[3], const double J[9], const double rhs[6],
+                                      double acc[6])
+{
+    double hF[3], Jc[9], t[3];
+    sp_cross(h, rhs, hF);
+    for (int i = 0; i < 3; ++i)
+        t[i] = rhs[3 + i] - hF[i] / M;
+    const double hh = h[0] * h[0] + h[1] * h[1] + h[2] * h[2];
+    for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+            Jc[3 * i + j] = J[3 * i + j] + (h[i] * h[j] - (i == j ? hh : 0.0)) / M;
+    /* Cholesky of the 3x3 SPD Jc */
+    const double l00 = sqrt(Jc[0]);
+    const double l10 = Jc[3] / l00, l20 = Jc[6] / l00;
+    const double l11 = sqrt(Jc[4] - l10 * l10);
+    const double l21 = (Jc[7] - l20 * l10) / l11;
+    const double l22 = sqrt(Jc[8] - l20 * l20 - l21 * l21);
+    const double y0 = t[0] / l00;
+    const double y1 = (t[1] - l10 * y0) / l11;
+    const double y2 = (t[2] - l20 * y0 - l21 * y1) / l22;
+    double alpha[3];
+    alpha[2] = y2 / l22;
+    alpha[1] = (y1 - l21 * alpha[2]) / l11;
+    alpha[0] = (y0 - l10 * alpha[1] - l20 * alpha[2]) / l00;
+    double ha[3];
+    sp_cross(h, alpha, ha);
+    for (int i = 0; i < 3; ++i) {
+        acc[i] = (rhs[i] + ha[i]) / M;
+        acc[3 + i] = alpha[i];
+    }
+}
+
 #endif
