@@ -80,6 +80,7 @@ def bundled_files() -> list[tuple[str, Path]]:
     """(path inside the bundled package, source file) of every Python and JSON file the FMU carries."""
     files = [(f"{folder}/{name}", ROOT / folder / name) for folder, names in BUNDLED.items() for name in names]
     files.append(("errors.py", ROOT / "satfmu" / "errors.py"))      # the error family the bundled modules raise
+    files.append(("docstrings.py", ROOT / "satfmu" / "docstrings.py"))  # their shared Parameters sections
     files.append(("fmu_src/__init__.py", ROOT / "fmu_src" / "__init__.py"))
     files.append(("fmu_src/units.py", ROOT / "fmu_src" / "units.py"))      # the variable table's units
     files += [(f"fmu_src/controller_fmu/{n}", HERE / n) for n in RUNTIME_FILES]
