@@ -29,6 +29,20 @@ def merge_bodies(b1: Body, b2: Body, R_12: np.ndarray, p_12: np.ndarray) -> Body
     Body 2's frame sits at p_12 with rotation R_12 in body 1's frame. The result
     is expressed in body 1's frame: total mass, combined CoM, and the inertia
     about the combined CoM (rotation of I_2 plus the parallel-axis terms).
+
+    Parameters
+    ----------
+    b1, b2 : Body
+        The two bodies, each in its own frame.
+    R_12 : numpy.ndarray
+        Body 2's frame's rotation in body 1's frame (3x3).
+    p_12 : numpy.ndarray
+        Body 2's frame's origin in body 1's frame (m, 3).
+
+    Returns
+    -------
+    Body
+        The lumped body, in body 1's frame.
     """
     m = b1.mass + b2.mass
     c1 = b1.com

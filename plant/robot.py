@@ -229,6 +229,13 @@ def validate(robot: Robot) -> Robot:
             if item.name in seen:
                 raise RobotError(f"{kind} {item.name!r}: name used twice")
             seen.add(item.name)
+    link_names = {link.name for link in robot.links}
+    frame_names: set[str] = set()
+    for frame in robot.frames:
+        if frame.name in link_names or frame.name in frame_names:
+            raise RobotError(f"frame {frame.name!r}: name used twice (frames and links share one namespace, "
+                             "as in URDF)")
+        frame_names.add(frame.name)
     for link in robot.links:
         if not (np.isfinite(link.mass) and link.mass > 0.0):
             raise RobotError(f"link {link.name!r}: mass must be > 0, got {link.mass!r}")
@@ -385,7 +392,8 @@ def from_parameters(params: Parameters | None = None) -> Robot:
                                 np.array([0.0, 0.0, 1.0]), mimic, "prescribed", -limit, limit))
             R_C, p_C = dh_transform(0.0, row.dh.a, row.dh.alpha, row.dh.d, 0.0)
             body = row.body
-            links.append(Link(link_name, body.mass, p_C + R_C @ body.com, R_C @ body.inertia @ R_C.T))
+            inertia = R_C @ body.inertia @ R_C.T
+            links.append(Link(link_name, body.mass, p_C + R_C @ body.com, 0.5 * (inertia + inertia.T)))
             parent = len(links) - 1
         return R_C, p_C
 
