@@ -117,3 +117,64 @@ def format_summary(s: dict) -> str:
         f"  Arm-a manipulability at t = 0: {s['arm_a_manipulability_t0']:.3f}",
     ]
     return "\n".join(lines)
+
+
+def robot_summary(robot) -> dict:
+    """The facts ``satfmu model --from-urdf`` prints about a :class:`~satfmu.plant.robot.Robot`.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot (from :func:`satfmu.plant.urdf.load_urdf`).
+
+    Returns
+    -------
+    dict
+        ``name``, ``mass_kg`` (per link and total), ``com_at_zero_in_base_m`` (the whole robot's CoM at
+        q = 0), ``joints`` (count per type, and how many are mimics), ``coordinates`` (name and mode of
+        each independent joint, in order) and ``frames``.
+    """
+    from .robot import link_poses
+
+    Rs, ps = link_poses(robot, np.zeros(3), np.eye(3), np.zeros(robot.n_q))
+    com = sum(link.mass * (p + R @ link.com) for link, R, p in zip(robot.links, Rs, ps)) / robot.total_mass
+    types: dict[str, int] = {}
+    for joint in robot.joints:
+        types[joint.type] = types.get(joint.type, 0) + 1
+    return {
+        "name": robot.name,
+        "mass_kg": {"links": {link.name: link.mass for link in robot.links}, "total": robot.total_mass},
+        "com_at_zero_in_base_m": com.tolist(),
+        "joints": {"by_type": types, "mimic": len(robot.joints) - robot.n_q},
+        "coordinates": [{"joint": robot.joints[k].name, "type": robot.joints[k].type, "mode": robot.joints[k].mode}
+                        for k in robot.independent],
+        "frames": [frame.name for frame in robot.frames],
+    }
+
+
+def format_robot_summary(s: dict) -> str:
+    """The text ``satfmu model --from-urdf`` prints for a :func:`robot_summary`.
+
+    Parameters
+    ----------
+    s : dict
+        :func:`robot_summary`'s result.
+
+    Returns
+    -------
+    str
+        The lines of the text.
+    """
+    masses = s["mass_kg"]["links"]
+    n_joints = sum(s["joints"]["by_type"].values())
+    lines = [
+        f"robot {s['name']}: {len(masses)} links (fixed joints merged), {n_joints} moving joints "
+        f"({', '.join(f'{n} {t}' for t, n in sorted(s['joints']['by_type'].items()))}; {s['joints']['mimic']} mimic), "
+        f"{len(s['coordinates'])} joint coordinates",
+        f"  total mass {s['mass_kg']['total']:.6g} kg; CoM at q = 0 in the base frame (m): ["
+        + ", ".join(f"{x:.4f}" for x in s["com_at_zero_in_base_m"]) + "]",
+        "  link masses (kg): " + ", ".join(f"{name} {m:.6g}" for name, m in masses.items()),
+        "  joint coordinates: " + ", ".join(f"{c['joint']} ({c['type']}, {c['mode']})" for c in s["coordinates"]),
+        "  frames: " + (", ".join(s["frames"]) or "none"),
+    ]
+    return "\n".join(lines)

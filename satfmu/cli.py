@@ -11,13 +11,27 @@ from satfmu.errors import SatfmuError
 
 def _cmd_model(args: argparse.Namespace) -> int:
     from satfmu.plant import ParameterError, build_model, load_parameters
-    from satfmu.plant.summary import format_summary, summary
+    from satfmu.plant.summary import format_robot_summary, format_summary, robot_summary, summary
 
     try:
-        model = build_model(load_parameters(args.params))
+        if args.from_urdf is not None:
+            from satfmu.plant.urdf import load_urdf
+            s = robot_summary(load_urdf(args.from_urdf))
+            print(json.dumps(s, indent=2) if args.json else format_robot_summary(s))
+            return 0
+        params = load_parameters(args.params)
+        model = build_model(params)
     except ParameterError as exc:
         print(f"satfmu model: {exc}", file=sys.stderr)
         return 2
+    if args.urdf is not None:
+        from satfmu.plant.robot import from_parameters
+        from satfmu.plant.urdf import write_urdf
+        robot = from_parameters(params)
+        path = write_urdf(robot, args.urdf)
+        print(f"satfmu model: wrote {path} ({len(robot.links)} links, {len(robot.joints)} joints, "
+              f"{robot.n_q} joint coordinates, {robot.total_mass:.6g} kg)")
+        return 0
     s = summary(model)
     if args.json:
         print(json.dumps(s, indent=2))
@@ -34,6 +48,13 @@ def _register_model(sub) -> None:
     p.add_argument("--params", type=Path, default=None,
                    help="parameter file (JSON); default: the reference set plant/reference_model.json")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--urdf", type=Path, default=None, metavar="OUT.urdf",
+                     help="write the parameter set's combined system as a URDF file (target and camera merged "
+                          "into the last links, Arm-b's passive joints as mimics) instead of the summary")
+    out.add_argument("--from-urdf", type=Path, default=None, metavar="IN.urdf",
+                     help="print the summary of a URDF robot instead (masses, joints, joint coordinates, "
+                          "frames); --params is then not used")
     p.set_defaults(func=_cmd_model)
 
 
