@@ -329,3 +329,35 @@ def test_cli_model_writes_and_reads_urdf(tmp_path, capsys):
     assert s["mass_kg"]["total"] == pytest.approx(build_model().total_mass, rel=1e-14)
     assert main(["model", "--from-urdf", str(tmp_path / "absent.urdf")]) == 2
     assert "no such URDF file" in capsys.readouterr().err
+
+
+# ---------------------------------------------------------------- an independent reader: Pinocchio (urdfdom)
+
+@pytest.mark.parametrize("which", ["reference", "small"])
+def test_pinocchio_reads_the_written_urdf_alike(which, reference, tmp_path):
+    """The written file is standard URDF: Pinocchio's parser (urdfdom, mimic joints included) gives the same
+    link inertias and frame poses. Tolerances: inertias pass through repr-exact text and two rotations,
+    1e-15 relative; poses as in the module docstring."""
+    pin = pytest.importorskip("pinocchio")
+    robot = reference[1] if which == "reference" else _small_robot()
+    model = pin.buildModelFromUrdf(str(write_urdf(robot, tmp_path / "r.urdf")), pin.JointModelFreeFlyer(), mimic=True)
+    assert model.nv == 6 + robot.n_q
+    for link, joint in zip(robot.links, ("root_joint",) + tuple(j.name for j in robot.joints)):
+        inertia = model.inertias[model.getJointId(joint)]
+        assert inertia.mass == pytest.approx(link.mass, rel=1e-15)
+        np.testing.assert_allclose(inertia.lever, link.com, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(inertia.inertia, link.inertia, rtol=0, atol=1e-15 * np.abs(link.inertia).max())
+    data = model.createData()
+    for r, R, q in _random_states(3, seed=7):
+        q = q[:robot.n_q]
+        q_pin = np.concatenate([r, pin.Quaternion(R).coeffs(), np.zeros(model.nq - 7)])
+        for value, k in zip(q, robot.independent):
+            joint = model.joints[model.getJointId(robot.joints[k].name)]
+            # a continuous joint is (cos q, sin q) in Pinocchio
+            q_pin[joint.idx_q:joint.idx_q + joint.nq] = [value] if joint.nq == 1 else [np.cos(value), np.sin(value)]
+        pin.framesForwardKinematics(model, data, q_pin)
+        for name in [f.name for f in robot.frames] + [l.name for l in robot.links[1:]]:
+            R_f, p_f = frame_pose(robot, r, R, q, name)
+            placement = data.oMf[model.getFrameId(name)]
+            np.testing.assert_allclose(placement.rotation, R_f, rtol=0, atol=FK_TOL, err_msg=name)
+            np.testing.assert_allclose(placement.translation, p_f, rtol=0, atol=FK_TOL, err_msg=name)
