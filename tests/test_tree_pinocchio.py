@@ -4,9 +4,10 @@ Robots: the three test URDFs of tests/robots/ (read by plant/urdf.py's load_urdf
 them with its own URDF parser) and the reference combined system (plant/robot.py's from_parameters;
 its Pinocchio model is built from the parameter set's D-H rows by tests/pin_reference.py, not from
 from_parameters' output nor through a URDF, so the conversion of the D-H rows is checked too), each
-on a free-floating base, all joints prescribed or all torque-driven (and, for the URDFs, a seeded
-mix). Compared at seeded random states: base acceleration, joint accelerations, momentum, named
-frame poses.
+on a free-floating base, all joints prescribed, all torque-driven, and a seeded mix. Compared at
+seeded random states: base acceleration, joint accelerations, momentum, link and named frame
+poses, the centre of mass. And plant/urdf.py's writer, its output read back by Pinocchio's
+parser, against the original's Pinocchio model.
 
 The Pinocchio side is first checked on its own (the ``test_pin_*`` tests): a wrong conversion of
 its local-frame free flyer to the core's conventions must fail here, not pass silently.
@@ -371,3 +372,31 @@ def test_mixed_modes_against_pinocchio(references, robots, trees, name):
     torque = rng.permutation(np.arange(len(names)) % 2 == 0)
     mixed = modes_robot(robots, name, {n: ("torque" if t else "prescribed") for n, t in zip(names, torque)})
     check_dynamics(references[name], mixed, trees((name, "mixed"), mixed), rng, 2)
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_written_urdf_read_by_pinocchio(references, robots, tmp_path, name):
+    """plant/urdf.py's writer, read back by Pinocchio's parser: the written robot (the reference's
+    from_parameters; the test URDFs after load_urdf merged their fixed links and resolved their
+    mimic chains) has the dynamics of the original's Pinocchio model, in torque mode (every mass,
+    inertia, origin and coupling enters), and the named frames' poses: 1e-10 relative, 1e-12 m."""
+    from satfmu.plant.urdf import write_urdf
+
+    robot, ref = robots[name, "torque"], references[name]
+    written = pr.from_urdf(write_urdf(robot, tmp_path / f"{name}.urdf"))
+    assert sorted(written.independent) == sorted(ref.independent)
+    w = np.array([ref.independent.index(n) for n in written.independent])   # q_written = q_ref[w]
+    rng = np.random.default_rng([31, ROBOTS.index(name)])
+    torque = np.ones(ref.n_q, bool)
+    for _ in range(2):
+        s = random_state(rng, *unit_box(ref))
+        u, wrench, h = inputs(rng, ref, s, torque)
+        s_w = dict(s, q=s["q"][w], qd=s["qd"][w])
+        acc, qdd, _ = written.forward_dynamics(**s_w, u=u[w], torque=torque, wrench=wrench, h_wheels=h)
+        acc_ref, qdd_ref, _ = ref.forward_dynamics(**s, u=u, torque=torque, wrench=wrench, h_wheels=h)
+        assert relative(acc[:3], acc_ref[:3]) < RTOL and relative(acc[3:], acc_ref[3:]) < RTOL
+        assert relative(qdd, qdd_ref[w]) < RTOL
+        for frame in robot.frames:
+            for x, x_ref in zip(written.frame_pose(s["r"], s["R"], s_w["q"], frame.name),
+                                ref.frame_pose(s["r"], s["R"], s["q"], frame.name)):
+                np.testing.assert_allclose(x, x_ref, rtol=0, atol=1e-12, err_msg=frame.name)
