@@ -217,7 +217,7 @@ def validate(robot: Robot) -> Robot:
     RobotError
         On the first broken rule, naming the link, joint or frame: a name used twice, a joint whose
         parent does not come before it, an unknown type or mode, a non-unit axis, a mimic of a
-        mimic or of a later-unknown joint, a mimic whose mode differs from its source's, a
+        mimic or of an unknown joint, a mimic whose mode differs from its source's, crossed limits, a
         non-positive mass or a non-physical inertia, a frame on an unknown link.
     """
     if len(robot.links) != len(robot.joints) + 1:
@@ -254,6 +254,8 @@ def validate(robot: Robot) -> Robot:
                              f"(link {k + 1}); joints must be in topological order")
         if joint.mode not in JOINT_MODES:
             raise RobotError(f"{where}: mode {joint.mode!r} is not one of {', '.join(JOINT_MODES)}")
+        if not joint.lower <= joint.upper:
+            raise RobotError(f"{where}: lower limit {joint.lower!r} is above the upper {joint.upper!r}")
         if abs(float(np.linalg.norm(joint.axis)) - 1.0) > 1e-12:
             raise RobotError(f"{where}: axis {np.asarray(joint.axis).tolist()} is not a unit vector")
         R = np.asarray(joint.origin_R, dtype=float)

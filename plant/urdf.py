@@ -321,8 +321,8 @@ def load_urdf(path: str | Path, modes: dict[str, str] | None = None, default_mod
             placed[joint.child] = (len(bodies), np.eye(3), np.zeros(3))
             moving.append((joint, owner, R_o, p_o))
             bodies.append(body)
-        heap.extend((order[id(j)], j.name, j) for j in children.get(joint.child, []))
-        heapq.heapify(heap)
+        for child in children.get(joint.child, []):
+            heapq.heappush(heap, (order[id(child)], child.name, child))
     cycle = [name for name in links if name not in placed]
     if cycle:
         raise UrdfError(f"{path}: links {', '.join(map(repr, cycle))} form a cycle (not reachable from the "

@@ -259,6 +259,8 @@ BAD = {
                "joint 'j1': type 'planar' is not supported"),
     "unknown type": ((_link("base"), _link("l1"), _joint("j1", "base", "l1", "hinge", "")),
                      "joint 'j1': unknown type 'hinge'"),
+    "crossed limits": ((_link("base"), _link("l1"), _joint("j1", "base", "l1", extra='<limit lower="1" upper="-1" '
+                        'effort="1" velocity="1"/>')), "joint 'j1': lower limit 1.0 is above the upper -1.0"),
     "zero axis": ((_link("base"), _link("l1"), _joint("j1", "base", "l1", extra='<axis xyz="0 0 0"/>')),
                   "joint 'j1' <axis>: the axis is zero"),
     "mimic loop": ((_link("base"), _link("l1"), _link("l2"),
