@@ -83,9 +83,11 @@ def random_state(rng, lower, upper):
 
 
 def limits(robot):
-    """The independent joints' limits, clipped to +-1.5 (rad or m)."""
-    lower = np.array([max(robot.joints[k].lower, -1.5) for k in robot.independent])
-    upper = np.array([min(robot.joints[k].upper, 1.5) for k in robot.independent])
+    """The independent joints' limits, clipped to +-1.5 (rad or m); +-4 rad for a continuous joint
+    (past pi, where its (cos, sin) configuration in Pinocchio wraps)."""
+    clip = [4.0 if robot.joints[k].type == "continuous" else 1.5 for k in robot.independent]
+    lower = np.array([max(robot.joints[k].lower, -c) for k, c in zip(robot.independent, clip)])
+    upper = np.array([min(robot.joints[k].upper, c) for k, c in zip(robot.independent, clip)])
     return lower, upper
 
 
@@ -124,7 +126,7 @@ def test_pin_momentum_rate_is_the_external_wrench(references, name):
         config, nu = ref.configuration(s["r"], s["R"], s["q"]), ref.velocity(s["R"], s["v"], s["w"], s["qd"], h)
         dP, dL = ref.momentum_rate(config, nu, nu_dot)
         # the cancelling terms are at most m_total |a| (|r| + reach) ~ 1e4; rounding is 1e-16 of them
-        scale = np.linalg.norm(wrench) + ref.model.inertias[1].mass * np.linalg.norm(acc) * (1 + np.linalg.norm(s["r"]))
+        scale = np.linalg.norm(wrench) + pin.computeTotalMass(ref.model) * np.linalg.norm(acc) * (1 + np.linalg.norm(s["r"]))
         assert np.linalg.norm(dP - wrench[:3]) < 1e-12 * scale
         assert np.linalg.norm(dL - (np.cross(s["r"], wrench[:3]) + wrench[3:])) < 1e-12 * scale
 
