@@ -2,7 +2,8 @@
 ``BaseController_fmi3.fmu`` (FMI 3.0 CS, pythonfmu3).
 
 Each FMU's ``resources/`` holds
-* ``<module>.py``: the slave class (``fmi2_slave.py`` / ``fmi3_slave.py``) under a
+* ``<module>.py``: the lines of ``prelude.py`` (they hold Ctrl-C while the FMU loads), then the
+  slave class (``fmi2_slave.py`` / ``fmi3_slave.py``), under a
   module name unique to this FMU, ``satfmu_base_controller_fmi<N>_<hash>`` with
   the hash of everything bundled, so that several controller FMUs (FMI 2 and 3,
   or two builds) can run in one Python process without sharing modules
@@ -53,6 +54,8 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]                 # the project root: plant/, controller/, fmu_src/
 FMU_NAMES = {2: "BaseController.fmu", 3: "BaseController_fmi3.fmu"}
 SLAVES = {2: HERE / "fmi2_slave.py", 3: HERE / "fmi3_slave.py"}
+#: the first lines of both slave modules, written before the slave's own (see the file)
+PRELUDE = HERE / "prelude.py"
 RUNTIME_FILES = ("__init__.py", "guard.py", "runtime.py", "variables.py")
 
 
@@ -105,7 +108,7 @@ def module_name(fmi_version: int) -> str:
     else:
         from pythonfmu3 import __version__ as wrapper
     h = hashlib.sha256(f"pythonfmu {wrapper}\narchive {ARCHIVE_FORMAT}\n{PACKAGE_INIT}".encode())
-    sources = [("slave.py", SLAVES[fmi_version]), *bundled_files(),
+    sources = [("prelude.py", PRELUDE), ("slave.py", SLAVES[fmi_version]), *bundled_files(),
                *((f"core/{f.name}", f) for f in (*cdynamics.CORE_SOURCES, *cdynamics.CORE_HEADERS))]
     for arcname, f in sources:
         h.update(arcname.encode() + b"\0" + f.read_bytes() + b"\0")
@@ -289,7 +292,7 @@ def build_controller_fmu(fmi_version: int, out_dir: str | Path | None = None) ->
         pkg_dir = staging / f"{module}_pkg"
         stage_package(pkg_dir)
         script = staging / f"{module}.py"
-        shutil.copy2(SLAVES[fmi_version], script)
+        script.write_text(PRELUDE.read_text().rstrip("\n") + "\n\n\n" + SLAVES[fmi_version].read_text())
         if fmi_version == 2:
             from pythonfmu.builder import FmuBuilder
             from pythonfmu.osutil import get_platform

@@ -1,35 +1,7 @@
-"""BaseController FMU, FMI 3.0 Co-Simulation (pythonfmu3 0.3).
-
-Inside the FMU this file is the top-level module ``<name>.py`` beside the
-package ``<name>_pkg`` that bundles the controller (see build.py); imported from
-the source tree it uses the package it lives in. Everything FMI-independent is
-in runtime.py; this class only registers the variables and forwards the calls.
+"""BaseController FMU, FMI 3.0 Co-Simulation (pythonfmu3 0.3), the twin of fmi2_slave.py for
+pythonfmu3's Fmi3Slave (units, the independent variable ``time``, Int32 / Float64 variables).
 """
 import importlib
-import os
-
-if not __package__:
-    # Inside the FMU: hold Ctrl-C from the first line on, while the FMU's modules load (guard.py,
-    # "Interrupts"; pythonfmu3 crashes its host when this module fails to import). Until the guard
-    # is imported a stopgap handler only records the signals; the guard replaces it in one step.
-    import _signal
-    _host, _held = _signal.getsignal(2), []
-    _stopgap = callable(_host) and not hasattr(_host, "satfmu_fmu_registry")
-    if _stopgap:
-        try:
-            _signal.signal(2, lambda signum, frame: _held.append(signum))    # records, never raises
-        except ValueError:       # not the main thread: signals are not handled in this thread anyway
-            _stopgap = False
-    try:
-        importlib.import_module(f"{__name__}_pkg.fmu_src.controller_fmu.guard").hold_interrupts_in(
-            os.path.dirname(os.path.abspath(__file__)), __name__, _host if _stopgap else None, _held)
-    except BaseException:
-        if _stopgap:             # never leave the stopgap behind
-            import _thread
-            _signal.signal(2, _host)
-            for _signum in _held:
-                _thread.interrupt_main(_signum)
-        raise
 
 from pythonfmu3 import Fmi3Causality, Fmi3Slave, Fmi3Status, Fmi3StepResult, Fmi3Variability, Float64, Int32
 from pythonfmu3.default_experiment import DefaultExperiment
