@@ -85,6 +85,35 @@ def test_reference_robot_com(reference):
         np.testing.assert_allclose(_total_com(robot, r, R, q), _reference_com(model, r, R, q), rtol=0, atol=FK_TOL)
 
 
+def test_other_parameter_set():
+    """Another Arm-b (2 segments of 3 universal joints, another mount): q = 7 + 4 coordinates, same poses."""
+    import dataclasses
+    from satfmu.plant import load_parameters
+
+    params = load_parameters()
+    arm_b = dataclasses.replace(params.arm_b, segments=2, joints_per_segment=3,
+                                mount_euler_xyz=np.array([0.3, -0.2, 1.1]))
+    params = dataclasses.replace(params, arm_b=arm_b)
+    model, robot = build_model(params), from_parameters(params)
+    assert robot.n_q == model.n_q == 11 and len(robot.joints) == 7 + 12
+    for r, R, q in _random_states(3, seed=9):
+        pose = kinematics.monitoring_pose(model, r, R, q[:11])
+        R_f, p_f = frame_pose(robot, r, R, q[:11], "armB_monitoring")
+        np.testing.assert_allclose(R_f, pose.R, rtol=0, atol=FK_TOL)
+        np.testing.assert_allclose(p_f, pose.p, rtol=0, atol=FK_TOL)
+
+
+def test_matrix_to_rpy_at_gimbal_lock():
+    """URDF rpy rebuilds the rotation to rounding, at pitch = +-90 deg too (the reference's Arm-a mount)."""
+    from satfmu.plant.rotations import euler_zyx_to_matrix, matrix_to_rpy
+
+    for psi, theta, phi in ((0.3, np.pi / 2, 1.1), (0.3, -np.pi / 2, -2.1), (-2.0, np.pi / 2 - 1e-9, 0.4),
+                            (1.0, 0.2, -0.3)):
+        R = euler_zyx_to_matrix([psi, theta, phi])
+        roll, pitch, yaw = matrix_to_rpy(R)
+        np.testing.assert_allclose(euler_zyx_to_matrix([yaw, pitch, roll]), R, rtol=0, atol=1e-15)
+
+
 def test_frame_pose_unknown_name(reference):
     with pytest.raises(RobotError, match="no link or frame named 'nowhere'"):
         frame_pose(reference[1], np.zeros(3), np.eye(3), np.zeros(17), "nowhere")
