@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench_dynamics import N_STATES, _driver_inputs, random_states   # the same states as bench_dynamics
+from bench_dynamics import DRIVER_HELPERS, N_STATES, _driver_inputs, random_states   # bench_dynamics's states
 from satfmu.fmu_src.cc import compile_program, needs_rebuild
 from satfmu.plant import build_model
 from satfmu.plant.cdynamics import CORE_DIR, DYNAMICS_HEADERS, DYNAMICS_SOURCES, build_dir
@@ -36,25 +36,7 @@ typedef struct {
     double q[SAT_NQ], qd[SAT_NQ], qdd[SAT_NQ], wext[6], hw[3];
 } state;
 
-static double now(void)
-{
-    struct timespec ts;
-    timespec_get(&ts, TIME_UTC);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
-
-static int read_file(const char *path, void *buf, size_t size)
-{
-    FILE *f = fopen(path, "rb");
-    const int ok = f != NULL && fread(buf, size, 1, f) == 1;
-    if (f != NULL)
-        fclose(f);
-    if (!ok)
-        fprintf(stderr, "cannot read %%zu bytes from %%s\n", size, path);
-    return ok;
-}
-
-static sat_model sm;
+%(helpers)sstatic sat_model sm;
 static sat_data sd;
 static st_model tm, tm_torque;
 static st_data td;
@@ -126,7 +108,7 @@ def build_driver() -> Path:
     folder = build_dir() / "bench"
     folder.mkdir(parents=True, exist_ok=True)
     src = folder / "bench_tree.c"
-    text = DRIVER % {"n_states": N_STATES}
+    text = DRIVER % {"n_states": N_STATES, "helpers": DRIVER_HELPERS}
     if not src.exists() or src.read_text() != text:
         src.write_text(text)
     exe = folder / "bench_tree"

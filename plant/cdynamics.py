@@ -248,12 +248,34 @@ def build_library(output: str | Path | None = None, force: bool = False) -> Path
     Path
         The library.
     """
+    return compile_core_library(library_path() if output is None else Path(output), CORE_SOURCES, CORE_HEADERS,
+                                {"SATDYN_BUILD_SHARED": None, "SATCTL_BUILD_SHARED": None}, force)
+
+
+def compile_core_library(output: Path, sources, headers, defines: dict, force: bool = False) -> Path:
+    """Compile C core sources (of :data:`CORE_DIR`) into a shared library with hidden visibility but for the
+    exported API, if the library is missing or older than a source or header; return its path.
+
+    Parameters
+    ----------
+    output : Path
+        The library to write.
+    sources, headers : iterable of Path
+        The C files compiled, and the headers they include (for the rebuild check).
+    defines : dict
+        Preprocessor definitions (``{"NAME": value or None}``), e.g. the API's export switch.
+    force : bool
+        Compile even when the library is up to date.
+
+    Returns
+    -------
+    Path
+        The library.
+    """
     from satfmu.fmu_src.cc import compile_shared, needs_rebuild
 
-    output = Path(output) if output is not None else library_path()
-    if force or needs_rebuild(output, (*CORE_SOURCES, *CORE_HEADERS)):
-        compile_shared(CORE_SOURCES, output, include_dirs=[CORE_DIR],
-                       defines={"SATDYN_BUILD_SHARED": None, "SATCTL_BUILD_SHARED": None},
+    if force or needs_rebuild(output, (*sources, *headers)):
+        compile_shared(sources, output, include_dirs=[CORE_DIR], defines=defines,
                        extra_flags=["-fvisibility=hidden"])
     return output
 
@@ -295,19 +317,45 @@ def load_library(path: str | Path | None = None) -> ctypes.CDLL:
     ctypes.CDLL
         The library with its functions' signatures declared.
     """
+    return open_core_library(path, build_library, _SIGNATURES, "sat_params_size", SatParams)
+
+
+def open_core_library(path: str | Path | None, build, signatures: dict, size_function: str,
+                      params_struct: type) -> ctypes.CDLL:
+    """A C core library loaded once per path, its functions' signatures declared, its parameter struct's size
+    checked against the binding's ctypes copy.
+
+    Parameters
+    ----------
+    path : str, Path or None
+        The shared library; None: ``build()``'s.
+    build : callable
+        Builds the default library and returns its path.
+    signatures : dict
+        ``{function: (restype, argtypes)}``.
+    size_function : str
+        The library's function returning ``sizeof`` its parameter struct.
+    params_struct : type
+        The binding's ctypes copy of that struct.
+
+    Returns
+    -------
+    ctypes.CDLL
+        The library.
+    """
     with _LOCK:
-        path = Path(path) if path is not None else build_library()
-        path = path.resolve()
+        path = (Path(path) if path is not None else build()).resolve()
         lib = _LIBS.get(path)
         if lib is None:
             lib = ctypes.CDLL(str(path))
-            for name, (res, args) in _SIGNATURES.items():
+            for name, (res, args) in signatures.items():
                 fn = getattr(lib, name)
                 fn.restype = res
                 fn.argtypes = args
-            if lib.sat_params_size() != ctypes.sizeof(SatParams):
-                raise RuntimeError(f"{path}: sat_params is {lib.sat_params_size()} bytes in C but "  # internal
-                                   f"{ctypes.sizeof(SatParams)} in {__name__}: the binding is out of date")
+            size = getattr(lib, size_function)()
+            if size != ctypes.sizeof(params_struct):
+                raise RuntimeError(f"{path}: {params_struct.__name__} is {size} bytes in C but "  # internal
+                                   f"{ctypes.sizeof(params_struct)} in the binding: the binding is out of date")
             _LIBS[path] = lib
         return lib
 

@@ -14,13 +14,12 @@ from __future__ import annotations
 
 import ctypes
 import re
-import threading
 from pathlib import Path
 
 import numpy as np
 
 from ..fmu_src import CORE_DIR, build_dir
-from .cdynamics import SatBase
+from .cdynamics import SatBase, compile_core_library, open_core_library
 from .parameters import ParameterError
 from .robot import Robot
 
@@ -163,29 +162,23 @@ def library_path() -> Path:
 
 
 def build_library(output: str | Path | None = None, force: bool = False) -> Path:
-    """Compile the tree core into a shared library (if missing or older than its sources); return its path.
+    """:func:`satfmu.plant.cdynamics.build_library` for the tree core (default :func:`library_path`).
 
     Parameters
     ----------
     output : str, Path or None
-        The library to write; None: :func:`library_path`.
+        The library to write.
     force : bool
-        Compile even when the library is newer than its sources.
+        Compile even when it is up to date.
 
     Returns
     -------
     Path
         The library.
     """
-    from satfmu.fmu_src.cc import compile_shared, needs_rebuild
-
-    output = Path(output) if output is not None else library_path()
-    if force or needs_rebuild(output, (*TREE_SOURCES, *TREE_HEADERS)):
-        compile_shared(TREE_SOURCES, output, include_dirs=[CORE_DIR],
-                       defines={"SATTREE_BUILD_SHARED": None, "ST_MAX_JOINTS": MAX_JOINTS,
-                                "ST_MAX_FRAMES": MAX_FRAMES},
-                       extra_flags=["-fvisibility=hidden"])
-    return output
+    return compile_core_library(library_path() if output is None else Path(output), TREE_SOURCES, TREE_HEADERS,
+                                {"SATTREE_BUILD_SHARED": None, "ST_MAX_JOINTS": MAX_JOINTS,
+                                 "ST_MAX_FRAMES": MAX_FRAMES}, force)
 
 
 _vp = ctypes.c_void_p
@@ -203,36 +196,22 @@ _SIGNATURES = {
     "st_center_of_mass": (None, [_vp] * 5),
     "st_frame_pose": (ctypes.c_int, [_vp] * 4 + [ctypes.c_int, _vp, _vp]),
 }
-_LIBS: dict[Path, ctypes.CDLL] = {}
-_LOCK = threading.Lock()
 
 
 def load_library(path: str | Path | None = None) -> ctypes.CDLL:
-    """The loaded tree-core library (built first when ``path`` is None); cached per path.
+    """:func:`satfmu.plant.cdynamics.load_library` for the tree core (built first when ``path`` is None).
 
     Parameters
     ----------
     path : str or Path, optional
-        The shared library; default the one :func:`build_library` builds.
+        The shared library.
 
     Returns
     -------
     ctypes.CDLL
-        The library with its functions' signatures declared.
+        The library, its signatures declared.
     """
-    with _LOCK:
-        path = (Path(path) if path is not None else build_library()).resolve()
-        lib = _LIBS.get(path)
-        if lib is None:
-            lib = ctypes.CDLL(str(path))
-            for name, (res, args) in _SIGNATURES.items():
-                fn = getattr(lib, name)
-                fn.restype, fn.argtypes = res, args
-            if lib.st_params_size() != ctypes.sizeof(StParams):
-                raise RuntimeError(f"{path}: st_params is {lib.st_params_size()} bytes in C but "  # internal
-                                   f"{ctypes.sizeof(StParams)} in {__name__}: the binding is out of date")
-            _LIBS[path] = lib
-        return lib
+    return open_core_library(path, build_library, _SIGNATURES, "st_params_size", StParams)
 
 
 # --------------------------------------------------------------------------

@@ -191,7 +191,7 @@ def kinetic_energy(robot: Robot, s, h=1e-5) -> float:
 @pytest.mark.parametrize("torque_mimic", [False, True])
 def test_conservation_rk4(torque_mimic):
     """Torque joints at zero torque, prescribed ones locked (zero rate and acceleration: their drives do no work),
-    no external wrench: P, L and (with no wheels) the kinetic energy stay constant along an RK4 integration.
+    no external wrench: P, L (the wheels' included) and the kinetic energy stay constant along an RK4 integration.
     RK4's global error is O(dt^4): at dt = 2e-3 s over 0.4 s with rates ~0.3 rad/s, (dt w)^4 ~ 1e-11 per unit
     time (observed: P, L to 1e-14, the energy to 4e-11, its finite-difference error included); the bounds are
     1e-10 (P, L) and 1e-8 (energy), while a 1 % error in the joint accelerations moves L by ~5e-5 relative.

@@ -42,6 +42,18 @@ static int check_rotation(core_msgbuf *mb, const char *name, const double R[9])
     return 0;
 }
 
+/* a placement (rotation, origin) named prefix.rname and prefix.pname */
+static int check_placement(core_msgbuf *mb, const char *prefix, const char *rname, const double R[9],
+                           const char *pname, const double p[3])
+{
+    char name[64];
+    snprintf(name, sizeof name, "%s.%s", prefix, rname);
+    if (check_rotation(mb, name, R))
+        return 1;
+    snprintf(name, sizeof name, "%s.%s", prefix, pname);
+    return core_check_finite(mb, name, p, 3);
+}
+
 static int check_joint(core_msgbuf *mb, const st_params *p, int k)
 {
     const st_joint_params *j = &p->joint[k];
@@ -70,11 +82,8 @@ static int check_joint(core_msgbuf *mb, const st_params *p, int k)
         if (core_check_finite(mb, name, &j->mimic_offset, 1))
             return 1;
     }
-    snprintf(name, sizeof name, "joint[%d].origin_R", k);
-    if (check_rotation(mb, name, j->origin_R))
-        return 1;
-    snprintf(name, sizeof name, "joint[%d].origin_p", k);
-    if (core_check_finite(mb, name, j->origin_p, 3))
+    snprintf(name, sizeof name, "joint[%d]", k);
+    if (check_placement(mb, name, "origin_R", j->origin_R, "origin_p", j->origin_p))
         return 1;
     snprintf(name, sizeof name, "joint[%d].axis", k);
     if (core_check_finite(mb, name, j->axis, 3))
@@ -101,11 +110,8 @@ static int validate(core_msgbuf *mb, const st_params *p)
         char name[64];
         if (fr->link < 0 || fr->link > p->n_joints)
             return core_fail(mb, "frame[%d].link = %d: must be a link (0..%d)", f, fr->link, p->n_joints);
-        snprintf(name, sizeof name, "frame[%d].R", f);
-        if (check_rotation(mb, name, fr->R))
-            return 1;
-        snprintf(name, sizeof name, "frame[%d].p", f);
-        if (core_check_finite(mb, name, fr->p, 3))
+        snprintf(name, sizeof name, "frame[%d]", f);
+        if (check_placement(mb, name, "R", fr->R, "p", fr->p))
             return 1;
     }
     return 0;
