@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from ..docstrings import parameters_from
 from ..errors import ParameterError  # the error family's kind, raised (and re-exported) here
 
 REFERENCE_FILE = Path(__file__).with_name("reference_model.json")
@@ -495,20 +496,23 @@ def _check_cross_references(p: Parameters) -> None:
 # reading a file: bounded, UTF-8, strict JSON (also the Monte Carlo campaign files)
 # --------------------------------------------------------------------------
 
+#: the arguments of the strict readers, described once
+READER_ARGUMENTS = {
+    "path": ("str or Path", "The file."),
+    "what": ("str", 'What the file is, for the messages (``"parameter file"``).'),
+    "text": ("str", "The JSON text."),
+    "where": ("str", "Where it comes from, the messages' prefix."),
+    "error": ("type of Exception, optional", "The exception class raised (default :class:`ParameterError`)."),
+}
+_reader = parameters_from(READER_ARGUMENTS)
+
+
+@_reader
 def read_text_file(path: str | Path, what: str, error: type[Exception] = ParameterError) -> str:
     """The text of ``path`` as UTF-8 (a UTF-8 byte-order mark is dropped), at most :data:`MAX_FILE_BYTES`.
 
     Every problem raises ``error("<path>: <problem>")``: missing, a directory, unreadable, too large,
     binary (NUL bytes), UTF-16/32 or another encoding than UTF-8 (with the line and column).
-
-    Parameters
-    ----------
-    path : str or Path
-        The file.
-    what : str
-        What the file is, for the messages (``"parameter file"``).
-    error : type of Exception, optional
-        The exception class raised (default :class:`ParameterError`).
 
     Returns
     -------
@@ -617,18 +621,10 @@ def _parse_int(text: str) -> int | _HugeInt:
     return int(text)
 
 
+@_reader
 def parse_json(text: str, where: str, error: type[Exception] = ParameterError) -> Any:
     """Strict JSON: duplicate keys, integers beyond the float range and deep nesting refused, the
     message ``<where>: <field>: <problem>``.
-
-    Parameters
-    ----------
-    text : str
-        The JSON text.
-    where : str
-        Where it comes from, the messages' prefix.
-    error : type of Exception, optional
-        The exception class raised (default :class:`ParameterError`).
 
     Returns
     -------
@@ -641,6 +637,11 @@ def parse_json(text: str, where: str, error: type[Exception] = ParameterError) -
         raise error(f"{where}: not valid JSON ({exc})") from None
     except RecursionError:
         raise error(f"{where}: arrays and objects nested deeper than {MAX_NESTING} levels") from None
+    return _checked(data, where, error)
+
+
+def _checked(data, where: str, error: type[Exception]):
+    """``data`` once :func:`check_tree` accepts it; its message prefixed with ``where`` otherwise."""
     try:
         check_tree(data, error)
     except error as exc:
@@ -648,17 +649,9 @@ def parse_json(text: str, where: str, error: type[Exception] = ParameterError) -
     return data
 
 
+@_reader
 def read_json_file(path: str | Path, what: str, error: type[Exception] = ParameterError) -> Any:
     """:func:`read_text_file` then :func:`parse_json`.
-
-    Parameters
-    ----------
-    path : str or Path
-        The file.
-    what : str
-        What the file is, for the messages.
-    error : type of Exception, optional
-        The exception class raised (default :class:`ParameterError`).
 
     Returns
     -------
@@ -668,19 +661,11 @@ def read_json_file(path: str | Path, what: str, error: type[Exception] = Paramet
     return parse_json(read_text_file(path, what, error), str(path), error)
 
 
+@_reader
 def read_data_file(path: str | Path, what: str, error: type[Exception] = ParameterError) -> Any:
     """A JSON file, or a TOML file when its name ends in ``.toml``, read as strictly as
     :func:`read_json_file` (bounded, UTF-8, duplicate keys and deep nesting refused); the parameter
     files of ``--params`` and the Monte Carlo campaign files.
-
-    Parameters
-    ----------
-    path : str or Path
-        The file.
-    what : str
-        What the file is, for the messages.
-    error : type of Exception, optional
-        The exception class raised (default :class:`ParameterError`).
 
     Returns
     -------
@@ -704,11 +689,7 @@ def read_data_file(path: str | Path, what: str, error: type[Exception] = Paramet
         raise error(f"{path}: not valid TOML: {exc}") from None
     except RecursionError:
         raise error(f"{path}: not valid TOML: arrays and tables nested too deep") from None
-    try:
-        check_tree(data, error)
-    except error as exc:
-        raise error(f"{path}: {exc}") from None
-    return data
+    return _checked(data, str(path), error)
 
 
 def load_parameters(source: str | Path | dict | None = None) -> Parameters:
