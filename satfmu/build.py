@@ -91,16 +91,41 @@ def _cmd_build(args: argparse.Namespace) -> int:
     from satfmu.fmu_src.cc import CompilerError
     from satfmu.fmu_src.controller_c_fmu.generate import GenerateError
     from satfmu.fmu_src.controller_fmu.build import ControllerBuildError
+    from satfmu.errors import BuildError
     from satfmu.plant import ParameterError
     from satfmu.ssp.author import AuthoringError
 
     try:
         from satfmu.ssp.run import default_build_dir
 
+        if args.urdf is not None:
+            return _build_urdf(args, default_build_dir)
+        if args.actuators is not None or args.mode or args.default_mode is not None:
+            raise ParameterError("--actuators, --mode and --default-mode go with --urdf")
         build_all(args.out if args.out is not None else default_build_dir(), force=args.force, only=args.only)
-    except (CompilerError, ParameterError, ControllerBuildError, GenerateError, AuthoringError) as exc:
+    except (CompilerError, ParameterError, ControllerBuildError, GenerateError, AuthoringError, BuildError) as exc:
         print(f"satfmu build: {exc}", file=sys.stderr)
         return 1
+    return 0
+
+
+def _build_urdf(args: argparse.Namespace, default_build_dir) -> int:
+    """``satfmu build --urdf``: the plant FMUs of a URDF robot (fmu_src/plant_fmu/tree.py)."""
+    from satfmu.fmu_src.plant_fmu.build import build_tree
+    from satfmu.plant import ParameterError
+    from satfmu.plant.actuators import load_actuators
+    from satfmu.plant.urdf import load_urdf
+
+    modes = {}
+    for item in args.mode or []:
+        joint, sep, mode = item.rpartition("=")
+        if not sep or not joint:
+            raise ParameterError(f"--mode {item!r}: expected JOINT=MODE (MODE prescribed or torque)")
+        modes[joint] = mode
+    robot = load_urdf(args.urdf, modes, args.default_mode or "prescribed")
+    out = args.out if args.out is not None else default_build_dir() / "fmus"
+    for path, rebuilt in build_tree(robot, load_actuators(args.actuators), out, force=args.force):
+        print(f"{'built     ' if rebuilt else 'up to date'}  {path}")
     return 0
 
 
@@ -114,4 +139,17 @@ def register(sub) -> None:
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
     p.add_argument("--only", action="append", metavar="TEXT",
                    help="run only the builders whose entry contains TEXT (repeatable), e.g. --only plant_fmu")
+    urdf = p.add_argument_group(
+        "a URDF robot", "With --urdf, build only the plant FMUs of that robot (FMI 2.0 and 3.0, Co-Simulation and "
+        "Model Exchange; variables named after its joints and frames, docs/urdf-plant.md) into --out (default: "
+        "the build folder's fmus/).")
+    urdf.add_argument("--urdf", type=Path, default=None, metavar="ROBOT.urdf", help="the robot's URDF file")
+    urdf.add_argument("--actuators", type=Path, default=None, metavar="ACTUATORS.json",
+                      help="its thrusters and reaction wheels (JSON; default: none; `satfmu model --actuators` "
+                           "writes the reference robot's)")
+    urdf.add_argument("--mode", action="append", metavar="JOINT=MODE",
+                      help="drive joint JOINT by MODE, prescribed (q, qd, qdd inputs) or torque (tau input; q, qd "
+                           "states); repeatable")
+    urdf.add_argument("--default-mode", default=None, choices=("prescribed", "torque"),
+                      help="the mode of every joint no --mode names (default: prescribed)")
     p.set_defaults(func=_cmd_build)

@@ -31,6 +31,11 @@ def _cmd_model(args: argparse.Namespace) -> int:
         path = write_urdf(robot, args.urdf)
         print(f"satfmu model: wrote {path} ({len(robot.links)} links, {len(robot.joints)} joints, "
               f"{robot.n_q} joint coordinates, {robot.total_mass:.6g} kg)")
+    if args.actuators is not None:
+        from satfmu.plant.actuators import write_actuators
+        path = write_actuators(params, args.actuators)
+        print(f"satfmu model: wrote {path} ({len(params.thrusters)} thrusters, {len(params.wheels)} reaction wheels)")
+    if args.urdf is not None or args.actuators is not None:
         return 0
     s = summary(model)
     if args.json:
@@ -55,6 +60,9 @@ def _register_model(sub) -> None:
     out.add_argument("--from-urdf", type=Path, default=None, metavar="IN.urdf",
                      help="print the summary of a URDF robot instead (masses, joints, joint coordinates, "
                           "frames); --params is then not used")
+    p.add_argument("--actuators", type=Path, default=None, metavar="OUT.json",
+                   help="write the parameter set's thrusters and reaction wheels as an actuators file of "
+                        "`satfmu build --urdf` (docs/urdf-plant.md) instead of the summary (with --urdf: both)")
     p.set_defaults(func=_cmd_model)
 
 

@@ -1,11 +1,15 @@
 /*
- * config.h of the CombinedSystem plant FMU: what the generic FMI layer
- * (fmu_src/fmi/model.h) needs to know about this model.
+ * config.h of the plant FMUs: what the generic FMI layer (fmu_src/fmi/model.h)
+ * needs to know about the model. One model.c serves the CombinedSystem plant on
+ * the reference robot's core (satdyn.h) and the plant of any tree robot on the
+ * general tree core (sattree.h); the generated variables.h says which.
  *
- * variables.h is generated (fmu_src/plant_fmu/generate.py) from the variable
- * table and the parameter set: MODEL_IDENTIFIER, INSTANTIATION_TOKEN,
- * N_VARIABLES, NX, the VR_* / N_* defines, MODEL_VARIABLES, start values,
- * the state vector and the parameter mapping onto the core's sat_params.
+ * variables.h is generated (fmu_src/plant_fmu/generate.py) from the plant's
+ * variable table and start values: MODEL_IDENTIFIER, INSTANTIATION_TOKEN,
+ * N_VARIABLES, NX, the VR_* / N_* defines, MODEL_VARIABLES, start values, the
+ * state vector, the joint coordinates' variables (COORD_*), and the core's part:
+ * the parameter mapping onto sat_params (CombinedSystem), or the robot compiled
+ * in as st_params with PLANT_CORE_SATTREE defined (a tree plant).
  */
 #ifndef PLANT_CONFIG_H
 #define PLANT_CONFIG_H
@@ -13,8 +17,20 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#include "satdyn.h"
 #include "variables.h"
+
+#if defined(PLANT_CORE_SATTREE)
+typedef st_model CoreModel;
+typedef st_data CoreData;
+typedef st_base CoreBase;
+#else
+typedef sat_model CoreModel;
+typedef sat_data CoreData;
+typedef sat_base CoreBase;
+#endif
+
+/* the length of an array of n elements, n possibly 0 (a robot without thrusters or wheels) */
+#define AT_LEAST_ONE(n) ((n) > 0 ? (n) : 1)
 
 /* wheel.ok[k] changes at wheel.fail_time[k]: substeps are split there, Model Exchange gets time events */
 #define MODEL_TIME_EVENTS 1
@@ -26,13 +42,15 @@
 
 /* One evaluation of the plant at a time and state (model.c, evaluate_plant). */
 typedef struct {
-    sat_base base;
-    double q[SAT_NQ], qd[SAT_NQ], qdd[SAT_NQ];
+    CoreBase base;
+    double q[N_COORDS_ALLOC], qd[N_COORDS_ALLOC]; /* the joint coordinates */
+    double u[N_COORDS_ALLOC];   /* their inputs: acceleration (prescribed) or generalized force (torque) */
+    double qdd[N_COORDS_ALLOC]; /* every coordinate's acceleration */
     double h_wheels[3];    /* base frame */
-    double control[6];     /* actuator wrench, inertial, about the base CoM */
+    double control[6];     /* actuator wrench, inertial, about the base frame origin (the reference's base CoM) */
     double disturbance[6]; /* inertial */
     double acc[6];
-    double reaction[6];    /* the core's reaction wrench of this evaluation (sat_data_reaction) */
+    double reaction[6];    /* the core's reaction wrench of this evaluation (sat_data_reaction, st_data_reaction) */
 } Evaluation;
 
 /* Everything that makes up the FMU state; plain and pointer-free (a memcpy copies it). */
@@ -42,9 +60,9 @@ typedef struct {
     int32_t int32[N_VARIABLES];  /* every Int32 variable, indexed by value reference */
     double joint_time;           /* time at which the joint inputs q, qd hold (origin of the extrapolation) */
     bool model_ready;            /* `model` is built from the current parameter values */
-    sat_model model;             /* the dynamics core's constant model */
-    double thruster_u[N_THRUSTER_FMAX][3]; /* unit force directions, base frame */
-    double wheel_axis[N_WHEEL_J][3];       /* unit spin axes, base frame */
+    CoreModel model;             /* the dynamics core's constant model */
+    double thruster_u[AT_LEAST_ONE(N_THRUSTER_FMAX)][3]; /* unit force directions, base frame */
+    double wheel_axis[AT_LEAST_ONE(N_WHEEL_J)][3];       /* unit spin axes, base frame */
     /* The last successful evaluation, with the time and the states it was made at (model.c, evaluation):
      * every set of a variable, a change of wheel.ok, entering initialization and the start values clear
      * eval_valid; time and states are compared bit for bit. Part of the state, so that a restored FMU
@@ -57,7 +75,7 @@ typedef struct {
 
 /* Scratch memory of the core, never part of the FMU state. */
 typedef struct {
-    sat_data data;
+    CoreData data;
 } ModelWorkspace;
 
 #endif

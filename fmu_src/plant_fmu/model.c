@@ -1,14 +1,20 @@
 /*
- * model.c: the CombinedSystem plant (docs/reference-model.md §7, docs/architecture.md
- * data flow step 3). It implements the model callbacks of fmu_src/fmi/model.h
- * and calls no FMI function; the dynamics are the core's (satdyn.h).
+ * model.c: the plant FMUs (docs/reference-model.md §7, docs/architecture.md
+ * data flow step 3): the CombinedSystem plant and the plant of any tree robot
+ * (fmu_src/plant_fmu/tree.py). It implements the model callbacks of
+ * fmu_src/fmi/model.h and calls no FMI function; the dynamics are the core's,
+ * behind three calls (core_init, core_dynamics, core_outputs) of core_satdyn.h
+ * (the reference robot's core, satdyn.h) or core_sattree.h (the general tree core,
+ * sattree.h), as the generated variables.h chooses.
  *
- * States (inertial frame, at the base CoM): base.r, base.quat (scalar first,
- * base -> inertial), base.v, base.w, and the wheel speeds relative to the base.
+ * States (inertial frame, at the base frame origin: the reference's base CoM):
+ * base.r, base.quat (scalar first, base -> inertial), base.v, base.w, the wheel
+ * speeds relative to the base, and the position and rate of every torque joint.
  *
  * Per derivative evaluation at time t:
- *   - joint motion prescribed by the inputs, extrapolated to second order from
+ *   - joint motion of a prescribed joint by its inputs, extrapolated to second order from
  *     the time they were given: q + qd s + qdd s^2/2, qd + qdd s, qdd (s = t - t_joint);
+ *     a torque joint's q, qd are states, its input the generalized force;
  *   - thrusters: f_i = clamp(thruster.F[i], 0, Fmax_i) along u_i at r_i (base
  *     frame); force R sum f_i u_i, torque R sum r_i x f_i u_i (Eq. 26);
  *   - wheels: tau_k = clamp(wheel.tau[k], +-tau_max_k), and 0 while
@@ -87,13 +93,6 @@ static void matrix_to_euler_xyz(const double R[9], double e[3]) {
     e[2] = atan2(-R[1], R[0]);
 }
 
-/* Z-Y-X Euler angles (psi, theta, phi) of R = Rz(psi) Ry(theta) Rx(phi). */
-static void matrix_to_euler_zyx(const double R[9], double e[3]) {
-    e[1] = -asin(clamp_unit(R[6]));
-    e[2] = atan2(R[7], R[8]);
-    e[0] = atan2(R[3], R[0]);
-}
-
 /* ------------------------------------------------------------------ */
 /* start values, parameters and initial state                          */
 /* ------------------------------------------------------------------ */
@@ -114,24 +113,12 @@ void modelEnterInitialization(ModelInstance *comp, double startTime) {
     D->eval_valid = false;
 }
 
-/* The core names fields as sat_params does (e.g. "arm_a_link[3].mass"); say the variable's name. */
-static void core_message_to_variables(const char *msg, char *out, size_t n) {
-    int best = -1;
-    size_t best_len = 0;
-    for (int i = 0; i < N_CORE_FIELD_NAMES; i++) {
-        const size_t len = strlen(CORE_FIELD_NAMES[i][0]);
-        if (len <= best_len || strncmp(msg, CORE_FIELD_NAMES[i][0], len) != 0) continue;
-        const char next = msg[len];
-        if (next == '\0' || next == ' ' || next == ':' || next == '=') {
-            best = i;
-            best_len = len;
-        }
-    }
-    if (best >= 0)
-        snprintf(out, n, "%s%s", CORE_FIELD_NAMES[best][1], msg + best_len);
-    else
-        snprintf(out, n, "%s", msg);
-}
+/* the dynamics core's three calls (after the rotation helpers, which core_outputs uses) */
+#if defined(PLANT_CORE_SATTREE)
+#include "core_sattree.h"
+#else
+#include "core_satdyn.h"
+#endif
 
 static Status require_positive(ModelInstance *comp, ValueReference vr) {
     if (V(vr) > 0.0) return OK;
@@ -163,6 +150,7 @@ void modelSolverSettings(const ModelInstance *comp, SolverSettings *settings) {
     settings->atol = comp->s.data.real[VR_SOLVER_ATOL];
 }
 
+#if N_THRUSTER_F > 0 || N_WHEEL_TAU > 0
 /* Copies the unit direction of the 3-vector at vr into out (a direction must not be near zero). */
 static Status require_direction(ModelInstance *comp, ValueReference vr, const char *what, double out[3]) {
     const double *v = &V(vr);
@@ -175,6 +163,7 @@ static Status require_direction(ModelInstance *comp, ValueReference vr, const ch
     for (int j = 0; j < 3; j++) out[j] = v[j] / norm;
     return OK;
 }
+#endif
 
 /* Validates every parameter and builds the core model. */
 static Status prepare_model(ModelInstance *comp) {
@@ -182,21 +171,22 @@ static Status prepare_model(ModelInstance *comp) {
     if (require_positive(comp, VR_SOLVER_H) > Warning || check_solver(comp) > Warning ||
         require_positive(comp, VR_DIST_PERIOD) > Warning)
         return Error;
+#if N_THRUSTER_F > 0 /* a robot may have none (and no dead loop then for the compiler's bounds checks) */
     for (int i = 0; i < N_THRUSTER_FMAX; i++) {
         if (require_positive(comp, VR_THRUSTER_FMAX + i) > Warning) return Error;
         if (require_direction(comp, VR_THRUSTER_U + 3 * i, "thrust", D->thruster_u[i]) > Warning) return Error;
     }
+#endif
+#if N_WHEEL_TAU > 0 /* a robot may have none */
     for (int k = 0; k < N_WHEEL_J; k++) {
         if (require_positive(comp, VR_WHEEL_J + k) > Warning || require_positive(comp, VR_WHEEL_TAU_MAX + k) > Warning ||
             require_positive(comp, VR_WHEEL_SPEED_MAX + k) > Warning)
             return Error;
         if (require_direction(comp, VR_WHEEL_AXIS + 3 * k, "spin-axis", D->wheel_axis[k]) > Warning) return Error;
     }
-    sat_params params;
-    char msg[512], named[640];
-    core_params_from_values(&params, D->real);
-    if (sat_model_init(&D->model, &params, msg, sizeof(msg)) != 0) {
-        core_message_to_variables(msg, named, sizeof(named));
+#endif
+    char named[640];
+    if (core_init(&D->model, D->real, named, sizeof(named)) != 0) {
         logError(comp, "invalid parameter: %s.", named);
         return Error;
     }
@@ -217,6 +207,11 @@ static void initial_state_vector(const ModelInstance *comp, double x[NX]) {
     }
     for (int j = 0; j < 4; j++) real[VR_BASE_QUAT + j] = q[j];
     for (int k = 0; k < N_WHEEL_SPEED; k++) real[VR_WHEEL_SPEED + k] = real[VR_WHEEL_SPEED0 + k];
+    for (int c = 0; c < N_COORDS; c++) {
+        if (!COORD_TORQUE[c]) continue;
+        real[COORD_Q[c]] = real[COORD_Q0[c]];
+        real[COORD_QD[c]] = real[COORD_QD0[c]];
+    }
     for (int i = 0; i < NX; i++) x[i] = real[STATE_VRS[i]];
 }
 
@@ -282,36 +277,41 @@ Status modelSetInt32(ModelInstance *comp, ValueReference vr, int32_t value) {
     return OK;
 }
 
-#define JOINT_FIRST VR_ARMA_Q
-#define JOINT_END (VR_ARMB_QDD + N_ARMB_QDD)
-
-/* Joint positions, rates and accelerations at the current time (17 active joints). */
-static void joint_motion(const ModelInstance *comp, double q[SAT_NQ], double qd[SAT_NQ], double qdd[SAT_NQ]) {
+/* The joint coordinates and their inputs at the current time: a prescribed joint's position and rate
+ * extrapolated from its inputs (u its acceleration), a torque joint's from its states (u its force). */
+static void joint_motion(const ModelInstance *comp, double q[N_COORDS_ALLOC], double qd[N_COORDS_ALLOC],
+                         double u[N_COORDS_ALLOC]) {
     const double *v = comp->s.data.real;
     const double s = comp->s.time - comp->s.data.joint_time;
-    for (int i = 0; i < SAT_NQ; i++) {
-        const int a = i < SAT_NA;
-        const int k = a ? i : i - SAT_NA;
-        const double q0 = v[(a ? VR_ARMA_Q : VR_ARMB_Q) + k];
-        const double qd0 = v[(a ? VR_ARMA_QD : VR_ARMB_QD) + k];
-        const double acc = v[(a ? VR_ARMA_QDD : VR_ARMB_QDD) + k];
-        q[i] = q0 + s * (qd0 + 0.5 * s * acc);
-        qd[i] = qd0 + s * acc;
-        qdd[i] = acc;
+    for (int i = 0; i < N_COORDS; i++) {
+        const double q0 = v[COORD_Q[i]], qd0 = v[COORD_QD[i]], input = v[COORD_U[i]];
+        u[i] = input;
+        if (COORD_TORQUE[i]) {
+            q[i] = q0;
+            qd[i] = qd0;
+            continue;
+        }
+        q[i] = q0 + s * (qd0 + 0.5 * s * input);
+        qd[i] = qd0 + s * input;
     }
+}
+
+/* vr is an input of a prescribed joint (q, qd or qdd; their value references are consecutive) */
+static bool is_joint_input(ValueReference vr) {
+    const long v = (long)vr;
+    return v >= JOINT_INPUT_FIRST && v < JOINT_INPUT_END;
 }
 
 Status modelSetFloat64(ModelInstance *comp, ValueReference vr, double value) {
     D->eval_valid = false;
-    if (vr >= JOINT_FIRST && vr < JOINT_END && !initializing(comp) && comp->s.time != D->joint_time) {
-        /* a new joint input at a later time: continue every joint's extrapolation up to now first */
-        double q[SAT_NQ], qd[SAT_NQ], qdd[SAT_NQ];
-        joint_motion(comp, q, qd, qdd);
-        for (int i = 0; i < SAT_NQ; i++) {
-            const int a = i < SAT_NA;
-            const int k = a ? i : i - SAT_NA;
-            V((a ? VR_ARMA_Q : VR_ARMB_Q) + k) = q[i];
-            V((a ? VR_ARMA_QD : VR_ARMB_QD) + k) = qd[i];
+    if (is_joint_input(vr) && !initializing(comp) && comp->s.time != D->joint_time) {
+        /* a new joint input at a later time: continue every prescribed joint's extrapolation up to now first */
+        double q[N_COORDS_ALLOC], qd[N_COORDS_ALLOC], u[N_COORDS_ALLOC];
+        joint_motion(comp, q, qd, u);
+        for (int i = 0; i < N_COORDS; i++) {
+            if (COORD_TORQUE[i]) continue;
+            V(COORD_Q[i]) = q[i];
+            V(COORD_QD[i]) = qd[i];
         }
         D->joint_time = comp->s.time;
     }
@@ -370,10 +370,11 @@ static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
         e->base.w[j] = V(VR_BASE_W + j);
     }
     quat_to_matrix(quat, e->base.R);
-    joint_motion(comp, e->q, e->qd, e->qdd);
+    joint_motion(comp, e->q, e->qd, e->u);
 
     /* thrusters (Eq. 26): force and torque in the base frame */
     double F0[3] = {0, 0, 0}, T0[3] = {0, 0, 0};
+#if N_THRUSTER_F > 0 /* a robot may have none (and no dead loop then for the compiler's bounds checks) */
     for (int i = 0; i < N_THRUSTER_F; i++) {
         const double fmax = V(VR_THRUSTER_FMAX + i);
         double f = V(VR_THRUSTER_F + i);
@@ -388,8 +389,10 @@ static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
             T0[j] += f * lever[j];
         }
     }
+#endif
     /* reaction wheels: motor torque on the wheel, its reaction on the base, spin momentum */
     for (int j = 0; j < 3; j++) e->h_wheels[j] = 0.0;
+#if N_WHEEL_TAU > 0 /* a robot may have none */
     for (int k = 0; k < N_WHEEL_TAU; k++) {
         const double tmax = V(VR_WHEEL_TAU_MAX + k), smax = V(VR_WHEEL_SPEED_MAX + k);
         const double speed = V(VR_WHEEL_SPEED + k), J = V(VR_WHEEL_J + k);
@@ -405,6 +408,7 @@ static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
             e->h_wheels[j] += J * speed * a[j];
         }
     }
+#endif
     sp_matvec(e->base.R, F0, &e->control[0]);   /* to inertial axes */
     sp_matvec(e->base.R, T0, &e->control[3]);
 
@@ -418,7 +422,7 @@ static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
     double wrench[6];
     for (int j = 0; j < 6; j++) wrench[j] = e->control[j] + e->disturbance[j];
 
-    sat_forward_dynamics(&D->model, &comp->work.data, &e->base, e->q, e->qd, e->qdd, wrench, e->h_wheels, e->acc);
+    core_dynamics(&D->model, &comp->work.data, e, wrench);
 
     /* state derivatives: dq/dt = 0.5 [0, w] (x) q with w inertial */
     const double wq[4] = {0.0, e->base.w[0], e->base.w[1], e->base.w[2]};
@@ -430,6 +434,16 @@ static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
         V(VR_DER_BASE_V + j) = e->acc[j];
         V(VR_DER_BASE_W + j) = e->acc[3 + j];
     }
+    for (int c = 0; c < N_COORDS; c++) {
+        if (!COORD_TORQUE[c]) continue;
+        V(COORD_DER_Q[c]) = e->qd[c];
+        V(COORD_DER_QD[c]) = e->qdd[c];
+        if (!isfinite(e->qdd[c])) {
+            logError(comp, "the acceleration of %s is not finite at t = %.9g s (%g).", MODEL_VARIABLES[COORD_QD[c]].name,
+                     comp->s.time, e->qdd[c]);
+            return Error;
+        }
+    }
     for (int j = 0; j < 6; j++) {
         if (!isfinite(e->acc[j])) {
             logError(comp, "the base acceleration is not finite at t = %.9g s (component %d = %g).", comp->s.time,
@@ -437,7 +451,6 @@ static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
             return Error;
         }
     }
-    memcpy(e->reaction, sat_data_reaction(&comp->work.data), sizeof(e->reaction));
     return OK;
 }
 
@@ -488,11 +501,6 @@ Status modelCalculateValues(ModelInstance *comp) {
         V(VR_DIST_T_APPLIED + j) = e->disturbance[3 + j];
     }
     matrix_to_euler_xyz(e->base.R, &V(VR_BASE_EULER));
-    /* target pose, momentum and system CoM in one kinematics pass (bit for bit the three separate calls) */
-    double p[3], Rt[9];
-    sat_outputs(&D->model, &comp->work.data, &e->base, e->q, e->qd, e->h_wheels, p, Rt, &V(VR_MOMENTUM_P),
-                &V(VR_MOMENTUM_L), &V(VR_SYSTEM_COM));
-    for (int j = 0; j < 3; j++) V(VR_TARGET_R + j) = p[j];
-    matrix_to_euler_zyx(Rt, &V(VR_TARGET_EULER));
+    core_outputs(&D->model, &comp->work.data, e, D->real);
     return OK;
 }

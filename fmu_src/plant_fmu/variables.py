@@ -141,6 +141,10 @@ class Group:
         The nominal value of the group's variables.
     depends : str or None
         For an output, ``"self"``, the ``c`` of a state group, ``"none"`` or None (direct feedthrough).
+    coord : tuple or None
+        For a joint coordinate's variable, ``(role, first)``: role ``"q"`` or ``"qd"`` (a prescribed joint's
+        input, or a torque joint's state) or ``"u"`` (a prescribed joint's acceleration, a torque joint's
+        generalized force), and the index of the group's first element among the joint coordinates.
     """
     name: str
     c: str
@@ -160,6 +164,7 @@ class Group:
     depends: str | None = None   # outputs: "self" (a state output), the `c` of a state group it is computed
                                  # from, or "none" (a function of time and parameters only); None: may depend
                                  # on every input (direct feedthrough)
+    coord: tuple[str, int] | None = None
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -274,89 +279,347 @@ def _out3(name, c, description, unit, display=None) -> Group:
                  initial="calculated")
 
 
+#: the point the base's motion and the applied wrenches refer to, in the descriptions: the reference plant's
+#: base frame is at the base CoM; a plant built for a URDF robot (:mod:`.tree_variables`) uses its root link frame
+AT_COM = "base CoM"
+
+
+def actuator_inputs(n_thrusters: int, n_wheels: int) -> list[Group]:
+    """The actuator inputs: ``thruster.F[i]``, ``wheel.tau[k]``.
+
+    Parameters
+    ----------
+    n_thrusters, n_wheels : int
+        The numbers of thrusters and reaction wheels (0 allowed).
+
+    Returns
+    -------
+    list of Group
+        The two groups.
+    """
+    return [
+        Group("thruster.F[{0}]", "THRUSTER_F", "input", "continuous",
+              "commanded thrust of thruster i (pushes only: clamped to [0, thruster.Fmax[i]], see F_applied)",
+              "N", dims=(IDX(n_thrusters),), start=lambda p: [0.0] * len(p.thrusters)),
+        Group("wheel.tau[{0}]", "WHEEL_TAU", "input", "continuous",
+              "commanded motor torque on reaction wheel k about its axis (J dOmega/dt = tau; the base receives "
+              "-tau axis); clamped to +-wheel.tau_max[k], and cut to 0 while the wheel is at wheel.speed_max[k] "
+              "and tau would speed it up further",
+              "N.m", dims=(IDX(n_wheels),), start=lambda p: [0.0] * len(p.wheels)),
+    ]
+
+
+def disturbance_inputs(at: str = AT_COM) -> list[Group]:
+    """The extra disturbance inputs ``dist.F``, ``dist.T`` (inertial, at the point `at`).
+
+    Parameters
+    ----------
+    at : str
+        The point the wrench acts at, as the descriptions name it.
+
+    Returns
+    -------
+    list of Group
+        The two groups.
+    """
+    return [
+        _vec("dist.F[{0}]", "DIST_F", f"extra disturbance force at the {at}, inertial frame (added to the "
+             "built-in profile)", "N", lambda p: [0.0] * 3, causality="input", variability="continuous"),
+        _vec("dist.T[{0}]", "DIST_T", f"extra disturbance torque about the {at}, inertial frame", "N.m",
+             lambda p: [0.0] * 3, causality="input", variability="continuous"),
+    ]
+
+
+def base_states(n_wheels: int, at: str = AT_COM) -> list[Group]:
+    """The base's states ``base.r``, ``base.quat``, ``base.v``, ``base.w`` and ``wheel.speed[k]``.
+
+    Parameters
+    ----------
+    n_wheels : int
+        The number of reaction wheels.
+    at : str
+        The base point whose position and velocity are states, as the descriptions name it.
+
+    Returns
+    -------
+    list of Group
+        The five state groups.
+    """
+    return [
+        _state3("base.r", "BASE_R", f"{at} position, inertial frame (state)", "m", "mm", nominal=1.0),
+        Group("base.quat[{0}]", "BASE_QUAT", "local", "continuous",
+              "base attitude quaternion, scalar first [w, x, y, z], base -> inertial (state; used normalised)",
+              "1", dims=(IDX(4),), initial="calculated", state=True, nominal=1.0),
+        _state3("base.v", "BASE_V", f"{at} velocity, inertial frame (state)", "m/s", "mm/s", nominal=0.01),
+        _state3("base.w", "BASE_W", "base angular velocity, inertial frame (state)", "rad/s", "deg/s", nominal=0.01),
+        Group("wheel.speed[{0}]", "WHEEL_SPEED", "output", "continuous",
+              "spin rate of reaction wheel k relative to the base (state)", "rad/s", "rpm", dims=(IDX(n_wheels),),
+              initial="calculated", state=True, nominal=100.0, depends="self"),
+    ]
+
+
+def base_derivatives(n_wheels: int, at: str = AT_COM) -> list[Group]:
+    """The derivatives of :func:`base_states` (locals), in its order.
+
+    Parameters
+    ----------
+    n_wheels : int
+        The number of reaction wheels.
+    at : str
+        The base point, as the descriptions name it.
+
+    Returns
+    -------
+    list of Group
+        The five derivative groups.
+    """
+    return [
+        _der("base.r", "DER_BASE_R", "BASE_R", f"{at} velocity", "m/s"),
+        _der("base.quat", "DER_BASE_QUAT", "BASE_QUAT", "quaternion rate 0.5 [0, w] (x) quat", "1/s", n=4),
+        _der("base.v", "DER_BASE_V", "BASE_V", f"{at} acceleration, inertial frame", "m/s2"),
+        _der("base.w", "DER_BASE_W", "BASE_W", "base angular acceleration, inertial frame", "rad/s2"),
+        _der("wheel.speed", "DER_WHEEL_SPEED", "WHEEL_SPEED", "wheel spin acceleration tau_applied / J", "rad/s2",
+             n=n_wheels),
+    ]
+
+
+def base_euler() -> Group:
+    """The output ``base.euler``: the base attitude as X-Y-Z Euler angles.
+
+    Returns
+    -------
+    Group
+        The group.
+    """
+    return Group("base.euler[{0}]", "BASE_EULER", "output", "continuous", "base attitude, X-Y-Z Euler angles "
+                 "(R = Rx Ry Rz)", "rad", "deg", dims=(XYZ,), initial="calculated", depends="BASE_QUAT")
+
+
+def system_outputs(n_thrusters: int, n_wheels: int, about: str = "its CoM") -> list[Group]:
+    """The applied wrenches, the momentum and the centre of mass of the whole system (outputs).
+
+    Parameters
+    ----------
+    n_thrusters, n_wheels : int
+        The numbers of thrusters and reaction wheels.
+    about : str
+        The point the control torque is taken about, as the descriptions name it.
+
+    Returns
+    -------
+    list of Group
+        ``control.F/T``, ``momentum.P/L``, ``system.com``, ``thruster.F_applied``, ``wheel.tau_applied``,
+        ``dist.F_applied/T_applied``.
+    """
+    return [
+        _out3("control.F", "CONTROL_F", "force the thrusters apply to the base, inertial frame", "N"),
+        _out3("control.T", "CONTROL_T",
+              f"torque the thrusters and reaction wheels apply to the base about {about}, inertial frame "
+              "(without the wheels' gyroscopic term)", "N.m"),
+        _out3("momentum.P", "MOMENTUM_P", "total linear momentum of the system, inertial frame", "N.s"),
+        _out3("momentum.L", "MOMENTUM_L",
+              "total angular momentum about the inertial origin, wheels' spin included, inertial frame", "N.m.s"),
+        _out3("system.com", "SYSTEM_COM", "centre of mass of the whole system, inertial frame", "m", "mm"),
+        Group("thruster.F_applied[{0}]", "THRUSTER_F_APPLIED", "output", "continuous",
+              "thrust applied by thruster i (thruster.F clamped to [0, Fmax])", "N", dims=(IDX(n_thrusters),),
+              initial="calculated"),
+        Group("wheel.tau_applied[{0}]", "WHEEL_TAU_APPLIED", "output", "continuous",
+              "motor torque applied to reaction wheel k (wheel.tau after its limits)", "N.m", dims=(IDX(n_wheels),),
+              initial="calculated"),
+        _out3("dist.F_applied", "DIST_F_APPLIED", "total disturbance force applied (built-in + dist.F), inertial",
+              "N"),
+        _out3("dist.T_applied", "DIST_T_APPLIED", "total disturbance torque applied (built-in + dist.T), inertial",
+              "N.m"),
+    ]
+
+
+def initial_parameters(at: str = AT_COM) -> list[Group]:
+    """``solver.h`` and the base's initial state ``base.r0``, ``base.euler0``, ``base.v0``, ``base.w0``.
+
+    Parameters
+    ----------
+    at : str
+        The base point whose initial position and velocity they are, as the descriptions name it.
+
+    Returns
+    -------
+    list of Group
+        The five parameter groups; the start values read ``source.base.initial_*``.
+    """
+    return [
+        Group("solver.h", "SOLVER_H", "parameter", "fixed",
+              "RK4 substep of Co-Simulation, solver.method 0 (a communication step that is not a multiple ends "
+              "with a shorter substep)", "s", start=lambda p: SOLVER_H_DEFAULT),
+        _vec("base.r0[{0}]", "BASE_R0", f"initial {at} position, inertial frame", "m",
+             lambda p: list(p.base.initial_position)),
+        _vec("base.euler0[{0}]", "BASE_EULER0", "initial base attitude, X-Y-Z Euler angles", "rad",
+             lambda p: list(p.base.initial_euler_xyz), display="deg"),
+        _vec("base.v0[{0}]", "BASE_V0", f"initial {at} velocity, inertial frame", "m/s",
+             lambda p: list(p.base.initial_velocity)),
+        _vec("base.w0[{0}]", "BASE_W0", "initial base angular velocity, inertial frame", "rad/s",
+             lambda p: list(p.base.initial_angular_velocity), display="deg/s"),
+    ]
+
+
+def actuator_parameters(n_thrusters: int, n_wheels: int) -> list[Group]:
+    """The thrusters' and reaction wheels' parameters (start values from ``source.thrusters``, ``.wheels``).
+
+    Parameters
+    ----------
+    n_thrusters, n_wheels : int
+        The numbers of thrusters and reaction wheels.
+
+    Returns
+    -------
+    list of Group
+        ``thruster.r/u/Fmax``, ``wheel.axis/J/tau_max/speed_max/speed0``.
+    """
+    T, W = IDX(n_thrusters), IDX(n_wheels)
+    return [
+        Group("thruster.r[{0},{1}]", "THRUSTER_R", "parameter", "fixed", "position of thruster i in the base frame",
+              "m", dims=(T, XYZ), start=lambda p: [list(t.position) for t in p.thrusters]),
+        Group("thruster.u[{0},{1}]", "THRUSTER_U", "parameter", "fixed",
+              "direction of the force thruster i exerts on the base, base frame (normalised on use)", "1",
+              dims=(T, XYZ), start=lambda p: [list(t.direction) for t in p.thrusters]),
+        Group("thruster.Fmax[{0}]", "THRUSTER_FMAX", "parameter", "fixed", "maximum thrust of thruster i", "N",
+              dims=(T,), start=lambda p: [t.max_thrust for t in p.thrusters]),
+        Group("wheel.axis[{0},{1}]", "WHEEL_AXIS", "parameter", "fixed",
+              "spin axis of reaction wheel k in the base frame (normalised on use)", "1", dims=(W, XYZ),
+              start=lambda p: [list(w.axis) for w in p.wheels]),
+        Group("wheel.J[{0}]", "WHEEL_J", "parameter", "fixed", "spin inertia of reaction wheel k", "kg.m2",
+              dims=(W,), start=lambda p: [w.inertia for w in p.wheels]),
+        Group("wheel.tau_max[{0}]", "WHEEL_TAU_MAX", "parameter", "fixed", "motor torque limit of reaction wheel k",
+              "N.m", dims=(W,), start=lambda p: [w.max_torque for w in p.wheels]),
+        Group("wheel.speed_max[{0}]", "WHEEL_SPEED_MAX", "parameter", "fixed",
+              "speed limit of reaction wheel k: the motor torque is cut while it would exceed it", "rad/s", "rpm",
+              dims=(W,), start=lambda p: [w.max_speed for w in p.wheels]),
+        Group("wheel.speed0[{0}]", "WHEEL_SPEED0", "parameter", "fixed", "initial spin rate of reaction wheel k",
+              "rad/s", "rpm", dims=(W,), start=lambda p: [w.initial_speed for w in p.wheels]),
+    ]
+
+
+def disturbance_parameters(builtin: bool = True, at: str = AT_COM) -> list[Group]:
+    """The built-in disturbance profile's parameters (start values from ``source.disturbance``).
+
+    Parameters
+    ----------
+    builtin : bool
+        The start value of ``dist.builtin``.
+    at : str
+        The point the profile acts at, as the descriptions name it.
+
+    Returns
+    -------
+    list of Group
+        ``dist.builtin``, ``dist.period``, ``dist.F0/F1/T0/T1``.
+    """
+    return [
+        Group("dist.builtin", "DIST_BUILTIN", "parameter", "fixed",
+              f"apply the reference model's disturbance d0 + d1 sin(2 pi t / period) (inertial, at the {at})",
+              type="Boolean", start=lambda p: builtin),
+        Group("dist.period", "DIST_PERIOD", "parameter", "fixed", "period of the built-in disturbance", "s",
+              start=lambda p: p.disturbance.period),
+        _vec("dist.F0[{0}]", "DIST_F0", "built-in disturbance force, constant part, inertial", "N",
+             lambda p: list(p.disturbance.force_d0)),
+        _vec("dist.F1[{0}]", "DIST_F1", "built-in disturbance force, sine amplitude, inertial", "N",
+             lambda p: list(p.disturbance.force_d1)),
+        _vec("dist.T0[{0}]", "DIST_T0", "built-in disturbance torque, constant part, inertial", "N.m",
+             lambda p: list(p.disturbance.torque_d0)),
+        _vec("dist.T1[{0}]", "DIST_T1", "built-in disturbance torque, sine amplitude, inertial", "N.m",
+             lambda p: list(p.disturbance.torque_d1)),
+    ]
+
+
+def failure_groups(n_wheels: int) -> list[Group]:
+    """The reaction-wheel failure: ``wheel.fail_time[k]`` (parameter) and ``wheel.ok[k]`` (output).
+
+    Parameters
+    ----------
+    n_wheels : int
+        The number of reaction wheels.
+
+    Returns
+    -------
+    list of Group
+        The two groups.
+    """
+    return [
+        Group("wheel.fail_time[{0}]", "WHEEL_FAIL_TIME", "parameter", "fixed",
+              "time from which reaction wheel k has failed: its motor torque is 0 whatever wheel.tau[k] commands "
+              "and the wheel spins on freely (1e300: never; at or before the start time: failed from the start)",
+              "s", dims=(IDX(n_wheels),), start=lambda p: [WHEEL_NEVER] * len(p.wheels)),
+        Group("wheel.ok[{0}]", "WHEEL_OK", "output", "discrete",
+              "1 while reaction wheel k works, 0 from wheel.fail_time[k] on: a 0/1 flag, Real so that every "
+              "importer can connect it to the controller's Real input of the same name", "1",
+              dims=(IDX(n_wheels),), initial="calculated", depends="none"),
+    ]
+
+
+def solver_groups() -> list[Group]:
+    """The Co-Simulation integration's settings and counters (``solver.*`` but ``solver.h``).
+
+    Returns
+    -------
+    list of Group
+        ``solver.method``, ``rtol``, ``atol`` (parameters) and ``steps``, ``rejected``, ``evaluations``.
+    """
+    return [
+        Group("solver.method", "SOLVER_METHOD", "parameter", "fixed",
+              "Co-Simulation integration: 0 classic RK4 with fixed substeps of solver.h; error-controlled by "
+              "solver.rtol and solver.atol: 1 Bogacki-Shampine 3(2), 2 RK4(3) (classic RK4, third-order estimate), "
+              "3 Dormand-Prince 5(4)",
+              type="Int32", start=lambda p: SOLVER_METHOD_DEFAULT),
+        Group("solver.rtol", "SOLVER_RTOL", "parameter", "fixed",
+              "relative tolerance of the error-controlled methods (every state; >= 1e-14)",
+              start=lambda p: SOLVER_RTOL_DEFAULT),
+        Group("solver.atol", "SOLVER_ATOL", "parameter", "fixed",
+              "absolute tolerance of the error-controlled methods, in units of each state's nominal (base.r 1 m, "
+              "base.quat 1, base.v 0.01 m/s, base.w 0.01 rad/s, wheel.speed 100 rad/s)",
+              start=lambda p: SOLVER_ATOL_DEFAULT),
+        Group("solver.steps", "SOLVER_STEPS", "local", "discrete",
+              "accepted Co-Simulation integration steps since the start (RK4: substeps and their pieces)",
+              initial="calculated"),
+        Group("solver.rejected", "SOLVER_REJECTED", "local", "discrete",
+              "steps the error control rejected since the start", initial="calculated"),
+        Group("solver.evaluations", "SOLVER_EVALUATIONS", "local", "discrete",
+              "derivative evaluations of the Co-Simulation integrator since the start", initial="calculated"),
+    ]
+
+
+def _arm_inputs(prefix: str, c: str, n: int, first: int, q_description: str, what: str, q0) -> list[Group]:
+    """The prescribed joint inputs q, qd, qdd of one reference arm (coordinates first .. first + n - 1)."""
+    return [
+        Group(f"{prefix}.q[{{0}}]", f"{c}_Q", "input", "continuous", q_description, "rad", "deg", dims=(IDX(n),),
+              start=q0, coord=("q", first)),
+        Group(f"{prefix}.qd[{{0}}]", f"{c}_QD", "input", "continuous", f"{what} rate at the step's start", "rad/s",
+              "deg/s", dims=(IDX(n),), start=lambda p: [0.0] * n, coord=("qd", first)),
+        Group(f"{prefix}.qdd[{{0}}]", f"{c}_QDD", "input", "continuous",
+              f"{what} acceleration, held constant over the communication step", "rad/s2", "deg/s2",
+              dims=(IDX(n),), start=lambda p: [0.0] * n, coord=("u", first)),
+    ]
+
+
 TABLE: list[Group] = [
     # ---------------------------------------------------------------- inputs
-    Group("thruster.F[{0}]", "THRUSTER_F", "input", "continuous",
-          "commanded thrust of thruster i (pushes only: clamped to [0, thruster.Fmax[i]], see F_applied)",
-          "N", dims=(IDX(12),), start=lambda p: [0.0] * len(p.thrusters)),
-    Group("wheel.tau[{0}]", "WHEEL_TAU", "input", "continuous",
-          "commanded motor torque on reaction wheel k about its axis (J dOmega/dt = tau; the base receives "
-          "-tau axis); clamped to +-wheel.tau_max[k], and cut to 0 while the wheel is at wheel.speed_max[k] "
-          "and tau would speed it up further",
-          "N.m", dims=(IDX(4),), start=lambda p: [0.0] * len(p.wheels)),
-    Group("armA.q[{0}]", "ARMA_Q", "input", "continuous", "Arm-a joint angle q_i at the step's start", "rad",
-          "deg", dims=(IDX(7),), start=lambda p: list(p.mission.arm_a_initial)),
-    Group("armA.qd[{0}]", "ARMA_QD", "input", "continuous", "Arm-a joint rate at the step's start", "rad/s",
-          "deg/s", dims=(IDX(7),), start=lambda p: [0.0] * 7),
-    Group("armA.qdd[{0}]", "ARMA_QDD", "input", "continuous",
-          "Arm-a joint acceleration, held constant over the communication step", "rad/s2", "deg/s2",
-          dims=(IDX(7),), start=lambda p: [0.0] * 7),
-    Group("armB.q[{0}]", "ARMB_Q", "input", "continuous",
-          "Arm-b active joint angle (segment s: pitch 2s-1, yaw 2s; the segment's 6 universal joints all "
-          "take it) at the step's start", "rad", "deg", dims=(IDX(10),),
-          start=lambda p: list(p.mission.arm_b_initial)),
-    Group("armB.qd[{0}]", "ARMB_QD", "input", "continuous", "Arm-b active joint rate at the step's start",
-          "rad/s", "deg/s", dims=(IDX(10),), start=lambda p: [0.0] * 10),
-    Group("armB.qdd[{0}]", "ARMB_QDD", "input", "continuous",
-          "Arm-b active joint acceleration, held constant over the communication step", "rad/s2", "deg/s2",
-          dims=(IDX(10),), start=lambda p: [0.0] * 10),
-    _vec("dist.F[{0}]", "DIST_F", "extra disturbance force at the base CoM, inertial frame (added to the "
-         "built-in profile)", "N", lambda p: [0.0] * 3, causality="input", variability="continuous"),
-    _vec("dist.T[{0}]", "DIST_T", "extra disturbance torque about the base CoM, inertial frame", "N.m",
-         lambda p: [0.0] * 3, causality="input", variability="continuous"),
+    *actuator_inputs(12, 4),
+    *_arm_inputs("armA", "ARMA", 7, 0, "Arm-a joint angle q_i at the step's start", "Arm-a joint",
+                 lambda p: list(p.mission.arm_a_initial)),
+    *_arm_inputs("armB", "ARMB", 10, 7, "Arm-b active joint angle (segment s: pitch 2s-1, yaw 2s; the segment's 6 "
+                 "universal joints all take it) at the step's start", "Arm-b active joint",
+                 lambda p: list(p.mission.arm_b_initial)),
+    *disturbance_inputs(),
     # ---------------------------------------------------------------- states and outputs
-    _state3("base.r", "BASE_R", "base CoM position, inertial frame (state)", "m", "mm", nominal=1.0),
-    Group("base.quat[{0}]", "BASE_QUAT", "local", "continuous",
-          "base attitude quaternion, scalar first [w, x, y, z], base -> inertial (state; used normalised)",
-          "1", dims=(IDX(4),), initial="calculated", state=True, nominal=1.0),
-    _state3("base.v", "BASE_V", "base CoM velocity, inertial frame (state)", "m/s", "mm/s", nominal=0.01),
-    _state3("base.w", "BASE_W", "base angular velocity, inertial frame (state)", "rad/s", "deg/s", nominal=0.01),
-    Group("wheel.speed[{0}]", "WHEEL_SPEED", "output", "continuous",
-          "spin rate of reaction wheel k relative to the base (state)", "rad/s", "rpm", dims=(IDX(4),),
-          initial="calculated", state=True, nominal=100.0, depends="self"),
-    _der("base.r", "DER_BASE_R", "BASE_R", "base CoM velocity", "m/s"),
-    _der("base.quat", "DER_BASE_QUAT", "BASE_QUAT", "quaternion rate 0.5 [0, w] (x) quat", "1/s", n=4),
-    _der("base.v", "DER_BASE_V", "BASE_V", "base CoM acceleration, inertial frame", "m/s2"),
-    _der("base.w", "DER_BASE_W", "BASE_W", "base angular acceleration, inertial frame", "rad/s2"),
-    _der("wheel.speed", "DER_WHEEL_SPEED", "WHEEL_SPEED", "wheel spin acceleration tau_applied / J", "rad/s2",
-         n=4),
-    Group("base.euler[{0}]", "BASE_EULER", "output", "continuous", "base attitude, X-Y-Z Euler angles "
-          "(R = Rx Ry Rz)", "rad", "deg", dims=(XYZ,), initial="calculated", depends="BASE_QUAT"),
+    *base_states(4),
+    *base_derivatives(4),
+    base_euler(),
     _out3("target.r", "TARGET_R", "target centroid position, inertial frame", "m", "mm"),
     _out3("target.euler", "TARGET_EULER",
           "target attitude, Z-Y-X Euler angles (psi, theta, phi), R = Rz(psi) Ry(theta) Rx(phi)", "rad", "deg"),
     _out3("reaction.F", "REACTION_F", "force both arms exert on the base (paper Eq. 20), inertial frame", "N"),
     _out3("reaction.T", "REACTION_T", "torque both arms exert on the base about its CoM, inertial frame", "N.m"),
-    _out3("control.F", "CONTROL_F", "force the thrusters apply to the base, inertial frame", "N"),
-    _out3("control.T", "CONTROL_T",
-          "torque the thrusters and reaction wheels apply to the base about its CoM, inertial frame "
-          "(without the wheels' gyroscopic term)", "N.m"),
-    _out3("momentum.P", "MOMENTUM_P", "total linear momentum of the system, inertial frame", "N.s"),
-    _out3("momentum.L", "MOMENTUM_L",
-          "total angular momentum about the inertial origin, wheels' spin included, inertial frame", "N.m.s"),
-    _out3("system.com", "SYSTEM_COM", "centre of mass of the whole system, inertial frame", "m", "mm"),
-    Group("thruster.F_applied[{0}]", "THRUSTER_F_APPLIED", "output", "continuous",
-          "thrust applied by thruster i (thruster.F clamped to [0, Fmax])", "N", dims=(IDX(12),),
-          initial="calculated"),
-    Group("wheel.tau_applied[{0}]", "WHEEL_TAU_APPLIED", "output", "continuous",
-          "motor torque applied to reaction wheel k (wheel.tau after its limits)", "N.m", dims=(IDX(4),),
-          initial="calculated"),
-    _out3("dist.F_applied", "DIST_F_APPLIED", "total disturbance force applied (built-in + dist.F), inertial",
-          "N"),
-    _out3("dist.T_applied", "DIST_T_APPLIED", "total disturbance torque applied (built-in + dist.T), inertial",
-          "N.m"),
+    *system_outputs(12, 4),
     # ---------------------------------------------------------------- parameters: solver and initial state
-    Group("solver.h", "SOLVER_H", "parameter", "fixed",
-          "RK4 substep of Co-Simulation, solver.method 0 (a communication step that is not a multiple ends "
-          "with a shorter substep)", "s", start=lambda p: SOLVER_H_DEFAULT),
-    _vec("base.r0[{0}]", "BASE_R0", "initial base CoM position, inertial frame", "m",
-         lambda p: list(p.base.initial_position)),
-    _vec("base.euler0[{0}]", "BASE_EULER0", "initial base attitude, X-Y-Z Euler angles", "rad",
-         lambda p: list(p.base.initial_euler_xyz), display="deg"),
-    _vec("base.v0[{0}]", "BASE_V0", "initial base CoM velocity, inertial frame", "m/s",
-         lambda p: list(p.base.initial_velocity)),
-    _vec("base.w0[{0}]", "BASE_W0", "initial base angular velocity, inertial frame", "rad/s",
-         lambda p: list(p.base.initial_angular_velocity), display="deg/s"),
+    *initial_parameters(),
     # ---------------------------------------------------------------- parameters: the dynamics core
     *_body("base", "BASE", "the base (thrusters, wheels and propellant included)", "base",
            lambda p: p.base, com=False),
@@ -390,69 +653,14 @@ TABLE: list[Group] = [
          "attitude of the target frame in Arm-a frame {7}, X-Y-Z Euler", "rad",
          lambda p: list(p.target.euler_xyz_in_frame7), core="target_euler_xyz_in_frame7[{0}]", display="deg"),
     # ---------------------------------------------------------------- parameters: actuators
-    Group("thruster.r[{0},{1}]", "THRUSTER_R", "parameter", "fixed", "position of thruster i in the base frame",
-          "m", dims=(IDX(12), XYZ), start=lambda p: [list(t.position) for t in p.thrusters]),
-    Group("thruster.u[{0},{1}]", "THRUSTER_U", "parameter", "fixed",
-          "direction of the force thruster i exerts on the base, base frame (normalised on use)", "1",
-          dims=(IDX(12), XYZ), start=lambda p: [list(t.direction) for t in p.thrusters]),
-    Group("thruster.Fmax[{0}]", "THRUSTER_FMAX", "parameter", "fixed", "maximum thrust of thruster i", "N",
-          dims=(IDX(12),), start=lambda p: [t.max_thrust for t in p.thrusters]),
-    Group("wheel.axis[{0},{1}]", "WHEEL_AXIS", "parameter", "fixed",
-          "spin axis of reaction wheel k in the base frame (normalised on use)", "1", dims=(IDX(4), XYZ),
-          start=lambda p: [list(w.axis) for w in p.wheels]),
-    Group("wheel.J[{0}]", "WHEEL_J", "parameter", "fixed", "spin inertia of reaction wheel k", "kg.m2",
-          dims=(IDX(4),), start=lambda p: [w.inertia for w in p.wheels]),
-    Group("wheel.tau_max[{0}]", "WHEEL_TAU_MAX", "parameter", "fixed", "motor torque limit of reaction wheel k",
-          "N.m", dims=(IDX(4),), start=lambda p: [w.max_torque for w in p.wheels]),
-    Group("wheel.speed_max[{0}]", "WHEEL_SPEED_MAX", "parameter", "fixed",
-          "speed limit of reaction wheel k: the motor torque is cut while it would exceed it", "rad/s", "rpm",
-          dims=(IDX(4),), start=lambda p: [w.max_speed for w in p.wheels]),
-    Group("wheel.speed0[{0}]", "WHEEL_SPEED0", "parameter", "fixed", "initial spin rate of reaction wheel k",
-          "rad/s", "rpm", dims=(IDX(4),), start=lambda p: [w.initial_speed for w in p.wheels]),
+    *actuator_parameters(12, 4),
     # ---------------------------------------------------------------- parameters: disturbance
-    Group("dist.builtin", "DIST_BUILTIN", "parameter", "fixed",
-          "apply the reference model's disturbance d0 + d1 sin(2 pi t / period) (inertial, at the base CoM)",
-          type="Boolean", start=lambda p: True),
-    Group("dist.period", "DIST_PERIOD", "parameter", "fixed", "period of the built-in disturbance", "s",
-          start=lambda p: p.disturbance.period),
-    _vec("dist.F0[{0}]", "DIST_F0", "built-in disturbance force, constant part, inertial", "N",
-         lambda p: list(p.disturbance.force_d0)),
-    _vec("dist.F1[{0}]", "DIST_F1", "built-in disturbance force, sine amplitude, inertial", "N",
-         lambda p: list(p.disturbance.force_d1)),
-    _vec("dist.T0[{0}]", "DIST_T0", "built-in disturbance torque, constant part, inertial", "N.m",
-         lambda p: list(p.disturbance.torque_d0)),
-    _vec("dist.T1[{0}]", "DIST_T1", "built-in disturbance torque, sine amplitude, inertial", "N.m",
-         lambda p: list(p.disturbance.torque_d1)),
+    *disturbance_parameters(),
     # ---------------------------------------------------------------- reaction-wheel failure (last: the value
     # references above are those of the plant without it)
-    Group("wheel.fail_time[{0}]", "WHEEL_FAIL_TIME", "parameter", "fixed",
-          "time from which reaction wheel k has failed: its motor torque is 0 whatever wheel.tau[k] commands "
-          "and the wheel spins on freely (1e300: never; at or before the start time: failed from the start)",
-          "s", dims=(IDX(4),), start=lambda p: [WHEEL_NEVER] * len(p.wheels)),
-    Group("wheel.ok[{0}]", "WHEEL_OK", "output", "discrete",
-          "1 while reaction wheel k works, 0 from wheel.fail_time[k] on: a 0/1 flag, Real so that every "
-          "importer can connect it to the controller's Real input of the same name", "1",
-          dims=(IDX(4),), initial="calculated", depends="none"),
+    *failure_groups(4),
     # ---------------------------------------------------------------- Co-Simulation integration (last as well)
-    Group("solver.method", "SOLVER_METHOD", "parameter", "fixed",
-          "Co-Simulation integration: 0 classic RK4 with fixed substeps of solver.h; error-controlled by "
-          "solver.rtol and solver.atol: 1 Bogacki-Shampine 3(2), 2 RK4(3) (classic RK4, third-order estimate), "
-          "3 Dormand-Prince 5(4)",
-          type="Int32", start=lambda p: SOLVER_METHOD_DEFAULT),
-    Group("solver.rtol", "SOLVER_RTOL", "parameter", "fixed",
-          "relative tolerance of the error-controlled methods (every state; >= 1e-14)",
-          start=lambda p: SOLVER_RTOL_DEFAULT),
-    Group("solver.atol", "SOLVER_ATOL", "parameter", "fixed",
-          "absolute tolerance of the error-controlled methods, in units of each state's nominal (base.r 1 m, "
-          "base.quat 1, base.v 0.01 m/s, base.w 0.01 rad/s, wheel.speed 100 rad/s)",
-          start=lambda p: SOLVER_ATOL_DEFAULT),
-    Group("solver.steps", "SOLVER_STEPS", "local", "discrete",
-          "accepted Co-Simulation integration steps since the start (RK4: substeps and their pieces)",
-          initial="calculated"),
-    Group("solver.rejected", "SOLVER_REJECTED", "local", "discrete",
-          "steps the error control rejected since the start", initial="calculated"),
-    Group("solver.evaluations", "SOLVER_EVALUATIONS", "local", "discrete",
-          "derivative evaluations of the Co-Simulation integrator since the start", initial="calculated"),
+    *solver_groups(),
 ]
 
 MODEL_NAME = "CombinedSystem"

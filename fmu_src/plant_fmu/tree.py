@@ -1,0 +1,342 @@
+"""The plant FMU of any free-floating tree robot (a :class:`~satfmu.plant.robot.Robot`, e.g. read from a
+URDF file by :func:`satfmu.plant.urdf.load_urdf`): its variable table and the robot compiled into it.
+
+The FMU is the reference plant's (:mod:`.variables`, ``model.c``, the generic FMI layer) with the general
+tree core ``fmu_src/core/sattree.h`` in place of the reference robot's: the same base state and outputs
+(``base.r``, ``base.euler``, ``base.v``, ``base.w``, the momentum, the centre of mass, the applied and
+reaction wrenches), the same thruster, wheel, disturbance and solver groups, the thrusters and wheels
+(their number and start values) from an actuators file (:mod:`satfmu.plant.actuators`), and per
+robot element (names derived from the URDF's, see :func:`fmi_name`):
+
+==================================  ====================================================================
+``<joint>.q/.qd/.qdd``              a prescribed joint: inputs (second-order extrapolation over a step,
+                                    as the reference arms' joints)
+``<joint>.tau``                     a torque joint: input, the generalized force (N m, or N prismatic)
+``<joint>.q/.qd``                   a torque joint: outputs, states of the forward dynamics, with the
+                                    parameters ``<joint>.q0``, ``<joint>.qd0`` as their start values
+``<frame>.r``, ``<frame>.euler``    each named frame's pose: origin and X-Y-Z Euler angles, inertial
+==================================  ====================================================================
+
+Only the independent joints (the joint coordinates) have variables; a mimic joint follows its source.
+The base state refers to the root link's frame (its origin need not be the base's CoM), and so do the
+moments of the wrenches on the base. The robot's inertial description is no parameter: it is compiled
+into the FMU as constant data (``ROBOT_PARAMS``, an ``st_params`` sized exactly by ``ST_MAX_JOINTS``
+and ``ST_MAX_FRAMES``).
+"""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...errors import BuildError
+from .. import fmu_generate as fg
+from . import variables as vt
+from .variables import IDX, Group
+
+#: the base point of a tree plant, in the descriptions
+AT_ORIGIN = "base frame origin"
+#: the prefixes the plant's own variables use: no joint or frame may take one
+RESERVED = ("time", "der", "base", "thruster", "wheel", "dist", "solver", "momentum", "system", "control",
+            "reaction")
+#: the DefaultExperiment of a tree plant (no mission: a step of the reference's control period)
+STOP_TIME, STEP_SIZE = 10.0, 0.01
+_NOT_IDENTIFIER = re.compile(r"[^A-Za-z0-9_]")
+#: per joint type: units of q, qd, qdd, the generalized force, and the display units
+_UNITS = {"revolute": ("rad", "rad/s", "rad/s2", "N.m", "deg", "deg/s", "deg/s2"),
+          "prismatic": ("m", "m/s", "m/s2", "N", "mm", "mm/s", None)}
+
+
+class TreeBuildError(BuildError):
+    """A robot whose element names cannot become the FMU's variable names (names the elements)."""
+
+
+def fmi_name(name: str) -> str:
+    """A URDF name as an identifier of FMI's structured naming convention.
+
+    Parameters
+    ----------
+    name : str
+        A joint's, link's, frame's or robot's name.
+
+    Returns
+    -------
+    str
+        Every character but ASCII letters, digits and ``_`` replaced by ``_``, a leading digit prefixed with ``_``.
+    """
+    out = _NOT_IDENTIFIER.sub("_", name)
+    return "_" + out if not out or out[0].isdigit() else out
+
+
+@dataclass(frozen=True)
+class _Base:
+    """The initial base state a tree plant starts from (at rest at the origin; parameters of the FMU)."""
+    initial_position: tuple = (0.0, 0.0, 0.0)
+    initial_euler_xyz: tuple = (0.0, 0.0, 0.0)
+    initial_velocity: tuple = (0.0, 0.0, 0.0)
+    initial_angular_velocity: tuple = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class TreeSource:
+    """What the start values of a tree plant's variables are read from.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot.
+    thrusters : tuple of Thruster
+        The thrusters.
+    wheels : tuple of Wheel
+        The reaction wheels.
+    disturbance : Disturbance
+        The built-in disturbance profile's start values (zero: ``dist.builtin`` is off by default).
+    base : object
+        The initial base state (``initial_position`` ...).
+    """
+    robot: object
+    thrusters: tuple
+    wheels: tuple
+    disturbance: object
+    base: object = _Base()
+
+
+def element_names(robot) -> tuple[list[str], list[str]]:
+    """The FMI prefixes of the robot's independent joints and of its named frames.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot.
+
+    Returns
+    -------
+    tuple of list of str
+        (joint prefixes in coordinate order, frame prefixes in frame order).
+
+    Raises
+    ------
+    TreeBuildError
+        When two elements get the same prefix, or one a prefix of the plant's own variables.
+    """
+    owners: dict[str, str] = {}
+    out = []
+    for kind, names in (("joint", [robot.joints[k].name for k in robot.independent]),
+                        ("frame", [f.name for f in robot.frames])):
+        prefixes = []
+        for name in names:
+            prefix = fmi_name(name)
+            what = f"{kind} {name!r}"
+            if prefix in RESERVED:
+                raise TreeBuildError(f"robot {robot.name!r}: {what} would name variables {prefix}.*, which the "
+                                     f"plant's own variables use (rename it; reserved: {', '.join(RESERVED)})")
+            if prefix in owners:
+                raise TreeBuildError(f"robot {robot.name!r}: {what} and {owners[prefix]} both become the FMI "
+                                     f"name {prefix!r} (names keep only letters, digits and _; rename one)")
+            owners[prefix] = what
+            prefixes.append(prefix)
+        out.append(prefixes)
+    return out[0], out[1]
+
+
+def _joint_groups(robot, prefixes: list[str]) -> dict[str, list[Group]]:
+    """Per table section (inputs, states, derivatives, parameters) the joint coordinates' groups."""
+    out: dict[str, list[Group]] = {"prescribed": [], "torque": [], "states": [], "derivatives": [], "parameters": []}
+    for c, (k, prefix) in enumerate(zip(robot.independent, prefixes)):
+        joint = robot.joints[k]
+        uq, uqd, uqdd, uf, dq, dqd, dqdd = _UNITS["prismatic" if joint.type == "prismatic" else "revolute"]
+        moved = f"joint {joint.name} (moves link {robot.links[k + 1].name})"
+        zero = lambda p: 0.0  # noqa: E731
+        if joint.mode == "prescribed":
+            out["prescribed"] += [
+                Group(f"{prefix}.q", f"J{c}_Q", "input", "continuous", f"position of {moved} at the step's start",
+                      uq, dq, start=zero, coord=("q", c)),
+                Group(f"{prefix}.qd", f"J{c}_QD", "input", "continuous", f"rate of {moved} at the step's start",
+                      uqd, dqd, start=zero, coord=("qd", c)),
+                Group(f"{prefix}.qdd", f"J{c}_QDD", "input", "continuous",
+                      f"acceleration of {moved}, held constant over the communication step", uqdd, dqdd, start=zero,
+                      coord=("u", c))]
+            continue
+        out["torque"].append(Group(f"{prefix}.tau", f"J{c}_TAU", "input", "continuous",
+                                   f"generalized force on {moved}, held over the communication step", uf,
+                                   start=zero, coord=("u", c)))
+        out["states"] += [
+            Group(f"{prefix}.q", f"J{c}_Q", "output", "continuous", f"position of {moved} (state)", uq, dq,
+                  initial="calculated", state=True, nominal=1.0, depends="self", coord=("q", c)),
+            Group(f"{prefix}.qd", f"J{c}_QD", "output", "continuous", f"rate of {moved} (state)", uqd, dqd,
+                  initial="calculated", state=True, nominal=1.0, depends="self", coord=("qd", c))]
+        out["derivatives"] += [
+            Group(f"der({prefix}.q)", f"DER_J{c}_Q", "local", "continuous", f"rate of {moved}", uqd,
+                  initial="calculated", derivative_of=f"J{c}_Q"),
+            Group(f"der({prefix}.qd)", f"DER_J{c}_QD", "local", "continuous", f"acceleration of {moved}", uqdd,
+                  initial="calculated", derivative_of=f"J{c}_QD")]
+        out["parameters"] += [
+            Group(f"{prefix}.q0", f"J{c}_Q0", "parameter", "fixed", f"initial position of {moved}", uq, dq,
+                  start=zero, coord=("q0", c)),
+            Group(f"{prefix}.qd0", f"J{c}_QD0", "parameter", "fixed", f"initial rate of {moved}", uqd, dqd,
+                  start=zero, coord=("qd0", c))]
+    return out
+
+
+def tree_table(robot, n_thrusters: int, n_wheels: int) -> list[Group]:
+    """The variable table of the plant FMU of a robot.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot.
+    n_thrusters, n_wheels : int
+        The numbers of thrusters and reaction wheels.
+
+    Returns
+    -------
+    list of Group
+        The groups in value-reference order.
+
+    Raises
+    ------
+    TreeBuildError
+        When the robot's names clash (:func:`element_names`).
+    """
+    joints, frames = element_names(robot)
+    j = _joint_groups(robot, joints)
+    poses = []
+    for f, (frame, prefix) in enumerate(zip(robot.frames, frames)):
+        on = f"frame {frame.name} (fixed in link {robot.links[frame.link].name})"
+        poses += [vt._out3(f"{prefix}.r", f"FRAME{f}_R", f"origin of {on}, inertial frame", "m", "mm"),
+                  vt._out3(f"{prefix}.euler", f"FRAME{f}_EULER",
+                           f"attitude of {on}, X-Y-Z Euler angles (R = Rx Ry Rz), inertial", "rad", "deg")]
+    return [
+        *vt.actuator_inputs(n_thrusters, n_wheels), *j["prescribed"], *j["torque"], *vt.disturbance_inputs(AT_ORIGIN),
+        *vt.base_states(n_wheels, AT_ORIGIN), *j["states"], *vt.base_derivatives(n_wheels, AT_ORIGIN),
+        *j["derivatives"], vt.base_euler(), *poses,
+        vt._out3("reaction.F", "REACTION_F", "force the joints exert on the base, inertial frame", "N"),
+        vt._out3("reaction.T", "REACTION_T", f"torque the joints exert on the base about the {AT_ORIGIN}, inertial "
+                 "frame", "N.m"),
+        *vt.system_outputs(n_thrusters, n_wheels, about=f"the {AT_ORIGIN}"), *vt.initial_parameters(AT_ORIGIN),
+        *j["parameters"], *vt.actuator_parameters(n_thrusters, n_wheels),
+        *vt.disturbance_parameters(builtin=False, at=AT_ORIGIN), *vt.failure_groups(n_wheels), *vt.solver_groups()]
+
+
+def description(robot) -> str:
+    """The modelDescription's description of a robot's plant FMU.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot.
+
+    Returns
+    -------
+    str
+        One paragraph: the robot and what the FMU integrates.
+    """
+    torque = sum(robot.joints[k].mode == "torque" for k in robot.independent)
+    return (f"Free-floating tree robot {robot.name}: {len(robot.links)} links, {len(robot.joints)} moving joints, "
+            f"{robot.n_q} joint coordinates ({robot.n_q - torque} prescribed, {torque} torque-driven), "
+            f"{robot.total_mass:.6g} kg; general tree dynamics (fmu_src/core/sattree.h). Prescribed joints follow "
+            "the second-order extrapolation of their inputs over a communication step; torque joints and the base "
+            "are integrated with the wheel speeds by solver.method (as the CombinedSystem plant). The base state "
+            "is that of the root link frame.")
+
+
+def tree_spec(robot, actuators):
+    """The plant of a robot with its actuators, as the generator takes it.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot.
+    actuators : Actuators
+        Its thrusters and reaction wheels (the start values of their parameters).
+
+    Returns
+    -------
+    PlantSpec
+        Named after the robot (:func:`fmi_name`), the table of :func:`tree_table`, the built-in disturbance off
+        and zero, the base at rest at the origin.
+
+    Raises
+    ------
+    TreeBuildError
+        When the robot's names clash (:func:`element_names`).
+    """
+    from satfmu.plant.parameters import Disturbance
+
+    from .generate import PlantSpec
+
+    zero = np.zeros(3)
+    source = TreeSource(robot, tuple(actuators.thrusters), tuple(actuators.wheels), Disturbance(1.0, zero, zero, zero, zero))
+    table = tree_table(robot, len(source.thrusters), len(source.wheels))
+    return PlantSpec(fmi_name(robot.name), description(robot), tuple(table), source, STOP_TIME, STEP_SIZE, robot)
+
+
+# ----------------------------------------------------------------------------
+# the robot as C data (st_params)
+# ----------------------------------------------------------------------------
+
+def _c_array(values) -> str:
+    return "{" + ", ".join(fg.format_real(x) for x in np.asarray(values, dtype=float).reshape(-1)) + "}"
+
+
+def _c_body(mass, com, inertia) -> str:
+    return f"{{{fg.format_real(mass)}, {_c_array(com)}, {_c_array(inertia)}}}"
+
+
+def core_defines(robot) -> list[str]:
+    """The tree core's capacity sized exactly for a robot: the first lines of its FMU's unity file.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot.
+
+    Returns
+    -------
+    list of str
+        ``#define SATTREE_STATIC`` (the core's functions static in the one translation unit),
+        ``ST_MAX_JOINTS`` and ``ST_MAX_FRAMES`` (at least 1: C has no empty arrays).
+    """
+    return ["#define SATTREE_STATIC", f"#define ST_MAX_JOINTS {max(len(robot.joints), 1)}",
+            f"#define ST_MAX_FRAMES {max(len(robot.frames), 1)}"]
+
+
+def robot_c_lines(robot, frame_vrs: list[tuple[int, int]]) -> list[str]:
+    """The C lines of the robot compiled into its plant FMU: the tree core sized exactly, its ``st_params``
+    and the named frames' outputs.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot.
+    frame_vrs : list of tuple
+        Per named frame, the first value references of ``<frame>.r`` and ``<frame>.euler``.
+
+    Returns
+    -------
+    list of str
+        The lines (for ``variables.h``).
+    """
+    n_j, n_f = len(robot.joints), len(robot.frames)
+    modes = {"prescribed": "ST_PRESCRIBED", "torque": "ST_TORQUE"}
+    lines = ['#include "sattree.h" /* sized by the unity file\'s preamble (core_defines) */', "#define PLANT_CORE_SATTREE 1", "", f"/* robot {fg.c_string(robot.name)[1:-1]} (plant/robot.py) */",
+             "static const st_params ROBOT_PARAMS = {", f"    .n_joints = {n_j}, .n_frames = {n_f},",
+             f"    .base = {_c_body(robot.links[0].mass, robot.links[0].com, robot.links[0].inertia)},",
+             *(["    .joint = {"] if n_j else [])]
+    for k, joint in enumerate(robot.joints):
+        link = robot.links[k + 1]
+        mimic = joint.mimic
+        source, mult, offset = (-1, 1.0, 0.0) if mimic is None else (mimic.source, mimic.multiplier, mimic.offset)
+        lines.append(f"        {{{joint.parent}, {'ST_PRISMATIC' if joint.type == 'prismatic' else 'ST_REVOLUTE'}, "
+                     f"{modes[joint.mode]}, {source}, {fg.format_real(mult)}, {fg.format_real(offset)}, "
+                     f"{_c_array(joint.origin_R)}, {_c_array(joint.origin_p)}, {_c_array(joint.axis)}, "
+                     f"{_c_body(link.mass, link.com, link.inertia)}}}, /* {fg.c_string(joint.name)[1:-1]} */")
+    lines += ["    },"] if n_j else []
+    lines += ["    .frame = {", *(f"        {{{f.link}, {_c_array(f.R)}, {_c_array(f.p)}}}," for f in robot.frames),
+              "    },"] if n_f else []
+    rows = ", ".join(f"{{{n_j + 1 + f}, {r}, {e}}}" for f, (r, e) in enumerate(frame_vrs)) or "{0}"
+    lines += ["};", "", "/* the named frames' outputs: core frame index, vr of <frame>.r, of <frame>.euler */",
+              f"#define N_FRAME_OUTPUTS {n_f}",
+              f"static const int FRAME_OUTPUTS[{max(n_f, 1)}][3] = {{{rows}}};"]
+    return lines
