@@ -25,14 +25,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
-from fmpy.fmi3 import FMU3Slave
 
 from satfmu.controller import base_controller as bc
 from satfmu.controller.ccontroller import NativeController
 from satfmu.fmu_src.controller_fmu.build import FMU_NAMES, build
 from satfmu.fmu_src.controller_fmu.variables import VARIABLES
+from satfmu.ssp.fmi import open_slave
 
 H = 0.01
 INPUTS = [v.name for v in VARIABLES if v.causality == "input"]
@@ -102,18 +100,8 @@ def native_step(method: int, states: np.ndarray, repeat: int = 3, **settings) ->
 
 def fmu_steps(path: Path, version: int, states: np.ndarray) -> tuple[list[float], float]:
     """Per-call wall times of doStep, and the mean time of a full set-step-get cycle."""
-    md = read_model_description(str(path))
-    fmu = (FMU2Slave if version == 2 else FMU3Slave)(guid=md.guid, unzipDirectory=extract(str(path)),
-                                                     modelIdentifier=md.coSimulation.modelIdentifier,
-                                                     instanceName="bench")
+    md, _, fmu = open_slave(path, "bench")
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu.instantiate()
-    if version == 2:
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-    else:
-        fmu.enterInitializationMode(startTime=0.0)
-    fmu.exitInitializationMode()
     c = fmu.component
     n_in, n_out = len(INPUTS), len(OUTPUTS)
     in_vr = (ctypes.c_uint32 * n_in)(*[vr[n] for n in INPUTS])

@@ -19,9 +19,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
-from fmpy.fmi3 import FMU3Slave
+
+from satfmu.ssp.fmi import open_slave
 
 H = 0.01
 NAMES = {2: "BaseController.fmu", 3: "BaseController_fmi3.fmu"}
@@ -36,17 +35,7 @@ def base_states(n: int) -> np.ndarray:
 
 def cycle_times(path: Path, version: int, states: np.ndarray) -> dict[str, float]:
     """Mean wall time per step (us) of set, doStep, get and the whole cycle, one run."""
-    md = read_model_description(str(path))
-    unzip = extract(str(path))
-    fmu = (FMU2Slave if version == 2 else FMU3Slave)(guid=md.guid, unzipDirectory=unzip, instanceName="bench",
-                                                      modelIdentifier=md.coSimulation.modelIdentifier)
-    fmu.instantiate()
-    if version == 2:
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-    else:
-        fmu.enterInitializationMode(startTime=0.0)
-    fmu.exitInitializationMode()
+    md, unzip, fmu = open_slave(path, "bench")
     vr = {v.name: v.valueReference for v in md.modelVariables}
     inputs = [f"base.{s}[{i}]" for s in ("r", "euler", "v", "w") for i in (1, 2, 3)]
     outputs = [v.name for v in md.modelVariables if v.causality == "output"]

@@ -12,6 +12,8 @@ converts it with :func:`convert`:
 * :func:`interface_of`, :class:`FMULog`, :func:`instantiate`: an fmpy instance whose log messages are kept, not printed
   (FMI 2: one process-wide logger callback, since fmpy's variadic proxy keeps a single target,
   dispatched on the componentEnvironment pointer; FMI 3: a callback per instance);
+* :func:`initialize`, :func:`open_slave`: initialisation in either FMI version, and a plain fmpy
+  Co-Simulation instance for scripts and test hosts;
 * :func:`convert`: a value as a variable's type, checked against the variable's min and max.
 """
 from __future__ import annotations
@@ -273,6 +275,61 @@ def instantiate(md, unzipdir, interface: str, instance_name: str, log: FMULog, l
     else:
         fmu.instantiate(loggingOn=logging_on, logMessage=log._fmi3_callback)
     return fmu
+
+
+def initialize(fmu, fmi: int, start_time: float = 0.0) -> None:
+    """Take an instantiated FMU through initialisation at ``start_time`` (FMI 2: ``setupExperiment``
+    first; FMI 3: the start time is an argument of ``enterInitializationMode``).
+
+    Parameters
+    ----------
+    fmu : fmpy.fmi2.FMU2Slave, FMU2Model, fmpy.fmi3.FMU3Slave or FMU3Model
+        The instance, just instantiated.
+    fmi : int
+        Its FMI major version (:func:`fmi_major`).
+    start_time : float
+        The start time (s).
+    """
+    if fmi == 2:
+        fmu.setupExperiment(startTime=start_time)
+        fmu.enterInitializationMode()
+    else:
+        fmu.enterInitializationMode(startTime=start_time)
+    fmu.exitInitializationMode()
+
+
+def open_slave(path, instance_name: str, start_time: float = 0.0):
+    """A Co-Simulation instance of an FMU file on plain fmpy (its default callbacks, logging off), initialised.
+
+    For scripts and test hosts that drive one FMU by hand; the master and the analysis instantiate
+    with :func:`instantiate` and their own log.
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The .fmu file (FMI 2.0 or 3.0).
+    instance_name : str
+        The instance's name.
+    start_time : float
+        The start time (s).
+
+    Returns
+    -------
+    tuple
+        (model description, the folder it was extracted to, the fmpy FMU2Slave / FMU3Slave in step mode).
+    """
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
+
+    md = read_model_description(str(path))
+    unzipdir = extract(str(path))
+    fmi = fmi_major(md)
+    fmu = (FMU2Slave if fmi == 2 else FMU3Slave)(guid=md.guid, unzipDirectory=unzipdir, instanceName=instance_name,
+                                                 modelIdentifier=md.coSimulation.modelIdentifier)
+    fmu.instantiate()
+    initialize(fmu, fmi, start_time)
+    return md, unzipdir, fmu
 
 
 # --------------------------------------------------------------------------

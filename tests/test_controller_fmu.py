@@ -335,24 +335,11 @@ def test_fmu_runs_in_a_native_host_with_libpython_preloaded(fmus, tmp_path):
 NO_SCIPY = r'''
 import json, sys
 from pathlib import Path
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
-from fmpy.fmi3 import FMU3Slave
 
 import satfmu.fmu_src.controller_fmu.runtime           # the source tree's runtime
 source_tree = "scipy" in sys.modules
-path, version = sys.argv[1], int(sys.argv[2])
-md = read_model_description(path)
-unzip = extract(path)
-fmu = (FMU2Slave if version == 2 else FMU3Slave)(guid=md.guid, unzipDirectory=unzip, instanceName="c",
-                                                  modelIdentifier=md.coSimulation.modelIdentifier)
-fmu.instantiate()
-if version == 2:
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-else:
-    fmu.enterInitializationMode(startTime=0.0)
-fmu.exitInitializationMode()
+from satfmu.ssp.fmi import open_slave
+md, unzip, fmu = open_slave(sys.argv[1], "c")
 for k in range(10):
     fmu.doStep(currentCommunicationPoint=0.01 * k, communicationStepSize=0.01)
 module = (Path(unzip) / "resources" / "slavemodule.txt").read_text().strip()

@@ -263,24 +263,13 @@ def test_any_exception_in_any_callback_then_free_does_not_crash(fmus, tmp_path, 
 SIGINT_HOST = r'''
 """A plain fmpy loop over the controller FMU; SIGINT arrives at a random time; then terminate, free, exit."""
 import os, signal, sys, threading
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
-from fmpy.fmi3 import FMU3Slave
+from satfmu.ssp.fmi import open_slave
 
 path, version, delay, own = sys.argv[1], int(sys.argv[2]), float(sys.argv[3]), sys.argv[4] == "own"
-md = read_model_description(path)
+md, _, fmu = open_slave(path, "c")
 vr = {v.name: v.valueReference for v in md.modelVariables}
 ins = [vr[f"base.{s}[{i}]"] for s in ("r", "euler", "v", "w") for i in (1, 2, 3)]
 outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
-fmu = (FMU2Slave if version == 2 else FMU3Slave)(guid=md.guid, unzipDirectory=extract(path), instanceName="c",
-                                                  modelIdentifier=md.coSimulation.modelIdentifier)
-fmu.instantiate()
-if version == 2:
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-else:
-    fmu.enterInitializationMode(startTime=0.0)
-fmu.exitInitializationMode()
 if own:                           # a host that installs its own handler after loading the FMU
     def handler(signum, frame):
         raise KeyboardInterrupt
