@@ -18,7 +18,6 @@ Prints
 """
 from __future__ import annotations
 
-import argparse
 import ctypes
 import statistics
 import time
@@ -26,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bench_cli import bench_parser, build_fmus
 from satfmu.controller import base_controller as bc
 from satfmu.controller.ccontroller import NativeController
 from satfmu.fmu_src.controller_fmu.build import FMU_NAMES, build
@@ -157,8 +157,7 @@ def fmu_steps(path: Path, version: int, states: np.ndarray) -> tuple[list[float]
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--build-dir", type=Path, default=Path("build"))
+    ap = bench_parser(__doc__)
     ap.add_argument("--repeat", type=int, default=3, help="planning runs (best and median are printed)")
     ap.add_argument("--steps", type=int, default=6000, help="control steps timed (default: the 60 s mission)")
     ap.add_argument("--no-fmu", action="store_true", help="skip building and timing the controller FMUs")
@@ -198,8 +197,7 @@ def main() -> None:
     if args.no_fmu:
         return
 
-    for path, rebuilt in build(args.build_dir):
-        print(f"{'built' if rebuilt else 'up to date'}: {path}")
+    build_fmus(build, args.build_dir)
     print(f"\ncontroller FMU, FF+PD, {args.steps} steps of h = {H * 1e3:g} ms:")
     print(f"  {'FMU':<26} {'doStep mean':>12} {'median':>9} {'p99':>9} {'set+step+get':>13}   goal doStep < 100 us")
     for version in (2, 3):

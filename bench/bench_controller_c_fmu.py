@@ -15,7 +15,6 @@ Times per step are the median and the best of --repeat runs of the whole mission
 """
 from __future__ import annotations
 
-import argparse
 import ctypes
 import statistics
 import time
@@ -26,10 +25,12 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
+from bench_cli import bench_parser, build_fmus
 from bench_controller import H, INPUTS, OUTPUTS, base_state   # the same mission inputs as bench_controller
 from satfmu.controller.ccontroller import NativeController
 from satfmu.controller.settings import ControllerSettings
 from satfmu.fmu_src.controller_c_fmu.build import FMU_NAMES, build
+from satfmu.ssp.fmi import initialize
 
 
 class Instance:
@@ -44,12 +45,7 @@ class Instance:
         vr = {v.name: v.valueReference for v in md.modelVariables}
         t0 = time.perf_counter()
         self.fmu.instantiate()
-        if version == 2:
-            self.fmu.setupExperiment(startTime=0.0)
-            self.fmu.enterInitializationMode()
-        else:
-            self.fmu.enterInitializationMode(startTime=0.0)
-        self.fmu.exitInitializationMode()
+        initialize(self.fmu, version)
         self.init_time = time.perf_counter() - t0
         self.c = self.fmu.component
         self.in_vr = (ctypes.c_uint32 * len(INPUTS))(*[vr[n] for n in INPUTS])
@@ -117,13 +113,11 @@ def us(times: list[float], n: int) -> str:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--build-dir", type=Path, default=Path("build"))
+    ap = bench_parser(__doc__)
     ap.add_argument("--repeat", type=int, default=5, help="runs of the whole mission per figure")
     ap.add_argument("--steps", type=int, default=6000, help="steps per run (6000: the 60 s mission)")
     args = ap.parse_args()
-    for path, rebuilt in build(args.build_dir):
-        print(f"{'built' if rebuilt else 'up to date'}: {path}")
+    build_fmus(build, args.build_dir)
     states = base_state(args.steps)
     n = args.steps
     print(f"\n{n} steps of h = {H * 1e3:g} ms per run, {args.repeat} runs; FF+PD; times per step in us "

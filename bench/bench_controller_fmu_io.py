@@ -11,7 +11,6 @@ Nothing is asserted; goal: the cycle under 40 us.
 """
 from __future__ import annotations
 
-import argparse
 import ctypes
 import shutil
 import statistics
@@ -20,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from bench_cli import bench_parser, build_fmus
 from satfmu.ssp.fmi import open_slave
 
 H = 0.01
@@ -101,8 +101,7 @@ def measure(fmu_dir: Path, version: int, states: np.ndarray, repeat: int) -> dic
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--build-dir", type=Path, default=Path("build"))
+    ap = bench_parser(__doc__)
     ap.add_argument("--baseline", type=Path, default=None, metavar="DIR",
                     help="a folder with earlier BaseController*.fmu builds to compare with")
     ap.add_argument("--steps", type=int, default=3000)
@@ -110,8 +109,7 @@ def main() -> None:
     args = ap.parse_args()
 
     from satfmu.fmu_src.controller_fmu.build import build
-    for path, rebuilt in build(args.build_dir):
-        print(f"{'built' if rebuilt else 'up to date'}: {path}")
+    build_fmus(build, args.build_dir)
     states = base_states(args.steps)
     fmu_dir = args.build_dir / "fmus"
     print(f"\nper step (us, median of {args.repeat} runs of {args.steps} steps, FF+PD): set 16 inputs + doStep "

@@ -17,19 +17,19 @@ plant's cost does not depend on the trajectory.
 """
 from __future__ import annotations
 
-import argparse
 import ctypes
 import time
 from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Model, FMU2Slave
-from fmpy.fmi3 import FMU3Slave
+from fmpy.fmi2 import FMU2Model
 
+from bench_cli import bench_parser, build_fmus
 from satfmu.fmu_src.plant_fmu.build import FMU_NAMES, build
 from satfmu.fmu_src.plant_fmu.variables import SOLVER_ATOL_DEFAULT, SOLVER_METHOD_DEFAULT, SOLVER_RTOL_DEFAULT
 from satfmu.plant import load_parameters
+from satfmu.ssp.fmi import initialize, open_slave
 
 H = 0.01
 
@@ -59,22 +59,10 @@ def joint_inputs(n_steps: int) -> np.ndarray:
     return rows
 
 
-def open_fmu(path: Path, cls):
-    md = read_model_description(str(path))
-    fmu = cls(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier=md.coSimulation.modelIdentifier,
-              instanceName="bench")
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    return fmu, vr
-
-
 def run_cs(path: Path, version: int, n_steps: int, inputs: np.ndarray | None) -> tuple[float, float]:
     """Wall time of n_steps communication steps (inputs None: doStep only) and the derivative evaluations."""
-    fmu, vr = open_fmu(path, FMU2Slave if version == 2 else FMU3Slave)
-    fmu.instantiate()
-    if version == 2:
-        fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
+    md, _, fmu = open_slave(path, "bench")
+    vr = {v.name: v.valueReference for v in md.modelVariables}
     c = fmu.component
     in_vr = (ctypes.c_uint32 * 51)(*[vr[n] for n in JOINTS])
     out_vr = (ctypes.c_uint32 * len(OUTPUTS))(*[vr[n] for n in OUTPUTS])
@@ -115,9 +103,7 @@ def derivative_call(path: Path, n_calls: int = 20000) -> float:
     fmu = FMU2Model(guid=md.guid, unzipDirectory=extract(str(path)),
                     modelIdentifier=md.modelExchange.modelIdentifier, instanceName="bench-me")
     fmu.instantiate()
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
+    initialize(fmu, 2)
     fmu.newDiscreteStates()
     fmu.enterContinuousTimeMode()
     dx = (ctypes.c_double * 17)()
@@ -132,13 +118,11 @@ def derivative_call(path: Path, n_calls: int = 20000) -> float:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--build-dir", type=Path, default=Path("build"))
+    ap = bench_parser(__doc__)
     ap.add_argument("--seconds", type=float, default=60.0, help="simulated time (default: the 60 s mission)")
     ap.add_argument("--repeat", type=int, default=3, help="best of this many runs")
     args = ap.parse_args()
-    for path, rebuilt in build(args.build_dir):
-        print(f"{'built' if rebuilt else 'up to date'}: {path}")
+    build_fmus(build, args.build_dir)
     n_steps = round(args.seconds / H)
     inputs = joint_inputs(n_steps)
     print(f"\n{args.seconds:g} s simulated, h = {H * 1e3:g} ms ({n_steps} steps), default integration "
