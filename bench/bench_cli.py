@@ -39,3 +39,28 @@ def build_fmus(build, build_dir: Path) -> None:
     """
     for path, rebuilt in build(build_dir):
         print(f"{'built' if rebuilt else 'up to date'}: {path}")
+
+
+def bench_arguments(doc: str, build, *options: tuple[str, dict]):
+    """:func:`bench_parser` with ``options`` added, the command line parsed, then :func:`build_fmus`.
+
+    Parameters
+    ----------
+    doc : str
+        The script's docstring.
+    build : callable
+        The FMU builder's ``build`` (see :func:`build_fmus`).
+    *options : (str, dict)
+        The script's own options: (flag, ``add_argument`` keywords) each.
+
+    Returns
+    -------
+    argparse.Namespace
+        The parsed arguments (``build_dir`` and the script's).
+    """
+    ap = bench_parser(doc)
+    for flag, keywords in options:
+        ap.add_argument(flag, **keywords)
+    args = ap.parse_args()
+    build_fmus(build, args.build_dir)
+    return args

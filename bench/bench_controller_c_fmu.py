@@ -25,7 +25,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave
 
-from bench_cli import bench_parser, build_fmus
+from bench_cli import bench_arguments
 from bench_controller import H, INPUTS, OUTPUTS, base_state   # the same mission inputs as bench_controller
 from satfmu.controller.ccontroller import NativeController
 from satfmu.controller.settings import ControllerSettings
@@ -113,11 +113,9 @@ def us(times: list[float], n: int) -> str:
 
 
 def main() -> None:
-    ap = bench_parser(__doc__)
-    ap.add_argument("--repeat", type=int, default=5, help="runs of the whole mission per figure")
-    ap.add_argument("--steps", type=int, default=6000, help="steps per run (6000: the 60 s mission)")
-    args = ap.parse_args()
-    build_fmus(build, args.build_dir)
+    args = bench_arguments(__doc__, build,
+                           ("--repeat", dict(type=int, default=5, help="runs of the whole mission per figure")),
+                           ("--steps", dict(type=int, default=6000, help="steps per run (6000: the 60 s mission)")))
     states = base_state(args.steps)
     n = args.steps
     print(f"\n{n} steps of h = {H * 1e3:g} ms per run, {args.repeat} runs; FF+PD; times per step in us "

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bench_cli import bench_parser, build_fmus
+from bench_cli import bench_arguments
 from satfmu.ssp.fmi import open_slave
 
 H = 0.01
@@ -101,15 +101,11 @@ def measure(fmu_dir: Path, version: int, states: np.ndarray, repeat: int) -> dic
 
 
 def main() -> None:
-    ap = bench_parser(__doc__)
-    ap.add_argument("--baseline", type=Path, default=None, metavar="DIR",
-                    help="a folder with earlier BaseController*.fmu builds to compare with")
-    ap.add_argument("--steps", type=int, default=3000)
-    ap.add_argument("--repeat", type=int, default=3)
-    args = ap.parse_args()
-
     from satfmu.fmu_src.controller_fmu.build import build
-    build_fmus(build, args.build_dir)
+    args = bench_arguments(__doc__, build,
+                           ("--baseline", dict(type=Path, default=None, metavar="DIR",
+                                               help="a folder with earlier BaseController*.fmu builds to compare with")),
+                           ("--steps", dict(type=int, default=3000)), ("--repeat", dict(type=int, default=3)))
     states = base_states(args.steps)
     fmu_dir = args.build_dir / "fmus"
     print(f"\nper step (us, median of {args.repeat} runs of {args.steps} steps, FF+PD): set 16 inputs + doStep "

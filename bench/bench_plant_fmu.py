@@ -25,7 +25,7 @@ import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Model
 
-from bench_cli import bench_parser, build_fmus
+from bench_cli import bench_arguments
 from satfmu.fmu_src.plant_fmu.build import FMU_NAMES, build
 from satfmu.fmu_src.plant_fmu.variables import SOLVER_ATOL_DEFAULT, SOLVER_METHOD_DEFAULT, SOLVER_RTOL_DEFAULT
 from satfmu.plant import load_parameters
@@ -118,11 +118,9 @@ def derivative_call(path: Path, n_calls: int = 20000) -> float:
 
 
 def main() -> None:
-    ap = bench_parser(__doc__)
-    ap.add_argument("--seconds", type=float, default=60.0, help="simulated time (default: the 60 s mission)")
-    ap.add_argument("--repeat", type=int, default=3, help="best of this many runs")
-    args = ap.parse_args()
-    build_fmus(build, args.build_dir)
+    args = bench_arguments(__doc__, build,
+                           ("--seconds", dict(type=float, default=60.0, help="simulated time (default: the 60 s mission)")),
+                           ("--repeat", dict(type=int, default=3, help="best of this many runs")))
     n_steps = round(args.seconds / H)
     inputs = joint_inputs(n_steps)
     print(f"\n{args.seconds:g} s simulated, h = {H * 1e3:g} ms ({n_steps} steps), default integration "
