@@ -8,10 +8,10 @@
  * momentum or inertia is summed with the others' without any transform, and the
  * recursions need no link-to-link rotation of 6-vectors:
  *
- *   - forward kinematics: R_i = R_p origin_R Rot(axis, q) (a precomputed split of
- *     the product, sattree_model.c), p_i = p_p + R_p origin_p (+ R_i axis q prismatic),
- *     z_i = R_p origin_R axis; one cos/sin per coordinate, shared by the mimic
- *     followers with multiplier 1 and offset 0;
+ *   - forward kinematics, link by link in its principal frame (sattree_model.c):
+ *     R_i = R_p (cos q Ra + sin q Rb + Rc), p_i = p_p + R_p origin_p (+ z_i q prismatic),
+ *     z_i = R_p oaxis; one cos/sin per coordinate, shared by the mimic followers
+ *     with multiplier 1 and offset 0;
  *   - ST_RNEA (every joint prescribed): one outward sweep gives each body's angular
  *     velocity and acceleration and the acceleration of its frame origin at zero base
  *     acceleration (classical, 3-vectors), its inertial wrench about O
@@ -76,22 +76,21 @@ static inline void link_pose(const st_joint *j, const st_link_state *par, double
     double C[9], t[3];
     sp_matvec(par->R, j->oaxis, out->z);
     sp_matvec(par->R, j->origin_p, t);
-    for (int i = 0; i < 3; ++i)
-        out->p[i] = par->p[i] + t[i];
+    for (int i = 0; i < 9; ++i)
+        C[i] = c * j->Ra[i] + s * j->Rb[i] + j->Rc[i];
+    sp_matmul(par->R, C, out->R);
     if (j->type == ST_REVOLUTE) {
-        for (int i = 0; i < 9; ++i)
-            C[i] = c * j->Ra[i] + s * j->Rb[i] + j->Rc[i];
-        sp_matmul(par->R, C, out->R);
-    } else {
-        sp_matmul(par->R, j->origin_R, out->R);
         for (int i = 0; i < 3; ++i)
-            out->p[i] += qv * out->z[i];
+            out->p[i] = par->p[i] + t[i];
+    } else {
+        for (int i = 0; i < 3; ++i)
+            out->p[i] = par->p[i] + t[i] + qv * out->z[i];
     }
 }
 
-static void base_pose(const st_base *b, st_link_state *l0)
+static void base_pose(const st_model *m, const st_base *b, st_link_state *l0)
 {
-    memcpy(l0->R, b->R, sizeof l0->R);
+    sp_matmul(b->R, m->principal[0], l0->R);
     memset(l0->p, 0, sizeof l0->p);
 }
 
@@ -99,7 +98,7 @@ static void base_pose(const st_base *b, st_link_state *l0)
 static void kinematics(const st_model *m, st_data *d, const st_base *b, const joint_values *jv)
 {
     st_link_state *L = d->link;
-    base_pose(b, &L[0]);
+    base_pose(m, b, &L[0]);
     for (int k = 0; k < m->n_joints; ++k) {
         const st_joint *j = &m->joint[k];
         link_pose(j, &L[j->parent], jv->c[k], jv->s[k], jv->qv[k], &L[k + 1]);
@@ -124,7 +123,7 @@ typedef struct {
 /* body i about O: I = R I_c R^T (returned in Ic, about the CoM) and its rigid_at */
 static inline void body_at(const st_rigid *b, const st_link_state *l, double Ic[9], rigid_at *out)
 {
-    sp_congruence(l->R, b->inertia, Ic);
+    sp_diag_congruence(l->R, b->moments, Ic);
     out->m = b->mass;
     for (int i = 0; i < 3; ++i)
         out->h[i] = b->mass * l->c[i];
@@ -310,7 +309,7 @@ static void fd_rnea(const st_model *m, st_data *d, const joint_values *jv, const
     const st_base *b = in->base;
     double bias[6] = {0, 0, 0, 0, 0, 0};        /* [f; n about O] of every body at zero base acceleration */
     rigid_at sys = {0, {0, 0, 0}, {0, 0, 0, 0, 0, 0, 0, 0, 0}};   /* locked inertia about O */
-    base_pose(b, &L[0]);
+    base_pose(m, b, &L[0]);
     memcpy(L[0].w, b->w, sizeof L[0].w);
     memset(L[0].wd, 0, sizeof L[0].wd);
     memset(L[0].a, 0, sizeof L[0].a);
@@ -353,7 +352,7 @@ static void fd_rnea(const st_model *m, st_data *d, const joint_values *jv, const
         sp_matvec(l->R, B->com, rc);
         for (int r = 0; r < 3; ++r)
             l->c[r] = l->p[r] + rc[r];
-        sp_congruence(l->R, B->inertia, Ic);
+        sp_diag_congruence(l->R, B->moments, Ic);
         double t[3], e[3], ac[3], f[3], Iw[3], Iwd[3], g[3], n[3];
         sp_cross(l->w, rc, t);
         sp_cross(l->w, t, e);
@@ -439,15 +438,20 @@ static void composite_H(const st_model *m, st_data *d, const rigid_at *bodies)
     H_from_rigid(&sys, d->H);
 }
 
-/* --- ST_ABA */
+/* --- ST_ABA. A link whose subtree has no torque joint moves rigidly with its parent (known joint
+ * accelerations): its articulated inertia is its composite rigid inertia, kept in the compact rigid_at form
+ * (Ic) until it joins a subtree with a torque joint, whose articulated inertia is a full 6x6 (IA). */
 static void fd_aba(const st_model *m, st_data *d, const joint_values *jv, const fd_in *in, double acc[6], double *qdd)
 {
-    rigid_at bodies[ST_MAX_LINKS];
+    rigid_at bodies[ST_MAX_LINKS], Ic[ST_MAX_LINKS];
     velocities(m, d, jv, in);
     bodies_at(m, d, bodies);
     for (int i = 0; i < m->n_links; ++i) {
         double IV[6];
-        spatial_from_rigid(&bodies[i], d->IA[i]);
+        if (m->subtree_torque[i])
+            spatial_from_rigid(&bodies[i], d->IA[i]);
+        else
+            Ic[i] = bodies[i];
         rigid_apply(&bodies[i], d->V[i], IV);
         crf(d->V[i], IV, d->F[i]);           /* pA_i */
     }
@@ -458,6 +462,24 @@ static void fd_aba(const st_model *m, st_data *d, const joint_values *jv, const 
         const double *S = d->S[i];
         double *IA = d->IA[i], *pA = d->F[i];
         double pa[6], t[6];
+        if (!m->subtree_torque[i]) {            /* prescribed, rigid below: pa = pA + Ic (c + S qdd) */
+            const double x = joint_rate(m, k, in->u);
+            double ci[6];
+            for (int r = 0; r < 6; ++r)
+                ci[r] = d->A[i][r] + S[r] * x;
+            rigid_apply(&Ic[i], ci, t);
+            for (int r = 0; r < 6; ++r)
+                d->F[p][r] += pA[r] + t[r];
+            if (m->subtree_torque[p]) {
+                double I6[36];
+                spatial_from_rigid(&Ic[i], I6);
+                for (int r = 0; r < 36; ++r)
+                    d->IA[p][r] += I6[r];
+            } else {
+                rigid_add(&Ic[p], &Ic[i]);
+            }
+            continue;
+        }
         if (m->coord_mode[j->coord] == ST_TORQUE) {
             double *U = d->U[i];
             mat6_vec(IA, S, U);
@@ -484,6 +506,8 @@ static void fd_aba(const st_model *m, st_data *d, const joint_values *jv, const 
         for (int r = 0; r < 6; ++r)
             d->F[p][r] += pa[r];
     }
+    if (!m->subtree_torque[0])
+        spatial_from_rigid(&Ic[0], d->IA[0]);
     /* floating base: IA_0 A_0 = -pA_0 */
     double M0[36], A0[6];
     memcpy(M0, d->IA[0], sizeof M0);
@@ -697,7 +721,7 @@ SATTREE_API int st_frame_pose(const st_model *model, st_data *data, const st_bas
     for (int i = link; i > 0; i = model->joint[i - 1].parent)
         chain[n++] = i;
     st_link_state *L = data->link;
-    base_pose(base, &L[0]);
+    base_pose(model, base, &L[0]);
     for (int c = n - 1; c >= 0; --c) {
         const int i = chain[c], k = i - 1;
         const st_joint *j = &model->joint[k];
@@ -710,7 +734,7 @@ SATTREE_API int st_frame_pose(const st_model *model, st_data *data, const st_bas
         sp_matmul(L[link].R, fr->R, R);
     } else {
         memset(t, 0, sizeof t);
-        memcpy(R, L[link].R, 9 * sizeof(double));
+        sp_matmul_bt(L[link].R, model->principal[link], R);     /* principal frame -> link frame */
     }
     for (int r = 0; r < 3; ++r)
         p[r] = base->r[r] + L[link].p[r] + t[r];

@@ -132,37 +132,43 @@ typedef struct {
 
 /* ---- the model (private; built by st_model_init) ---- */
 
+/* The core works in each link's principal frame (its link frame rotated by the body's principal axes Q:
+ * the inertia about the CoM is diagonal there); the joint constants below map principal frame to
+ * principal frame. */
 typedef struct {
     int parent, type, coord;  /* coord: index into q of the coordinate it follows */
     int own_trig;             /* 0: cos/sin of q[coord] shared (independent, or multiplier 1, offset 0) */
     double mult, offset;
-    double axis[3];           /* unit, joint frame */
-    double oaxis[3];          /* origin_R axis: the axis in the parent link frame */
-    double origin_R[9], origin_p[3];
-    double Ra[9], Rb[9], Rc[9];   /* revolute: origin_R Rot(axis, q) = cos q Ra + sin q Rb + Rc */
+    double oaxis[3];          /* the axis in the parent's principal frame */
+    double origin_p[3];       /* joint origin in the parent's principal frame */
+    /* child principal frame -> parent principal frame, cos q Ra + sin q Rb + Rc: revolute
+     * Q_p^T origin_R Rot(axis, q) Q (Rodrigues' formula); prismatic Ra = Rb = 0, Rc = Q_p^T origin_R Q */
+    double Ra[9], Rb[9], Rc[9];
 } st_joint;
 
 typedef struct {
-    double mass, com[3], inertia[9];   /* link frame; inertia about the CoM */
-    double mcom[3];
+    double mass, com[3];      /* com: principal frame */
+    double moments[3];        /* principal moments of inertia about the CoM */
 } st_rigid;
 
 struct st_model {
     int n_joints, n_links, n_q, n_frames;
     int n_torque;                  /* torque coordinates */
     int crba_only;                 /* a torque coordinate has mimic followers: ABA does not apply */
+    int subtree_torque[ST_MAX_LINKS];  /* the joint moving link i or one below it is torque-driven */
     double total_mass;
     int coord_joint[ST_MAX_JOINTS];    /* the independent joint of each coordinate */
     int coord_mode[ST_MAX_JOINTS];
     st_rigid body[ST_MAX_LINKS];
+    double principal[ST_MAX_LINKS][9];   /* each link's principal frame -> its link frame */
     st_joint joint[ST_MAX_JOINTS];
-    st_frame_params frame[ST_MAX_FRAMES];
+    st_frame_params frame[ST_MAX_FRAMES];   /* R, p in the link's principal frame */
 };
 
 /* ---- the workspace (private) ---- */
 
 typedef struct {
-    double R[9];      /* link -> inertial */
+    double R[9];      /* the link's principal frame -> inertial */
     double p[3];      /* link frame origin from the base origin, inertial axes */
     double z[3];      /* joint axis, inertial */
     double w[3], wd[3], a[3];   /* angular velocity, acceleration, acceleration of the origin */
@@ -207,8 +213,9 @@ SATTREE_API double st_model_total_mass(const st_model *model);
 
 /* Base and joint forward dynamics (method ST_AUTO). acc[6] = [a; alpha] of the base
  * frame origin (inertial); qdd[n_q] every coordinate's acceleration (prescribed ones
- * copied from u). wrench_ext (on the base, about its frame origin) and h_wheels may
- * be NULL (zero); qd NULL: joints at rest. Leaves st_data_reaction and st_data_H. */
+ * copied from u). q, u and qdd must be given; wrench_ext (on the base, about its frame
+ * origin) and h_wheels may be NULL (zero); qd NULL: joints at rest. Leaves
+ * st_data_reaction and st_data_H. */
 SATTREE_API void st_forward_dynamics(const st_model *model, st_data *data, const st_base *base, const double *q,
                                      const double *qd, const double *u, const double wrench_ext[6],
                                      const double h_wheels[3], double acc[6], double *qdd);

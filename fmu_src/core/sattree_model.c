@@ -6,10 +6,14 @@
  * Checks (naming joint[k], link[i], frame[j]): counts within the capacity, every
  * number finite, bodies physical (core_check.h), types and modes known, parents
  * topological, mimic sources independent joints, axes non-zero, rotations proper.
- * Then per joint the constants of the recursion: its coordinate, whether it shares
- * its coordinate's cos/sin (independent, or mimic with multiplier 1 and offset 0),
- * the axis in the parent frame and the split origin_R Rot(axis, q) = cos q Ra +
- * sin q Rb + Rc (Rodrigues' formula, premultiplied by origin_R).
+ * Then each body in its principal frame (the link frame rotated by the principal
+ * axes Q of its inertia: the inertia is diagonal there, so carrying it into inertial
+ * axes costs half a general congruence), and per joint the constants of the
+ * recursion between those frames: its coordinate, whether it shares its
+ * coordinate's cos/sin (independent, or mimic with multiplier 1 and offset 0), the
+ * axis and origin in the parent's principal frame and the split
+ * Q_p^T origin_R Rot(axis, q) Q = cos q Ra + sin q Rb + Rc (Rodrigues' formula).
+ * Named frames are stored in their link's principal frame.
  *
  * Pure C11 + libm. No allocation, no global or static mutable state.
  */
@@ -117,19 +121,30 @@ static int validate(core_msgbuf *mb, const st_params *p)
     return 0;
 }
 
-static void set_rigid(st_rigid *out, const st_body *b)
+/* the body in its principal frame */
+static void set_rigid(st_rigid *out, double Q[9], const st_body *b)
 {
-    out->mass = b->mass;
-    for (int i = 0; i < 3; ++i) {
-        out->com[i] = b->com[i];
-        out->mcom[i] = b->mass * b->com[i];
-    }
+    double I[9];
     for (int i = 0; i < 3; ++i)       /* exactly symmetric */
         for (int j = 0; j < 3; ++j)
-            out->inertia[3 * i + j] = 0.5 * (b->inertia[3 * i + j] + b->inertia[3 * j + i]);
+            I[3 * i + j] = 0.5 * (b->inertia[3 * i + j] + b->inertia[3 * j + i]);
+    sp_sym_eigen(I, out->moments, Q);
+    out->mass = b->mass;
+    sp_mattvec(Q, b->com, out->com);
 }
 
-static void set_joint(st_joint *out, const st_joint_params *j, int coord)
+/* out = Qp^T A Qc */
+static void to_principal(const double Qp[9], const double A[9], const double Qc[9], double out[9])
+{
+    double t[9];
+    sp_matmul(A, Qc, t);
+    for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c)
+            out[3 * r + c] = Qp[r] * t[c] + Qp[3 + r] * t[3 + c] + Qp[6 + r] * t[6 + c];
+}
+
+/* joint j between the principal frames of its parent (Qp) and child (Qc) */
+static void set_joint(st_joint *out, const st_joint_params *j, int coord, const double Qp[9], const double Qc[9])
 {
     out->parent = j->parent;
     out->type = j->type;
@@ -138,23 +153,32 @@ static void set_joint(st_joint *out, const st_joint_params *j, int coord)
     out->offset = j->mimic_source == -1 ? 0.0 : j->mimic_offset;
     out->own_trig = !(out->mult == 1.0 && out->offset == 0.0);
     const double n = sqrt(sp_dot(j->axis, j->axis, 3));
+    double k[3], t[3];
     for (int i = 0; i < 3; ++i)
-        out->axis[i] = j->axis[i] / n;
-    memcpy(out->origin_R, j->origin_R, sizeof out->origin_R);
-    memcpy(out->origin_p, j->origin_p, sizeof out->origin_p);
-    sp_matvec(j->origin_R, out->axis, out->oaxis);
+        k[i] = j->axis[i] / n;
+    sp_mattvec(Qp, j->origin_p, out->origin_p);
+    sp_matvec(j->origin_R, k, t);
+    sp_mattvec(Qp, t, out->oaxis);
+    if (j->type == ST_PRISMATIC) {
+        memset(out->Ra, 0, sizeof out->Ra);
+        memset(out->Rb, 0, sizeof out->Rb);
+        to_principal(Qp, j->origin_R, Qc, out->Rc);
+        return;
+    }
     /* Rot(k, q) = cos q (E - k k^T) + sin q [k] + k k^T */
-    const double *k = out->axis;
-    double P[9], K[9], Q[9];
+    double P[9], K[9], Kk[9], A[9];
     sp_skew(k, K);
     for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 3; ++c) {
-            Q[3 * r + c] = k[r] * k[c];
-            P[3 * r + c] = (r == c ? 1.0 : 0.0) - Q[3 * r + c];
+            Kk[3 * r + c] = k[r] * k[c];
+            P[3 * r + c] = (r == c ? 1.0 : 0.0) - Kk[3 * r + c];
         }
-    sp_matmul(j->origin_R, P, out->Ra);
-    sp_matmul(j->origin_R, K, out->Rb);
-    sp_matmul(j->origin_R, Q, out->Rc);
+    sp_matmul(j->origin_R, P, A);
+    to_principal(Qp, A, Qc, out->Ra);
+    sp_matmul(j->origin_R, K, A);
+    to_principal(Qp, A, Qc, out->Rb);
+    sp_matmul(j->origin_R, Kk, A);
+    to_principal(Qp, A, Qc, out->Rc);
 }
 
 SATTREE_API size_t st_model_size(void) { return sizeof(st_model); }
@@ -175,7 +199,7 @@ SATTREE_API int st_model_init(st_model *model, const st_params *p, char *msg, si
     model->n_joints = p->n_joints;
     model->n_links = p->n_joints + 1;
     model->n_frames = p->n_frames;
-    set_rigid(&model->body[0], &p->base);
+    set_rigid(&model->body[0], model->principal[0], &p->base);
     int coord_of[ST_MAX_JOINTS];
     int n_q = 0;
     for (int k = 0; k < p->n_joints; ++k)
@@ -189,16 +213,31 @@ SATTREE_API int st_model_init(st_model *model, const st_params *p, char *msg, si
     model->n_q = n_q;
     double total = p->base.mass;
     for (int k = 0; k < p->n_joints; ++k) {
+        set_rigid(&model->body[k + 1], model->principal[k + 1], &p->joint[k].child);
+        total += p->joint[k].child.mass;
+    }
+    for (int k = 0; k < p->n_joints; ++k) {
         const st_joint_params *j = &p->joint[k];
         const int src = j->mimic_source == -1 ? k : j->mimic_source;
-        set_joint(&model->joint[k], j, coord_of[src]);
-        set_rigid(&model->body[k + 1], &j->child);
-        total += j->child.mass;
+        set_joint(&model->joint[k], j, coord_of[src], model->principal[j->parent],
+                  model->principal[k + 1]);
         if (j->mimic_source != -1 && p->joint[src].mode == ST_TORQUE)
             model->crba_only = 1;
     }
     model->total_mass = total;
-    memcpy(model->frame, p->frame, sizeof(st_frame_params) * (size_t)p->n_frames);
+    for (int k = p->n_joints - 1; k >= 0; --k) {     /* children come after their parents */
+        const int src = p->joint[k].mimic_source == -1 ? k : p->joint[k].mimic_source;
+        model->subtree_torque[k + 1] |= p->joint[src].mode == ST_TORQUE;
+        model->subtree_torque[p->joint[k].parent] |= model->subtree_torque[k + 1];
+    }
+    for (int f = 0; f < p->n_frames; ++f) {
+        const st_frame_params *in = &p->frame[f];
+        const double *Q = model->principal[in->link];
+        const double E[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+        model->frame[f].link = in->link;
+        to_principal(Q, in->R, E, model->frame[f].R);
+        sp_mattvec(Q, in->p, model->frame[f].p);
+    }
     return 0;
 }
 

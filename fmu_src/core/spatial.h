@@ -209,6 +209,69 @@ static inline void sp_sym_eigenvalues(const double A[9], double eig[3])
     eig[2] = hi;
 }
 
+/* The eigen-decomposition of a symmetric A by cyclic Jacobi rotations: A = Q diag(d) Q^T, Q a rotation
+ * (det +1; its columns the eigenvectors). For model building (not bit-exact work): converges to round-off
+ * in a few sweeps. */
+static inline void sp_sym_eigen(const double A[9], double d[3], double Q[9])
+{
+    double a[9];
+    for (int i = 0; i < 9; ++i) {
+        a[i] = A[i];
+        Q[i] = (i % 4 == 0) ? 1.0 : 0.0;
+    }
+    for (int sweep = 0; sweep < 32; ++sweep) {
+        const double off = fabs(a[1]) + fabs(a[2]) + fabs(a[5]);
+        if (off == 0.0 || off < 1e-300)
+            break;
+        for (int p = 0; p < 2; ++p)
+            for (int q = p + 1; q < 3; ++q) {
+                const double apq = a[3 * p + q];
+                if (apq == 0.0)
+                    continue;
+                const double theta = (a[3 * q + q] - a[3 * p + p]) / (2.0 * apq);
+                const double t = (theta >= 0.0 ? 1.0 : -1.0) / (fabs(theta) + sqrt(theta * theta + 1.0));
+                const double c = 1.0 / sqrt(t * t + 1.0), s = t * c;
+                for (int k = 0; k < 3; ++k) {        /* a <- a J (columns p, q) */
+                    const double akp = a[3 * k + p], akq = a[3 * k + q];
+                    a[3 * k + p] = c * akp - s * akq;
+                    a[3 * k + q] = s * akp + c * akq;
+                }
+                for (int k = 0; k < 3; ++k) {        /* a <- J^T a (rows p, q) */
+                    const double apk = a[3 * p + k], aqk = a[3 * q + k];
+                    a[3 * p + k] = c * apk - s * aqk;
+                    a[3 * q + k] = s * apk + c * aqk;
+                }
+                for (int k = 0; k < 3; ++k) {        /* Q <- Q J */
+                    const double qkp = Q[3 * k + p], qkq = Q[3 * k + q];
+                    Q[3 * k + p] = c * qkp - s * qkq;
+                    Q[3 * k + q] = s * qkp + c * qkq;
+                }
+            }
+    }
+    for (int i = 0; i < 3; ++i)
+        d[i] = a[4 * i];
+    if (sp_det3(Q) < 0.0)
+        for (int k = 0; k < 3; ++k)
+            Q[3 * k + 2] = -Q[3 * k + 2];
+}
+
+/* out = R diag(d) R^T (exactly symmetric): an inertia given in its principal axes, carried by R */
+static inline void sp_diag_congruence(const double R[9], const double d[3], double out[9])
+{
+    const double t0 = R[0] * d[0], t1 = R[1] * d[1], t2 = R[2] * d[2];
+    const double t3 = R[3] * d[0], t4 = R[4] * d[1], t5 = R[5] * d[2];
+    const double t6 = R[6] * d[0], t7 = R[7] * d[1], t8 = R[8] * d[2];
+    const double o00 = t0 * R[0] + t1 * R[1] + t2 * R[2];
+    const double o01 = t0 * R[3] + t1 * R[4] + t2 * R[5];
+    const double o02 = t0 * R[6] + t1 * R[7] + t2 * R[8];
+    const double o11 = t3 * R[3] + t4 * R[4] + t5 * R[5];
+    const double o12 = t3 * R[6] + t4 * R[7] + t5 * R[8];
+    const double o22 = t6 * R[6] + t7 * R[7] + t8 * R[8];
+    out[0] = o00; out[1] = o01; out[2] = o02;
+    out[3] = o01; out[4] = o11; out[5] = o12;
+    out[6] = o02; out[7] = o12; out[8] = o22;
+}
+
 /* ---------------------------------------------------------------------- rigid bodies */
 
 /* Parallel-axis term m (|d|^2 E - d d^T), added to a symmetric I: the inertia about a point
