@@ -192,7 +192,13 @@ def build_tree(robot, actuators, out: str | Path, force: bool = False) -> list[t
     ------
     TreeBuildError
         When the robot's names cannot become variable names.
+    ParameterError
+        When the tree core refuses the robot (naming the joint, link or frame).
     """
+    from satfmu.plant.ctree import TreeDynamics
+
     from .tree import tree_spec
 
-    return _build_both(tree_spec(robot, actuators), Path(out), tree_fmu_names(robot), force)
+    spec = tree_spec(robot, actuators)
+    TreeDynamics(robot)   # the core's own checks, naming the element, before the robot is compiled into an FMU
+    return _build_both(spec, Path(out), tree_fmu_names(robot), force)

@@ -25,6 +25,7 @@ and ``ST_MAX_FRAMES``).
 """
 from __future__ import annotations
 
+import ctypes
 import re
 from dataclasses import dataclass
 
@@ -276,12 +277,13 @@ def tree_spec(robot, actuators):
 # the robot as C data (st_params)
 # ----------------------------------------------------------------------------
 
-def _c_array(values) -> str:
-    return "{" + ", ".join(fg.format_real(x) for x in np.asarray(values, dtype=float).reshape(-1)) + "}"
-
-
-def _c_body(mass, com, inertia) -> str:
-    return f"{{{fg.format_real(mass)}, {_c_array(com)}, {_c_array(inertia)}}}"
+def _c_value(value) -> str:
+    """A ctypes value (structure, array, number) as a C initializer."""
+    if isinstance(value, ctypes.Structure):
+        return "{" + ", ".join(_c_value(getattr(value, name)) for name, _ in value._fields_) + "}"
+    if isinstance(value, ctypes.Array):
+        return "{" + ", ".join(_c_value(x) for x in value) + "}"
+    return str(value) if isinstance(value, int) else fg.format_real(value)
 
 
 def core_defines(robot) -> list[str]:
@@ -303,8 +305,8 @@ def core_defines(robot) -> list[str]:
 
 
 def robot_c_lines(robot, frame_vrs: list[tuple[int, int]]) -> list[str]:
-    """The C lines of the robot compiled into its plant FMU: the tree core sized exactly, its ``st_params``
-    and the named frames' outputs.
+    """The C lines of the robot compiled into its plant FMU: its ``st_params`` (the binding's,
+    :func:`satfmu.plant.ctree.to_st_params`, written as C) and the named frames' outputs.
 
     Parameters
     ----------
@@ -318,25 +320,20 @@ def robot_c_lines(robot, frame_vrs: list[tuple[int, int]]) -> list[str]:
     list of str
         The lines (for ``variables.h``).
     """
+    from satfmu.plant.ctree import to_st_params
+
+    p = to_st_params(robot)
     n_j, n_f = len(robot.joints), len(robot.frames)
-    modes = {"prescribed": "ST_PRESCRIBED", "torque": "ST_TORQUE"}
-    lines = ['#include "sattree.h" /* sized by the unity file\'s preamble (core_defines) */', "#define PLANT_CORE_SATTREE 1", "", f"/* robot {fg.c_string(robot.name)[1:-1]} (plant/robot.py) */",
-             "static const st_params ROBOT_PARAMS = {", f"    .n_joints = {n_j}, .n_frames = {n_f},",
-             f"    .base = {_c_body(robot.links[0].mass, robot.links[0].com, robot.links[0].inertia)},",
-             *(["    .joint = {"] if n_j else [])]
-    for k, joint in enumerate(robot.joints):
-        link = robot.links[k + 1]
-        mimic = joint.mimic
-        source, mult, offset = (-1, 1.0, 0.0) if mimic is None else (mimic.source, mimic.multiplier, mimic.offset)
-        lines.append(f"        {{{joint.parent}, {'ST_PRISMATIC' if joint.type == 'prismatic' else 'ST_REVOLUTE'}, "
-                     f"{modes[joint.mode]}, {source}, {fg.format_real(mult)}, {fg.format_real(offset)}, "
-                     f"{_c_array(joint.origin_R)}, {_c_array(joint.origin_p)}, {_c_array(joint.axis)}, "
-                     f"{_c_body(link.mass, link.com, link.inertia)}}}, /* {fg.c_string(joint.name)[1:-1]} */")
-    lines += ["    },"] if n_j else []
-    lines += ["    .frame = {", *(f"        {{{f.link}, {_c_array(f.R)}, {_c_array(f.p)}}}," for f in robot.frames),
-              "    },"] if n_f else []
+    lines = ['#include "sattree.h" /* sized by the unity file\'s preamble (core_defines) */', "#define PLANT_CORE_SATTREE 1",
+             "", f"/* robot {fg.c_string(robot.name)[1:-1]} (plant/robot.py; joint: parent, type, mode, mimic source,",
+             " * multiplier, offset, origin R, p, axis, child body) */", "static const st_params ROBOT_PARAMS = {",
+             f"    .n_joints = {n_j}, .n_frames = {n_f}, .base = {_c_value(p.base)},"]
+    if n_j:
+        lines += ["    .joint = {", *(f"        {_c_value(p.joint[k])}, /* {fg.c_string(j.name)[1:-1]} */"
+                                     for k, j in enumerate(robot.joints)), "    },"]
+    if n_f:
+        lines += ["    .frame = {", *(f"        {_c_value(p.frame[f])}, /* {fg.c_string(fr.name)[1:-1]} */"
+                                     for f, fr in enumerate(robot.frames)), "    },"]
     rows = ", ".join(f"{{{n_j + 1 + f}, {r}, {e}}}" for f, (r, e) in enumerate(frame_vrs)) or "{0}"
-    lines += ["};", "", "/* the named frames' outputs: core frame index, vr of <frame>.r, of <frame>.euler */",
-              f"#define N_FRAME_OUTPUTS {n_f}",
-              f"static const int FRAME_OUTPUTS[{max(n_f, 1)}][3] = {{{rows}}};"]
-    return lines
+    return lines + ["};", "", "/* the named frames' outputs: core frame index, vr of <frame>.r, of <frame>.euler */",
+                    f"#define N_FRAME_OUTPUTS {n_f}", f"static const int FRAME_OUTPUTS[{max(n_f, 1)}][3] = {{{rows}}};"]
