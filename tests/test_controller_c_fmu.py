@@ -16,6 +16,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
+from importer_checks import rebuilt_from_sources, relative_differences
 from plant_fmu_harness import FMICallException, Plant
 from satfmu.controller.base_controller import BaseController
 from satfmu.controller.ccontroller import NativeController, SatctlSensor
@@ -259,8 +260,7 @@ def test_outputs_equal_the_python_reference(fmus, params, version, case):
     python.initialize()                                    # the internal model; the plan is kept
     assert python.plan is native.plan
     want = reference_run(python, xs)
-    scale = np.maximum(np.max(np.abs(want), axis=0), 1e-300)
-    worst = np.max(np.abs(got - want), axis=0) / scale
+    worst = relative_differences(got, want)
     assert worst.max() <= 1e-12, (OUTPUTS[int(np.argmax(worst))], worst.max())
     assert np.max(np.abs(want[:, OUTPUTS.index("thruster.F[1]"):OUTPUTS.index("wheel.tau[4]") + 1])) > 0.1
 
@@ -488,36 +488,22 @@ def test_libcosim_runs_the_fmi2_fmu_like_fmpy(fmus):
     x = c.get(INPUTS)
     reference = c.run([x] * steps)
     c.free()
-    scale = np.maximum(np.abs(reference).max(axis=0), 1e-300)
-    print("largest relative difference libcosim - fmpy:", np.max(np.abs(libcosim - reference) / scale))
-    assert np.max(np.abs(libcosim - reference) / scale) <= 1e-12
+    worst = relative_differences(libcosim, reference).max()
+    print("largest relative difference libcosim - fmpy:", worst)
+    assert worst <= 1e-12
     assert np.abs(reference[:, OUTPUTS.index("cmd.F[1]")]).max() > 0.5     # the controller acts
 
 
 @pytest.mark.parametrize("version", [2, 3])
 def test_fmpy_rebuilds_the_binary_from_the_sources(fmus, version, tmp_path):
-    if shutil.which("cmake") is None:
-        pytest.skip("cmake is not installed (fmpy builds with CMake)")
-    from fmpy.build import build_platform_binary
-
-    unzipped = tmp_path / "fmu"
-    shutil.unpack_archive(fmus[version], unzipped, "zip")
-    shutil.rmtree(unzipped / "binaries")
-    build_dir = tmp_path / "cmake"
-    build_dir.mkdir()
-    # fmpy's CMake project on fmpy/c-code compiles the files listed in <SourceFiles> / buildDescription.xml,
-    # with only fmpy's FMI headers and sources/ on the include path
-    build_platform_binary(unzipped, build_dir=build_dir)
-    (binary,) = (unzipped / "binaries").rglob("BaseControllerC.*")
-    assert binary.stat().st_size > 0
+    unzipped = rebuilt_from_sources(fmus[version], tmp_path, "BaseControllerC")
     xs = base_states(50)
     runs = []
     for fmu in (unzipped, fmus[version]):
         c = Controller(fmu, start=SENSOR)
         runs.append(c.run(xs))
         c.free()
-    scale = np.maximum(np.abs(runs[1]).max(axis=0), 1e-300)
-    assert np.max(np.abs(runs[0] - runs[1]) / scale) <= 1e-12
+    assert relative_differences(runs[0], runs[1]).max() <= 1e-12
 
 
 def test_valgrind_finds_no_leak_or_invalid_access_in_a_c_host(fmus, tmp_path):

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from importer_checks import rebuilt_from_sources, relative_differences
 from plant_fmu_harness import Plant, names
 from satfmu.fmu_src import cc
 from satfmu.fmu_src.fmu_build import fmi_headers_dir
@@ -56,9 +57,9 @@ def test_libcosim_runs_the_fmi2_fmu_like_fmpy(plant_fmus, start):
     assert execution.status().current_time == STEPS * round(H * 1e9)
     libcosim = np.array(rows)
     reference = fmpy_run(plant_fmus[2], start)
-    scale = np.maximum(np.abs(reference).max(axis=0), 1e-300)
-    print("largest relative difference libcosim - fmpy:", np.max(np.abs(libcosim - reference) / scale))
-    assert np.max(np.abs(libcosim - reference) / scale) <= 1e-12
+    worst = relative_differences(libcosim, reference).max()
+    print("largest relative difference libcosim - fmpy:", worst)
+    assert worst <= 1e-12
     assert np.abs(reference[-1, :3]).max() > 1e-5          # the base did move
     ok = reference[:, [OUTPUTS.index(n) for n in names("wheel.ok", 4)]]
     t = H * np.arange(1, STEPS + 1)
@@ -94,24 +95,10 @@ def test_valgrind_finds_no_leak_or_invalid_access(plant_fmus, tmp_path):
 
 @pytest.mark.parametrize("version", [2, 3])
 def test_fmpy_rebuilds_the_binary_from_the_sources(plant_fmus, version, tmp_path):
-    if shutil.which("cmake") is None:
-        pytest.skip("cmake is not installed (fmpy builds with CMake)")
-    from fmpy.build import build_platform_binary
-
-    unzipped = tmp_path / "fmu"
-    shutil.unpack_archive(plant_fmus[version], unzipped, "zip")
-    shutil.rmtree(unzipped / "binaries")
-    build_dir = tmp_path / "cmake"
-    build_dir.mkdir()
-    # fmpy's CMake project on fmpy/c-code compiles the files listed in <SourceFiles> / buildDescription.xml,
-    # with only fmpy's FMI headers and sources/ on the include path
-    build_platform_binary(unzipped, build_dir=build_dir)
-    (binary,) = (unzipped / "binaries").rglob("CombinedSystem.*")
-    assert binary.stat().st_size > 0
+    unzipped = rebuilt_from_sources(plant_fmus[version], tmp_path, "CombinedSystem")
     rebuilt = np.array(fmpy_run_dir(unzipped))
     original = np.array(fmpy_run_dir(plant_fmus[version]))
-    scale = np.maximum(np.abs(original).max(axis=0), 1e-300)
-    assert np.max(np.abs(rebuilt - original) / scale) <= 1e-12
+    assert relative_differences(rebuilt, original).max() <= 1e-12
 
 
 def fmpy_run_dir(fmu):

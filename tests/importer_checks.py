@@ -1,0 +1,38 @@
+"""What the importer tests of both C FMUs (tests/test_controller_c_fmu.py, tests/test_plant_fmu_importers.py)
+check alike: a binary rebuilt from the FMU's own sources, and two runs of the same FMU compared."""
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+
+def rebuilt_from_sources(fmu: Path, tmp_path: Path, model_identifier: str) -> Path:
+    """The FMU unpacked into ``tmp_path/fmu`` with its binaries deleted and rebuilt by fmpy from the
+    sources it carries (skips the test without cmake).
+
+    fmpy's CMake project on fmpy/c-code compiles the files listed in <SourceFiles> /
+    buildDescription.xml, with only fmpy's FMI headers and sources/ on the include path.
+    """
+    if shutil.which("cmake") is None:
+        pytest.skip("cmake is not installed (fmpy builds with CMake)")
+    from fmpy.build import build_platform_binary
+
+    unzipped = tmp_path / "fmu"
+    shutil.unpack_archive(fmu, unzipped, "zip")
+    shutil.rmtree(unzipped / "binaries")
+    build_dir = tmp_path / "cmake"
+    build_dir.mkdir()
+    build_platform_binary(unzipped, build_dir=build_dir)
+    (binary,) = (unzipped / "binaries").rglob(f"{model_identifier}.*")
+    assert binary.stat().st_size > 0
+    return unzipped
+
+
+def relative_differences(got: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """Per column (one output each), the largest |got - reference| over the rows relative to the
+    column's largest |reference| (1e-300 for a column of zeros)."""
+    scale = np.maximum(np.abs(reference).max(axis=0), 1e-300)
+    return np.max(np.abs(np.asarray(got) - reference), axis=0) / scale
