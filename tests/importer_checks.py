@@ -36,3 +36,29 @@ def relative_differences(got: np.ndarray, reference: np.ndarray) -> np.ndarray:
     column's largest |reference| (1e-300 for a column of zeros)."""
     scale = np.maximum(np.abs(reference).max(axis=0), 1e-300)
     return np.max(np.abs(np.asarray(got) - reference), axis=0) / scale
+
+
+def libcosim_run(fmu: Path, instance_name: str, start: dict, outputs: list[str], steps: int, h: float,
+                 integers=()) -> np.ndarray:
+    """``steps`` steps of ``h`` of an FMI 2 FMU alone in libcosim (skips the test without libcosimpy),
+    after the start values ``start`` (the names in ``integers`` as integers); the rows of ``outputs``
+    after each step."""
+    pytest.importorskip("libcosimpy")
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+
+    execution = CosimExecution.from_step_size(round(h * 1e9))           # libcosim counts nanoseconds
+    index = execution.add_local_slave(CosimLocalSlave(fmu_path=str(fmu), instance_name=instance_name))
+    refs = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
+    for name, value in start.items():
+        initial = execution.integer_initial_value if name in integers else execution.real_initial_value
+        assert initial(index, refs[name], value)
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer)
+    rows = []
+    for _ in range(steps):
+        assert execution.step(1)
+        rows.append(observer.last_real_values(index, [refs[n] for n in outputs]))
+    assert execution.status().current_time == steps * round(h * 1e9)
+    return np.array(rows)

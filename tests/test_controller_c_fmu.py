@@ -16,7 +16,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from importer_checks import rebuilt_from_sources, relative_differences
+from importer_checks import libcosim_run, rebuilt_from_sources, relative_differences
 from plant_fmu_harness import FMICallException, Plant
 from satfmu.controller.base_controller import BaseController
 from satfmu.controller.ccontroller import NativeController, SatctlSensor
@@ -462,28 +462,8 @@ LIBCOSIM_START = {"method": 2, "base.r[1]": 2e-4, "base.euler[3]": -3e-4, "base.
 
 
 def test_libcosim_runs_the_fmi2_fmu_like_fmpy(fmus):
-    pytest.importorskip("libcosimpy")
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-
     steps = 200
-    execution = CosimExecution.from_step_size(round(H * 1e9))           # libcosim counts nanoseconds
-    index = execution.add_local_slave(CosimLocalSlave(fmu_path=str(fmus[2]), instance_name="controller"))
-    refs = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
-    for name, value in LIBCOSIM_START.items():
-        if name in INTEGERS:
-            assert execution.integer_initial_value(index, refs[name], value)
-        else:
-            assert execution.real_initial_value(index, refs[name], value)
-    observer = CosimObserver.create_last_value()
-    execution.add_observer(observer)
-    rows = []
-    for _ in range(steps):
-        assert execution.step(1)
-        rows.append(observer.last_real_values(index, [refs[n] for n in OUTPUTS]))
-    assert execution.status().current_time == steps * round(H * 1e9)
-    libcosim = np.array(rows)
+    libcosim = libcosim_run(fmus[2], "controller", LIBCOSIM_START, OUTPUTS, steps, H, integers=INTEGERS)
     c = Controller(fmus[2], start=LIBCOSIM_START)
     x = c.get(INPUTS)
     reference = c.run([x] * steps)

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from importer_checks import rebuilt_from_sources, relative_differences
+from importer_checks import libcosim_run, rebuilt_from_sources, relative_differences
 from plant_fmu_harness import Plant, names
 from satfmu.fmu_src import cc
 from satfmu.fmu_src.fmu_build import fmi_headers_dir
@@ -38,24 +38,7 @@ def fmpy_run(fmu, start=START) -> np.ndarray:
 
 @pytest.mark.parametrize("start", [START, FAILURE], ids=["nominal", "wheel failures"])
 def test_libcosim_runs_the_fmi2_fmu_like_fmpy(plant_fmus, start):
-    pytest.importorskip("libcosimpy")
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-
-    execution = CosimExecution.from_step_size(round(H * 1e9))           # libcosim counts nanoseconds
-    index = execution.add_local_slave(CosimLocalSlave(fmu_path=str(plant_fmus[2]), instance_name="plant"))
-    refs = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
-    for name, value in start.items():
-        assert execution.real_initial_value(index, refs[name], value)
-    observer = CosimObserver.create_last_value()
-    execution.add_observer(observer)
-    rows = []
-    for _ in range(STEPS):
-        assert execution.step(1)
-        rows.append(observer.last_real_values(index, [refs[n] for n in OUTPUTS]))
-    assert execution.status().current_time == STEPS * round(H * 1e9)
-    libcosim = np.array(rows)
+    libcosim = libcosim_run(plant_fmus[2], "plant", start, OUTPUTS, STEPS, H)
     reference = fmpy_run(plant_fmus[2], start)
     worst = relative_differences(libcosim, reference).max()
     print("largest relative difference libcosim - fmpy:", worst)
