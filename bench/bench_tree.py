@@ -1,7 +1,8 @@
 """Benchmark of the general tree core (sattree) against the reference core (satdyn) on the reference robot.
 
 Both cores are compiled into one driver program (the project's flags, fmu_src/cc.py) that times one base
-forward dynamics over the same 64 random states (bench_dynamics.py's), best of many short loops, and
+forward dynamics over the same 64 random states (bench_dynamics.py's), best of many short loops taken in
+turn (so that the other load of the machine hits both alike), and
 prints both times and the ratio tree / satdyn (issue 16's goal: <= 1.3). It also times the tree core's
 ABA and CRBA routes on the same robot with Arm-a's joints switched to torque mode.
 
@@ -86,17 +87,18 @@ int main(int argc, char **argv)
     }
     static const char *names[4] = {"satdyn", "sattree", "sattree_aba_torque", "sattree_crba_torque"};
     volatile double sink = 0.0;
-    for (int k = 0; k < 4; ++k) {
-        double best = 1e30;
-        sink += run(k, states, n / 10 + 1);
-        for (int rep = 0; rep < loops; ++rep) {
+    double best[4] = {1e30, 1e30, 1e30, 1e30};
+    for (int k = 0; k < 4; ++k)
+        sink += run(k, states, n / 10 + 1);          /* warm-up */
+    for (int rep = 0; rep < loops; ++rep)            /* interleaved: a load change hits every core alike */
+        for (int k = 0; k < 4; ++k) {
             const double t0 = now();
             sink += run(k, states, n);
             const double dt = (now() - t0) / (double)n;
-            if (dt < best) best = dt;
+            if (dt < best[k]) best[k] = dt;
         }
-        printf("%%s %%.6e\n", names[k], best);
-    }
+    for (int k = 0; k < 4; ++k)
+        printf("%%s %%.6e\n", names[k], best[k]);
     printf("checksum %%.17g\n", (double)sink);
     return 0;
 }
