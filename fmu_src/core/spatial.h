@@ -102,6 +102,15 @@ static inline void sp_matmul_bt(const double A[9], const double B[9], double out
         out[i] = t[i];
 }
 
+/* out = the symmetric matrix of upper triangle (a00, a01, a02, a11, a12, a22) */
+static inline void sp_sym_store(double a00, double a01, double a02, double a11, double a12, double a22,
+                                double out[9])
+{
+    out[0] = a00; out[1] = a01; out[2] = a02;
+    out[3] = a01; out[4] = a11; out[5] = a12;
+    out[6] = a02; out[7] = a12; out[8] = a22;
+}
+
 /* out = A S A^T for a symmetric S (only its upper triangle is read); out is exactly symmetric.
  * With A a rotation: an inertia tensor carried into the rotated frame. */
 static inline void sp_congruence(const double A[9], const double S[9], double out[9])
@@ -124,9 +133,7 @@ static inline void sp_congruence(const double A[9], const double S[9], double ou
     const double o11 = b10 * A[3] + b11 * A[4] + b12 * A[5];
     const double o12 = b10 * A[6] + b11 * A[7] + b12 * A[8];
     const double o22 = b20 * A[6] + b21 * A[7] + b22 * A[8];
-    out[0] = o00; out[1] = o01; out[2] = o02;
-    out[3] = o01; out[4] = o11; out[5] = o12;
-    out[6] = o02; out[7] = o12; out[8] = o22;
+    sp_sym_store(o00, o01, o02, o11, o12, o22, out);
 }
 
 /* S = [a], the cross-product matrix: S v = a x v */
@@ -267,9 +274,7 @@ static inline void sp_diag_congruence(const double R[9], const double d[3], doub
     const double o11 = t3 * R[3] + t4 * R[4] + t5 * R[5];
     const double o12 = t3 * R[6] + t4 * R[7] + t5 * R[8];
     const double o22 = t6 * R[6] + t7 * R[7] + t8 * R[8];
-    out[0] = o00; out[1] = o01; out[2] = o02;
-    out[3] = o01; out[4] = o11; out[5] = o12;
-    out[6] = o02; out[7] = o12; out[8] = o22;
+    sp_sym_store(o00, o01, o02, o11, o12, o22, out);
 }
 
 /* ---------------------------------------------------------------------- rigid bodies */
