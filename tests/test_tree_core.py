@@ -247,6 +247,23 @@ def test_prismatic_slider_closed_form():
             assert close(qdd, [2.0 * (1 / m + 1 / M)])
 
 
+def test_single_body_closed_form():
+    """The base alone (CoM at its frame origin): a = F / m, J alpha = T - w x (J w + R h_wheels) (Euler's equation
+    with the wheels' momentum), J = R J_b R^T; P = m v, L = r x P + J w + R h_wheels."""
+    J_b = np.array([[5.0, 0.3, -0.2], [0.3, 6.0, 0.1], [-0.2, 0.1, 7.0]])
+    dyn = TreeDynamics(Robot("body", (Link("base", 12.0, np.zeros(3), J_b),), ()))
+    assert dyn.n_q == 0
+    rng = np.random.default_rng(4)
+    s = random_state(rng, 0)
+    acc, qdd = dyn.forward_dynamics(s["r"], s["R"], s["v"], s["w"], [], [], [], s["wext"], s["hw"])
+    J = s["R"] @ J_b @ s["R"].T
+    Rh = s["R"] @ s["hw"]
+    alpha = np.linalg.solve(J, s["wext"][3:] - np.cross(s["w"], J @ s["w"] + Rh))
+    assert close(acc, np.concatenate([s["wext"][:3] / 12.0, alpha])) and qdd.shape == (0,)
+    P, L = dyn.momentum(s["r"], s["R"], s["v"], s["w"], [], [], s["hw"])
+    assert close(P, 12.0 * s["v"]) and close(L, np.cross(s["r"], P) + J @ s["w"] + Rh)
+
+
 # ---------------------------------------------------------------- errors
 
 def _with_joint(robot, k, **changes):
@@ -278,3 +295,15 @@ def _with_link(robot, i, **changes):
 def test_bad_descriptions_are_named(change, match):
     with pytest.raises(ParameterError, match=match):
         TreeDynamics(change(make_tree()))
+
+
+def test_capacity_and_method_errors(tree):
+    robot, dyn = tree
+    chain = robot.joints[0]
+    joints = tuple(dataclasses.replace(chain, name=f"c{k}", parent=k, mode="prescribed") for k in range(129))
+    links = (robot.links[0],) + tuple(dataclasses.replace(robot.links[1], name=f"b{k}") for k in range(129))
+    with pytest.raises(ParameterError, match="at most 128 joints"):
+        TreeDynamics(Robot("long", links, joints))
+    s = random_state(np.random.default_rng(0), dyn.n_q)
+    with pytest.raises(ValueError, match="'bogus': not one of"):
+        dyn.forward_dynamics(s["r"], s["R"], s["v"], s["w"], s["q"], s["qd"], s["u"], method="bogus")
