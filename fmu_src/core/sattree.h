@@ -16,8 +16,9 @@
  * fixed-size, pointer-free structs (a host can embed them by value and copy them
  * with memcpy); their fields are private to the core.
  *
- * Capacity: ST_MAX_JOINTS joints (ST_MAX_JOINTS + 1 links) and ST_MAX_FRAMES named
- * frames, both overridable with -D (a generated FMU sizes them exactly).
+ * Capacity: ST_MAX_JOINTS joints (ST_MAX_JOINTS + 1 links), ST_MAX_FRAMES named
+ * frames and ST_MAX_TORQUE torque-driven coordinates, each overridable with -D (a
+ * generated FMU sizes them exactly; ST_MAX_TORQUE sizes the largest workspace array).
  *
  * Conventions (SI, radians; row-major double[9] 3x3 matrices):
  *   - base = st_base {r, R, v, w}: the origin of the base (root link) frame, its
@@ -71,6 +72,9 @@
 #endif
 #ifndef ST_MAX_FRAMES
 #  define ST_MAX_FRAMES 32
+#endif
+#ifndef ST_MAX_TORQUE            /* torque coordinates (sizes the CRBA route's matrix) */
+#  define ST_MAX_TORQUE ST_MAX_JOINTS
 #endif
 #define ST_MAX_LINKS (ST_MAX_JOINTS + 1)
 
@@ -186,8 +190,8 @@ struct st_data {
     double IA[ST_MAX_LINKS][36];          /* articulated (ABA) or composite (CRBA) inertia */
     double U[ST_MAX_LINKS][6];
     double Dinv[ST_MAX_LINKS], uu[ST_MAX_LINKS];
-    double M[(6 + ST_MAX_JOINTS) * (6 + ST_MAX_JOINTS)];   /* CRBA: reduced mass matrix */
-    double rhs[6 + ST_MAX_JOINTS];
+    double M[(6 + ST_MAX_TORQUE) * (6 + ST_MAX_TORQUE)];   /* CRBA: reduced mass matrix */
+    double rhs[6 + ST_MAX_TORQUE];
     int unknown[ST_MAX_JOINTS];           /* CRBA: row of each torque coordinate (-1: prescribed) */
 };
 
@@ -201,7 +205,7 @@ SATTREE_API size_t st_params_size(void);   /* lets a binding check its copy of s
 /* Builds the model. Returns 0 on success; otherwise non-zero and writes a message
  * naming the element (joint[k], link[i], frame[j]: indices; the binding maps them to
  * names) into msg (msg_len bytes, always NUL-terminated; msg may be NULL).
- * Checks: counts within capacity, every number finite, masses > 0, inertias symmetric,
+ * Checks: counts within capacity (joints, frames, torque coordinates), every number finite, masses > 0, inertias symmetric,
  * positive definite and obeying the triangle inequality, axes non-zero (then
  * normalised), origin and frame rotations orthonormal with det +1, parents
  * topological, mimic sources independent joints, types and modes valid, frame links

@@ -109,6 +109,11 @@ static int validate(core_msgbuf *mb, const st_params *p)
     for (int k = 0; k < p->n_joints; ++k)
         if (check_joint(mb, p, k))
             return 1;
+    int n_torque = 0;
+    for (int k = 0; k < p->n_joints; ++k)
+        n_torque += p->joint[k].mimic_source == -1 && p->joint[k].mode == ST_TORQUE;
+    if (n_torque > ST_MAX_TORQUE)
+        return core_fail(mb, "%d torque-driven joints: more than %d (ST_MAX_TORQUE)", n_torque, ST_MAX_TORQUE);
     for (int f = 0; f < p->n_frames; ++f) {
         const st_frame_params *fr = &p->frame[f];
         char name[64];
