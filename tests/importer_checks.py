@@ -1,12 +1,18 @@
 """What the importer tests of both C FMUs (tests/test_controller_c_fmu.py, tests/test_plant_fmu_importers.py)
-check alike: a binary rebuilt from the FMU's own sources, and two runs of the same FMU compared."""
+check alike: a binary rebuilt from the FMU's own sources, a run in libcosim, a plain C host under
+valgrind, and two runs of the same FMU compared."""
 from __future__ import annotations
 
 import shutil
+import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
+from fmpy import read_model_description
+
+from satfmu.fmu_src import cc
+from satfmu.fmu_src.fmu_build import fmi_headers_dir
 
 
 def rebuilt_from_sources(fmu: Path, tmp_path: Path, model_identifier: str) -> Path:
@@ -62,3 +68,23 @@ def libcosim_run(fmu: Path, instance_name: str, start: dict, outputs: list[str],
         rows.append(observer.last_real_values(index, [refs[n] for n in outputs]))
     assert execution.status().current_time == steps * round(h * 1e9)
     return np.array(rows)
+
+
+def valgrind_c_host(driver: str, fmu: Path, tmp_path: Path, args: list[str], timeout: float) -> str:
+    """Run the C importer ``tests/<driver>`` (compiled with the FMI headers) on the FMI 2 FMU's binary
+    under valgrind (skips the test without valgrind): ``driver binary guid *args``. It must exit 0 with
+    no error and no leak; returns valgrind's and the driver's stderr for the test's own checks."""
+    if shutil.which("valgrind") is None:
+        pytest.skip("valgrind is not installed (apt-get install valgrind)")
+    program = cc.compile_program([Path(__file__).with_name(driver)], tmp_path / "driver",
+                                 include_dirs=[fmi_headers_dir()], libraries=("m", "dl"), extra_flags=("-g",))
+    shutil.unpack_archive(fmu, tmp_path / "fmu", "zip")
+    (binary,) = (tmp_path / "fmu" / "binaries").rglob("*.so")
+    cmd = ["valgrind", "--error-exitcode=99", "--leak-check=full", "--show-leak-kinds=all",
+           "--errors-for-leak-kinds=definite,indirect,possible", "--track-origins=yes",
+           str(program), str(binary), read_model_description(str(fmu)).guid, *args]
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    assert run.returncode == 0, run.stderr[-4000:]
+    assert "ERROR SUMMARY: 0 errors" in run.stderr
+    assert "definitely lost" not in run.stderr or "definitely lost: 0 bytes" in run.stderr
+    return run.stderr

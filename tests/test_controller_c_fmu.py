@@ -9,22 +9,19 @@ import ctypes
 import math
 import shutil
 import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
-from importer_checks import libcosim_run, rebuilt_from_sources, relative_differences
+from importer_checks import libcosim_run, rebuilt_from_sources, relative_differences, valgrind_c_host
 from plant_fmu_harness import FMICallException, Plant
 from satfmu.controller.base_controller import BaseController
 from satfmu.controller.ccontroller import NativeController, SatctlSensor
 from satfmu.controller.settings import ControllerSettings
-from satfmu.fmu_src import cc
 from satfmu.fmu_src.controller_c_fmu.build import build
 from satfmu.fmu_src.controller_fmu.variables import VARIABLES
-from satfmu.fmu_src.fmu_build import fmi_headers_dir
 
 ERROR = 3  # fmi2Error == fmi3Error
 H = 0.01
@@ -490,22 +487,11 @@ def test_valgrind_finds_no_leak_or_invalid_access_in_a_c_host(fmus, tmp_path):
     """A plain C importer (tests/controller_c_fmu_driver.c): instantiate, a refused and corrected
     initialisation, 100 steps with an FMU state round trip and a refused NaN input, reset, 10 steps
     with the sensor on, free; twice. Exit 0, no error and no leak (the plan is released)."""
-    if shutil.which("valgrind") is None:
-        pytest.skip("valgrind is not installed (apt-get install valgrind)")
-    driver = cc.compile_program([Path(__file__).with_name("controller_c_fmu_driver.c")], tmp_path / "driver",
-                                include_dirs=[fmi_headers_dir()], libraries=("m", "dl"), extra_flags=("-g",))
-    shutil.unpack_archive(fmus[2], tmp_path / "fmu", "zip")
-    (binary,) = (tmp_path / "fmu" / "binaries").rglob("*.so")
     md = read_model_description(str(fmus[2]))
     vr = {v.name: str(v.valueReference) for v in md.modelVariables}
-    cmd = ["valgrind", "--error-exitcode=99", "--leak-check=full", "--show-leak-kinds=all",
-           "--errors-for-leak-kinds=definite,indirect,possible", "--track-origins=yes",
-           str(driver), str(binary), md.guid, vr["method"], vr["sensor.delay"], vr["sensor.r_std[1]"],
-           vr["base.r[1]"], vr["thruster.F[1]"], "100"]
-    run = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-    assert run.returncode == 0, run.stderr[-4000:]
-    assert "ERROR SUMMARY: 0 errors" in run.stderr
-    assert "definitely lost" not in run.stderr or "definitely lost: 0 bytes" in run.stderr
+    stderr = valgrind_c_host("controller_c_fmu_driver.c", fmus[2], tmp_path,
+                             [vr["method"], vr["sensor.delay"], vr["sensor.r_std[1]"], vr["base.r[1]"],
+                              vr["thruster.F[1]"], "100"], timeout=600)
     # the refused initialisation and the one deliberate NaN input, each with a message naming the variable
-    assert "initialisation failed: method = 7: unknown control law" in run.stderr
-    assert 'input "base.r[1]" = nan is not a finite number' in run.stderr
+    assert "initialisation failed: method = 7: unknown control law" in stderr
+    assert 'input "base.r[1]" = nan is not a finite number' in stderr

@@ -3,17 +3,12 @@ the FMI Library) gives fmpy's outputs; valgrind finds no leak or invalid
 access in a plain C importer; fmpy rebuilds the binary from the FMU's sources."""
 from __future__ import annotations
 
-import shutil
-import subprocess
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from importer_checks import libcosim_run, rebuilt_from_sources, relative_differences
+from importer_checks import libcosim_run, rebuilt_from_sources, relative_differences, valgrind_c_host
 from plant_fmu_harness import Plant, names
-from satfmu.fmu_src import cc
-from satfmu.fmu_src.fmu_build import fmi_headers_dir
 
 START = {"thruster.F[1]": 1.2, "thruster.F[9]": 0.7, "wheel.tau[3]": 0.4, "armA.qd[2]": 0.01,
          "armA.qdd[4]": 0.003, "armB.qdd[3]": -0.002, "base.w0[1]": 0.001}
@@ -53,27 +48,15 @@ def test_libcosim_runs_the_fmi2_fmu_like_fmpy(plant_fmus, start):
 
 
 def test_valgrind_finds_no_leak_or_invalid_access(plant_fmus, tmp_path):
-    if shutil.which("valgrind") is None:
-        pytest.skip("valgrind is not installed (apt-get install valgrind)")
-    driver = cc.compile_program([Path(__file__).with_name("plant_fmu_driver.c")], tmp_path / "driver",
-                                include_dirs=[fmi_headers_dir()], libraries=("m", "dl"), extra_flags=("-g",))
-    shutil.unpack_archive(plant_fmus[2], tmp_path / "fmu", "zip")
-    (binary,) = (tmp_path / "fmu" / "binaries").rglob("*.so")
     p = Plant(plant_fmus[2], initialize=False)
     vr = {n: str(p.vars[n].valueReference)
           for n in ("thruster.F[1]", "armA.qdd[1]", "base.r[1]", "solver.h", "wheel.fail_time[1]")}
-    guid = p.md.guid
     p.free()
-    cmd = ["valgrind", "--error-exitcode=99", "--leak-check=full", "--show-leak-kinds=all",
-           "--errors-for-leak-kinds=definite,indirect,possible", "--track-origins=yes",
-           str(driver), str(binary), guid, vr["thruster.F[1]"], vr["armA.qdd[1]"], vr["base.r[1]"],
-           vr["solver.h"], "1000", vr["wheel.fail_time[1]"]]
-    run = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    assert run.returncode == 0, run.stderr[-4000:]
-    assert "ERROR SUMMARY: 0 errors" in run.stderr
-    assert "definitely lost" not in run.stderr or "definitely lost: 0 bytes" in run.stderr
+    stderr = valgrind_c_host("plant_fmu_driver.c", plant_fmus[2], tmp_path,
+                             [vr["thruster.F[1]"], vr["armA.qdd[1]"], vr["base.r[1]"], vr["solver.h"], "1000",
+                              vr["wheel.fail_time[1]"]], timeout=300)
     # the driver's one deliberate NaN input was rejected with a message naming it
-    assert 'input "thruster.F[1]" = nan is not a finite number' in run.stderr
+    assert 'input "thruster.F[1]" = nan is not a finite number' in stderr
 
 
 @pytest.mark.parametrize("version", [2, 3])
