@@ -3,7 +3,6 @@ the FMI Library) gives fmpy's outputs; valgrind finds no leak or invalid
 access in a plain C importer; fmpy rebuilds the binary from the FMU's sources."""
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
 
