@@ -307,3 +307,25 @@ def test_capacity_and_method_errors(tree):
     s = random_state(np.random.default_rng(0), dyn.n_q)
     with pytest.raises(ValueError, match="'bogus': not one of"):
         dyn.forward_dynamics(s["r"], s["R"], s["v"], s["w"], s["q"], s["qd"], s["u"], method="bogus")
+
+
+def test_torque_capacity(tmp_path):
+    """A library built with a smaller ST_MAX_TORQUE (as an FMU sizes its workspace) refuses a robot with more
+    torque coordinates, and runs one within it."""
+    from satfmu.plant.cdynamics import compile_core_library
+    from satfmu.plant.ctree import MAX_FRAMES, MAX_JOINTS, TREE_HEADERS, TREE_SOURCES
+
+    lib = compile_core_library(tmp_path / "libsattree_t1.so", TREE_SOURCES, TREE_HEADERS,
+                               {"SATTREE_BUILD_SHARED": None, "ST_MAX_JOINTS": MAX_JOINTS,
+                                "ST_MAX_FRAMES": MAX_FRAMES, "ST_MAX_TORQUE": 1})
+    robot = make_tree()
+    with pytest.raises(ParameterError, match=r"4 torque-driven joints: more than 1 \(ST_MAX_TORQUE\)"):
+        TreeDynamics(robot, library=lib)
+    joints = tuple(dataclasses.replace(j, mode="torque" if k == 0 else "prescribed")
+                   for k, j in enumerate(robot.joints))
+    one = dataclasses.replace(robot, joints=joints)
+    s = random_state(np.random.default_rng(8), TreeDynamics(one).n_q)
+    args = (s["r"], s["R"], s["v"], s["w"], s["q"], s["qd"], s["u"], s["wext"], s["hw"])
+    acc, qdd = TreeDynamics(one, library=lib).forward_dynamics(*args, method="crba")
+    acc_ref, qdd_ref = TreeDynamics(one).forward_dynamics(*args, method="crba")
+    assert np.array_equal(acc, acc_ref) and np.array_equal(qdd, qdd_ref)
