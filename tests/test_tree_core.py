@@ -247,10 +247,16 @@ def test_prismatic_slider_closed_form():
             assert close(qdd, [2.0 * (1 / m + 1 / M)])
 
 
-def test_single_body_closed_form():
+_TURN = euler_xyz_to_matrix([0.4, -1.1, 2.0])
+
+
+@pytest.mark.parametrize("J_b", [np.array([[5.0, 0.3, -0.2], [0.3, 6.0, 0.1], [-0.2, 0.1, 7.0]]),
+                                 _TURN @ np.diag([2.0, 2.0, 3.0]) @ _TURN.T,     # two equal principal moments
+                                 4.0 * np.eye(3)], ids=["general", "symmetric-top", "isotropic"])
+def test_single_body_closed_form(J_b):
     """The base alone (CoM at its frame origin): a = F / m, J alpha = T - w x (J w + R h_wheels) (Euler's equation
-    with the wheels' momentum), J = R J_b R^T; P = m v, L = r x P + J w + R h_wheels."""
-    J_b = np.array([[5.0, 0.3, -0.2], [0.3, 6.0, 0.1], [-0.2, 0.1, 7.0]])
+    with the wheels' momentum), J = R J_b R^T; P = m v, L = r x P + J w + R h_wheels. The inertias include
+    repeated principal moments (the core works in principal axes)."""
     dyn = TreeDynamics(Robot("body", (Link("base", 12.0, np.zeros(3), J_b),), ()))
     assert dyn.n_q == 0
     rng = np.random.default_rng(4)

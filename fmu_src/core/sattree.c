@@ -15,14 +15,15 @@
  *   - ST_RNEA (every joint prescribed): one outward sweep gives each body's angular
  *     velocity and acceleration and the acceleration of its frame origin at zero base
  *     acceleration (classical, 3-vectors), its inertial wrench about O
- *         f = m a_c,  n = c x f + I wd + w x I w    (c the CoM from O, I = R I_c R^T)
+ *         f = m a_c,  n = c x f + I wd + w x I w    (c the CoM from O, I = R diag(moments) R^T)
  *     and its locked inertia about O (m, m c, I + m (|c|^2 E - c c^T)); the sums are the
  *     bias b and the composite inertia H, and H acc = W_ext - b (W_ext with the wheels'
  *     gyroscopic torque) is solved by the Schur complement of the mass block;
  *   - ST_ABA: Featherstone's articulated-body algorithm in the common frame
  *     (motion [w; v at O], force [n; f about O]): prescribed joints pass their
- *     articulated inertia through rigidly with their known qdd, torque joints
- *     condense it; the floating base solves IA_0 A_0 = -pA_0;
+ *     articulated inertia through rigidly with their known qdd (a subtree without
+ *     torque joints as a compact composite rigid inertia), torque joints condense
+ *     it; the floating base solves IA_0 A_0 = -pA_0;
  *   - ST_CRBA: the inward sweep of composite inertias gives the reduced mass matrix
  *     of the unknowns (base acceleration, torque coordinates) directly,
  *     Mr = G^T M G with M_jk = S_j^T Ic_k S_k (k in the subtree of j), and the
