@@ -70,7 +70,8 @@ int main(int argc, char **argv)
     long n = 0;
     int loops = 0;
     if (argc != 6 || !read_file(argv[1], &params, sizeof params) || !read_file(argv[2], states, sizeof states) ||
-        !read_file(argv[3], &tp, sizeof tp) || sscanf(argv[4], "%%ld", &n) != 1 || sscanf(argv[5], "%%d", &loops) != 1) {
+        !read_file(argv[3], &tp, sizeof tp) || sscanf(argv[4], "%%ld", &n) != 1 ||
+        sscanf(argv[5], "%%d", &loops) != 1) {
         fprintf(stderr, "usage: %%s params.bin states.bin tree.bin iterations loops\n", argv[0]);
         return 2;
     }

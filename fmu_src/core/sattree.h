@@ -205,11 +205,11 @@ SATTREE_API size_t st_params_size(void);   /* lets a binding check its copy of s
 /* Builds the model. Returns 0 on success; otherwise non-zero and writes a message
  * naming the element (joint[k], link[i], frame[j]: indices; the binding maps them to
  * names) into msg (msg_len bytes, always NUL-terminated; msg may be NULL).
- * Checks: counts within capacity (joints, frames, torque coordinates), every number finite, masses > 0, inertias symmetric,
- * positive definite and obeying the triangle inequality, axes non-zero (then
- * normalised), origin and frame rotations orthonormal with det +1, parents
- * topological, mimic sources independent joints, types and modes valid, frame links
- * valid. */
+ * Checks: counts within capacity (joints, frames, torque coordinates), every number
+ * finite, masses > 0, inertias symmetric, positive definite and obeying the triangle
+ * inequality, axes non-zero (then normalised), origin and frame rotations orthonormal
+ * with det +1, parents topological, mimic sources independent joints, types and modes
+ * valid, frame links valid. */
 SATTREE_API int st_model_init(st_model *model, const st_params *params, char *msg, size_t msg_len);
 
 SATTREE_API int st_model_n_q(const st_model *model);
