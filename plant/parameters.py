@@ -367,6 +367,17 @@ class Mission:
 
 @dataclass(frozen=True)
 class Thruster:
+    """A thruster on the base (docs/reference-model.md §7.1).
+
+    Parameters
+    ----------
+    position : numpy.ndarray
+        Its position in the base frame (m, 3).
+    direction : numpy.ndarray
+        The unit direction of the force it exerts on the base, base frame (normalised on load).
+    max_thrust : float
+        Its maximum thrust (N).
+    """
     position: np.ndarray = _param("vec3")
     direction: np.ndarray = _param("unit3")
     max_thrust: float = _param("positive")
@@ -374,6 +385,21 @@ class Thruster:
 
 @dataclass(frozen=True)
 class Wheel:
+    """A reaction wheel in the base (docs/reference-model.md §7.2).
+
+    Parameters
+    ----------
+    axis : numpy.ndarray
+        Its unit spin axis in the base frame (normalised on load).
+    inertia : float
+        Its spin inertia (kg m^2).
+    max_torque : float
+        Its motor torque limit (N m).
+    max_speed : float
+        Its speed limit (rad/s).
+    initial_speed : float
+        Its spin rate relative to the base at the start (rad/s).
+    """
     axis: np.ndarray = _param("unit3")
     inertia: float = _param("moment")
     max_torque: float = _param("positive")
@@ -416,7 +442,17 @@ class Controller:
 
 @dataclass(frozen=True)
 class Disturbance:
-    """d(t) = d0 + d1 sin(2 pi t / period), at the base CoM, inertial axes (docs/reference-model.md §8.4)."""
+    """d(t) = d0 + d1 sin(2 pi t / period), at the base CoM, inertial axes (docs/reference-model.md §8.4).
+
+    Parameters
+    ----------
+    period : float
+        The period of the sine (s).
+    force_d0, force_d1 : numpy.ndarray
+        The force's constant part and sine amplitude (N, 3).
+    torque_d0, torque_d1 : numpy.ndarray
+        The torque's constant part and sine amplitude (N m, 3).
+    """
     period: float = _param("positive")
     force_d0: np.ndarray = _param("vec3")
     force_d1: np.ndarray = _param("vec3")

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from importer_checks import libcosim_run, relative_differences
 from plant_fmu_harness import Plant, names
 from satfmu.fmu_src.plant_fmu.build import build_tree
 from satfmu.fmu_src.plant_fmu.tree import TreeBuildError, element_names, fmi_name, tree_spec
@@ -167,29 +168,11 @@ def test_model_exchange_run_in_fmpy_follows_co_simulation(fmus):
 
 def test_libcosim_runs_a_tree_fmu_like_fmpy(fmus):
     """libcosim (FMI Library) drives the FMI 2 FMU to fmpy's numbers: the same binary, inputs and steps."""
-    pytest.importorskip("libcosimpy")
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy.CosimSlave import CosimLocalSlave
-
     r, paths = fmus["branched"]
     start = joint_start(r, 4) | {"thruster.F[1]": 0.5, "wheel.tau[1]": 0.2}
     outputs = BASE + MOMENTUM + names("wheel.speed", 1) + [f"{p}.q" for p in element_names(r)[0]]
-    steps = 20
-    execution = CosimExecution.from_step_size(round(H * 1e9))
-    index = execution.add_local_slave(CosimLocalSlave(fmu_path=str(paths[2]), instance_name="plant"))
-    refs = {v.name.decode(): v.reference for v in execution.slave_variables(index)}
-    for name, value in start.items():
-        assert execution.real_initial_value(index, refs[name], value)
-    observer = CosimObserver.create_last_value()
-    execution.add_observer(observer)
-    rows = []
-    for _ in range(steps):
-        assert execution.step(1)
-        rows.append(observer.last_real_values(index, [refs[n] for n in outputs]))
-    libcosim, reference = np.array(rows), cs_run(paths[2], start, outputs, steps)
-    scale = np.maximum(np.abs(reference).max(axis=0), 1e-300)
-    assert np.max(np.abs(libcosim - reference) / scale) <= 1e-12
+    libcosim = libcosim_run(paths[2], "plant", start, outputs, 20, H)
+    assert relative_differences(libcosim, cs_run(paths[2], start, outputs, 20)).max() <= 1e-12
 
 
 @pytest.mark.parametrize("version", [2, 3])

@@ -31,10 +31,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...docstrings import parameters_from
 from ...errors import BuildError
 from .. import fmu_generate as fg
-from . import variables as vt
-from .variables import IDX, Group
+from . import groups as gp
+from .groups import Group
 
 #: the base point of a tree plant, in the descriptions
 AT_ORIGIN = "base frame origin"
@@ -44,6 +45,14 @@ RESERVED = ("time", "der", "base", "thruster", "wheel", "dist", "solver", "momen
 #: the DefaultExperiment of a tree plant (no mission: a step of the reference's control period)
 STOP_TIME, STEP_SIZE = 10.0, 0.01
 _NOT_IDENTIFIER = re.compile(r"[^A-Za-z0-9_]")
+#: the arguments of the functions below (their Parameters sections)
+_robot_doc = parameters_from({
+    "robot": ("Robot", "The robot (:class:`satfmu.plant.robot.Robot`)."),
+    "n_thrusters": ("int", "The number of thrusters."),
+    "n_wheels": ("int", "The number of reaction wheels."),
+    "actuators": ("Actuators", "Its thrusters and reaction wheels (the start values of their parameters)."),
+    "frame_vrs": ("list of tuple", "Per named frame, the first value references of ``<frame>.r`` and ``<frame>.euler``."),
+})
 #: per joint type: units of q, qd, qdd, the generalized force, and the display units
 _UNITS = {"revolute": ("rad", "rad/s", "rad/s2", "N.m", "deg", "deg/s", "deg/s2"),
           "prismatic": ("m", "m/s", "m/s2", "N", "mm", "mm/s", None)}
@@ -103,13 +112,9 @@ class TreeSource:
     base: object = _Base()
 
 
+@_robot_doc
 def element_names(robot) -> tuple[list[str], list[str]]:
     """The FMI prefixes of the robot's independent joints and of its named frames.
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot.
 
     Returns
     -------
@@ -180,15 +185,9 @@ def _joint_groups(robot, prefixes: list[str]) -> dict[str, list[Group]]:
     return out
 
 
+@_robot_doc
 def tree_table(robot, n_thrusters: int, n_wheels: int) -> list[Group]:
     """The variable table of the plant FMU of a robot.
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot.
-    n_thrusters, n_wheels : int
-        The numbers of thrusters and reaction wheels.
 
     Returns
     -------
@@ -205,28 +204,24 @@ def tree_table(robot, n_thrusters: int, n_wheels: int) -> list[Group]:
     poses = []
     for f, (frame, prefix) in enumerate(zip(robot.frames, frames)):
         on = f"frame {frame.name} (fixed in link {robot.links[frame.link].name})"
-        poses += [vt._out3(f"{prefix}.r", f"FRAME{f}_R", f"origin of {on}, inertial frame", "m", "mm"),
-                  vt._out3(f"{prefix}.euler", f"FRAME{f}_EULER",
+        poses += [gp._out3(f"{prefix}.r", f"FRAME{f}_R", f"origin of {on}, inertial frame", "m", "mm"),
+                  gp._out3(f"{prefix}.euler", f"FRAME{f}_EULER",
                            f"attitude of {on}, X-Y-Z Euler angles (R = Rx Ry Rz), inertial", "rad", "deg")]
     return [
-        *vt.actuator_inputs(n_thrusters, n_wheels), *j["prescribed"], *j["torque"], *vt.disturbance_inputs(AT_ORIGIN),
-        *vt.base_states(n_wheels, AT_ORIGIN), *j["states"], *vt.base_derivatives(n_wheels, AT_ORIGIN),
-        *j["derivatives"], vt.base_euler(), *poses,
-        vt._out3("reaction.F", "REACTION_F", "force the joints exert on the base, inertial frame", "N"),
-        vt._out3("reaction.T", "REACTION_T", f"torque the joints exert on the base about the {AT_ORIGIN}, inertial "
+        *gp.actuator_inputs(n_thrusters, n_wheels), *j["prescribed"], *j["torque"], *gp.disturbance_inputs(AT_ORIGIN),
+        *gp.base_states(n_wheels, AT_ORIGIN), *j["states"], *gp.base_derivatives(n_wheels, AT_ORIGIN),
+        *j["derivatives"], gp.base_euler(), *poses,
+        gp._out3("reaction.F", "REACTION_F", "force the joints exert on the base, inertial frame", "N"),
+        gp._out3("reaction.T", "REACTION_T", f"torque the joints exert on the base about the {AT_ORIGIN}, inertial "
                  "frame", "N.m"),
-        *vt.system_outputs(n_thrusters, n_wheels, about=f"the {AT_ORIGIN}"), *vt.initial_parameters(AT_ORIGIN),
-        *j["parameters"], *vt.actuator_parameters(n_thrusters, n_wheels),
-        *vt.disturbance_parameters(builtin=False, at=AT_ORIGIN), *vt.failure_groups(n_wheels), *vt.solver_groups()]
+        *gp.system_outputs(n_thrusters, n_wheels, about=f"the {AT_ORIGIN}"), *gp.initial_parameters(AT_ORIGIN),
+        *j["parameters"], *gp.actuator_parameters(n_thrusters, n_wheels),
+        *gp.disturbance_parameters(builtin=False, at=AT_ORIGIN), *gp.failure_groups(n_wheels), *gp.solver_groups()]
 
 
+@_robot_doc
 def description(robot) -> str:
     """The modelDescription's description of a robot's plant FMU.
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot.
 
     Returns
     -------
@@ -242,15 +237,9 @@ def description(robot) -> str:
             "is that of the root link frame.")
 
 
+@_robot_doc
 def tree_spec(robot, actuators):
     """The plant of a robot with its actuators, as the generator takes it.
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot.
-    actuators : Actuators
-        Its thrusters and reaction wheels (the start values of their parameters).
 
     Returns
     -------
@@ -286,13 +275,9 @@ def _c_value(value) -> str:
     return str(value) if isinstance(value, int) else fg.format_real(value)
 
 
+@_robot_doc
 def core_defines(robot) -> list[str]:
     """The tree core's capacity sized exactly for a robot: the first lines of its FMU's unity file.
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot.
 
     Returns
     -------
@@ -304,16 +289,10 @@ def core_defines(robot) -> list[str]:
             f"#define ST_MAX_FRAMES {max(len(robot.frames), 1)}"]
 
 
+@_robot_doc
 def robot_c_lines(robot, frame_vrs: list[tuple[int, int]]) -> list[str]:
     """The C lines of the robot compiled into its plant FMU: its ``st_params`` (the binding's,
     :func:`satfmu.plant.ctree.to_st_params`, written as C) and the named frames' outputs.
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot.
-    frame_vrs : list of tuple
-        Per named frame, the first value references of ``<frame>.r`` and ``<frame>.euler``.
 
     Returns
     -------
