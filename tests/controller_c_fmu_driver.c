@@ -27,28 +27,11 @@ int main(int argc, char **argv) {
     const fmi2ValueReference vr_r = (fmi2ValueReference)atoi(argv[6]);
     const fmi2ValueReference vr_thrust = (fmi2ValueReference)atoi(argv[7]);
     const int steps = atoi(argv[8]);
-    void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen: %s\n", dlerror());
-        return 2;
-    }
-    LOAD(fmi2InstantiateTYPE, fmi2Instantiate)
-    LOAD(fmi2FreeInstanceTYPE, fmi2FreeInstance)
-    LOAD(fmi2SetupExperimentTYPE, fmi2SetupExperiment)
-    LOAD(fmi2EnterInitializationModeTYPE, fmi2EnterInitializationMode)
-    LOAD(fmi2ExitInitializationModeTYPE, fmi2ExitInitializationMode)
-    LOAD(fmi2TerminateTYPE, fmi2Terminate)
-    LOAD(fmi2ResetTYPE, fmi2Reset)
-    LOAD(fmi2SetRealTYPE, fmi2SetReal)
-    LOAD(fmi2GetRealTYPE, fmi2GetReal)
-    LOAD(fmi2SetIntegerTYPE, fmi2SetInteger)
-    LOAD(fmi2DoStepTYPE, fmi2DoStep)
-    LOAD(fmi2GetFMUstateTYPE, fmi2GetFMUstate)
-    LOAD(fmi2SetFMUstateTYPE, fmi2SetFMUstate)
-    LOAD(fmi2FreeFMUstateTYPE, fmi2FreeFMUstate)
-    LOAD(fmi2SerializedFMUstateSizeTYPE, fmi2SerializedFMUstateSize)
-    LOAD(fmi2SerializeFMUstateTYPE, fmi2SerializeFMUstate)
-    LOAD(fmi2DeSerializeFMUstateTYPE, fmi2DeSerializeFMUstate)
+    void *lib = open_binary(argv[1], 2);
+    FMI2_COSIMULATION(LOAD_FMI2)
+    FMI2_FMU_STATE(LOAD_FMI2)
+    LOAD_FMI2(Reset)
+    LOAD_FMI2(SetInteger)
 
     const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     const fmi2ValueReference vr_x[12] = {vr_r,     vr_r + 1, vr_r + 2, vr_r + 3, vr_r + 4,  vr_r + 5,
@@ -78,19 +61,7 @@ int main(int argc, char **argv) {
             for (int j = 0; j < 12; j++)
                 if (!isfinite(thrust[j]) || thrust[j] < 0.0) return 1;
             if (n == steps / 2) {
-                fmi2FMUstate s = NULL, s2 = NULL;
-                size_t size = 0;
-                CHECK(fmi2GetFMUstate(c, &s));
-                CHECK(fmi2SerializedFMUstateSize(c, s, &size));
-                fmi2Byte *blob = malloc(size);
-                if (!blob) return 1;
-                CHECK(fmi2SerializeFMUstate(c, s, blob, size));
-                CHECK(fmi2DeSerializeFMUstate(c, blob, size, &s2));
-                CHECK(fmi2DeSerializeFMUstate(c, blob, size, &s2));   /* into the existing state */
-                CHECK(fmi2SetFMUstate(c, s2));
-                free(blob);
-                CHECK(fmi2FreeFMUstate(c, &s));
-                CHECK(fmi2FreeFMUstate(c, &s2));
+                STATE_ROUND_TRIP(c, 1);                                /* deserialized into the existing state too */
                 const double nan_input = NAN;
                 if (fmi2SetReal(c, vr_x, 1, &nan_input) != fmi2Error) return 1;
             }

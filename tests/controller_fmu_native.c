@@ -11,56 +11,16 @@
  * exit status 0 when every call returned fmi2OK, 3 when the binary does not load; it ends by
  * returning from main (a normal exit()).
  */
-#include <dlfcn.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-
-#include "fmi2Functions.h"
-
-static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
-                   fmi2String message, ...) {
-    (void)env;
-    (void)category;
-    fprintf(stderr, "[%s status %d] %s\n", name, (int)status, message);
-}
-
-#define LOAD(T, name)                                                   \
-    T *name;                                                            \
-    {                                                                   \
-        void *s_ = dlsym(lib, #name);                                   \
-        if (!s_) {                                                      \
-            fprintf(stderr, "missing symbol %s\n", #name);             \
-            return 2;                                                   \
-        }                                                               \
-        memcpy(&name, &s_, sizeof(name));                               \
-    }
-#define CHECK(call)                                                     \
-    do {                                                                \
-        if ((call) != fmi2OK) {                                         \
-            fprintf(stderr, "failed: %s\n", #call);                     \
-            return 1;                                                   \
-        }                                                               \
-    } while (0)
+#include "fmi2_host.h"
 
 int main(int argc, char **argv) {
     if (argc < 6) {
         fprintf(stderr, "usage: %s BINARY RESOURCES_URI GUID STEPS VR...\n", argv[0]);
         return 2;
     }
-    void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen failed: %s\n", dlerror());
-        return 3;
-    }
-    LOAD(fmi2InstantiateTYPE, fmi2Instantiate)
-    LOAD(fmi2SetupExperimentTYPE, fmi2SetupExperiment)
-    LOAD(fmi2EnterInitializationModeTYPE, fmi2EnterInitializationMode)
-    LOAD(fmi2ExitInitializationModeTYPE, fmi2ExitInitializationMode)
-    LOAD(fmi2DoStepTYPE, fmi2DoStep)
-    LOAD(fmi2GetRealTYPE, fmi2GetReal)
-    LOAD(fmi2TerminateTYPE, fmi2Terminate)
-    LOAD(fmi2FreeInstanceTYPE, fmi2FreeInstance)
+    log_all = 1;
+    void *lib = open_binary(argv[1], 3);
+    FMI2_COSIMULATION(LOAD_FMI2)
 
     fmi2CallbackFunctions cb = {logger, calloc, free, NULL, NULL};
     fmi2Component c = fmi2Instantiate("native", fmi2CoSimulation, argv[3], argv[2], &cb, fmi2False, fmi2True);

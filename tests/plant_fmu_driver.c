@@ -25,32 +25,15 @@ int main(int argc, char **argv) {
     const fmi2ValueReference vr_h = (fmi2ValueReference)atoi(argv[6]);
     const int steps = atoi(argv[7]);
     const fmi2ValueReference vr_fail = (fmi2ValueReference)atoi(argv[8]);
-    void *lib = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen: %s\n", dlerror());
-        return 2;
-    }
-    LOAD(fmi2InstantiateTYPE, fmi2Instantiate)
-    LOAD(fmi2FreeInstanceTYPE, fmi2FreeInstance)
-    LOAD(fmi2SetupExperimentTYPE, fmi2SetupExperiment)
-    LOAD(fmi2EnterInitializationModeTYPE, fmi2EnterInitializationMode)
-    LOAD(fmi2ExitInitializationModeTYPE, fmi2ExitInitializationMode)
-    LOAD(fmi2TerminateTYPE, fmi2Terminate)
-    LOAD(fmi2SetRealTYPE, fmi2SetReal)
-    LOAD(fmi2GetRealTYPE, fmi2GetReal)
-    LOAD(fmi2DoStepTYPE, fmi2DoStep)
-    LOAD(fmi2GetFMUstateTYPE, fmi2GetFMUstate)
-    LOAD(fmi2SetFMUstateTYPE, fmi2SetFMUstate)
-    LOAD(fmi2FreeFMUstateTYPE, fmi2FreeFMUstate)
-    LOAD(fmi2SerializedFMUstateSizeTYPE, fmi2SerializedFMUstateSize)
-    LOAD(fmi2SerializeFMUstateTYPE, fmi2SerializeFMUstate)
-    LOAD(fmi2DeSerializeFMUstateTYPE, fmi2DeSerializeFMUstate)
-    LOAD(fmi2NewDiscreteStatesTYPE, fmi2NewDiscreteStates)
-    LOAD(fmi2EnterContinuousTimeModeTYPE, fmi2EnterContinuousTimeMode)
-    LOAD(fmi2SetTimeTYPE, fmi2SetTime)
-    LOAD(fmi2GetContinuousStatesTYPE, fmi2GetContinuousStates)
-    LOAD(fmi2SetContinuousStatesTYPE, fmi2SetContinuousStates)
-    LOAD(fmi2GetDerivativesTYPE, fmi2GetDerivatives)
+    void *lib = open_binary(argv[1], 2);
+    FMI2_COSIMULATION(LOAD_FMI2)
+    FMI2_FMU_STATE(LOAD_FMI2)
+    LOAD_FMI2(NewDiscreteStates)
+    LOAD_FMI2(EnterContinuousTimeMode)
+    LOAD_FMI2(SetTime)
+    LOAD_FMI2(GetContinuousStates)
+    LOAD_FMI2(SetContinuousStates)
+    LOAD_FMI2(GetDerivatives)
 
     const fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
     for (int loop = 0; loop < 2; loop++) {
@@ -72,17 +55,7 @@ int main(int argc, char **argv) {
             t = (n + 1) * h;
             CHECK(fmi2GetReal(c, vr_rs, 3, r));
             if (n == steps / 2) {
-                fmi2FMUstate s = NULL, s2 = NULL;
-                size_t size = 0;
-                CHECK(fmi2GetFMUstate(c, &s));
-                CHECK(fmi2SerializedFMUstateSize(c, s, &size));
-                fmi2Byte *blob = malloc(size);
-                CHECK(fmi2SerializeFMUstate(c, s, blob, size));
-                CHECK(fmi2DeSerializeFMUstate(c, blob, size, &s2));
-                CHECK(fmi2SetFMUstate(c, s2));
-                free(blob);
-                CHECK(fmi2FreeFMUstate(c, &s));
-                CHECK(fmi2FreeFMUstate(c, &s2));
+                STATE_ROUND_TRIP(c, 0);
                 const double bad = NAN;
                 if (fmi2SetReal(c, &vr_thrust, 1, &bad) != fmi2Error) return 1;
             }
