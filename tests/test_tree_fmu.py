@@ -232,6 +232,8 @@ def test_names_become_fmi_identifiers_and_clashes_are_refused():
     frames = (dataclasses.replace(robot.frames[0], name="momentum"),)
     with pytest.raises(TreeBuildError, match="frame 'momentum' would name variables momentum"):
         tree_spec(dataclasses.replace(robot, frames=frames), Actuators())
+    with pytest.raises(TreeBuildError, match="no moving joint"):
+        tree_spec(dataclasses.replace(robot, links=robot.links[:1], joints=(), frames=()), Actuators())
 
 
 def test_actuators_file_round_trip_and_errors(tmp_path):

@@ -250,11 +250,15 @@ def tree_spec(robot, actuators):
     Raises
     ------
     TreeBuildError
-        When the robot's names clash (:func:`element_names`).
+        When the robot has no moving joint or its names clash (:func:`element_names`).
     """
     from satfmu.plant.parameters import Disturbance
 
     from .generate import PlantSpec
+
+    if not robot.joints:
+        raise TreeBuildError(f"robot {robot.name!r}: no moving joint; the tree plant is for robots with joints "
+                             "(a lone rigid body has no joint to drive)")
 
     zero = np.zeros(3)
     source = TreeSource(robot, tuple(actuators.thrusters), tuple(actuators.wheels), Disturbance(1.0, zero, zero, zero, zero))
