@@ -21,6 +21,7 @@ import numpy as np
 from ..fmu_src import CORE_DIR, build_dir
 from .cdynamics import SatBase, compile_core_library, open_core_library
 from .parameters import ParameterError
+from .kinematics import Pose
 from .robot import Robot
 
 #: the tree core and the model it runs on; a plant FMU on the tree core compiles these
@@ -382,7 +383,7 @@ class TreeDynamics:
         self._lib.st_center_of_mass(self._m, self._d, self._b, A(self._q.ctypes.data), A(self._p3.ctypes.data))
         return self._p3.copy()
 
-    def frame_pose(self, r, R, q, name: str) -> tuple[np.ndarray, np.ndarray]:
+    def frame_pose(self, r, R, q, name: str) -> Pose:
         """The inertial pose of a link frame or a named frame.
 
         Parameters
@@ -396,8 +397,9 @@ class TreeDynamics:
 
         Returns
         -------
-        tuple of numpy.ndarray
-            (p, R): origin and rotation (frame to inertial).
+        Pose
+            The frame's rotation R (frame to inertial) and origin p, as :func:`satfmu.plant.robot.frame_pose`
+            gives them; unpacks as ``R, p``.
 
         Raises
         ------
@@ -411,4 +413,4 @@ class TreeDynamics:
         A = ctypes.c_void_p
         self._lib.st_frame_pose(self._m, self._d, self._b, A(self._q.ctypes.data), index,
                                 A(self._p3.ctypes.data), A(self._R9.ctypes.data))
-        return self._p3.copy(), self._R9.copy()
+        return Pose(self._R9.reshape(3, 3).copy(), self._p3.copy())

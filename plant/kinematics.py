@@ -88,6 +88,10 @@ class Pose:
     R: np.ndarray
     p: np.ndarray
 
+    def __iter__(self):
+        """Unpacks as ``R, p = pose`` (the order of the fields, and of every pose function here)."""
+        return iter((self.R, self.p))
+
 
 def arm_a_tip(model: CombinedSystem, r_base, R_base, q) -> Pose:
     """Frame {7} of Arm-a: the capture point, z7 = approach axis."""

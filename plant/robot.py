@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .kinematics import dh_transform
+from .kinematics import Pose, dh_transform
 from .model import N_ARM_A, build_model
 from .parameters import ParameterError, Parameters, _check_inertia
 from .rotations import quat_to_matrix, rot_z
@@ -316,7 +316,7 @@ def link_poses(robot: Robot, r: np.ndarray, R: np.ndarray, q: np.ndarray) -> tup
     return Rs, ps
 
 
-def frame_pose(robot: Robot, r: np.ndarray, R: np.ndarray, q: np.ndarray, name: str) -> tuple[np.ndarray, np.ndarray]:
+def frame_pose(robot: Robot, r: np.ndarray, R: np.ndarray, q: np.ndarray, name: str) -> Pose:
     """The inertial pose of a link or a named frame at joint coordinates q.
 
     Parameters
@@ -332,8 +332,8 @@ def frame_pose(robot: Robot, r: np.ndarray, R: np.ndarray, q: np.ndarray, name: 
 
     Returns
     -------
-    tuple of numpy.ndarray
-        (R, p) of the frame in the inertial frame.
+    Pose
+        The frame's rotation R (frame to inertial) and origin p (inertial); unpacks as ``R, p``.
 
     Raises
     ------
@@ -343,10 +343,10 @@ def frame_pose(robot: Robot, r: np.ndarray, R: np.ndarray, q: np.ndarray, name: 
     Rs, ps = link_poses(robot, r, R, q)
     for i, link in enumerate(robot.links):
         if link.name == name:
-            return Rs[i], ps[i]
+            return Pose(Rs[i], ps[i])
     for frame in robot.frames:
         if frame.name == name:
-            return Rs[frame.link] @ frame.R, ps[frame.link] + Rs[frame.link] @ frame.p
+            return Pose(Rs[frame.link] @ frame.R, ps[frame.link] + Rs[frame.link] @ frame.p)
     raise RobotError(f"robot {robot.name!r}: no link or frame named {name!r}")
 
 

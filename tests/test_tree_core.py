@@ -64,7 +64,7 @@ def test_reference_robot_equals_satdyn(reference):
         assert close(P, P_ref) and close(L, L_ref)
         assert close(tree.center_of_mass(s["r"], s["R"], s["q"]), core.center_of_mass(s["r"], s["R"], s["q"]))
         target = core.target_pose(s["r"], s["R"], s["q"])
-        p, R = tree.frame_pose(s["r"], s["R"], s["q"], "target")
+        R, p = tree.frame_pose(s["r"], s["R"], s["q"], "target")
         assert close(p, target.p) and close(R, target.R)
 
 
@@ -157,7 +157,7 @@ def test_frame_poses_equal_python_reference(tree):
     s = random_state(rng, dyn.n_q)
     for name in [link.name for link in robot.links] + ["tool"]:
         R_ref, p_ref = frame_pose(robot, s["r"], s["R"], s["q"], name)
-        p, R = dyn.frame_pose(s["r"], s["R"], s["q"], name)
+        R, p = dyn.frame_pose(s["r"], s["R"], s["q"], name)
         assert close(p, p_ref) and close(R, R_ref), name
     with pytest.raises(KeyError):
         dyn.frame_pose(s["r"], s["R"], s["q"], "nowhere")

@@ -297,7 +297,7 @@ def test_frame_poses(references, robots, trees, name):
         for frame in names:
             R_pin, p_pin = pin_pose(ref, s, o, robot, frame)
             R_py, p_py = frame_pose(robot, s["r"], s["R"], s["q"], frame)
-            p_c, R_c = tree.frame_pose(s["r"], s["R"], s["q"], frame)
+            R_c, p_c = tree.frame_pose(s["r"], s["R"], s["q"], frame)
             for R, p in ((R_py, p_py), (R_c, p_c)):
                 np.testing.assert_allclose(R, R_pin, rtol=0, atol=1e-12, err_msg=frame)
                 np.testing.assert_allclose(p, p_pin, rtol=0, atol=1e-12, err_msg=frame)
