@@ -21,8 +21,8 @@ import numpy as np
 
 from ..errors import AnalysisError
 from .channels import gain_matrices, pd_gain_matrix
-from .plant_fmu import POSE_OUTPUTS, RATE_OUTPUTS, WRENCH_INPUTS, initial_operating_point, simulate, \
-    thrust_inputs, wheel_inputs
+from .plant_fmu import POSE_OUTPUTS, RATE_OUTPUTS, WRENCH_INPUTS, actuator_inputs, initial_operating_point, \
+    simulate
 from satfmu.controller.allocation import Allocator
 from satfmu.controller.laws import control_wrench
 from satfmu.plant.parameters import Parameters
@@ -80,7 +80,7 @@ def settle(params: Parameters, path: str | Path, d: np.ndarray, duration: float 
     desired = np.concatenate([params.base.initial_position, params.base.initial_euler_xyz, np.zeros(6)])
     thrust, wheel = np.zeros(len(params.thrusters)), np.zeros(len(params.wheels))
     no_ff, wrench = np.zeros(6), np.zeros(6)
-    t_names, w_names = thrust_inputs(params), wheel_inputs(params)
+    t_names, w_names = actuator_inputs(params)
     dist = dict(zip(WRENCH_INPUTS, np.asarray(d, dtype=float)))
 
     def drive(t, y):

@@ -44,36 +44,21 @@ QUATERNION = names("base.quat", 4)
 WHEEL_STATES = names("wheel.speed", 4)
 
 
-def thrust_inputs(params: Parameters) -> list[str]:
-    """The plant FMU's thruster input names, ``thruster.F[1]`` ... ``thruster.F[n]``.
+def actuator_inputs(params: Parameters) -> tuple[list[str], list[str]]:
+    """The plant FMU's actuator input names: the thrusts ``thruster.F[1]`` ... ``thruster.F[n]`` and the
+    reaction-wheel torques ``wheel.tau[1]`` ... ``wheel.tau[m]``.
 
     Parameters
     ----------
     params : Parameters
-        The parameter set; its thrusters give the count.
+        The parameter set; its thrusters and wheels give the counts.
 
     Returns
     -------
-    list of str
-        One input name per thruster, in the plant's order.
+    tuple of (list of str, list of str)
+        One input name per thruster and one per wheel, in the plant's order.
     """
-    return names("thruster.F", len(params.thrusters))
-
-
-def wheel_inputs(params: Parameters) -> list[str]:
-    """The plant FMU's reaction-wheel torque input names, ``wheel.tau[1]`` ... ``wheel.tau[n]``.
-
-    Parameters
-    ----------
-    params : Parameters
-        The parameter set; its wheels give the count.
-
-    Returns
-    -------
-    list of str
-        One input name per wheel, in the plant's order.
-    """
-    return names("wheel.tau", len(params.wheels))
+    return names("thruster.F", len(params.thrusters)), names("wheel.tau", len(params.wheels))
 
 
 def fmu_path(fmi_version: int = 2, directory: str | Path | None = None) -> Path:
@@ -145,8 +130,9 @@ class OperatingPoint:
         """Every input of the plant at this point (thrusters at the bias, or off)."""
         thrust = self.thrust_bias(params) if biased else np.zeros(len(params.thrusters))
         out = self.joint_inputs()
-        out.update(dict(zip(thrust_inputs(params), thrust)))
-        out.update(dict.fromkeys(wheel_inputs(params), 0.0))
+        thrusts, torques = actuator_inputs(params)
+        out.update(dict(zip(thrusts, thrust)))
+        out.update(dict.fromkeys(torques, 0.0))
         out.update(dict.fromkeys(WRENCH_INPUTS, 0.0))
         return out
 
@@ -243,7 +229,8 @@ def linearize_plant(params: Parameters, op: OperatingPoint, path: str | Path, me
     LinearModel
         With the operating point's description in ``notes["operating_point"]``.
     """
-    inputs = WRENCH_INPUTS + thrust_inputs(params) + wheel_inputs(params)
+    thrusts, torques = actuator_inputs(params)
+    inputs = WRENCH_INPUTS + thrusts + torques
     lin = linearize(path, inputs, POSE_OUTPUTS + RATE_OUTPUTS, start_values=op.start_values(params, True),
                     operating_inputs=op.inputs(params, True), time=op.time, method=method)
     lin.notes["operating_point"] = op.describe(params)
