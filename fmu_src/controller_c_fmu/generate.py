@@ -30,6 +30,7 @@ import numpy as np
 from ...errors import BuildError
 from ...controller import ccontroller
 from ...controller.settings import ControllerSettings
+from ...docstrings import parameters_from
 from .. import fmu_generate as fg
 from ..controller_fmu.variables import UNITS, VARIABILITY, VARIABLES, input_starts
 
@@ -204,16 +205,19 @@ def instantiation_token(params, salt: bytes = b"") -> str:
     return fg.instantiation_token(salt, [MODEL_NAME, DESCRIPTION, *rows, robot])
 
 
+#: the arguments of the generators, described once
+GENERATOR_ARGUMENTS = {
+    "params": ("Parameters", "The parameter set the FMU is built for."),
+    "source_files": ("list of str", "The C files the SourceFiles elements list."),
+    "salt": ("bytes", "The hash of the C sources the instantiation token starts from."),
+}
+_generator = parameters_from(GENERATOR_ARGUMENTS)
+
+
+@_generator
 def c_header(params, salt: bytes = b"") -> str:
     """The C header ``variables.h`` of the native controller (BaseControllerC) FMU: value
     references, the variable table and start values, the instantiation token.
-
-    Parameters
-    ----------
-    params : Parameters
-        The parameter set the FMU is built for.
-    salt : bytes
-        The hash of the C sources the instantiation token starts from.
 
     Returns
     -------
@@ -261,17 +265,9 @@ def _model(params, salt: bytes) -> fg.Model:
                     step_size=params.controller.control_period, model_exchange=False)
 
 
+@_generator
 def model_description_fmi2(params, source_files: list[str], salt: bytes = b"") -> str:
     """The FMI 2.0 modelDescription.xml of the native controller (BaseControllerC) FMU.
-
-    Parameters
-    ----------
-    params : Parameters
-        The parameter set the FMU is built for.
-    source_files : list of str
-        The C files the SourceFiles elements list.
-    salt : bytes
-        The hash of the C sources the instantiation token starts from.
 
     Returns
     -------
@@ -281,15 +277,9 @@ def model_description_fmi2(params, source_files: list[str], salt: bytes = b"") -
     return fg.model_description_fmi2(_model(params, salt), variables(params), source_files)
 
 
+@_generator
 def model_description_fmi3(params, salt: bytes = b"") -> str:
     """The FMI 3.0 modelDescription.xml of the native controller (BaseControllerC) FMU.
-
-    Parameters
-    ----------
-    params : Parameters
-        The parameter set the FMU is built for.
-    salt : bytes
-        The hash of the C sources the instantiation token starts from.
 
     Returns
     -------
