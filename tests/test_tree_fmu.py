@@ -47,8 +47,17 @@ def fmus(tmp_path_factory):
                             Actuators()),
         "reference": (load_urdf(tmp / "reference.urdf"), load_actuators(tmp / "reference_actuators.json")),
     }
+    from satfmu.cli import main
+
+    def through_the_command_line():   # serial7 as `satfmu build --urdf` builds it
+        assert main(["build", "--urdf", str(ROBOTS / "serial7.urdf"), "--default-mode", "torque",
+                     "--out", str(tmp / "serial7")]) == 0
+        return [(tmp / "serial7" / name, True) for name in ("serial7.fmu", "serial7_fmi3.fmu")]
+
     with ThreadPoolExecutor(max_workers=2) as pool:
-        jobs = {name: pool.submit(build_tree, robot, act, tmp / name) for name, (robot, act) in robots.items()}
+        jobs = {name: pool.submit(build_tree, robot, act, tmp / name) for name, (robot, act) in robots.items()
+                if name != "serial7"}
+        jobs["serial7"] = pool.submit(through_the_command_line)
         return {name: (robots[name][0], {v: path for v, (path, _) in zip((2, 3), job.result())})
                 for name, job in jobs.items()}
 
@@ -147,6 +156,26 @@ def test_model_exchange_derivatives_are_the_tree_cores(fmus, robot, version):
         if torque[c]:
             assert dx[f"der({p}.q)"] == x[f"{p}.qd"]
             np.testing.assert_allclose(dx[f"der({p}.qd)"], qdd[c], rtol=1e-12, atol=1e-14 * np.abs(qdd).max())
+    plant.free()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmu_state_restores_the_torque_joints(fmus, version):
+    """A serialized FMU state taken mid-run (torque joints and wheel as states) brings the run back exactly."""
+    r, paths = fmus["branched"]
+    plant = Plant(paths[version], start=joint_start(r, 6) | {"wheel.tau[1]": 0.1})
+    outputs = BASE + [f"{p}.q" for p in element_names(r)[0]] + names("wheel.speed", 1)
+    for _ in range(3):
+        plant.step(H)
+    state = plant.get_state()
+    saved = plant.deserialize(plant.serialize(state))
+    first = [plant.step(H) or plant.get(outputs) for _ in range(3)]
+    plant.set_state(saved)
+    plant.time -= 3 * H
+    again = [plant.step(H) or plant.get(outputs) for _ in range(3)]
+    np.testing.assert_array_equal(np.array(again), np.array(first))
+    plant.free_state(state)
+    plant.free_state(saved)
     plant.free()
 
 
