@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..docstrings import parameters_from
+
 #: the control laws' ids: the values of the controller FMUs' ``method`` parameter (the enum of
 #: fmu_src/core/satctl.h has the same numbers; tests/test_controller_settings.py holds them equal)
 FF_PD = 1
@@ -39,6 +41,11 @@ BACKSTEPPING = 3
 METHODS = {FF_PD: "FF+PD", PD: "PD", BACKSTEPPING: "Backstepping"}
 #: method id -> its name on the command line and in the study's case names (ssp/cases.py)
 METHOD_NAMES = {FF_PD: "ffpd", PD: "pd", BACKSTEPPING: "backstepping"}
+
+
+#: the base's mass properties, the first arguments of the gain functions
+_base_inertia = parameters_from({"m_b": ("float", "The base's mass (kg)."),
+                                 "J_b": ("ndarray", "(3, 3) the base's inertia (kg m^2).")})
 
 
 @dataclass(frozen=True)
@@ -56,16 +63,13 @@ class Gains:
         return G
 
 
+@_base_inertia
 def pd_gains(m_b: float, J_b: np.ndarray, kp_bar_p: float, kd_bar_p: float,
              kp_bar_o: float, kd_bar_o: float) -> Gains:
     """Kp = m_b kp_bar (position) and kp_bar J_b (attitude); the same for Kd (docs/reference-model.md §8.2).
 
     Parameters
     ----------
-    m_b : float
-        The base's mass (kg).
-    J_b : ndarray
-        (3, 3) the base's inertia (kg m^2).
     kp_bar_p, kd_bar_p : float
         The normalised position gains (1/s^2, 1/s).
     kp_bar_o, kd_bar_o : float
@@ -81,16 +85,13 @@ def pd_gains(m_b: float, J_b: np.ndarray, kp_bar_p: float, kd_bar_p: float,
     return Gains(m_b * kp_bar_p * E, m_b * kd_bar_p * E, kp_bar_o * J_b, kd_bar_o * J_b)
 
 
+@_base_inertia
 def backstepping_gains(m_b: float, J_b: np.ndarray, c1_p: float, c2_p: float,
                        c1_o: float, c2_o: float) -> Gains:
     """u = -M[(1 + c1 c2) e + (c1 + c2) de], M = m_b I3 or J_b (docs/reference-model.md §8.5).
 
     Parameters
     ----------
-    m_b : float
-        The base's mass (kg).
-    J_b : ndarray
-        (3, 3) the base's inertia (kg m^2).
     c1_p, c2_p : float
         The position channels' backstepping gains.
     c1_o, c2_o : float
@@ -99,12 +100,10 @@ def backstepping_gains(m_b: float, J_b: np.ndarray, c1_p: float, c2_p: float,
     Returns
     -------
     Gains
-        The equivalent linear gains on e and de.
+        The equivalent linear gains on e and de: :func:`pd_gains` with kp_bar = 1 + c1 c2 and
+        kd_bar = c1 + c2 per channel.
     """
-    E = np.eye(3)
-    J_b = np.asarray(J_b, dtype=float)
-    return Gains(m_b * (1.0 + c1_p * c2_p) * E, m_b * (c1_p + c2_p) * E,
-                 (1.0 + c1_o * c2_o) * J_b, (c1_o + c2_o) * J_b)
+    return pd_gains(m_b, J_b, 1.0 + c1_p * c2_p, c1_p + c2_p, 1.0 + c1_o * c2_o, c1_o + c2_o)
 
 
 def saturate(v: np.ndarray, lower: np.ndarray, upper: np.ndarray, out: np.ndarray) -> np.ndarray:

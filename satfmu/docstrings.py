@@ -4,7 +4,9 @@ A module whose functions take the same arguments (the pose functions' ``model, r
 the figures' ``result, path, title``) describes each argument once in a table, name -> (type,
 description), and decorates the functions with ``parameters_from(TABLE)``: each gets the
 Parameters section of the arguments it takes, in its signature's order, before its Returns
-section, so that ``help()`` and the API documentation read as if it were written out.
+section, so that ``help()`` and the API documentation read as if it were written out. A function
+whose first arguments are shared and the rest its own documents the rest in its own Parameters
+section; the shared entries are written at its top.
 """
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ import re
 from collections.abc import Callable, Mapping
 
 _RETURNS = re.compile(r"^([ \t]*)Returns$", re.M)
+_PARAMETERS = re.compile(r"^([ \t]*)Parameters\n[ \t]*-+\n", re.M)
 
 
 def _indent(doc: str) -> str:
@@ -52,8 +55,9 @@ def parameters_from(table: Mapping[str, tuple[str, str]], returns: tuple[str, st
         Parameters
         ----------
         fn : callable
-            A function whose arguments the table describes, every one; its docstring has no
-            Parameters section, and a Returns section unless the decorator writes it.
+            A function whose first arguments the table describes; its docstring has a Returns section
+            unless the decorator writes it, and a Parameters section of its other arguments when it
+            takes any.
 
         Returns
         -------
@@ -61,18 +65,24 @@ def parameters_from(table: Mapping[str, tuple[str, str]], returns: tuple[str, st
             ``fn``, its docstring completed (left alone when docstrings are stripped, ``python -OO``).
         """
         names = list(inspect.signature(fn).parameters)
-        missing = [n for n in names if n not in table]
-        if missing:
-            raise TypeError(f"parameters_from: the table describes no {missing} of {fn.__qualname__}")
+        shared = [n for n in names if n in table]
+        if shared != names[:len(shared)] or not shared:
+            raise TypeError(f"parameters_from: {fn.__qualname__}'s first arguments are not the table's")
         if not fn.__doc__:
             return fn
         indent = _indent(fn.__doc__)
-        params = _section(indent, "Parameters", [(n, *table[n]) for n in names])
+        params = _section(indent, "Parameters", [(n, *table[n]) for n in shared])
+        own = _PARAMETERS.search(fn.__doc__)
+        if own is not None:        # the shared entries at the top of the function's own section
+            fn.__doc__ = fn.__doc__[:own.start()] + params + fn.__doc__[own.end():]
+        elif shared != names:
+            raise TypeError(f"parameters_from: the docstring of {fn.__qualname__} describes none of {names[len(shared):]}")
         if returns is not None:
-            fn.__doc__ = f"{fn.__doc__.rstrip()}\n\n{params}\n{_section(indent, 'Returns', [(None, *returns)])}{indent}"
-            return fn
-        fn.__doc__, count = _RETURNS.subn(lambda m: f"{params}\n{m.group(0)}", fn.__doc__, count=1)
-        if not count:
-            raise TypeError(f"parameters_from: the docstring of {fn.__qualname__} has no Returns section")
+            body = fn.__doc__.rstrip() + ("\n\n" if own is not None else f"\n\n{params}\n")
+            fn.__doc__ = f"{body}{_section(indent, 'Returns', [(None, *returns)])}{indent}"
+        elif own is None:
+            fn.__doc__, count = _RETURNS.subn(lambda m: f"{params}\n{m.group(0)}", fn.__doc__, count=1)
+            if not count:
+                raise TypeError(f"parameters_from: the docstring of {fn.__qualname__} has no Returns section")
         return fn
     return decorate
