@@ -21,8 +21,8 @@ import numpy as np
 
 from ..errors import AnalysisError
 from .channels import gain_matrices, pd_gain_matrix
-from .plant_fmu import POSE_OUTPUTS, RATE_OUTPUTS, WRENCH_INPUTS, actuator_inputs, initial_operating_point, \
-    simulate
+from .plant_fmu import POSE_OUTPUTS, RATE_OUTPUTS, WRENCH_INPUTS, actuator_inputs, fmu_check, \
+    initial_operating_point, simulate
 from satfmu.controller.allocation import Allocator
 from satfmu.controller.laws import control_wrench
 from satfmu.plant.parameters import Parameters
@@ -99,6 +99,7 @@ def settle(params: Parameters, path: str | Path, d: np.ndarray, duration: float 
 SETTLE_RTOL = 1e-4
 
 
+@fmu_check
 def error_bound_check(params: Parameters, path: str | Path, d: np.ndarray | None = None,
                       duration: float = 90.0, average: float = 1.0) -> dict:
     """Eq. 44 against the error the co-simulation settles to (mean over the last `average` seconds).
@@ -109,10 +110,6 @@ def error_bound_check(params: Parameters, path: str | Path, d: np.ndarray | None
 
     Parameters
     ----------
-    params : Parameters
-        The parameter set.
-    path : str or Path
-        The plant FMU (Co-Simulation).
     d : array_like, optional
         The disturbance wrench [F; T]; default :func:`constant_disturbance`.
     duration : float, optional

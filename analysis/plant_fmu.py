@@ -27,6 +27,7 @@ import numpy as np
 from ..errors import AnalysisError
 from .channels import BasePlant
 from .fmu_io import Instance
+from ..docstrings import parameters_from
 from .linearize import LinearModel, linearize, reduce_states
 from satfmu.plant.model import N_ARM_A
 from satfmu.plant.parameters import Parameters
@@ -42,6 +43,12 @@ POSE_OUTPUTS = names("base.r", 3) + names("base.euler", 3)
 RATE_OUTPUTS = names("base.v", 3) + names("base.w", 3)
 QUATERNION = names("base.quat", 4)
 WHEEL_STATES = names("wheel.speed", 4)
+
+
+#: the first arguments of the checks that run the plant FMU, described once
+FMU_CHECK_ARGUMENTS = {"params": ("Parameters", "The parameter set."),
+                       "path": ("str or Path", "The plant FMU (Co-Simulation).")}
+fmu_check = parameters_from(FMU_CHECK_ARGUMENTS)
 
 
 def actuator_inputs(params: Parameters) -> tuple[list[str], list[str]]:
@@ -342,6 +349,7 @@ def zoh_discretise(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, 
     return E[:n, :n], E[:n, n:]
 
 
+@fmu_check
 def pulse_check(params: Parameters, path: str | Path, lin: LinearModel, thrusters=(1, 5, 9),
                 amplitude: float = 1.0, start: float = 1.0, width: float = 0.5, duration: float = 20.0,
                 step: float | None = None) -> dict:
@@ -357,10 +365,6 @@ def pulse_check(params: Parameters, path: str | Path, lin: LinearModel, thruster
 
     Parameters
     ----------
-    params : Parameters
-        The parameter set.
-    path : str or Path
-        The plant FMU (Co-Simulation).
     lin : LinearModel
         The plant's linear model whose thruster columns are compared.
     thrusters : sequence of int, optional
