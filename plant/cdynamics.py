@@ -46,7 +46,7 @@ DYNAMICS_HEADERS = (CORE_DIR / "satdyn.h", CORE_DIR / "spatial.h", CORE_DIR / "c
 #: the dynamics core and the controller numerics on it (satctl), one shared library; the native
 #: controller FMU compiles these, the pythonfmu controller FMU bundles them
 CORE_SOURCES = (*DYNAMICS_SOURCES, CORE_DIR / "satctl.c")
-CORE_HEADERS = (*DYNAMICS_HEADERS, CORE_DIR / "satctl.h")
+CORE_HEADERS = (*DYNAMICS_HEADERS, CORE_DIR / "satctl.h", CORE_DIR / "ctl_law.h")
 LIBRARY_NAME = "libsatdyn.so"
 
 

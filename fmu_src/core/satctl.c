@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "core_msg.h"
+#include "ctl_law.h"
 #include "spatial.h"
 
 /* inverse kinematics (controller/ik.py): convergence on the task residual (m, rad) and the
@@ -183,25 +184,7 @@ SATCTL_API void satctl_rotation_error(const double R_actual[9], const double R_d
  * Quintic (Eq. 16-17)
  * ====================================================================== */
 
-SATCTL_API void satctl_quintic(double tau, double s[3])
-{
-    if (tau <= 0.0) {
-        s[0] = s[1] = s[2] = 0.0;
-        return;
-    }
-    if (tau >= 1.0) {
-        s[0] = 1.0;
-        s[1] = s[2] = 0.0;
-        return;
-    }
-    /* (1 - tau)^2 by pow, as Python's `** 2` (glibc's pow is not always x * x, and the compiler
-     * would turn pow(x, 2.0) with a literal 2.0 into x * x) */
-    volatile double two = 2.0;
-    const double t2 = tau * tau;
-    s[0] = t2 * tau * (10.0 + tau * (-15.0 + 6.0 * tau));   /* Eq. 16 */
-    s[1] = 30.0 * t2 * pow(1.0 - tau, two);                /* Eq. 17 */
-    s[2] = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau);
-}
+SATCTL_API void satctl_quintic(double tau, double s[3]) { ctl_quintic(tau, s); }
 
 /* ======================================================================
  * Settings and model
@@ -878,15 +861,7 @@ SATCTL_API void satctl_feedforward(const satctl_model *model, satctl_data *data,
 SATCTL_API void satctl_law(const satctl_model *model, const double errors[12], const double ff_limited[6],
                            double u[6])
 {
-    /* u = -(G [e_p; e_o; de_p; de_o] + sat(ff)), laws.py control_wrench */
-    for (int i = 0; i < 6; ++i) {
-        double s = 0.0;
-        for (int j = 0; j < 6; ++j)
-            s += model->gain_e[i][j] * errors[j];
-        for (int j = 0; j < 6; ++j)
-            s += model->gain_de[i][j] * errors[6 + j];
-        u[i] = -(s + ff_limited[i]);
-    }
+    ctl_law(model->gain_e, model->gain_de, errors, ff_limited, u);   /* laws.py control_wrench */
 }
 
 SATCTL_API int satctl_failed_wheel(const satctl_model *model, const double wheel_ok[SATCTL_NWHEEL])
@@ -1289,11 +1264,7 @@ SATCTL_API int satctl_step(const satctl_model *model, satctl_data *data, const d
     if (st->method == SATCTL_FF_PD) {
         double ff[6];
         satctl_feedforward(model, data, &bc, accel, out->q, out->qd, out->qdd, ff);   /* Eq. 20 */
-        for (int i = 0; i < 6; ++i) {   /* Eq. 30: each component clipped (NaN passes, as numpy) */
-            const double lo = -model->ff_limit[i], hi = model->ff_limit[i];
-            const double v = ff[i] < lo ? lo : ff[i];
-            out->ff[i] = v > hi ? hi : v;
-        }
+        ctl_limit(ff, model->ff_limit, out->ff);   /* Eq. 30: each component clipped (NaN passes, as numpy) */
     } else {
         for (int i = 0; i < 6; ++i)
             out->ff[i] = 0.0;
