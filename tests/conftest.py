@@ -12,6 +12,14 @@ def plant_fmus(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def ssp(plant_fmus):
+    """The study's SSP package on the session's plant FMUs (tests/ssp_helpers.py transposition_package), built once."""
+    from ssp_helpers import transposition_package
+
+    return transposition_package(plant_fmus)
+
+
+@pytest.fixture(scope="session")
 def params():
     """The reference parameter set (plant/reference_model.json), loaded once."""
     from satfmu.plant import load_parameters

@@ -16,7 +16,6 @@ import pytest
 from satfmu.ssp import Master, load_case
 from satfmu.ssp.cases import STUDY_CASES
 
-from ssp_helpers import transposition_package
 
 pytestmark = pytest.mark.slow
 
@@ -29,11 +28,6 @@ SENSOR = {
     "controller.sensor.r_bias[2]": 5e-6, "controller.sensor.euler_bias[3]": -4e-6,
     "controller.sensor.delay": 2, "controller.sensor.seed": 20261216,
 }
-
-
-@pytest.fixture(scope="module")
-def ssp(plant_fmus):
-    return transposition_package(plant_fmus)
 
 
 def _runs(ssp, fmi: int, controller: str) -> dict:

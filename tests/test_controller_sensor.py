@@ -19,7 +19,6 @@ from satfmu.plant import newton_euler as ne
 from satfmu.plant.rotations import euler_xyz_to_matrix
 from satfmu.ssp import Master, load_case
 
-from ssp_helpers import transposition_package
 
 INPUTS = [f"base.{s}[{i}]" for s in ("r", "euler", "v", "w") for i in (1, 2, 3)]
 
@@ -175,11 +174,6 @@ def test_bad_sensor_and_model_error_settings_are_rejected(params, field, value, 
 
 
 # ------------------------------------------------------------------ the FMU
-
-@pytest.fixture(scope="module")
-def ssp(plant_fmus):
-    return transposition_package(plant_fmus)
-
 
 @pytest.fixture(scope="module")
 def controller_fmus(ssp):

@@ -20,7 +20,6 @@ from satfmu.ssp import run_case
 from satfmu.ssp.author import PARAMETER_SET
 from satfmu.ssp.ecos import EcosError, ecos_version, run_ecos
 
-from ssp_helpers import transposition_package
 
 try:
     ecos_version()
@@ -123,11 +122,6 @@ def test_an_fmu_error_stops_the_ecos_runner_with_the_fmus_message(plant_fmus, ve
 # --------------------------------------------------------------------------
 # the SSP package in Ecos's own loader
 # --------------------------------------------------------------------------
-
-@pytest.fixture(scope="module")
-def ssp(plant_fmus):
-    return transposition_package(plant_fmus)
-
 
 @pytest.fixture(scope="module")
 def ffpd_run(ssp):

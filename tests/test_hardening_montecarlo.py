@@ -17,14 +17,8 @@ import pytest
 from satfmu.analysis import montecarlo as mc
 from satfmu.analysis.montecarlo import Campaign, read_runs, run_campaign
 
-from ssp_helpers import transposition_package
 
 SATFMU = str(Path(sys.executable).with_name("satfmu"))
-
-
-@pytest.fixture(scope="module")
-def ssp(plant_fmus):
-    return transposition_package(plant_fmus)
 
 
 @pytest.fixture

@@ -23,15 +23,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ssp_helpers import transposition_package
 
 SATFMU = str(Path(sys.executable).with_name("satfmu"))
 LONG = "300"          # 30000 steps: a few seconds, long enough to be stopped in the loop
-
-
-@pytest.fixture(scope="module")
-def ssp(plant_fmus):
-    return transposition_package(plant_fmus)
 
 
 @pytest.fixture

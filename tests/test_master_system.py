@@ -16,18 +16,12 @@ from satfmu.plant import load_parameters
 from satfmu.ssp import Master, MasterError, load_case, read_csv, run_case
 
 from reference_data import load_snapshot
-from ssp_helpers import transposition_package
 
 METRIC_KEYS = ("base_pos_absmax_mm", "base_pos_extreme_mm", "base_att_absmax_deg", "base_att_extreme_deg",
                "target_pos_absmax_mm", "target_pos_extreme_mm", "target_att_absmax_deg", "target_att_extreme_deg",
                "peak_thrust_N", "peak_thrust_cmd_N", "thrust_saturation_share", "peak_wheel_torque_Nm",
                "peak_wheel_torque_cmd_Nm", "wheel_saturation_share", "thruster_impulse_Ns", "warnings",
                "wall_time_s", "step_s", "master", "fmi_version")
-
-
-@pytest.fixture(scope="module")
-def ssp(plant_fmus):
-    return transposition_package(plant_fmus)
 
 
 @pytest.fixture(scope="module")

@@ -18,7 +18,6 @@ import pytest
 from satfmu.analysis import montecarlo as mc
 from satfmu.analysis.montecarlo import Campaign, CampaignError, read_runs, run_campaign
 
-from ssp_helpers import transposition_package
 
 #: 6 draws x 2 controllers; with this seed index 1 (only) draws model.uncertainty = 1.5, which the
 #: controller FMU refuses (impossible: the fraction must be in (-1, 1)), and index 4 a delay of 2 periods
@@ -45,11 +44,6 @@ def reproducible(rows: list[dict]) -> list[list[str]]:
     """Rows sorted by (index, method), without the wall time and worker columns."""
     keep = [c for c in rows[0] if c not in mc.TAIL]
     return [[r[c] for c in keep] for r in sorted(rows, key=lambda r: (int(r["index"]), r["method"]))]
-
-
-@pytest.fixture(scope="module")
-def ssp(plant_fmus):
-    return transposition_package(plant_fmus)
 
 
 @pytest.fixture(scope="module")

@@ -21,15 +21,10 @@ from satfmu.ssp import run_case
 from satfmu.ssp.author import PARAMETER_SET
 from satfmu.ssp.overrides import ParameterFileError, parameter_values, read_parameter_file
 
-from ssp_helpers import transposition_package, with_parameter_value
+from ssp_helpers import with_parameter_value
 
 STOP = 2.0
 BASE = [f"plant.base.r[{i}]" for i in (1, 2, 3)] + [f"plant.base.euler[{i}]" for i in (1, 2, 3)]
-
-
-@pytest.fixture(scope="module")
-def ssp(plant_fmus):
-    return transposition_package(plant_fmus)
 
 
 def _trace(result) -> np.ndarray:

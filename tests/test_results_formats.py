@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 import scipy.io
 
-from ssp_helpers import transposition_package
 
 from satfmu.ssp import run_case
 from satfmu.ssp.cases import WHEEL_FAILURE_CASE
@@ -21,11 +20,6 @@ from satfmu.ssp.results import (FORMATS, Result, compute_metrics, extremes, matl
 DOCS = Path(__file__).resolve().parent.parent / "docs"
 THRUST = [f"controller.thruster.F[{i}]" for i in range(1, 13)]
 TORQUE = [f"controller.wheel.tau[{k}]" for k in range(1, 5)]
-
-
-@pytest.fixture(scope="module")
-def ssp(plant_fmus):
-    return transposition_package(plant_fmus)
 
 
 @pytest.fixture(scope="module")

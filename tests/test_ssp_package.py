@@ -16,12 +16,6 @@ from satfmu.ssp.author import build_ssp
 from satfmu.ssp.reader import NS
 from satfmu.ssp.schema import validate_ssp
 
-from ssp_helpers import transposition_package
-
-
-@pytest.fixture(scope="module")
-def ssp(plant_fmus):
-    return transposition_package(plant_fmus)
 
 
 @pytest.fixture(scope="module")
