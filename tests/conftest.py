@@ -1,14 +1,25 @@
 import pytest
 
 
+def built_fmus(build, tmp_path_factory) -> dict:
+    """{2: FMI 2.0 path, 3: FMI 3.0 path} of the FMUs an FMU builder's ``build`` writes into a new folder."""
+    return dict(zip((2, 3), (path for path, _ in build(tmp_path_factory.mktemp("build")))))
+
+
 @pytest.fixture(scope="session")
 def plant_fmus(tmp_path_factory):
     """The CombinedSystem plant FMUs, built once per test session: {2: FMI 2.0 path, 3: FMI 3.0 path}."""
-    from satfmu.fmu_src.plant_fmu.build import FMU_NAMES, build
+    from satfmu.fmu_src.plant_fmu.build import build
 
-    out = tmp_path_factory.mktemp("build")
-    build(out)
-    return {v: out / "fmus" / name for v, name in FMU_NAMES.items()}
+    return built_fmus(build, tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def controller_fmus(tmp_path_factory):
+    """The BaseController (pythonfmu) FMUs, built once per test session: {2: FMI 2.0 path, 3: FMI 3.0 path}."""
+    from satfmu.fmu_src.controller_fmu.build import build
+
+    return built_fmus(build, tmp_path_factory)
 
 
 @pytest.fixture(scope="session")

@@ -21,8 +21,6 @@ from pathlib import Path
 
 import pytest
 
-from satfmu.fmu_src.controller_fmu.build import FMU_NAMES, build
-
 from native_host import libpython, native_host, with_libpython
 
 PARALLEL = 2
@@ -30,10 +28,8 @@ PY = sys.executable
 
 
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory):
-    out = tmp_path_factory.mktemp("build")
-    build(out)
-    return {v: out / "fmus" / name for v, name in FMU_NAMES.items()}
+def fmus(controller_fmus):
+    return controller_fmus
 
 
 @pytest.fixture(scope="module")
