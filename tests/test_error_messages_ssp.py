@@ -50,24 +50,28 @@ def test_a_parameter_file_the_package_lacks(tmp_path):
     raises_one_line(SSPError, "resources/missing.ssv: no such file", read_ssp, _package(tmp_path, body))
 
 
-def test_uris_a_reader_cannot_follow(tmp_path):
-    body = oscillator_system()
-    frag = body.replace('source="resources/SatfmuTestMass.fmu"', 'source="other.ssp#mass"')
-    raises_one_line(SSPError, "component 'mass': 'other.ssp#mass': references into other SSD/SSP files (fragment "
-                    "identifiers) are not supported", read_ssp, _package(tmp_path, frag))
-    web = body.replace('source="resources/SatfmuTestMass.fmu"', 'source="https://example.org/m.fmu"')
-    raises_one_line(SSPError, "component 'mass': 'https://example.org/m.fmu': only relative URIs and file: URIs "
-                    "are supported", read_ssp, _package(tmp_path, web))
+#: components a reader cannot follow: (text of the oscillator system replaced, its replacement, the
+#: message's start, the package's other files)
+UNFOLLOWABLE = {
+    "fragment URI": ('source="resources/SatfmuTestMass.fmu"', 'source="other.ssp#mass"',
+                     "component 'mass': 'other.ssp#mass': references into other SSD/SSP files (fragment "
+                     "identifiers) are not supported", None),
+    "web URI": ('source="resources/SatfmuTestMass.fmu"', 'source="https://example.org/m.fmu"',
+                "component 'mass': 'https://example.org/m.fmu': only relative URIs and file: URIs are supported",
+                None),
+    "an SSP component": ('<ssd:Component name="mass"', '<ssd:Component name="mass" type="application/x-ssp-package"',
+                         "component 'mass' of type 'application/x-ssp-package': only FMU components are supported",
+                         None),
+    "no FMU archive": ("resources/SatfmuTestMass.fmu", "resources/mass.txt",
+                       "component 'mass': FMU 'resources/mass.txt' is not a readable FMU archive (",
+                       {"resources/mass.txt": "plain text"}),
+}
 
 
-def test_a_component_that_is_no_fmu(tmp_path):
-    body = oscillator_system()
-    other = body.replace('<ssd:Component name="mass"', '<ssd:Component name="mass" type="application/x-ssp-package"')
-    raises_one_line(SSPError, "component 'mass' of type 'application/x-ssp-package': only FMU components are "
-                    "supported", read_ssp, _package(tmp_path, other))
-    text = body.replace("resources/SatfmuTestMass.fmu", "resources/mass.txt")
-    raises_one_line(SSPError, "component 'mass': FMU 'resources/mass.txt' is not a readable FMU archive (",
-                    read_ssp, _package(tmp_path, text, {"resources/mass.txt": "plain text"}))
+@pytest.mark.parametrize("old, new, message, extra", UNFOLLOWABLE.values(), ids=UNFOLLOWABLE)
+def test_components_a_reader_cannot_follow(tmp_path, old, new, message, extra):
+    body = oscillator_system().replace(old, new)
+    raises_one_line(SSPError, message, read_ssp, _package(tmp_path, body, extra))
 
 
 def test_parameter_values_the_reader_cannot_take(tmp_path):
