@@ -19,14 +19,18 @@ from pathlib import Path
 import numpy as np
 
 from ..fmu_src import CORE_DIR, build_dir
-from .cdynamics import SatBase, compile_core_library, open_core_library
-from .parameters import ParameterError
+from .cdynamics import (DYNAMICS_HEADERS, SatBase, SatParams, compile_core_library, open_core_library,
+                         to_sat_params)
+from .parameters import ParameterError, Parameters, load_parameters
 from .kinematics import Pose
 from .robot import Robot
 
 #: the tree core and the model it runs on; a plant FMU on the tree core compiles these
 TREE_SOURCES = (CORE_DIR / "sattree.c", CORE_DIR / "sattree_model.c")
 TREE_HEADERS = (CORE_DIR / "sattree.h", CORE_DIR / "spatial.h", CORE_DIR / "core_msg.h", CORE_DIR / "core_check.h")
+#: the reference robot (sat_params) as a tree description, on satdyn's model (its checks and lumped bodies)
+REFERENCE_SOURCES = (CORE_DIR / "sattree_reference.c", CORE_DIR / "satdyn_model.c")
+REFERENCE_HEADERS = (CORE_DIR / "sattree_reference.h", *DYNAMICS_HEADERS)
 LIBRARY_NAME = "libsattree.so"
 #: the capacity of the library this module builds (sattree.h's defaults)
 MAX_JOINTS, MAX_FRAMES = 128, 32
@@ -177,7 +181,8 @@ def build_library(output: str | Path | None = None, force: bool = False) -> Path
     Path
         The library.
     """
-    return compile_core_library(library_path() if output is None else Path(output), TREE_SOURCES, TREE_HEADERS,
+    return compile_core_library(library_path() if output is None else Path(output),
+                                (*TREE_SOURCES, *REFERENCE_SOURCES), (*TREE_HEADERS, *REFERENCE_HEADERS),
                                 {"SATTREE_BUILD_SHARED": None, "ST_MAX_JOINTS": MAX_JOINTS,
                                  "ST_MAX_FRAMES": MAX_FRAMES}, force)
 
@@ -196,6 +201,7 @@ _SIGNATURES = {
     "st_momentum": (None, [_vp] * 8),
     "st_center_of_mass": (None, [_vp] * 5),
     "st_frame_pose": (ctypes.c_int, [_vp] * 4 + [ctypes.c_int, _vp, _vp]),
+    "st_params_from_reference": (ctypes.c_int, [_vp, _vp, ctypes.c_char_p, ctypes.c_size_t]),
 }
 
 
@@ -213,6 +219,34 @@ def load_library(path: str | Path | None = None) -> ctypes.CDLL:
         The library, its signatures declared.
     """
     return open_core_library(path, build_library, _SIGNATURES, "st_params_size", StParams)
+
+
+def reference_st_params(params: Parameters | SatParams | None = None, library: str | Path | None = None) -> StParams:
+    """The reference robot's ``st_params`` as the C conversion makes it (``st_params_from_reference``,
+    ``fmu_src/core/sattree_reference.h``): what ``to_st_params(from_parameters(params))`` gives, in C.
+
+    Parameters
+    ----------
+    params : Parameters, SatParams or None
+        The parameter set (None: the reference set), or a filled C ``sat_params``.
+    library : str or Path, optional
+        The core library (:func:`load_library`).
+
+    Returns
+    -------
+    StParams
+        The filled struct.
+
+    Raises
+    ------
+    ParameterError
+        When the C core rejects the parameters (the message names the ``sat_params`` field).
+    """
+    lib, out, msg = load_library(library), StParams(), ctypes.create_string_buffer(512)
+    sat = params if isinstance(params, SatParams) else to_sat_params(load_parameters() if params is None else params)
+    if lib.st_params_from_reference(ctypes.byref(sat), ctypes.byref(out), msg, len(msg)) != 0:
+        raise ParameterError(f"C core rejected the parameters: {msg.value.decode()}")
+    return out
 
 
 # --------------------------------------------------------------------------
