@@ -191,7 +191,7 @@ def to_sat_params(params: Parameters) -> SatParams:
     Parameters
     ----------
     params : Parameters
-        The parameter set, of the core's shape.
+        As for :func:`param_fields`.
 
     Returns
     -------
@@ -201,7 +201,7 @@ def to_sat_params(params: Parameters) -> SatParams:
     Raises
     ------
     ParameterError
-        When the arms do not have the core's shape.
+        As :func:`param_fields` does.
     """
     p = SatParams()
     fields = param_fields(params)
