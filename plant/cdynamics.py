@@ -535,21 +535,21 @@ class CoreModel:
         self._lib.sat_target_pose(self._m, self._d, self._b, self._pq, self._pout3a, self._pout9)
         return Pose(self._out9.copy(), self._out3a.copy())
 
-    def arm_a_tip_and_jacobian(self, r_base, R_base, q, jacobian: bool = True) -> tuple[Pose, np.ndarray | None]:
-        """Frame {7} pose and its 6x7 Jacobian in one call (for inverse kinematics)."""
+    def _frame_and_jacobian(self, call, J, pJ, r_base, R_base, q, jacobian: bool):
+        """The pose a C call ``call`` writes, and the Jacobian it writes into ``J`` (``pJ``) when asked."""
         self._set_pose(r_base, R_base)
         self._q[:] = q
-        self._lib.sat_arm_a_tip(self._m, self._d, self._b, self._pq, self._pout3a, self._pout9,
-                                self._pJa if jacobian else None)
-        return Pose(self._out9.copy(), self._out3a.copy()), (self._Ja.copy() if jacobian else None)
+        call(self._m, self._d, self._b, self._pq, self._pout3a, self._pout9, pJ if jacobian else None)
+        return Pose(self._out9.copy(), self._out3a.copy()), (J.copy() if jacobian else None)
+
+    def arm_a_tip_and_jacobian(self, r_base, R_base, q, jacobian: bool = True) -> tuple[Pose, np.ndarray | None]:
+        """Frame {7} pose and its 6x7 Jacobian in one call (for inverse kinematics)."""
+        return self._frame_and_jacobian(self._lib.sat_arm_a_tip, self._Ja, self._pJa, r_base, R_base, q, jacobian)
 
     def monitoring_pose_and_jacobian(self, r_base, R_base, q, jacobian: bool = True) -> tuple[Pose, np.ndarray | None]:
         """Arm-b monitoring-point pose and its 6x10 Jacobian in one call (for inverse kinematics)."""
-        self._set_pose(r_base, R_base)
-        self._q[:] = q
-        self._lib.sat_arm_b_monitoring(self._m, self._d, self._b, self._pq, self._pout3a, self._pout9,
-                                       self._pJb if jacobian else None)
-        return Pose(self._out9.copy(), self._out3a.copy()), (self._Jb.copy() if jacobian else None)
+        return self._frame_and_jacobian(self._lib.sat_arm_b_monitoring, self._Jb, self._pJb, r_base, R_base, q,
+                                        jacobian)
 
     def arm_a_tip(self, r_base, R_base, q) -> Pose:
         """As :func:`kinematics.arm_a_tip`."""
