@@ -40,6 +40,7 @@ from satfmu.controller.laws import pd_gains
 from satfmu.plant.parameters import Parameters
 
 from ..errors import AnalysisError  # the error family's kind, raised (and re-exported) here
+from ..docstrings import parameters_from
 from .margins import LoopResponse, as_response, loop_margins  # re-exported: ch.loop_margins
 
 CHANNELS = ("x", "y", "z", "roll", "pitch", "yaw")
@@ -207,6 +208,13 @@ class BasePlant:
         return ct.ss(self.A, self.B, self.C, self.D)
 
 
+#: the first arguments of the channel analyses, described once
+_plant_first = parameters_from({"plant": ("BasePlant", "The linear base dynamics."),
+                                "Kp": ("ndarray, shape (6, 6)", "The PD law's stiffness gains."),
+                                "Kd": ("ndarray, shape (6, 6)", "The PD law's damping gains.")})
+
+
+@_plant_first
 def decoupling(plant: BasePlant, Kp: np.ndarray, Kd: np.ndarray) -> dict:
     """How far the base channels are from six decoupled double integrators.
 
@@ -218,10 +226,6 @@ def decoupling(plant: BasePlant, Kp: np.ndarray, Kd: np.ndarray) -> dict:
 
     Parameters
     ----------
-    plant : BasePlant
-        The linear base dynamics.
-    Kp, Kd : ndarray, shape (6, 6)
-        The PD law's stiffness and damping gains.
 
     Returns
     -------
@@ -385,15 +389,12 @@ class MimoLoop:
         return [self.loop(i) for i in range(6)]
 
 
+@_plant_first
 def mimo_loops(plant: BasePlant, Kp: np.ndarray, Kd: np.ndarray, asm: LoopAssumptions | None) -> MimoLoop:
     """The loop-at-a-time model of the full plant (asm None: pure second order, no lag, no delay).
 
     Parameters
     ----------
-    plant : BasePlant
-        The linear base dynamics.
-    Kp, Kd : ndarray, shape (6, 6)
-        The PD law's stiffness and damping gains.
     asm : LoopAssumptions or None
         The actuator lags and the delay (discrete: the delay as a zero-order hold period).
 
@@ -562,6 +563,7 @@ def decoupled_channel(kp: float, kd: float, inertia: float, tau: float, asm: Loo
     return entry
 
 
+@_plant_first
 def analyse_channels(plant: BasePlant, params: Parameters, asm: LoopAssumptions) -> dict:
     """The six channels: loop-at-a-time on the full plant, plus the decoupled variants.
 
@@ -575,8 +577,6 @@ def analyse_channels(plant: BasePlant, params: Parameters, asm: LoopAssumptions)
 
     Parameters
     ----------
-    plant : BasePlant
-        The linear base dynamics.
     params : Parameters
         The parameter set (the gains and the base's mass and inertia).
     asm : LoopAssumptions
