@@ -201,7 +201,6 @@ _SIGNATURES = {
     "st_momentum": (None, [_vp] * 8),
     "st_center_of_mass": (None, [_vp] * 5),
     "st_frame_pose": (ctypes.c_int, [_vp] * 4 + [ctypes.c_int, _vp, _vp]),
-    "st_params_from_reference": (ctypes.c_int, [_vp, _vp, ctypes.c_char_p, ctypes.c_size_t]),
 }
 
 
@@ -242,9 +241,11 @@ def reference_st_params(params: Parameters | SatParams | None = None, library: s
     ParameterError
         When the C core rejects the parameters (the message names the ``sat_params`` field).
     """
-    lib, out, msg = load_library(library), StParams(), ctypes.create_string_buffer(512)
+    convert = load_library(library).st_params_from_reference   # not in a library of TREE_SOURCES alone
+    convert.restype, convert.argtypes = ctypes.c_int, [_vp, _vp, ctypes.c_char_p, ctypes.c_size_t]
+    out, msg = StParams(), ctypes.create_string_buffer(512)
     sat = params if isinstance(params, SatParams) else to_sat_params(load_parameters() if params is None else params)
-    if lib.st_params_from_reference(ctypes.byref(sat), ctypes.byref(out), msg, len(msg)) != 0:
+    if convert(ctypes.byref(sat), ctypes.byref(out), msg, len(msg)) != 0:
         raise ParameterError(f"C core rejected the parameters: {msg.value.decode()}")
     return out
 

@@ -335,3 +335,17 @@ def test_torque_capacity(tmp_path):
     acc, qdd = TreeDynamics(one, library=lib).forward_dynamics(*args, method="crba")
     acc_ref, qdd_ref = TreeDynamics(one).forward_dynamics(*args, method="crba")
     assert np.array_equal(acc, acc_ref) and np.array_equal(qdd, qdd_ref)
+
+
+
+def test_one_joint_capacity_compiles(tmp_path):
+    """The core sized to one joint and one frame (the FMU of a robot with one moving joint) compiles with the
+    strict flags (-Werror; its joint loop once tripped -Wmaybe-uninitialized there). Its numbers are the
+    default build's (the same operations; the binding's st_params is sized for the default, so the sized
+    library is exercised by the one-joint plant FMUs)."""
+    from satfmu.plant.cdynamics import compile_core_library
+    from satfmu.plant.ctree import TREE_HEADERS, TREE_SOURCES
+
+    lib = compile_core_library(tmp_path / "libsattree_1.so", TREE_SOURCES, TREE_HEADERS,
+                               {"SATTREE_BUILD_SHARED": None, "ST_MAX_JOINTS": 1, "ST_MAX_FRAMES": 1})
+    assert lib.is_file()

@@ -47,14 +47,16 @@
 typedef struct {
     double c[ST_MAX_JOINTS], s[ST_MAX_JOINTS];   /* cos, sin of every revolute joint's value */
     double qv[ST_MAX_JOINTS];                    /* every joint's value */
+    /* cos, sin of each coordinate (in the struct, not local to joint_values_init: a build sized to one
+     * joint would see a local array as possibly read uninitialized, -Wmaybe-uninitialized) */
+    double cq[ST_MAX_JOINTS], sq[ST_MAX_JOINTS];
 } joint_values;
 
 static void joint_values_init(const st_model *m, const double *q, joint_values *jv)
 {
-    double cq[ST_MAX_JOINTS], sq[ST_MAX_JOINTS];
     for (int a = 0; a < m->n_q; ++a) {
-        cq[a] = cos(q[a]);
-        sq[a] = sin(q[a]);
+        jv->cq[a] = cos(q[a]);
+        jv->sq[a] = sin(q[a]);
     }
     for (int k = 0; k < m->n_joints; ++k) {
         const st_joint *j = &m->joint[k];
@@ -64,8 +66,8 @@ static void joint_values_init(const st_model *m, const double *q, joint_values *
             jv->c[k] = cos(v);
             jv->s[k] = sin(v);
         } else {
-            jv->c[k] = cq[j->coord];
-            jv->s[k] = sq[j->coord];
+            jv->c[k] = jv->cq[j->coord];
+            jv->s[k] = jv->sq[j->coord];
         }
     }
 }
