@@ -100,7 +100,7 @@ class TreeControllerSettings:
     kd_joint: tuple = field(default=())
 
 
-def servo_gains(robot, q, wn: float = 4.0, zeta: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+def servo_gains(robot, q, wn: float = 10.0, zeta: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Default servo gains: per coordinate kp = I wn^2, kd = 2 zeta wn I with I the joint's effective inertia
     in the free-floating robot at rest at configuration q (the others locked), 1 / qdd for a unit torque.
 

@@ -102,6 +102,8 @@ def _cmd_build(args: argparse.Namespace) -> int:
             return _build_urdf(args, default_build_dir)
         if args.actuators is not None or args.mode or args.default_mode is not None:
             raise ParameterError("--actuators, --mode and --default-mode go with --urdf")
+        if args.trajectory is not None or args.quintic is not None:
+            raise ParameterError("--trajectory and --quintic go with --urdf")
         build_all(args.out if args.out is not None else default_build_dir(), force=args.force, only=args.only)
     except (CompilerError, ParameterError, ControllerBuildError, GenerateError, AuthoringError, BuildError) as exc:
         print(f"satfmu build: {exc}", file=sys.stderr)
@@ -124,7 +126,17 @@ def _build_urdf(args: argparse.Namespace, default_build_dir) -> int:
         modes[joint] = mode
     robot = load_urdf(args.urdf, modes, args.default_mode or "prescribed")
     out = args.out if args.out is not None else default_build_dir() / "fmus"
-    for path, rebuilt in build_tree(robot, load_actuators(args.actuators), out, force=args.force):
+    actuators = load_actuators(args.actuators)
+    results = build_tree(robot, actuators, out, force=args.force)
+    if args.trajectory is not None or args.quintic is not None:   # the robot's controller FMUs too
+        from satfmu.controller.tree_trajectory import load_trajectory
+        from satfmu.fmu_src.tree_controller_fmu.build import build_tree_controller
+
+        if args.trajectory is not None and args.quintic is not None:
+            raise ParameterError("--trajectory and --quintic: give one joint trajectory")
+        trajectory = load_trajectory(robot, args.trajectory if args.trajectory is not None else args.quintic)
+        results += build_tree_controller(robot, actuators, trajectory, out, force=args.force)
+    for path, rebuilt in results:
         print(f"{'built     ' if rebuilt else 'up to date'}  {path}")
     return 0
 
@@ -152,4 +164,9 @@ def register(sub) -> None:
                            "states); repeatable")
     urdf.add_argument("--default-mode", default=None, choices=("prescribed", "torque"),
                       help="the mode of every joint no --mode names (default: prescribed)")
+    urdf.add_argument("--trajectory", type=Path, default=None, metavar="T.csv",
+                      help="also build the robot's FF+PD controller FMUs following this joint table (CSV: t and every "
+                           "joint; docs/urdf-plant.md)")
+    urdf.add_argument("--quintic", type=Path, default=None, metavar="Q.json",
+                      help="also build the controller FMUs following a joint-space quintic (JSON: t0, T, q0, qf)")
     p.set_defaults(func=_cmd_build)

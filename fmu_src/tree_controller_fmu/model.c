@@ -1,0 +1,94 @@
+/*
+ * model.c: the tree controller (fmu_src/core/treectl.h): the model callbacks of
+ * fmu_src/fmi/model.h. It calls no FMI function.
+ *
+ * The values live in ModelData by value reference; the parameters become a tc_settings
+ * (settings_from_values, generated) and, when they have changed, the constant model (tc_init on
+ * the compiled-in robot, actuators and trajectory; its message forwarded). doStep(t, h) computes
+ * the outputs from the inputs at t and holds them over [t, t + h]; during initialisation the
+ * outputs are those of the step at the start time.
+ */
+#include <string.h>
+
+#include "model.h"
+
+#define D (&comp->s.data)
+#define W (&comp->work)
+#define MSG_LEN 1024
+
+void modelSetStartValues(ModelInstance *comp) {
+    memcpy(D->real, START_FLOAT64, sizeof(D->real));
+    memcpy(D->int32, START_INT32, sizeof(D->int32));
+    D->model_ready = false;
+}
+
+double modelGetFloat64(const ModelInstance *comp, ValueReference vr) { return comp->s.data.real[vr]; }
+
+int32_t modelGetInt32(const ModelInstance *comp, ValueReference vr) { return comp->s.data.int32[vr]; }
+
+Status modelSetFloat64(ModelInstance *comp, ValueReference vr, double value) {
+    if (MODEL_VARIABLES[vr].causality == CausalityParameter) D->model_ready = false;
+    D->real[vr] = value;
+    return OK;
+}
+
+Status modelSetInt32(ModelInstance *comp, ValueReference vr, int32_t value) {
+    if (MODEL_VARIABLES[vr].causality == CausalityParameter) D->model_ready = false;
+    D->int32[vr] = value;
+    return OK;
+}
+
+/* The model of the current parameter values into data (built again only after one has changed). */
+static int make_model(ModelData *data, char *msg, size_t len) {
+    tc_settings settings;
+    settings_from_values(&settings, data->real, data->int32);
+    return tc_init(&data->model, &ROBOT_PARAMS, &ACTUATORS, &TRAJECTORY, &settings, msg, len);
+}
+
+static Status prepare_model(ModelInstance *comp) {
+    if (D->model_ready) return OK;
+    char msg[MSG_LEN];
+    if (make_model(D, msg, sizeof msg) != 0) {
+        logError(comp, "initialisation failed: %s", msg);
+        return Error;
+    }
+    D->model_ready = true;
+    return OK;
+}
+
+static Status control_step(ModelInstance *comp, double t) {
+    if (prepare_model(comp) > Warning) return Error;
+    double q[ST_MAX_JOINTS], qd[ST_MAX_JOINTS];
+    measured_from_values(D->real, q, qd);
+    tc_outputs out;
+    tc_step(&D->model, &W->data, t, &D->real[VR_BASE], q, qd, &out);
+    values_from_outputs(D->real, &out);
+    return OK;
+}
+
+void modelEnterInitialization(ModelInstance *comp, double startTime) {
+    (void)startTime;
+    D->model_ready = false;
+}
+
+Status modelExitInitialization(ModelInstance *comp) { return control_step(comp, comp->s.time); }
+
+Status modelCalculateValues(ModelInstance *comp) {
+    if (comp->s.state != InitializationMode) return OK; /* afterwards: the held outputs of the last step */
+    return control_step(comp, comp->s.time);
+}
+
+Status modelDoStep(ModelInstance *comp, double t, double h) {
+    (void)h;
+    return control_step(comp, t);
+}
+
+Status modelCheckState(const ModelInstance *comp, ModelData *data) {
+    if (!data->model_ready) return OK;
+    char msg[MSG_LEN];   /* the model is made again from the state's values rather than trusted */
+    if (make_model(data, msg, sizeof msg) != 0) {
+        logError(comp, "deserialize FMU state: its parameters are not valid: %s", msg);
+        return Error;
+    }
+    return OK;
+}
