@@ -465,12 +465,15 @@ class NativeController:
                                      *(a.ctypes.data for a in args), ff.ctypes.data)
         return ff
 
+    def _vectors_to_vector(self, function, n_out: int, *inputs) -> np.ndarray:
+        """``function(model, inputs..., out)`` of satctl on the inputs as contiguous float arrays; ``out`` (n_out)."""
+        arrays = [np.ascontiguousarray(x, dtype=float) for x in inputs]
+        out = np.empty(n_out)
+        function(self._m, *(a.ctypes.data for a in arrays), out.ctypes.data)
+        return out
+
     def law(self, errors, ff_limited) -> np.ndarray:
-        e = np.ascontiguousarray(errors, dtype=float)
-        f = np.ascontiguousarray(ff_limited, dtype=float)
-        u = np.empty(6)
-        self._lib.satctl_law(self._m, e.ctypes.data, f.ctypes.data, u.ctypes.data)
-        return u
+        return self._vectors_to_vector(self._lib.satctl_law, 6, errors, ff_limited)
 
     def allocate(self, F0, T0, failed: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(thrust, wheel_tau, tau_thr) for the body wrench, as Allocator.allocate, with wheel ``failed``
@@ -492,11 +495,7 @@ class NativeController:
 
     def backstepping_torque(self, euler, w) -> np.ndarray:
         """The Backstepping attitude torque (satctl_backstepping_torque), as laws.backstepping_torque."""
-        e = np.ascontiguousarray(euler, dtype=float)
-        w = np.ascontiguousarray(w, dtype=float)
-        T = np.empty(3)
-        self._lib.satctl_backstepping_torque(self._m, e.ctypes.data, w.ctypes.data, T.ctypes.data)
-        return T
+        return self._vectors_to_vector(self._lib.satctl_backstepping_torque, 3, euler, w)
 
     def measure(self, x, commit: bool = True) -> np.ndarray:
         """The measurement the law uses (satctl_sensor_measure), as sensor.Sensor.measure."""
