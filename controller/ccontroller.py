@@ -180,7 +180,7 @@ def robot_struct(params: Parameters) -> SatctlRobot:
     Parameters
     ----------
     params : Parameters
-        The parameter set.
+        The parameter set, its thrusters and wheels as many as the C controller has.
 
     Returns
     -------

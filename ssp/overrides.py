@@ -119,7 +119,7 @@ def fmu_values(params) -> dict:
     Parameters
     ----------
     params : Parameters
-        The parameter set.
+        The parameter set both FMUs would be built for.
 
     Returns
     -------

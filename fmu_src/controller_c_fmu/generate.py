@@ -68,7 +68,7 @@ def start_values(params) -> list:
     Parameters
     ----------
     params : Parameters
-        The parameter set.
+        The parameter set the settings and the inputs' start values are taken from.
 
     Returns
     -------

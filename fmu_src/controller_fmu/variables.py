@@ -57,7 +57,7 @@ def input_starts(params) -> np.ndarray:
     Parameters
     ----------
     params : Parameters
-        The parameter set.
+        The parameter set (its base's initial state, its number of wheels).
 
     Returns
     -------
