@@ -6,6 +6,9 @@ one C controller made from a :class:`~satfmu.plant.robot.Robot`, its
 :class:`~satfmu.plant.actuators.Actuators`, a :class:`~.tree_trajectory.Trajectory` and
 :class:`TreeControllerSettings`; the tree controller FMU (``fmu_src/tree_controller_fmu``) compiles the
 same C with the same structs written as constants.
+
+It is one module because it is one binding: the struct mirrors, the conversions into them, the library's
+signatures and the controller that owns them change together whenever ``treectl.h`` does.
 """
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..docstrings import parameters_from
 from ..fmu_src import CORE_DIR, build_dir
 from ..plant.cdynamics import SatBase, compile_core_library, open_core_library
 from ..plant.ctree import MAX_JOINTS, TREE_HEADERS, TREE_SOURCES, TreeDynamics, to_st_params
@@ -30,6 +34,14 @@ MAX_KNOTS, MAX_THR, MAX_WHEEL, MAX_Q = 512, 24, 8, MAX_JOINTS
 #: the control laws (controller/laws.py's ids)
 METHODS = {"FF+PD": 1, "PD": 2}
 MSG_LEN = 1024
+#: the arguments the controller's functions share, name -> (type, description): their Parameters sections
+ARGUMENTS = {
+    "robot": ("Robot", "The robot (its joint modes say which joints are torque-driven)."),
+    "actuators": ("Actuators", "Its thrusters and reaction wheels."),
+    "trajectory": ("Trajectory", "The joint command (:mod:`satfmu.controller.tree_trajectory`)."),
+    "settings": ("TreeControllerSettings", "The parameters (the FMU's start values)."),
+}
+_doc = parameters_from(ARGUMENTS)
 
 _d, _i32 = ctypes.c_double, ctypes.c_int32
 
@@ -131,6 +143,7 @@ def servo_gains(robot, q, wn: float = 10.0, zeta: float = 1.0) -> tuple[np.ndarr
     return kp, kd
 
 
+@_doc
 def default_settings(robot, actuators, trajectory: Trajectory, **overrides) -> TreeControllerSettings:
     """The settings a robot's controller FMU starts from.
 
@@ -141,12 +154,6 @@ def default_settings(robot, actuators, trajectory: Trajectory, **overrides) -> T
 
     Parameters
     ----------
-    robot : Robot
-        The robot.
-    actuators : Actuators
-        Its thrusters and wheels.
-    trajectory : Trajectory
-        The joint command.
     **overrides
         Fields to set instead.
 
@@ -167,19 +174,12 @@ def default_settings(robot, actuators, trajectory: Trajectory, **overrides) -> T
     return replace(s, **overrides)
 
 
+@_doc
 def fill_structs(robot, actuators, trajectory: Trajectory, settings: TreeControllerSettings, structs=None):
     """The C structs of a controller: the robot's ``st_params``, ``tc_actuators``, ``tc_trajectory``, ``tc_settings``.
 
     Parameters
     ----------
-    robot : Robot
-        The robot.
-    actuators : Actuators
-        Its thrusters and wheels.
-    trajectory : Trajectory
-        The joint command.
-    settings : TreeControllerSettings
-        The parameters.
     structs : dict, optional
         :func:`struct_types` of the capacities (default: the library's).
 

@@ -120,7 +120,20 @@ def inputs_block(rows: list[fg.Variable]) -> int:
 
 def struct_fields(obj, path: str = "") -> list[tuple[str, object]]:
     """Every scalar of a ctypes structure or array as (C path, value), in memory order; the paths
-    are C designators and lvalues, e.g. "model.arm_a_link[6].inertia[8]"."""
+    are C designators and lvalues, e.g. "model.arm_a_link[6].inertia[8]".
+
+    Parameters
+    ----------
+    obj : ctypes.Structure, ctypes.Array or scalar
+        The value.
+    path : str
+        The C path of ``obj`` itself ("" at the top).
+
+    Returns
+    -------
+    list of tuple
+        (path, value) per scalar.
+    """
     if isinstance(obj, ctypes.Structure):
         out = []
         for name, *_ in obj._fields_:

@@ -21,7 +21,8 @@ Deterministic: the same robot, actuators, trajectory and settings give the same 
 """
 from __future__ import annotations
 
-from ...controller.tree_controller import fill_structs, struct_types
+from ...controller.tree_controller import ARGUMENTS, fill_structs, struct_types
+from ...docstrings import parameters_from
 from ...errors import BuildError
 from .. import fmu_generate as fg
 from ..controller_c_fmu.generate import struct_fields
@@ -33,6 +34,7 @@ HEADER_NAME = "variables.h"
 #: the controller's own prefixes: no joint may take one
 RESERVED = ("time", "base", "thruster", "wheel", "cmd", "ff", "gain", "method", "base_des")
 _AXES = (1, 2, 3)
+_doc = parameters_from(ARGUMENTS)
 
 
 class TreeControllerBuildError(BuildError):
@@ -61,17 +63,9 @@ def _vec(out: list, name: str, causality: str, description: str, unit: str, star
                     None if start is None else float(start[i - 1])))
 
 
+@_doc
 def table(robot, actuators, settings) -> list[fg.Variable]:
     """Every variable in value-reference order (time first) and what each is in C.
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot.
-    actuators : Actuators
-        Its thrusters and wheels.
-    settings : TreeControllerSettings
-        The start values of the parameters.
 
     Returns
     -------
@@ -145,19 +139,12 @@ def _index(rows, name: str) -> int:
     return next(v.vr for v in rows if v.name == name)
 
 
+@_doc
 def c_header(robot, actuators, trajectory, settings, salt: bytes = b"") -> str:
     """The C header ``variables.h``: the table, start values, the constants and the value mappings.
 
     Parameters
     ----------
-    robot : Robot
-        The robot.
-    actuators : Actuators
-        Its thrusters and wheels.
-    trajectory : Trajectory
-        The joint command.
-    settings : TreeControllerSettings
-        The start values of the parameters.
     salt : bytes
         The hash of the C sources (part of the token).
 
@@ -215,17 +202,9 @@ def c_header(robot, actuators, trajectory, settings, salt: bytes = b"") -> str:
     return "\n".join(out)
 
 
+@_doc
 def capacities(robot, actuators, trajectory) -> tuple[int, int, int, int]:
     """The exact capacities of a controller FMU's structs.
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot.
-    actuators : Actuators
-        Its thrusters and wheels.
-    trajectory : Trajectory
-        The joint command.
 
     Returns
     -------
@@ -236,17 +215,9 @@ def capacities(robot, actuators, trajectory) -> tuple[int, int, int, int]:
     return (max(knots, 2), max(len(actuators.thrusters), 1), max(len(actuators.wheels), 1), max(len(robot.joints), 1))
 
 
+@_doc
 def preamble(robot, actuators, trajectory) -> list[str]:
     """The unity file's first lines: the cores static, their capacities exact.
-
-    Parameters
-    ----------
-    robot : Robot
-        The robot.
-    actuators : Actuators
-        Its thrusters and wheels.
-    trajectory : Trajectory
-        The joint command.
 
     Returns
     -------
@@ -270,20 +241,13 @@ def _model(robot, trajectory, rows, salt: bytes, token: str) -> fg.Model:
                     stop_time=max(trajectory.end_time + 1.0, 1.0), step_size=0.01, model_exchange=False)
 
 
+@_doc
 def model_description(robot, actuators, trajectory, settings, fmi_version: int, source_files: list[str],
                       salt: bytes = b"") -> str:
     """The FMI 2.0 or 3.0 modelDescription.xml.
 
     Parameters
     ----------
-    robot : Robot
-        The robot.
-    actuators : Actuators
-        Its thrusters and wheels.
-    trajectory : Trajectory
-        The joint command.
-    settings : TreeControllerSettings
-        The start values of the parameters.
     fmi_version : int
         2 or 3.
     source_files : list of str
