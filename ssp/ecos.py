@@ -56,7 +56,7 @@ import numpy as np
 from ..errors import FMUError
 from .cases import CONTROLLER
 from .fmi import VariableValueError, convert, fmi_major
-from .reader import DEFAULT_VARIANT, read_ssp
+from .reader import DEFAULT_VARIANT, read_for_run
 from .results import Result
 
 
@@ -301,11 +301,7 @@ def run_ecos(ssp: str | Path, variant: str = DEFAULT_VARIANT, step: float | None
     docstring). ``info``: the set applied and the ones not applied, Ecos's warnings, times."""
     ecospy = _ecospy()
     ssp = Path(ssp)
-    desc = read_ssp(ssp, variant)
-    step = desc.step_size if step is None else float(step)
-    stop = desc.stop_time if stop is None else float(stop)
-    if step is None or stop is None:
-        raise EcosError(f"{ssp}: give a step and a stop time (the SSD names none)")
+    desc, step, stop = read_for_run(ssp, variant, step, stop, EcosError)
     n = _steps(desc.start_time, stop, step)
     if record is None:
         record = [f"{c.name}.{con.name}" for c in desc.components for con in c.connectors.values()

@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import FMUError
-from .reader import DEFAULT_VARIANT, read_ssp
+from .reader import DEFAULT_VARIANT, read_for_run
 from .results import Result
 
 NS_PER_S = 1_000_000_000
@@ -41,11 +41,7 @@ def run_libcosim(ssp: str | Path, variant: str = DEFAULT_VARIANT, step: float | 
     from libcosimpy._internal import get_last_error_message
 
     ssp = Path(ssp)
-    desc = read_ssp(ssp, variant)
-    step = desc.step_size if step is None else float(step)
-    stop = desc.stop_time if stop is None else float(stop)
-    if step is None or stop is None:
-        raise LibcosimError(f"{ssp}: give a step and a stop time (the SSD names none)")
+    desc, step, stop = read_for_run(ssp, variant, step, stop, LibcosimError)
     h_ns = round(step * NS_PER_S)
     if h_ns <= 0 or abs(h_ns / NS_PER_S - step) > 1e-15:
         raise LibcosimError(f"step {step!r} s is not a whole number of nanoseconds (libcosim's time unit)")

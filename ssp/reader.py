@@ -913,3 +913,32 @@ def compatible_types(given: str, variable: str) -> bool:
 
 def _value_type(given: str, variable: str) -> str:
     return "Real" if variable == "Real" else given
+
+
+def read_for_run(path: Path, variant: str | None, step: float | None, stop: float | None,
+                 error: type[Exception]) -> tuple[SystemDescription, float, float]:
+    """A variant read (:func:`read_ssp`) for a run by another importer, and the run's step and stop time:
+    the ones given, else the SSD's default experiment.
+
+    Parameters
+    ----------
+    path : Path
+        The .ssp archive, package directory or .ssd.
+    variant : str or None
+        The .ssd file name inside the package; None: the default one.
+    step, stop : float or None
+        The communication step and the stop time (s); None: the SSD's.
+    error : type of Exception
+        The importer's error class, raised when there is no step or stop time.
+
+    Returns
+    -------
+    tuple
+        (the system description, the step, the stop time).
+    """
+    desc = read_ssp(path, variant)
+    step = desc.step_size if step is None else float(step)
+    stop = desc.stop_time if stop is None else float(stop)
+    if step is None or stop is None:
+        raise error(f"{path}: give a step and a stop time (the SSD names none)")
+    return desc, step, stop
