@@ -52,28 +52,20 @@ def test_the_shared_returns_section_of_one_line_docstrings():
                                  "Returns\n-------\nPath\n    The file written.")
 
 
-def test_misfits_are_refused_at_definition():
-    with pytest.raises(TypeError, match="first arguments"):
-        @parameters_from(TABLE)
-        def f(c, a):
-            """x
+def _documented(fn, doc: str):
+    fn.__doc__ = doc
+    return fn
 
-            Returns
-            -------
-            int
-                y
-            """
-    with pytest.raises(TypeError, match="describes none of"):
-        @parameters_from(TABLE)
-        def g(a, c):
-            """x
 
-            Returns
-            -------
-            int
-                y
-            """
-    with pytest.raises(TypeError, match="no Returns section"):
-        @parameters_from(TABLE)
-        def h(a):
-            """x"""
+#: (a function, its docstring, what parameters_from says of it)
+MISFITS = {
+    "a shared argument after its own": (lambda c, a: None, "x\n\nReturns\n-------\nint\n    y\n", "first arguments"),
+    "its own argument undescribed": (lambda a, c: None, "x\n\nReturns\n-------\nint\n    y\n", "describes none of"),
+    "no Returns section to put the Parameters before": (lambda a: None, "x", "no Returns section"),
+}
+
+
+@pytest.mark.parametrize("fn, doc, message", MISFITS.values(), ids=MISFITS)
+def test_misfits_are_refused_at_definition(fn, doc, message):
+    with pytest.raises(TypeError, match=message):
+        parameters_from(TABLE)(_documented(fn, doc))
