@@ -27,6 +27,8 @@ POSE_PARAMETERS = {
 
 #: the decorator that gives a pose function the Parameters section of its arguments
 pose_parameters = parameters_from(POSE_PARAMETERS)
+#: the same for a function returning the Pose of a frame
+frame_function = parameters_from(POSE_PARAMETERS, returns=("Pose", "That frame (inertial axes and position)."))
 
 
 def dh_transform(q: float, a: float, alpha: float, d: float, offset: float) -> tuple[np.ndarray, np.ndarray]:
@@ -99,29 +101,17 @@ def arm_a_tip(model: CombinedSystem, r_base, R_base, q) -> Pose:
     return Pose(f.R[-1], f.p[-1])
 
 
-@pose_parameters
+@frame_function
 def target_pose(model: CombinedSystem, r_base, R_base, q) -> Pose:
-    """Target centroid frame: fixed in Arm-a frame {7} (docs/reference-model.md §5).
-
-    Returns
-    -------
-    Pose
-        The target centroid's frame (inertial).
-    """
+    """Target centroid frame: fixed in Arm-a frame {7} (docs/reference-model.md §5)."""
     tip = arm_a_tip(model, r_base, R_base, q)
     R_7t, p_7t = model.target_in_frame7
     return Pose(tip.R @ R_7t, tip.p + tip.R @ p_7t)
 
 
-@pose_parameters
+@frame_function
 def monitoring_pose(model: CombinedSystem, r_base, R_base, q) -> Pose:
-    """Arm-b monitoring point (camera optical centre); optical axis = x of the returned frame.
-
-    Returns
-    -------
-    Pose
-        The monitoring point's frame (inertial).
-    """
+    """Arm-b monitoring point (camera optical centre); optical axis = x of the returned frame."""
     f = chain_frames(model.arm_b, r_base, R_base, q)
     return Pose(f.R[-1], f.p[-1] + f.R[-1] @ model.monitoring_point)
 
