@@ -254,3 +254,59 @@ def test_closed_loop_servo_tracks_within_the_gain_bound(setup, fmus, controller)
         tau_req = np.maximum(tau_req, np.abs(np.linalg.solve(M, qdd[cols] - a0)))
     kp, _ = tcm.servo_gains(robot, tr.initial)
     assert (errors[10.0] < 3.0 * tau_req / kp[cols]).all(), (errors[10.0], tau_req / kp[cols])
+
+
+def test_feedforward_on_the_reference_robot_is_satdyns(setup):
+    """The reference robot as a tree (its base frame at the base CoM): treectl's feedforward is the reference
+    core's reaction wrench (satdyn, the native controller's Eq. 20) to round-off."""
+    from satfmu.plant.actuators import Actuators
+    from satfmu.plant.cdynamics import CoreModel
+    from satfmu.plant.robot import from_parameters
+    from satfmu.plant.rotations import euler_xyz_to_matrix
+
+    robot = from_parameters()
+    assert not np.any(robot.links[0].com)
+    c = tcm.TreeController(robot, Actuators((), ()), quintic(robot, 0.0, 1.0), tcm.TreeControllerSettings())
+    core = CoreModel()
+    rng = np.random.default_rng(11)
+    for _ in range(3):
+        r, v, w = rng.normal(size=3), rng.normal(0, 0.1, 3), rng.normal(0, 0.1, 3)
+        R = euler_xyz_to_matrix(rng.normal(0, 0.3, 3))
+        q, qd, qdd = rng.normal(0, 0.3, (3, robot.n_q))
+        ref = core.reaction_wrench_at(r, R, v, w, q, qd, qdd)
+        # two cores, two recursions: round-off relative to wrenches of order 1e3 (measured 3e-15)
+        np.testing.assert_allclose(c.feedforward(r, R, v, w, q, qd, qdd), ref, atol=1e-13 * np.abs(ref).max())
+
+
+def test_fmi3_controller_samples_at_its_period(fmus):
+    """sample.period = 0.05 s with steps of 0.01 s: the commanded wrench is recomputed at 0, 0.05, 0.10 s
+    only (the base input changes every step); the FMI 2 controller gives the same values."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi3 import FMU3Slave
+
+    path = fmus / "serial7_controller_fmi3.fmu"
+    md = read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(path)), instanceName="c3",
+                    modelIdentifier=md.coSimulation.modelIdentifier)
+    fmu.instantiate()
+    fmu.setFloat64([vr["sample.period"]], [0.05])
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    cmd = [vr[f"cmd.F[{i}]"] for i in (1, 2, 3)]
+    values = []
+    for k in range(12):
+        fmu.setFloat64([vr["base.r[1]"]], [1e-3 * (k + 1)])
+        fmu.doStep(currentCommunicationPoint=0.01 * k, communicationStepSize=0.01)
+        values.append(fmu.getFloat64(cmd))
+    fmu.terminate()
+    fmu.freeInstance()
+    changed = [k for k in range(1, 12) if values[k] != values[k - 1]]
+    assert changed == [5, 10], changed
+    _, vr2, fmu2 = _slave(fmus / "serial7_controller.fmu", "c2", real={"sample.period": 0.05})
+    for k in range(12):
+        fmu2.setReal([vr2["base.r[1]"]], [1e-3 * (k + 1)])
+        fmu2.doStep(0.01 * k, 0.01)
+        assert fmu2.getReal([vr2[f"cmd.F[{i}]"] for i in (1, 2, 3)]) == values[k]   # the same C, bit for bit
+    fmu2.terminate()
+    fmu2.freeInstance()

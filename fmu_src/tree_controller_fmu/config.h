@@ -31,6 +31,8 @@ typedef struct {
     double real[N_VARIABLES];   /* every Float64 variable by value reference */
     int32_t int32[N_VARIABLES]; /* every Int32 variable by value reference */
     bool model_ready;           /* `model` is made from the current parameter values */
+    double start_time;          /* the run's start: the control samples are start_time + k sample.period */
+    double next_sample;         /* when the law is sampled next (a step starting earlier holds the outputs) */
     tc_model model;             /* the controller's constant model (tc_init) */
 } ModelData;
 

@@ -32,7 +32,7 @@ from ..units import unit_exponents
 GENERATOR = "satfmu.fmu_src.tree_controller_fmu.generate"
 HEADER_NAME = "variables.h"
 #: the controller's own prefixes: no joint may take one
-RESERVED = ("time", "base", "thruster", "wheel", "cmd", "ff", "gain", "method", "base_des")
+RESERVED = ("time", "base", "thruster", "wheel", "cmd", "ff", "gain", "method", "base_des", "sample")
 _AXES = (1, 2, 3)
 _doc = parameters_from(ARGUMENTS)
 
@@ -117,7 +117,9 @@ def table(robot, actuators, settings) -> list[fg.Variable]:
              ("gain.att.kp_bar", "Float64", "parameter", "Kp_o = kp_bar J_b (J_b: link 0's inertia)", "1/s2", s.kp_bar_o),
              ("gain.att.kd_bar", "Float64", "parameter", "Kd_o = kd_bar J_b", "1/s", s.kd_bar_o),
              ("ff.limit_F", "Float64", "parameter", "feedforward force limit per component", "N", s.ff_limit_F),
-             ("ff.limit_T", "Float64", "parameter", "feedforward torque limit per component", "N.m", s.ff_limit_T)]
+             ("ff.limit_T", "Float64", "parameter", "feedforward torque limit per component", "N.m", s.ff_limit_T),
+             ("sample.period", "Float64", "parameter", "control period: the law is sampled at start + k period and "
+              "its outputs held in between (0: at every step)", "s", 0.0)]
     _vec(rows, "base_des.r", "parameter", "desired base frame origin, inertial frame", "m", s.base_des_r)
     _vec(rows, "base_des.euler", "parameter", "desired base attitude, X-Y-Z Euler angles", "rad", s.base_des_euler)
     for c, (p, mode) in enumerate(zip(prefixes, modes)):
@@ -128,7 +130,7 @@ def table(robot, actuators, settings) -> list[fg.Variable]:
                      (f"{p}.kd", "Float64", "parameter", "servo damping", None, float(s.kd_joint[c]))]
     out = [fg.time_variable()]
     for name, type_, causality, description, unit, start in rows:
-        unit = unit if unit in ("m", "rad", "m/s", "rad/s", "m/s2", "rad/s2", "N", "N.m", "1/s", "1/s2") else None
+        unit = unit if unit in ("m", "rad", "m/s", "rad/s", "m/s2", "rad/s2", "N", "N.m", "1/s", "1/s2", "s") else None
         variability = {"parameter": "fixed", "input": "continuous", "output": "discrete"}[causality]
         out.append(fg.Variable(len(out), name, type_, causality, variability, description, start=start, unit=unit))
     fg.check_variables(out)
@@ -168,7 +170,8 @@ def c_header(robot, actuators, trajectory, settings, salt: bytes = b"") -> str:
            "#ifndef TREE_CONTROLLER_VARIABLES_H", "#define TREE_CONTROLLER_VARIABLES_H", "", "#include <stdint.h>",
            "#include <string.h>", "", '#include "treectl.h"', "",
            f'#define MODEL_IDENTIFIER "{model_name(robot)}"', f'#define INSTANTIATION_TOKEN "{token}"',
-           f"#define N_VARIABLES {len(rows)}", f"#define VR_BASE {vr('base.r[1]')}  /* x[12]: r, euler, v, w */", "",
+           f"#define N_VARIABLES {len(rows)}", f"#define VR_BASE {vr('base.r[1]')}  /* x[12]: r, euler, v, w */",
+           f"#define VR_PERIOD {vr('sample.period')}", "",
            *fg.c_variable_table(rows), "", *fg.c_start_float64(rows), *fg.c_start_sparse(rows, "Int32"), "",
            *robot_lines, "", "static const tc_actuators ACTUATORS = {"]
     out += [f"    .{p} = {x if isinstance(x, int) else fg.format_real(x)}," for p, x in struct_fields(act)]

@@ -5,9 +5,11 @@
  * The values live in ModelData by value reference; the parameters become a tc_settings
  * (settings_from_values, generated) and, when they have changed, the constant model (tc_init on
  * the compiled-in robot, actuators and trajectory; its message forwarded). doStep(t, h) computes
- * the outputs from the inputs at t and holds them over [t, t + h]; during initialisation the
- * outputs are those of the step at the start time.
+ * the outputs from the inputs at t and holds them over [t, t + h] when t is a control sample,
+ * start + k sample.period (every step when sample.period is 0), else holds those of the last
+ * sample; during initialisation the outputs are those of the sample at the start time.
  */
+#include <math.h>
 #include <string.h>
 
 #include "model.h"
@@ -56,8 +58,14 @@ static Status prepare_model(ModelInstance *comp) {
     return OK;
 }
 
-static Status control_step(ModelInstance *comp, double t) {
+static Status control_step(ModelInstance *comp, double t, bool commit) {
     if (prepare_model(comp) > Warning) return Error;
+    const double period = D->real[VR_PERIOD];
+    if (commit && period > 0.0) {
+        if (t < D->next_sample - 1e-9 * period) return OK; /* between samples: the outputs hold */
+        /* the next sample after t, counted from the start (no drift from repeated additions) */
+        D->next_sample = D->start_time + period * (floor((t - D->start_time) / period + 1e-9) + 1.0);
+    }
     double q[ST_MAX_JOINTS], qd[ST_MAX_JOINTS];
     measured_from_values(D->real, q, qd);
     tc_outputs out;
@@ -67,20 +75,27 @@ static Status control_step(ModelInstance *comp, double t) {
 }
 
 void modelEnterInitialization(ModelInstance *comp, double startTime) {
-    (void)startTime;
     D->model_ready = false;
+    D->start_time = D->next_sample = startTime;
 }
 
-Status modelExitInitialization(ModelInstance *comp) { return control_step(comp, comp->s.time); }
+Status modelExitInitialization(ModelInstance *comp) {
+    if (!(D->real[VR_PERIOD] >= 0.0 && isfinite(D->real[VR_PERIOD]))) {
+        logError(comp, "initialisation failed: sample.period = %.17g: must be finite and >= 0 (0: every step)",
+                 D->real[VR_PERIOD]);
+        return Error;
+    }
+    return control_step(comp, comp->s.time, false);
+}
 
 Status modelCalculateValues(ModelInstance *comp) {
     if (comp->s.state != InitializationMode) return OK; /* afterwards: the held outputs of the last step */
-    return control_step(comp, comp->s.time);
+    return control_step(comp, comp->s.time, false);
 }
 
 Status modelDoStep(ModelInstance *comp, double t, double h) {
     (void)h;
-    return control_step(comp, t);
+    return control_step(comp, t, true);
 }
 
 Status modelCheckState(const ModelInstance *comp, ModelData *data) {
