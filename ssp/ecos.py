@@ -211,6 +211,27 @@ def _simulate(sim, log: _EcosLog, parameter_set: str | None, ids: list[str], n: 
     return np.array(times, dtype=float), data, timing
 
 
+def _load_and_simulate(load, what: str, log, parameter_set, ids, n: int, step: float):
+    """Ecos's simulation from ``load()`` -> (simulation, the release of what it was built from or None),
+    timed; a failure raises EcosError naming ``what`` with Ecos's log. Then :func:`_simulate`, and the
+    simulation freed: (times, data, timing, load time in s)."""
+    load0 = _time.perf_counter()
+    try:
+        sim, release = load()
+    except Exception as exc:
+        log.check("while loading")
+        raise EcosError(f"Ecos could not load {what}: {exc}{_logged(log)}") from None
+    load_s = _time.perf_counter() - load0
+    try:
+        log.check("while loading")
+        times, data, timing = _simulate(sim, log, parameter_set, ids, n, step)
+    finally:
+        sim.free()
+        if release is not None:
+            release()
+    return times, data, timing, load_s
+
+
 def run_ecos_fmu(fmu: str | Path, record: list[str], step: float, stop: float, start: dict | None = None,
                  instance: str = "model", start_time: float = 0.0) -> Result:
     """Run one Co-Simulation FMU alone in Ecos with fixed step ``step`` up to ``stop``. ``start``:
@@ -225,25 +246,16 @@ def run_ecos_fmu(fmu: str | Path, record: list[str], step: float, stop: float, s
     typed = _typed_start(fmu, start or {})
     log = _EcosLog({str(fmu): instance})
     with log.captured():
-        load0 = _time.perf_counter()
-        structure = ecospy.EcosSimulationStructure()
-        try:
+        def load():
+            structure = ecospy.EcosSimulationStructure()
             structure.add_model(instance, str(fmu))
             if start:
                 # Ecos's parameter sets name variables "instance::variable" (a plain name is dropped silently)
                 structure.add_parameter_set("start", {f"{instance}::{k}": v for k, v in typed.items()})
-            sim = ecospy.EcosSimulation(step_size=float(step), structure=structure)
-        except Exception as exc:
-            log.check("while loading")
-            raise EcosError(f"Ecos could not load {fmu.name}: {exc}{_logged(log)}") from None
-        load_s = _time.perf_counter() - load0
-        try:
-            log.check("while loading")
-            times, data, timing = _simulate(sim, log, "start" if start else None,
-                                            [f"{instance}::{name}" for name in record], n, step)
-        finally:
-            sim.free()
-            structure.free()
+            return ecospy.EcosSimulation(step_size=float(step), structure=structure), structure.free
+
+        times, data, timing, load_s = _load_and_simulate(load, fmu.name, log, "start" if start else None,
+                                                         [f"{instance}::{name}" for name in record], n, step)
     unknown = [w for w in log.warnings if w.startswith("No variable named")]
     if unknown:
         raise EcosError(f"{fmu.name}: start values Ecos could not apply: {'; '.join(unknown)}")
@@ -334,18 +346,9 @@ def run_ecos(ssp: str | Path, variant: str = DEFAULT_VARIANT, step: float | None
         labels = {c.source: c.name for c in desc.components}
         log = _EcosLog(labels)
         with log.captured():
-            load0 = _time.perf_counter()
-            try:
-                sim = ecospy.EcosSimulation(step_size=float(step), ssp_path=str(root))
-            except Exception as exc:
-                log.check("while loading")
-                raise EcosError(f"Ecos could not load {variant}: {exc}{_logged(log)}") from None
-            load_s = _time.perf_counter() - load0
-            try:
-                log.check("while loading")
-                times, data, timing = _simulate(sim, log, parameter_set, ids, n, step)
-            finally:
-                sim.free()
+            times, data, timing, load_s = _load_and_simulate(
+                lambda: (ecospy.EcosSimulation(step_size=float(step), ssp_path=str(root)), None), variant, log,
+                parameter_set, ids, n, step)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     fmi = {_fmi_major(c.path) for c in desc.components}
