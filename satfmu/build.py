@@ -127,14 +127,17 @@ def _build_urdf(args: argparse.Namespace, default_build_dir) -> int:
     robot = load_urdf(args.urdf, modes, args.default_mode or "prescribed")
     out = args.out if args.out is not None else default_build_dir() / "fmus"
     actuators = load_actuators(args.actuators)
-    results = build_tree(robot, actuators, out, force=args.force)
+    trajectory = None
     if args.trajectory is not None or args.quintic is not None:   # the robot's controller FMUs too
         from satfmu.controller.tree_trajectory import load_trajectory
-        from satfmu.fmu_src.tree_controller_fmu.build import build_tree_controller
 
         if args.trajectory is not None and args.quintic is not None:
             raise ParameterError("--trajectory and --quintic: give one joint trajectory")
         trajectory = load_trajectory(robot, args.trajectory if args.trajectory is not None else args.quintic)
+    results = build_tree(robot, actuators, out, force=args.force)
+    if trajectory is not None:
+        from satfmu.fmu_src.tree_controller_fmu.build import build_tree_controller
+
         results += build_tree_controller(robot, actuators, trajectory, out, force=args.force)
     for path, rebuilt in results:
         print(f"{'built     ' if rebuilt else 'up to date'}  {path}")
@@ -153,8 +156,8 @@ def register(sub) -> None:
                    help="run only the builders whose entry contains TEXT (repeatable), e.g. --only plant_fmu")
     urdf = p.add_argument_group(
         "a URDF robot", "With --urdf, build only the plant FMUs of that robot (FMI 2.0 and 3.0, Co-Simulation and "
-        "Model Exchange; variables named after its joints and frames, docs/urdf-plant.md) into --out (default: "
-        "the build folder's fmus/).")
+        "Model Exchange; variables named after its joints and frames, docs/urdf-plant.md) and, with --trajectory "
+        "or --quintic, its FF+PD controller FMUs into --out (default: the build folder's fmus/).")
     urdf.add_argument("--urdf", type=Path, default=None, metavar="ROBOT.urdf", help="the robot's URDF file")
     urdf.add_argument("--actuators", type=Path, default=None, metavar="ACTUATORS.json",
                       help="its thrusters and reaction wheels (JSON; default: none; `satfmu model --actuators` "

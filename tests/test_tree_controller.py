@@ -310,3 +310,16 @@ def test_fmi3_controller_samples_at_its_period(fmus):
         assert fmu2.getReal([vr2[f"cmd.F[{i}]"] for i in (1, 2, 3)]) == values[k]   # the same C, bit for bit
     fmu2.terminate()
     fmu2.freeInstance()
+
+
+def test_cli_refuses_a_bad_trajectory_before_building(setup, tmp_path, capsys):
+    from satfmu.cli import main
+
+    (tmp_path / "q.json").write_text(json.dumps({"T": 2.0, "qf": {"elbw": 0.1}}))
+    out = tmp_path / "fmus"
+    assert main(["build", "--urdf", str(ROBOTS / "serial7.urdf"), "--quintic", str(tmp_path / "q.json"),
+                 "--out", str(out)]) == 1
+    assert "no independent joint named 'elbw'" in capsys.readouterr().err
+    assert not out.exists()
+    assert main(["build", "--quintic", str(tmp_path / "q.json")]) == 1
+    assert "go with --urdf" in capsys.readouterr().err
