@@ -37,7 +37,7 @@ def cycle_times(path: Path, version: int, states: np.ndarray) -> dict[str, float
     """Mean wall time per step (us) of set, doStep, get and the whole cycle, one run."""
     md, unzip, fmu = open_slave(path, "bench")
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    inputs = [f"base.{s}[{i}]" for s in ("r", "euler", "v", "w") for i in (1, 2, 3)]
+    inputs = [v.name for v in md.modelVariables if v.causality == "input"]   # the 12 base states, 4 wheel.ok
     outputs = [v.name for v in md.modelVariables if v.causality == "output"]
     n_in, n_out = len(inputs), len(outputs)
     in_vr = (ctypes.c_uint32 * n_in)(*[vr[n] for n in inputs])
