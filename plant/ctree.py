@@ -8,7 +8,11 @@ newer, as :mod:`satfmu.plant.cdynamics` does for the reference core.
 workspace. Its calls take the base state as the core does: ``r`` the origin of the base (root link) frame,
 ``R`` base to inertial, ``v`` the velocity of that origin, ``w`` the angular velocity (inertial); joint
 coordinates are the robot's independent joints in order (``robot.n_q``). See ``fmu_src/core/sattree.h``
-for the conventions.
+for the conventions. :func:`reference_st_params` is the reference robot's description made in C (the
+CombinedSystem plant FMU's route), :func:`to_st_params` any robot's made in Python.
+
+It is one module because it is one binding: the ctypes mirrors of ``st_params``, the library's sources and
+signatures and :class:`TreeDynamics`'s calls change together with ``sattree.h``.
 """
 from __future__ import annotations
 
@@ -19,8 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..fmu_src import CORE_DIR, build_dir
-from .cdynamics import (DYNAMICS_HEADERS, SatBase, SatParams, compile_core_library, open_core_library,
-                         to_sat_params)
+from .cdynamics import SatBase, SatParams, compile_core_library, open_core_library, to_sat_params
 from .parameters import ParameterError, Parameters, load_parameters
 from .kinematics import Pose
 from .robot import Robot
@@ -28,9 +31,10 @@ from .robot import Robot
 #: the tree core and the model it runs on; a plant FMU on the tree core compiles these
 TREE_SOURCES = (CORE_DIR / "sattree.c", CORE_DIR / "sattree_model.c")
 TREE_HEADERS = (CORE_DIR / "sattree.h", CORE_DIR / "spatial.h", CORE_DIR / "core_msg.h", CORE_DIR / "core_check.h")
-#: the reference robot (sat_params) as a tree description, on satdyn's model (its checks and lumped bodies)
+#: the reference robot (sat_params) as a tree description, on satdyn's model (its checks and lumped bodies);
+#: compiled with the tree core (the headers are those beyond TREE_HEADERS)
 REFERENCE_SOURCES = (CORE_DIR / "sattree_reference.c", CORE_DIR / "satdyn_model.c")
-REFERENCE_HEADERS = (CORE_DIR / "sattree_reference.h", *DYNAMICS_HEADERS)
+REFERENCE_HEADERS = (CORE_DIR / "sattree_reference.h", CORE_DIR / "satdyn.h")
 LIBRARY_NAME = "libsattree.so"
 #: the capacity of the library this module builds (sattree.h's defaults)
 MAX_JOINTS, MAX_FRAMES = 128, 32

@@ -4,9 +4,10 @@
  * instantiate / initialise / N steps (inputs set and outputs read at every
  * step, FMU state got, serialized, restored and freed, one rejected NaN
  * input, reaction wheel 1 failing inside a step) / terminate / free, and a
- * Model Exchange instance through a few derivative evaluations.
+ * Model Exchange instance through a few derivative evaluations of its NX continuous states (the
+ * modelDescription's count: FMI 2 has no call that gives it).
  *
- * usage: plant_fmu_driver BINARY GUID VR_THRUST1 VR_QDD1 VR_BASE_R1 VR_SOLVER_H STEPS VR_FAIL_TIME1
+ * usage: plant_fmu_driver BINARY GUID VR_THRUST1 VR_QDD1 VR_BASE_R1 VR_SOLVER_H STEPS VR_FAIL_TIME1 NX
  * exit status 0 when every call behaved as expected.
  */
 #include <math.h>
@@ -14,8 +15,8 @@
 #include "fmi2_host.h"
 
 int main(int argc, char **argv) {
-    if (argc != 9) {
-        fprintf(stderr, "usage: %s BINARY GUID VR_THRUST1 VR_QDD1 VR_BASE_R1 VR_SOLVER_H STEPS VR_FAIL_TIME1\n",
+    if (argc != 10 || atoi(argv[9]) < 1) {
+        fprintf(stderr, "usage: %s BINARY GUID VR_THRUST1 VR_QDD1 VR_BASE_R1 VR_SOLVER_H STEPS VR_FAIL_TIME1 NX\n",
                 argv[0]);
         return 2;
     }
@@ -25,6 +26,7 @@ int main(int argc, char **argv) {
     const fmi2ValueReference vr_h = (fmi2ValueReference)atoi(argv[6]);
     const int steps = atoi(argv[7]);
     const fmi2ValueReference vr_fail = (fmi2ValueReference)atoi(argv[8]);
+    const size_t nx = (size_t)atoi(argv[9]);
     void *lib = open_binary(argv[1], 2);
     FMI2_COSIMULATION(LOAD_FMI2)
     FMI2_FMU_STATE(LOAD_FMI2)
@@ -67,21 +69,24 @@ int main(int argc, char **argv) {
         fmi2Component m = fmi2Instantiate("me", fmi2ModelExchange, argv[2], "", &callbacks, fmi2False, fmi2False);
         if (!m) return 1;
         fmi2EventInfo info;
-        double x[17], dx[17];
+        double *x = calloc(nx, sizeof(double)), *dx = calloc(nx, sizeof(double));
+        if (!x || !dx) return 1;
         CHECK(fmi2SetupExperiment(m, fmi2False, 0.0, 0.0, fmi2False, 0.0));
         CHECK(fmi2EnterInitializationMode(m));
         CHECK(fmi2ExitInitializationMode(m));
         CHECK(fmi2NewDiscreteStates(m, &info));
         CHECK(fmi2EnterContinuousTimeMode(m));
-        CHECK(fmi2GetContinuousStates(m, x, 17));
+        CHECK(fmi2GetContinuousStates(m, x, nx));
         for (int k = 0; k < 10; k++) {
             CHECK(fmi2SetTime(m, 0.01 * k));
-            CHECK(fmi2SetContinuousStates(m, x, 17));
-            CHECK(fmi2GetDerivatives(m, dx, 17));
-            for (int i = 0; i < 17; i++) x[i] += 0.01 * dx[i];
+            CHECK(fmi2SetContinuousStates(m, x, nx));
+            CHECK(fmi2GetDerivatives(m, dx, nx));
+            for (size_t i = 0; i < nx; i++) x[i] += 0.01 * dx[i];
         }
         CHECK(fmi2Terminate(m));
         fmi2FreeInstance(m);
+        free(x);
+        free(dx);
     }
     dlclose(lib);
     return 0;

@@ -50,10 +50,11 @@ def test_valgrind_finds_no_leak_or_invalid_access(plant_fmus, tmp_path):
     p = Plant(plant_fmus[2], initialize=False)
     vr = {n: str(p.vars[n].valueReference)
           for n in ("thruster.F[1]", "armA.qdd[1]", "base.r[1]", "solver.h", "wheel.fail_time[1]")}
+    n_states = p.md.numberOfContinuousStates
     p.free()
     stderr = valgrind_c_host("plant_fmu_driver.c", plant_fmus[2], tmp_path,
                              [vr["thruster.F[1]"], vr["armA.qdd[1]"], vr["base.r[1]"], vr["solver.h"], "1000",
-                              vr["wheel.fail_time[1]"]], timeout=300)
+                              vr["wheel.fail_time[1]"], str(n_states)], timeout=300)
     # the driver's one deliberate NaN input was rejected with a message naming it
     assert 'input "thruster.F[1]" = nan is not a finite number' in stderr
 

@@ -40,7 +40,7 @@ static int check_dh(core_msgbuf *mb, const char *name, const sat_dh *r)
     return 0;
 }
 
-static int validate(core_msgbuf *mb, const sat_params *p)
+static int sat_validate(core_msgbuf *mb, const sat_params *p)
 {
     char name[64];
     if (check_body(mb, "base", &p->base, 0))
@@ -71,7 +71,7 @@ static int validate(core_msgbuf *mb, const sat_params *p)
     return 0;
 }
 
-static void set_rigid(sat_rigid *out, double mass, const double com[3], const double inertia[9])
+static void sat_set_rigid(sat_rigid *out, double mass, const double com[3], const double inertia[9])
 {
     out->mass = mass;
     for (int i = 0; i < 3; ++i) {
@@ -102,7 +102,7 @@ static void merge(sat_rigid *out, const sat_body *b1, const sat_body *b2, const 
         I[i] += b1->inertia[i];
     sp_parallel_axis(I, b1->mass, d1);                                     /* Eq. 19 */
     sp_parallel_axis(I, b2->mass, d2);
-    set_rigid(out, m, c, I);
+    sat_set_rigid(out, m, c, I);
 }
 
 static void set_row(sat_row *out, const sat_dh *dh)
@@ -125,14 +125,14 @@ SATDYN_API int sat_model_init(sat_model *model, const sat_params *p, char *msg, 
         msg[0] = '\0';
     if (model == NULL || p == NULL)
         return core_fail(&mb, "sat_model_init: model and params must not be NULL");
-    if (validate(&mb, p))
+    if (sat_validate(&mb, p))
         return 1;
 
     memset(model, 0, sizeof *model);
     const double zero[3] = {0.0, 0.0, 0.0};
     const double eye[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
 
-    set_rigid(&model->base, p->base.mass, zero, p->base.inertia);
+    sat_set_rigid(&model->base, p->base.mass, zero, p->base.inertia);
 
     sp_euler_xyz(p->arm_a_mount_euler_xyz, model->arm_a_mount_R);
     memcpy(model->arm_a_mount_p, p->arm_a_mount_position, sizeof model->arm_a_mount_p);
@@ -141,7 +141,7 @@ SATDYN_API int sat_model_init(sat_model *model, const sat_params *p, char *msg, 
     for (int i = 0; i < SAT_NA; ++i) {
         set_row(&model->arm_a_row[i], &p->arm_a_dh[i]);
         if (i < SAT_NA - 1) {
-            set_rigid(&model->arm_a_body[i], p->arm_a_link[i].mass, p->arm_a_link[i].com, p->arm_a_link[i].inertia);
+            sat_set_rigid(&model->arm_a_body[i], p->arm_a_link[i].mass, p->arm_a_link[i].com, p->arm_a_link[i].inertia);
         } else {
             sat_body target = p->target;
             memset(target.com, 0, sizeof target.com);   /* the target frame is at its centroid */
@@ -153,8 +153,8 @@ SATDYN_API int sat_model_init(sat_model *model, const sat_params *p, char *msg, 
     memcpy(model->arm_b_mount_p, p->arm_b_mount_position, sizeof model->arm_b_mount_p);
     set_row(&model->arm_b_pitch, &p->arm_b_pitch_row);
     set_row(&model->arm_b_yaw, &p->arm_b_yaw_row);
-    set_rigid(&model->arm_b_cross, p->arm_b_cross.mass, p->arm_b_cross.com, p->arm_b_cross.inertia);
-    set_rigid(&model->arm_b_link, p->arm_b_link.mass, p->arm_b_link.com, p->arm_b_link.inertia);
+    sat_set_rigid(&model->arm_b_cross, p->arm_b_cross.mass, p->arm_b_cross.com, p->arm_b_cross.inertia);
+    sat_set_rigid(&model->arm_b_link, p->arm_b_link.mass, p->arm_b_link.com, p->arm_b_link.inertia);
     merge(&model->arm_b_last, &p->arm_b_link, &p->arm_b_camera, eye, zero);
     memcpy(model->monitoring_point, p->monitoring_point, sizeof model->monitoring_point);
 

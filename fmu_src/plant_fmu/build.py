@@ -5,8 +5,9 @@ a plant's variable table and its start values.
 ``<build_dir>/fmus/CombinedSystem_fmi3.fmu`` (FMI 3.0) from a parameter set; it is the plant's entry of
 ``satfmu build`` (see :mod:`satfmu.build`). ``build_tree(robot, actuators, out)`` writes
 ``<out>/<robot>.fmu`` and ``<out>/<robot>_fmi3.fmu``, the same plant on the general tree core with the
-robot compiled in (:mod:`.tree`; ``satfmu build --urdf``). Both use the one model file, ``model.c``,
-on the core the generated ``variables.h`` chooses.
+robot compiled in (:mod:`.tree`; ``satfmu build --urdf``). Both use the one model file, ``model.c``, on
+the general tree core ``sattree``: the CombinedSystem plant builds its tree from its parameter values
+(``fmu_src/core/sattree_reference.h``), a tree plant has its robot compiled in.
 """
 from __future__ import annotations
 
@@ -14,8 +15,8 @@ import hashlib
 from functools import partial
 from pathlib import Path
 
-from ...plant.cdynamics import DYNAMICS_HEADERS, DYNAMICS_SOURCES
-from ...plant.ctree import TREE_HEADERS, TREE_SOURCES
+from ...plant.cdynamics import NA, NB_SEG, NB_UJ
+from ...plant.ctree import REFERENCE_HEADERS, REFERENCE_SOURCES, TREE_HEADERS, TREE_SOURCES
 from ..fmu_build import FMI_LAYER_HEADERS, FMI_LAYER_SOURCES, CSources, build_c_fmu, fmi_front_end
 from . import generate
 from .variables import MODEL_NAME
@@ -26,9 +27,17 @@ PLANT_DIR = FMU_SRC / "plant_fmu"
 #: output names per FMI version, under <build_dir>/fmus/
 FMU_NAMES = {2: f"{MODEL_NAME}.fmu", 3: f"{MODEL_NAME}_fmi3.fmu"}
 
-#: the C files both FMI versions of the CombinedSystem plant share: they define the FMU state's layout
-SHARED_SOURCES = [*DYNAMICS_SOURCES, *FMI_LAYER_SOURCES, PLANT_DIR / "model.c"]
-HEADERS = [*DYNAMICS_HEADERS, *FMI_LAYER_HEADERS, PLANT_DIR / "config.h", PLANT_DIR / "core_satdyn.h"]
+#: the C files both FMI versions of the CombinedSystem plant share: they define the FMU state's layout (the
+#: tree core and the reference robot's conversion to it, on satdyn's model: sattree_reference.h)
+SHARED_SOURCES = [*TREE_SOURCES, *REFERENCE_SOURCES, *FMI_LAYER_SOURCES, PLANT_DIR / "model.c"]
+HEADERS = [*TREE_HEADERS, *REFERENCE_HEADERS, *FMI_LAYER_HEADERS, PLANT_DIR / "config.h",
+           PLANT_DIR / "core_satdyn.h"]
+#: the CombinedSystem plant's unity file starts with: satdyn's model functions plain (hidden by the FMU's
+#: visibility; SATDYN_STATIC would leave its recursion's declarations static and undefined), the tree core's
+#: static, sized exactly for the reference robot (67 joints, 4 frames; no torque joint)
+REFERENCE_PREAMBLE = ["#define SATDYN_API", "#define SATTREE_STATIC",
+                      f"#define ST_MAX_JOINTS {NA + 2 * NB_SEG * NB_UJ}", "#define ST_MAX_FRAMES 4",
+                      "#define ST_MAX_TORQUE 1"]
 #: the same for a tree plant
 TREE_SHARED_SOURCES = [*TREE_SOURCES, *FMI_LAYER_SOURCES, PLANT_DIR / "model.c"]
 TREE_SHARED_HEADERS = [*TREE_HEADERS, *FMI_LAYER_HEADERS, PLANT_DIR / "config.h", PLANT_DIR / "core_sattree.h"]
@@ -38,8 +47,7 @@ def _core_files(robot) -> tuple[list[Path], list[Path], list[str]]:
     """The shared sources, the headers and the unity file's preamble of a plant's core (robot None: the
     CombinedSystem plant's)."""
     if robot is None:
-        # the core's functions become static in the FMU's one translation unit
-        return SHARED_SOURCES, HEADERS, ["#define SATDYN_STATIC"]
+        return SHARED_SOURCES, HEADERS, REFERENCE_PREAMBLE
     from .tree import core_defines
 
     return TREE_SHARED_SOURCES, TREE_SHARED_HEADERS, core_defines(robot)

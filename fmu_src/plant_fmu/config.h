@@ -1,15 +1,16 @@
 /*
  * config.h of the plant FMUs: what the generic FMI layer (fmu_src/fmi/model.h)
- * needs to know about the model. One model.c serves the CombinedSystem plant on
- * the reference robot's core (satdyn.h) and the plant of any tree robot on the
- * general tree core (sattree.h); the generated variables.h says which.
+ * needs to know about the model. One model.c serves the CombinedSystem plant and
+ * the plant of any tree robot, both on the general tree core (sattree.h); the
+ * generated variables.h says where the robot comes from.
  *
  * variables.h is generated (fmu_src/plant_fmu/generate.py) from the plant's
  * variable table and start values: MODEL_IDENTIFIER, INSTANTIATION_TOKEN,
  * N_VARIABLES, NX, the VR_* / N_* defines, MODEL_VARIABLES, start values, the
  * state vector, the joint coordinates' variables (COORD_*), and the core's part:
- * the parameter mapping onto sat_params (CombinedSystem), or the robot compiled
- * in as st_params with PLANT_CORE_SATTREE defined (a tree plant).
+ * the parameter mapping onto the reference's sat_params, turned into the tree at
+ * run time by st_params_from_reference (CombinedSystem, sattree_reference.h), or
+ * the robot compiled in as st_params with PLANT_CORE_SATTREE defined (a tree plant).
  */
 #ifndef PLANT_CONFIG_H
 #define PLANT_CONFIG_H
@@ -19,15 +20,9 @@
 
 #include "variables.h"
 
-#if defined(PLANT_CORE_SATTREE)
 typedef st_model CoreModel;
 typedef st_data CoreData;
 typedef st_base CoreBase;
-#else
-typedef sat_model CoreModel;
-typedef sat_data CoreData;
-typedef sat_base CoreBase;
-#endif
 
 /* the length of an array of n elements, n possibly 0 (a robot without thrusters or wheels) */
 #define AT_LEAST_ONE(n) ((n) > 0 ? (n) : 1)
@@ -50,7 +45,7 @@ typedef struct {
     double control[6];     /* actuator wrench, inertial, about the base frame origin (the reference's base CoM) */
     double disturbance[6]; /* inertial */
     double acc[6];
-    double reaction[6];    /* the core's reaction wrench of this evaluation (sat_data_reaction, st_data_reaction) */
+    double reaction[6];    /* the core's reaction wrench of this evaluation (st_data_reaction) */
 } Evaluation;
 
 /* Everything that makes up the FMU state; plain and pointer-free (a memcpy copies it). */

@@ -1,14 +1,14 @@
 /*
- * core_satdyn.h: model.c's calls into the reference robot's dynamics core
- * (satdyn.h), for the CombinedSystem plant. Included by model.c after its rotation
- * helpers; the tree plant's counterpart is core_sattree.h, with the same three
- * functions:
- *   core_init      builds the core's model from the parameter values (0 on success;
- *                  else a message naming the variable);
- *   core_dynamics  the base acceleration, every coordinate's acceleration and the
- *                  reaction wrench of one evaluation (all joints prescribed here);
- *   core_outputs   the outputs only the core computes: the target's pose, the
- *                  momentum and the system's centre of mass.
+ * core_satdyn.h: what the CombinedSystem plant adds to model.c: the reference robot
+ * (satdyn.h's sat_params, its model parameters) on the general tree core (sattree.h),
+ * through st_params_from_reference (sattree_reference.h). Included by model.c after
+ * its rotation helpers; the tree plant's counterpart is core_sattree.h, with the same
+ * two functions:
+ *   core_init           builds the core's model from the parameter values (0 on
+ *                       success; else a message naming the variable);
+ *   core_frame_outputs  the named frames' outputs: here the target's pose (the
+ *                       "target" frame, Z-Y-X Euler angles).
+ * model.c's core_dynamics and core_outputs (momentum, centre of mass) are sattree's for both.
  */
 #ifndef PLANT_CORE_SATDYN_H
 #define PLANT_CORE_SATDYN_H
@@ -41,28 +41,24 @@ static void core_message_to_variables(const char *msg, char *out, size_t n) {
 
 static int core_init(CoreModel *model, const double real[N_VARIABLES], char *msg, size_t n) {
     sat_params params;
+    st_params tree; /* the reference robot as a tree (about 20 kB, on the stack of this rare call) */
     char raw[512];
     core_params_from_values(&params, real);
-    if (sat_model_init(model, &params, raw, sizeof(raw)) != 0) {
-        core_message_to_variables(raw, msg, n);
+    if (st_params_from_reference(&params, &tree, raw, sizeof(raw)) != 0) {
+        core_message_to_variables(raw, msg, n); /* sat_model_init's checks name the sat_params field */
+        return 1;
+    }
+    if (st_model_init(model, &tree, raw, sizeof(raw)) != 0) {
+        snprintf(msg, n, "the reference robot as a tree: %s", raw);
         return 1;
     }
     return 0;
 }
 
-static void core_dynamics(const CoreModel *model, CoreData *data, Evaluation *e, const double wrench[6]) {
-    sat_forward_dynamics(model, data, &e->base, e->q, e->qd, e->u, wrench, e->h_wheels, e->acc);
-    memcpy(e->qdd, e->u, sizeof(e->qdd)); /* every joint is prescribed: u is its acceleration */
-    memcpy(e->reaction, sat_data_reaction(data), sizeof(e->reaction));
-}
-
-static void core_outputs(const CoreModel *model, CoreData *data, const Evaluation *e, double real[N_VARIABLES]) {
-    /* target pose, momentum and system CoM in one kinematics pass (bit for bit the three separate calls) */
-    double p[3], Rt[9];
-    sat_outputs(model, data, &e->base, e->q, e->qd, e->h_wheels, p, Rt, &real[VR_MOMENTUM_P], &real[VR_MOMENTUM_L],
-                &real[VR_SYSTEM_COM]);
-    for (int j = 0; j < 3; j++) real[VR_TARGET_R + j] = p[j];
-    matrix_to_euler_zyx(Rt, &real[VR_TARGET_EULER]);
+static void core_frame_outputs(const CoreModel *model, CoreData *data, const Evaluation *e, double real[N_VARIABLES]) {
+    double Rt[9];
+    if (st_frame_pose(model, data, &e->base, e->q, ST_REF_N_JOINTS + 1 + ST_REF_TARGET, &real[VR_TARGET_R], Rt) == 0)
+        matrix_to_euler_zyx(Rt, &real[VR_TARGET_EULER]); /* always: the reference robot has the target frame */
 }
 
 #endif

@@ -2,7 +2,7 @@
  * core_sattree.h: model.c's calls into the general tree core (sattree.h), for the
  * plant of any tree robot (fmu_src/plant_fmu/tree.py). The robot is constant data
  * of the generated variables.h (ROBOT_PARAMS), its named frames' outputs the table
- * FRAME_OUTPUTS. Included by model.c after its rotation helpers; the same three
+ * FRAME_OUTPUTS. Included by model.c after its rotation helpers; the same two
  * functions as core_satdyn.h (which see).
  */
 #ifndef PLANT_CORE_SATTREE_H
@@ -18,14 +18,7 @@ static int core_init(CoreModel *model, const double real[N_VARIABLES], char *msg
     return 0;
 }
 
-static void core_dynamics(const CoreModel *model, CoreData *data, Evaluation *e, const double wrench[6]) {
-    st_forward_dynamics(model, data, &e->base, e->q, e->qd, e->u, wrench, e->h_wheels, e->acc, e->qdd);
-    memcpy(e->reaction, st_data_reaction(data), sizeof(e->reaction));
-}
-
-static void core_outputs(const CoreModel *model, CoreData *data, const Evaluation *e, double real[N_VARIABLES]) {
-    st_momentum(model, data, &e->base, e->q, e->qd, e->h_wheels, &real[VR_MOMENTUM_P], &real[VR_MOMENTUM_L]);
-    st_center_of_mass(model, data, &e->base, e->q, &real[VR_SYSTEM_COM]);
+static void core_frame_outputs(const CoreModel *model, CoreData *data, const Evaluation *e, double real[N_VARIABLES]) {
     for (int f = 0; f < N_FRAME_OUTPUTS; f++) {
         double R[9];
         st_frame_pose(model, data, &e->base, e->q, FRAME_OUTPUTS[f][0], &real[FRAME_OUTPUTS[f][1]], R);

@@ -2,10 +2,11 @@
  * model.c: the plant FMUs (docs/reference-model.md §7, docs/architecture.md
  * data flow step 3): the CombinedSystem plant and the plant of any tree robot
  * (fmu_src/plant_fmu/tree.py). It implements the model callbacks of
- * fmu_src/fmi/model.h and calls no FMI function; the dynamics are the core's,
- * behind three calls (core_init, core_dynamics, core_outputs) of core_satdyn.h
- * (the reference robot's core, satdyn.h) or core_sattree.h (the general tree core,
- * sattree.h), as the generated variables.h chooses.
+ * fmu_src/fmi/model.h and calls no FMI function; the dynamics are the general tree
+ * core's (sattree.h, core_dynamics and core_outputs below), on the robot core_init
+ * builds and with the frame outputs of core_satdyn.h (the reference robot from the
+ * parameter values, sattree_reference.h) or core_sattree.h (a robot compiled in), as
+ * the generated variables.h chooses.
  *
  * States (inertial frame, at the base frame origin: the reference's base CoM):
  * base.r, base.quat (scalar first, base -> inertial), base.v, base.w, the wheel
@@ -113,12 +114,25 @@ void modelEnterInitialization(ModelInstance *comp, double startTime) {
     D->eval_valid = false;
 }
 
-/* the dynamics core's three calls (after the rotation helpers, which core_outputs uses) */
+/* the robot: core_init and core_frame_outputs (after the rotation helpers, which core_frame_outputs uses) */
 #if defined(PLANT_CORE_SATTREE)
 #include "core_sattree.h"
 #else
 #include "core_satdyn.h"
 #endif
+
+/* The base acceleration, every coordinate's acceleration and the reaction wrench of one evaluation. */
+static void core_dynamics(const CoreModel *model, CoreData *data, Evaluation *e, const double wrench[6]) {
+    st_forward_dynamics(model, data, &e->base, e->q, e->qd, e->u, wrench, e->h_wheels, e->acc, e->qdd);
+    memcpy(e->reaction, st_data_reaction(data), sizeof(e->reaction));
+}
+
+/* The outputs only the core computes: the momentum, the system's centre of mass, the frames' poses. */
+static void core_outputs(const CoreModel *model, CoreData *data, const Evaluation *e, double real[N_VARIABLES]) {
+    st_momentum(model, data, &e->base, e->q, e->qd, e->h_wheels, &real[VR_MOMENTUM_P], &real[VR_MOMENTUM_L]);
+    st_center_of_mass(model, data, &e->base, e->q, &real[VR_SYSTEM_COM]);
+    core_frame_outputs(model, data, e, real);
+}
 
 static Status require_positive(ModelInstance *comp, ValueReference vr) {
     if (V(vr) > 0.0) return OK;
