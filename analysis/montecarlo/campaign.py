@@ -330,6 +330,7 @@ class Campaign:
         Returns
         -------
         Campaign
+            The table's campaign, completed with the defaults.
 
         Raises
         ------
@@ -385,11 +386,12 @@ class Campaign:
         Parameters
         ----------
         path : str or Path
-            The file.
+            The campaign file.
 
         Returns
         -------
         Campaign
+            The file's campaign (:meth:`from_dict` of its table).
 
         Raises
         ------

@@ -27,6 +27,7 @@ def campaign_from_args(args: argparse.Namespace) -> Campaign:
     Returns
     -------
     Campaign
+        The campaign to run.
 
     Raises
     ------
