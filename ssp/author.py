@@ -213,22 +213,28 @@ def _component(elements, name: str, fmu: str, info: _FmuInfo, inputs: list[str],
 
 def _ssd(case: Case, fmi: int, impl: str, plant: _FmuInfo, controller: _FmuInfo, wiring: _Wiring,
          plant_ssv: str, stop_time: float, step: float) -> etree._Element:
-    name = "Transposition_" + case.variant(fmi, impl).removesuffix(".ssd")
+    return _pair_ssd(
+        "Transposition_" + case.variant(fmi, impl).removesuffix(".ssd"),
+        f"Transposition of a captured target satellite by a dual-arm space robot; base controller {case.label} "
+        f"({controller.path.name}); FMI {fmi}.0 FMUs", "Transposition",
+        "BaseController FMU (planning, control, allocation) coupled to the CombinedSystem plant FMU (free-floating "
+        "base, Arm-a with the target, Arm-b)",
+        (CONTROLLER_FMUS[impl, fmi], controller, f"{case.parameter_set}.ssv"), (PLANT_FMUS[fmi], plant, plant_ssv),
+        wiring, stop_time, step)
+
+
+def _pair_ssd(name: str, description: str, system_name: str, system_description: str, controller: tuple,
+              plant: tuple, wiring: _Wiring, stop_time: float, step: float) -> etree._Element:
+    """The .ssd of a controller and a plant connected by name; each of ``controller`` and ``plant`` is
+    (its FMU's file name under resources/, its _FmuInfo, its parameter set's file name under resources/)."""
     root = etree.Element(f"{{{NS['ssd']}}}SystemStructureDescription",
-                         {"version": "1.0", "name": name,
-                          "description": f"Transposition of a captured target satellite by a dual-arm space "
-                                         f"robot; base controller {case.label} ({controller.path.name}); "
-                                         f"FMI {fmi}.0 FMUs",
-                          "generationTool": "satfmu"},
+                         {"version": "1.0", "name": name, "description": description, "generationTool": "satfmu"},
                          nsmap={"ssd": NS["ssd"], "ssc": NS["ssc"], "ssv": NS["ssv"], "osp": OSP_NS})
-    system = _el(root, "ssd", "System", name="Transposition",
-                 description="BaseController FMU (planning, control, allocation) coupled to the CombinedSystem "
-                             "plant FMU (free-floating base, Arm-a with the target, Arm-b)")
+    system = _el(root, "ssd", "System", name=system_name, description=system_description)
     elements = _el(system, "ssd", "Elements")
-    units = _units([plant, controller])
-    _component(elements, CONTROLLER, CONTROLLER_FMUS[impl, fmi], controller, wiring.to_controller,
-               f"{case.parameter_set}.ssv", units)
-    _component(elements, PLANT, PLANT_FMUS[fmi], plant, wiring.to_plant, plant_ssv, units)
+    units = _units([plant[1], controller[1]])
+    _component(elements, CONTROLLER, controller[0], controller[1], wiring.to_controller, controller[2], units)
+    _component(elements, PLANT, plant[0], plant[1], wiring.to_plant, plant[2], units)
     connections = _el(system, "ssd", "Connections")
     for n in wiring.to_plant:
         _el(connections, "ssd", "Connection", startElement=CONTROLLER, startConnector=n,

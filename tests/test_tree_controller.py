@@ -323,3 +323,18 @@ def test_cli_refuses_a_bad_trajectory_before_building(setup, tmp_path, capsys):
     assert not out.exists()
     assert main(["build", "--quintic", str(tmp_path / "q.json")]) == 1
     assert "go with --urdf" in capsys.readouterr().err
+
+
+def test_satfmu_run_runs_the_robots_package(fmus, tmp_path, capsys):
+    """`satfmu build --urdf ... --quintic` also packs the pair (serial7.ssp); `satfmu run --ssp` runs it with the
+    project's master, FMI 3.0 here: FF+PD keeps the base below 5 % of PD's error, as with FMI 2.0 above."""
+    from satfmu.cli import main
+
+    peaks = {}
+    for method in ("ffpd", "pd"):
+        assert main(["run", "--ssp", str(fmus / "serial7.ssp"), "--method", method, "--fmi", "3", "--out",
+                     str(tmp_path), "--name", method, "--no-progress"]) == 0
+        m = json.loads((tmp_path / f"{method}_metrics.json").read_text())
+        peaks[method] = np.array([max(m["base_pos_absmax_mm"]), max(m["base_att_absmax_deg"])])
+    capsys.readouterr()
+    assert (peaks["ffpd"] < 0.05 * peaks["pd"]).all(), peaks

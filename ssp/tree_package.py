@@ -1,0 +1,83 @@
+"""The SSP 1.0 package of a URDF robot's plant and controller FMUs: ``<out>/<robot>.ssp``, which ``satfmu run
+--ssp <robot>.ssp [--method ffpd|pd] [--fmi 3]`` runs (docs/urdf-plant.md).
+
+Written as the study's package is (:mod:`.author`: the same components ``plant`` and ``controller``,
+connectors and connections by name, one parameter binding per component from an ``.ssv`` under
+``resources/``, the fixed master step as an OSP annotation), with the variants ``ffpd_c.ssd`` and
+``pd_c.ssd`` (``_fmi3`` for FMI 3.0; ``SystemStructure.ssd`` is FF+PD with FMI 2.0), the controller's
+``method`` parameter selecting the law.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from .author import (_archive, _bytes, _pair_ssd, _read, _ssv, _wiring, AuthoringError,
+                     fmu_parameter_values)
+from .cases import Case
+
+#: the laws of a tree controller's package: case method -> the controller's ``method`` value
+METHODS = {"ffpd": 1, "pd": 2}
+
+
+def build_tree_ssp(robot_name: str, fmu_dir: str | Path, stop_time: float, step: float = 0.01,
+                   out: str | Path | None = None) -> tuple[Path, bool]:
+    """Write the package of a robot's four FMUs (``<name>.fmu``, ``<name>_fmi3.fmu``, ``<name>_controller.fmu``,
+    ``<name>_controller_fmi3.fmu`` in ``fmu_dir``).
+
+    Parameters
+    ----------
+    robot_name : str
+        The FMUs' stem (the robot's FMI name).
+    fmu_dir : str or Path
+        Their folder.
+    stop_time, step : float
+        The default experiment's stop time and fixed master step (s).
+    out : str, Path or None
+        The archive (default ``<fmu_dir>/<robot_name>.ssp``).
+
+    Returns
+    -------
+    tuple of (Path, bool)
+        The archive and whether it was (re)written (an identical one is left alone).
+
+    Raises
+    ------
+    AuthoringError
+        A missing FMU, or connectors that do not match.
+    """
+    fmu_dir = Path(fmu_dir)
+    out = Path(out) if out is not None else fmu_dir / f"{robot_name}.ssp"
+    files: dict[str, bytes] = {}
+    for fmi, suffix in ((2, ""), (3, "_fmi3")):
+        plant_file, controller_file = f"{robot_name}{suffix}.fmu", f"{robot_name}_controller{suffix}.fmu"
+        plant, controller = _read(fmu_dir / plant_file), _read(fmu_dir / controller_file)
+        wiring = _wiring(plant, controller)
+        plant_ssv = f"plant_nominal{suffix}.ssv"
+        files[f"resources/{plant_ssv}"] = _bytes(_ssv(fmu_parameter_values(plant), f"plant of {robot_name}"),
+                                                 plant_ssv)
+        values = fmu_parameter_values(controller)
+        if "method" not in values:
+            raise AuthoringError(f"{controller_file}: no parameter 'method' to select the control law")
+        for method, code in METHODS.items():
+            case = Case(method)
+            ssv = f"controller_{method}{suffix}.ssv"
+            files[f"resources/{ssv}"] = _bytes(_ssv({**values, "method": ("Integer", code)},
+                                                    f"controller of {robot_name}: {case.label}"), ssv)
+            ssd = _bytes(_pair_ssd(
+                f"{robot_name}_{case.variant(fmi).removesuffix('.ssd')}",
+                f"Free-floating robot {robot_name}: base controller {case.label} ({controller_file}); FMI {fmi}.0 FMUs",
+                robot_name, f"{controller_file} (FF+PD / PD base stabilisation, joint trajectory) coupled to "
+                f"{plant_file} (the robot's tree dynamics)", (controller_file, controller, ssv),
+                (plant_file, plant, plant_ssv), wiring, stop_time, step), case.variant(fmi))
+            files[case.variant(fmi)] = ssd
+            if fmi == 2 and method == "ffpd":
+                files["SystemStructure.ssd"] = ssd
+        for name in (plant_file, controller_file):
+            files[f"resources/{name}"] = (fmu_dir / name).read_bytes()
+    data = _archive(files)
+    if out.is_file() and out.read_bytes() == data:
+        return out, False
+    tmp = out.with_suffix(".ssp.tmp")
+    tmp.write_bytes(data)
+    tmp.replace(out)
+    return out, True
