@@ -29,7 +29,7 @@ class Connector:
     Parameters
     ----------
     name : str
-        The FMU variable's name.
+        The FMU variable it stands for.
     kind : str
         ``input``, ``output``, ``parameter``, ``calculatedParameter`` or ``inout``.
     type : str or None
@@ -50,7 +50,7 @@ class Parameter:
     Parameters
     ----------
     name : str
-        The FMU variable's name.
+        The FMU variable the value is for.
     type : str
         ``Real``, ``Integer``, ``Boolean`` or ``String``.
     value : object

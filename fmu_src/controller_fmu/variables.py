@@ -79,7 +79,7 @@ class Variable:
     Parameters
     ----------
     name : str
-        The FMU variable's name.
+        Its name in both modelDescriptions (``base.r[1]``).
     causality : str
         ``"parameter"``, ``"input"`` or ``"output"``.
     type : str
