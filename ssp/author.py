@@ -110,6 +110,16 @@ def fmu_parameter_values(info: _FmuInfo) -> dict[str, tuple[str, object]]:
     The FMU builders generate these start values from the parameter set (plant/reference_model.json
     via plant/parameters.py), so this is the parameter set expressed in the FMU's variable names.
     Enumerations and array variables are left out (Integer rather than Enumeration).
+
+    Parameters
+    ----------
+    info : _FmuInfo
+        The FMU (its path and model description).
+
+    Returns
+    -------
+    dict
+        Parameter name -> (SSP type, start value).
     """
     out = {}
     for v in info.variables("parameter"):
