@@ -205,6 +205,7 @@ _SIGNATURES = {
     "st_momentum": (None, [_vp] * 8),
     "st_center_of_mass": (None, [_vp] * 5),
     "st_frame_pose": (ctypes.c_int, [_vp] * 4 + [ctypes.c_int, _vp, _vp]),
+    "st_frame_jacobian": (ctypes.c_int, [_vp] * 4 + [ctypes.c_int, _vp, _vp, _vp]),
 }
 
 
@@ -445,11 +446,46 @@ class TreeDynamics:
         KeyError
             If the robot has no link or frame of that name.
         """
+        self._lib.st_frame_pose(self._m, self._d, self._b, self._A(self._q.ctypes.data), self._frame(r, R, q, name),
+                                self._A(self._p3.ctypes.data), self._A(self._R9.ctypes.data))
+        return Pose(self._R9.reshape(3, 3).copy(), self._p3.copy())
+
+    _A = ctypes.c_void_p
+
+    def _frame(self, r, R, q, name: str) -> int:
         index = self._frame_index.get(name)
         if index is None:
             raise KeyError(f"robot {self.robot.name!r}: no link or frame named {name!r}")
         self._stage(r, R, q=q)
-        A = ctypes.c_void_p
-        self._lib.st_frame_pose(self._m, self._d, self._b, A(self._q.ctypes.data), index,
-                                A(self._p3.ctypes.data), A(self._R9.ctypes.data))
-        return Pose(self._R9.reshape(3, 3).copy(), self._p3.copy())
+        return index
+
+    def frame_jacobian(self, r, R, q, name: str) -> tuple[Pose, np.ndarray]:
+        """A frame's pose and geometric Jacobian, base held fixed.
+
+        Parameters
+        ----------
+        r, R : array_like
+            The base pose.
+        q : array_like
+            Joint coordinates.
+        name : str
+            A link's or a named frame's name.
+
+        Returns
+        -------
+        pose : Pose
+            As :meth:`frame_pose`.
+        J : numpy.ndarray
+            (6, ``n_q``): rows the linear velocity of the frame's origin and its angular velocity (inertial),
+            columns the joint coordinates (a mimic joint's column added, times its multiplier, to its source's).
+
+        Raises
+        ------
+        KeyError
+            If the robot has no link or frame of that name.
+        """
+        J = np.zeros((6, max(self.n_q, 1)))
+        self._lib.st_frame_jacobian(self._m, self._d, self._b, self._A(self._q.ctypes.data), self._frame(r, R, q, name),
+                                    self._A(self._p3.ctypes.data), self._A(self._R9.ctypes.data),
+                                    self._A(J.ctypes.data))
+        return Pose(self._R9.reshape(3, 3).copy(), self._p3.copy()), J[:, :self.n_q]

@@ -15,7 +15,7 @@ import pytest
 
 from satfmu.plant.cdynamics import CoreModel
 from satfmu.plant.ctree import TreeDynamics
-from satfmu.plant.parameters import ParameterError
+from satfmu.plant.parameters import ParameterError, load_parameters
 from satfmu.plant.robot import Frame, Joint, Link, Mimic, Robot, frame_pose, from_parameters
 from satfmu.plant.rotations import euler_xyz_to_matrix, skew
 
@@ -161,6 +161,50 @@ def test_frame_poses_equal_python_reference(tree):
         assert close(p, p_ref) and close(R, R_ref), name
     with pytest.raises(KeyError):
         dyn.frame_pose(s["r"], s["R"], s["q"], "nowhere")
+
+
+def test_frame_jacobian_is_the_derivative_of_the_pose(tree):
+    """Central differences of the frame poses in each coordinate (the mimic with multiplier 0.7 and the prismatic
+    joints included): dp/dq_c and the angular velocity of dR/dq_c R^T. With h = 1e-6 the truncation (h^2 times
+    the third derivative, ~ 1e-12) and the rounding (1e-16 |p| / h ~ 1e-10) stay below 1e-8; a wrong axis, lever
+    or a dropped mimic column is order 1."""
+    robot, dyn = tree
+    s = random_state(np.random.default_rng(4), dyn.n_q)
+    h = 1e-6
+    for name in [link.name for link in robot.links] + ["tool"]:
+        pose, J = dyn.frame_jacobian(s["r"], s["R"], s["q"], name)
+        R0, p0 = dyn.frame_pose(s["r"], s["R"], s["q"], name)
+        assert np.array_equal(pose.p, p0) and np.array_equal(pose.R, R0)
+        for c in range(dyn.n_q):
+            dq = np.zeros(dyn.n_q)
+            dq[c] = h
+            Rp, pp = dyn.frame_pose(s["r"], s["R"], s["q"] + dq, name)
+            Rm, pm = dyn.frame_pose(s["r"], s["R"], s["q"] - dq, name)
+            W = (Rp - Rm) / (2 * h) @ R0.T   # skew(omega)
+            fd = np.r_[(pp - pm) / (2 * h), W[2, 1], W[0, 2], W[1, 0]]
+            assert np.max(np.abs(J[:, c] - fd)) <= 1e-8, (name, c)
+    with pytest.raises(KeyError):
+        dyn.frame_jacobian(s["r"], s["R"], s["q"], "nowhere")
+
+
+def test_frame_jacobians_equal_satdyn(reference):
+    """The reference robot's Arm-a tip and Arm-b monitoring frames: pose and Jacobian equal satdyn's specialised
+    ones (its 6x7, and its 6x10 with Arm-b's passive columns summed) to round-off (RTOL); the other arm's
+    columns are zero."""
+    robot, dyn, core = reference
+    m = load_parameters().mission
+    rng = np.random.default_rng(5)
+    for _ in range(3):
+        s = random_state(rng, dyn.n_q)
+        q = np.r_[m.arm_a_initial, m.arm_b_initial] + rng.uniform(-0.3, 0.3, 17)
+        for name, call, cols in (("armA_tip", core.arm_a_tip_and_jacobian, slice(0, 7)),
+                                 ("armB_monitoring", core.monitoring_pose_and_jacobian, slice(7, 17))):
+            (R, p), J = dyn.frame_jacobian(s["r"], s["R"], q, name)
+            (R_ref, p_ref), J_ref = call(s["r"], s["R"], q)
+            assert close(p, p_ref) and close(R, R_ref) and close(J[:, cols], J_ref), name
+            others = np.ones(17, dtype=bool)
+            others[cols] = False
+            assert not J[:, others].any(), name
 
 
 # ---------------------------------------------------------------- conservation, closed forms

@@ -712,17 +712,19 @@ SATTREE_API void st_center_of_mass(const st_model *model, st_data *data, const s
         com[r] = base->r[r] + h[r] / model->total_mass;
 }
 
-SATTREE_API int st_frame_pose(const st_model *model, st_data *data, const st_base *base, const double *q,
-                              int frame, double p[3], double R[9])
+/* The poses along the chain from the base to a frame's link (data->link[i] of the chain's links; chain[0 .. n-1]
+ * from the link down to the base's child) and the frame's pose p, R; 1 for a bad frame index. */
+static int frame_walk(const st_model *model, st_data *data, const st_base *base, const double *q, int frame,
+                      int chain[ST_MAX_LINKS], int *n_chain, double p[3], double R[9])
 {
     if (frame < 0 || frame >= model->n_links + model->n_frames)
         return 1;
     const st_frame_params *fr = frame >= model->n_links ? &model->frame[frame - model->n_links] : NULL;
     const int link = fr ? fr->link : frame;
-    /* the chain from the base to the link */
-    int chain[ST_MAX_LINKS], n = 0;
+    int n = 0;
     for (int i = link; i > 0; i = model->joint[i - 1].parent)
         chain[n++] = i;
+    *n_chain = n;
     st_link_state *L = data->link;
     base_pose(model, base, &L[0]);
     for (int c = n - 1; c >= 0; --c) {
@@ -741,5 +743,43 @@ SATTREE_API int st_frame_pose(const st_model *model, st_data *data, const st_bas
     }
     for (int r = 0; r < 3; ++r)
         p[r] = base->r[r] + L[link].p[r] + t[r];
+    return 0;
+}
+
+SATTREE_API int st_frame_pose(const st_model *model, st_data *data, const st_base *base, const double *q,
+                              int frame, double p[3], double R[9])
+{
+    int chain[ST_MAX_LINKS], n;
+    return frame_walk(model, data, base, q, frame, chain, &n, p, R);
+}
+
+SATTREE_API int st_frame_jacobian(const st_model *model, st_data *data, const st_base *base, const double *q,
+                                  int frame, double p[3], double R[9], double *J)
+{
+    int chain[ST_MAX_LINKS], n;
+    if (frame_walk(model, data, base, q, frame, chain, &n, p, R) != 0)
+        return 1;
+    const int nq = model->n_q;
+    memset(J, 0, 6 * (size_t)nq * sizeof(double));
+    for (int c = 0; c < n; ++c) {
+        const int i = chain[c];
+        const st_joint *j = &model->joint[i - 1];
+        const double *z = data->link[i].z;
+        double lin[3], ang[3] = {0.0, 0.0, 0.0};
+        if (j->type == ST_REVOLUTE) {   /* about the axis through the joint (= link i) origin */
+            double d[3];
+            for (int r = 0; r < 3; ++r) {
+                d[r] = p[r] - base->r[r] - data->link[i].p[r];
+                ang[r] = z[r];
+            }
+            sp_cross(z, d, lin);
+        } else {
+            memcpy(lin, z, sizeof lin);
+        }
+        for (int r = 0; r < 3; ++r) {   /* a mimic joint's column adds to its coordinate's, times its multiplier */
+            J[r * nq + j->coord] += j->mult * lin[r];
+            J[(3 + r) * nq + j->coord] += j->mult * ang[r];
+        }
+    }
     return 0;
 }

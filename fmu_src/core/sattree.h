@@ -253,4 +253,11 @@ SATTREE_API void st_center_of_mass(const st_model *model, st_data *data, const s
 SATTREE_API int st_frame_pose(const st_model *model, st_data *data, const st_base *base, const double *q,
                               int frame, double p[3], double R[9]);
 
+/* The same pose and the frame's geometric Jacobian J (row-major 6 x n_q: rows the linear velocity of its origin
+ * and its angular velocity, inertial; columns the joint coordinates, base held fixed; a mimic joint's column
+ * adds, times its multiplier, to its source's coordinate; zero for the joints off the frame's chain). Returns
+ * 0, or non-zero for a bad index (outputs untouched). */
+SATTREE_API int st_frame_jacobian(const st_model *model, st_data *data, const st_base *base, const double *q,
+                                  int frame, double p[3], double R[9], double *J);
+
 #endif
