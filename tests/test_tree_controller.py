@@ -338,3 +338,25 @@ def test_satfmu_run_runs_the_robots_package(fmus, tmp_path, capsys):
         peaks[method] = np.array([max(m["base_pos_absmax_mm"]), max(m["base_att_absmax_deg"])])
     capsys.readouterr()
     assert (peaks["ffpd"] < 0.05 * peaks["pd"]).all(), peaks
+
+
+def test_fmu_state_round_trip(fmus):
+    """A serialized and restored FMU state (with sample.period's next sample in it) repeats the steps bit for bit."""
+    _, vr, fmu = _slave(fmus / "serial7_controller.fmu", "state", real={"sample.period": 0.03})
+    outs = [vr[f"cmd.T[{i}]"] for i in (1, 2, 3)] + [vr["wrist_roll.tau"]]
+
+    def steps(k0):
+        got = []
+        for k in range(k0, k0 + 6):
+            fmu.setReal([vr["base.euler[2]"], vr["wrist_roll.q"]], [1e-4 * k, -1e-3 * k])
+            fmu.doStep(0.01 * k, 0.01)
+            got.append(fmu.getReal(outs))
+        return got
+
+    steps(0)
+    state = fmu.deSerializeFMUstate(fmu.serializeFMUstate(fmu.getFMUstate()))
+    first = steps(6)
+    fmu.setFMUstate(state)
+    assert steps(6) == first
+    fmu.terminate()
+    fmu.freeInstance()
