@@ -206,6 +206,7 @@ _SIGNATURES = {
     "st_center_of_mass": (None, [_vp] * 5),
     "st_frame_pose": (ctypes.c_int, [_vp] * 4 + [ctypes.c_int, _vp, _vp]),
     "st_frame_jacobian": (ctypes.c_int, [_vp] * 4 + [ctypes.c_int, _vp, _vp, _vp]),
+    "st_outputs": (ctypes.c_int, [_vp] * 9 + [ctypes.c_int, _vp, _vp, _vp]),
 }
 
 
@@ -402,6 +403,43 @@ class TreeDynamics:
         self._lib.st_momentum(self._m, self._d, self._b, A(self._q.ctypes.data), A(self._qd.ctypes.data),
                               A(self._hw.ctypes.data), A(self._P3.ctypes.data), A(self._p3.ctypes.data))
         return self._P3.copy(), self._p3.copy()
+
+    def outputs(self, r, R, v, w, q, qd, h_wheels=None, frames=()) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                                           list[Pose]]:
+        """:meth:`momentum`, :meth:`center_of_mass` and :meth:`frame_pose` of some frames in one kinematics pass
+        (``st_outputs``, what the plant FMUs output), bit for bit the separate calls.
+
+        Parameters
+        ----------
+        r, R, v, w : array_like
+            The base state.
+        q, qd : array_like
+            Joint coordinates and rates.
+        h_wheels : array_like, optional
+            Wheel spin momentum relative to the base, base frame.
+        frames : sequence of str
+            Links' or named frames' names.
+
+        Returns
+        -------
+        tuple
+            (P, L, com, the frames' poses).
+
+        Raises
+        ------
+        KeyError
+            If the robot has no link or frame of one of the names.
+        """
+        index = [self._frame(r, R, q, name) for name in frames]
+        self._stage(r, R, v, w, q, qd, h_wheels)
+        n = len(index)
+        idx, p, Rs = (ctypes.c_int * max(n, 1))(*index), np.zeros((max(n, 1), 3)), np.zeros((max(n, 1), 3, 3))
+        P, L, com = np.zeros(3), np.zeros(3), np.zeros(3)
+        A = self._A
+        self._lib.st_outputs(self._m, self._d, self._b, A(self._q.ctypes.data), A(self._qd.ctypes.data),
+                             A(self._hw.ctypes.data), A(P.ctypes.data), A(L.ctypes.data), A(com.ctypes.data), n, idx,
+                             A(p.ctypes.data), A(Rs.ctypes.data))
+        return P, L, com, [Pose(Rs[f], p[f]) for f in range(n)]
 
     def center_of_mass(self, r, R, q) -> np.ndarray:
         """The system centre of mass (inertial).

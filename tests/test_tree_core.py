@@ -393,3 +393,18 @@ def test_one_joint_capacity_compiles(tmp_path):
     lib = compile_core_library(tmp_path / "libsattree_1.so", TREE_SOURCES, TREE_HEADERS,
                                {"SATTREE_BUILD_SHARED": None, "ST_MAX_JOINTS": 1, "ST_MAX_FRAMES": 1})
     assert lib.is_file()
+
+
+def test_outputs_in_one_pass_equal_the_separate_calls(tree):
+    """st_outputs (the plant FMUs' outputs) gives the momentum, the CoM and the frames' poses of the separate calls
+    bit for bit: the same operations on the same link poses."""
+    robot, dyn = tree
+    s = random_state(np.random.default_rng(6), dyn.n_q)
+    names = ["tool", robot.links[3].name, "base"]
+    P, L, com, poses = dyn.outputs(s["r"], s["R"], s["v"], s["w"], s["q"], s["qd"], s["hw"], names)
+    P_ref, L_ref = dyn.momentum(s["r"], s["R"], s["v"], s["w"], s["q"], s["qd"], s["hw"])
+    assert np.array_equal(P, P_ref) and np.array_equal(L, L_ref)
+    assert np.array_equal(com, dyn.center_of_mass(s["r"], s["R"], s["q"]))
+    for name, (R, p) in zip(names, poses):
+        R_ref, p_ref = dyn.frame_pose(s["r"], s["R"], s["q"], name)
+        assert np.array_equal(R, R_ref) and np.array_equal(p, p_ref), name

@@ -698,18 +698,43 @@ SATTREE_API void st_momentum(const st_model *model, st_data *data, const st_base
     }
 }
 
-SATTREE_API void st_center_of_mass(const st_model *model, st_data *data, const st_base *base, const double *q,
-                                   double com[3])
+/* the system CoM from the links' CoMs of the last kinematics */
+static void com_of_links(const st_model *model, const st_data *data, const st_base *base, double com[3])
 {
-    joint_values jv;
-    joint_values_init(model, q, &jv);
-    kinematics(model, data, base, &jv);
     double h[3] = {0, 0, 0};
     for (int i = 0; i < model->n_links; ++i)
         for (int r = 0; r < 3; ++r)
             h[r] += model->body[i].mass * data->link[i].c[r];
     for (int r = 0; r < 3; ++r)
         com[r] = base->r[r] + h[r] / model->total_mass;
+}
+
+SATTREE_API void st_center_of_mass(const st_model *model, st_data *data, const st_base *base, const double *q,
+                                   double com[3])
+{
+    joint_values jv;
+    joint_values_init(model, q, &jv);
+    kinematics(model, data, base, &jv);
+    com_of_links(model, data, base, com);
+}
+
+/* a valid frame's pose from its link's pose in data->link */
+static void frame_of_link(const st_model *model, const st_data *data, const st_base *base, int frame, double p[3],
+                          double R[9])
+{
+    const st_frame_params *fr = frame >= model->n_links ? &model->frame[frame - model->n_links] : NULL;
+    const int link = fr ? fr->link : frame;
+    const st_link_state *L = &data->link[link];
+    double t[3];
+    if (fr) {
+        sp_matvec(L->R, fr->p, t);
+        sp_matmul(L->R, fr->R, R);
+    } else {
+        memset(t, 0, sizeof t);
+        sp_matmul_bt(L->R, model->principal[link], R);     /* principal frame -> link frame */
+    }
+    for (int r = 0; r < 3; ++r)
+        p[r] = base->r[r] + L->p[r] + t[r];
 }
 
 /* The poses along the chain from the base to a frame's link (data->link[i] of the chain's links; chain[0 .. n-1]
@@ -719,8 +744,7 @@ static int frame_walk(const st_model *model, st_data *data, const st_base *base,
 {
     if (frame < 0 || frame >= model->n_links + model->n_frames)
         return 1;
-    const st_frame_params *fr = frame >= model->n_links ? &model->frame[frame - model->n_links] : NULL;
-    const int link = fr ? fr->link : frame;
+    const int link = frame >= model->n_links ? model->frame[frame - model->n_links].link : frame;
     int n = 0;
     for (int i = link; i > 0; i = model->joint[i - 1].parent)
         chain[n++] = i;
@@ -733,16 +757,7 @@ static int frame_walk(const st_model *model, st_data *data, const st_base *base,
         const double v = j->mult * q[j->coord] + j->offset;
         link_pose(j, &L[j->parent], cos(v), sin(v), v, &L[i]);
     }
-    double t[3];
-    if (fr) {
-        sp_matvec(L[link].R, fr->p, t);
-        sp_matmul(L[link].R, fr->R, R);
-    } else {
-        memset(t, 0, sizeof t);
-        sp_matmul_bt(L[link].R, model->principal[link], R);     /* principal frame -> link frame */
-    }
-    for (int r = 0; r < 3; ++r)
-        p[r] = base->r[r] + L[link].p[r] + t[r];
+    frame_of_link(model, data, base, frame, p, R);
     return 0;
 }
 
@@ -751,6 +766,20 @@ SATTREE_API int st_frame_pose(const st_model *model, st_data *data, const st_bas
 {
     int chain[ST_MAX_LINKS], n;
     return frame_walk(model, data, base, q, frame, chain, &n, p, R);
+}
+
+SATTREE_API int st_outputs(const st_model *model, st_data *data, const st_base *base, const double *q,
+                           const double *qd, const double h_wheels[3], double P[3], double L[3], double com[3],
+                           int n_frames, const int *frames, double *p, double *R)
+{
+    for (int f = 0; f < n_frames; ++f)
+        if (frames[f] < 0 || frames[f] >= model->n_links + model->n_frames)
+            return 1;
+    st_momentum(model, data, base, q, qd, h_wheels, P, L);   /* its kinematics leave every link's pose */
+    com_of_links(model, data, base, com);
+    for (int f = 0; f < n_frames; ++f)
+        frame_of_link(model, data, base, frames[f], p + 3 * f, R + 9 * f);
+    return 0;
 }
 
 SATTREE_API int st_frame_jacobian(const st_model *model, st_data *data, const st_base *base, const double *q,

@@ -253,6 +253,13 @@ SATTREE_API void st_center_of_mass(const st_model *model, st_data *data, const s
 SATTREE_API int st_frame_pose(const st_model *model, st_data *data, const st_base *base, const double *q,
                               int frame, double p[3], double R[9]);
 
+/* st_momentum, st_center_of_mass and st_frame_pose of n_frames frames (indices frames[], poses into p[3 n_frames]
+ * and R[9 n_frames]) in one kinematics pass, bit for bit the separate calls (the plant FMUs' outputs). Returns 0,
+ * or non-zero for a bad index (outputs untouched). qd and h_wheels may be NULL. */
+SATTREE_API int st_outputs(const st_model *model, st_data *data, const st_base *base, const double *q,
+                           const double *qd, const double h_wheels[3], double P[3], double L[3], double com[3],
+                           int n_frames, const int *frames, double *p, double *R);
+
 /* The same pose and the frame's geometric Jacobian J (row-major 6 x n_q: rows the linear velocity of its origin
  * and its angular velocity, inertial; columns the joint coordinates, base held fixed; a mimic joint's column
  * adds, times its multiplier, to its source's coordinate; zero for the joints off the frame's chain). Returns

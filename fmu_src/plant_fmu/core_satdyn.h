@@ -3,12 +3,14 @@
  * (satdyn.h's sat_params, its model parameters) on the general tree core (sattree.h),
  * through st_params_from_reference (sattree_reference.h). Included by model.c after
  * its rotation helpers; the tree plant's counterpart is core_sattree.h, with the same
- * two functions:
- *   core_init           builds the core's model from the parameter values (0 on
- *                       success; else a message naming the variable);
- *   core_frame_outputs  the named frames' outputs: here the target's pose (the
- *                       "target" frame, Z-Y-X Euler angles).
- * model.c's core_dynamics and core_outputs (momentum, centre of mass) are sattree's for both.
+ * definitions:
+ *   core_init         builds the core's model from the parameter values (0 on
+ *                     success; else a message naming the variable);
+ *   N_POSES           the frames whose poses are outputs: here the target's (the
+ *                     "target" frame), its centroid and Z-Y-X Euler angles;
+ *   core_pose_frame   the core's index of pose f;
+ *   core_pose_output  writes pose f (origin p, rotation R) into its variables.
+ * model.c's core_dynamics and core_outputs (momentum, centre of mass, the poses) are sattree's for both.
  */
 #ifndef PLANT_CORE_SATDYN_H
 #define PLANT_CORE_SATDYN_H
@@ -55,10 +57,17 @@ static int core_init(CoreModel *model, const double real[N_VARIABLES], char *msg
     return 0;
 }
 
-static void core_frame_outputs(const CoreModel *model, CoreData *data, const Evaluation *e, double real[N_VARIABLES]) {
-    double Rt[9];
-    if (st_frame_pose(model, data, &e->base, e->q, ST_REF_N_JOINTS + 1 + ST_REF_TARGET, &real[VR_TARGET_R], Rt) == 0)
-        matrix_to_euler_zyx(Rt, &real[VR_TARGET_EULER]); /* always: the reference robot has the target frame */
+#define N_POSES 1
+
+static int core_pose_frame(int f) {
+    (void)f;
+    return ST_REF_N_JOINTS + 1 + ST_REF_TARGET;
+}
+
+static void core_pose_output(int f, const double p[3], const double R[9], double real[N_VARIABLES]) {
+    (void)f;
+    for (int j = 0; j < 3; j++) real[VR_TARGET_R + j] = p[j];
+    matrix_to_euler_zyx(R, &real[VR_TARGET_EULER]);
 }
 
 #endif

@@ -2,8 +2,8 @@
  * core_sattree.h: model.c's calls into the general tree core (sattree.h), for the
  * plant of any tree robot (fmu_src/plant_fmu/tree.py). The robot is constant data
  * of the generated variables.h (ROBOT_PARAMS), its named frames' outputs the table
- * FRAME_OUTPUTS. Included by model.c after its rotation helpers; the same two
- * functions as core_satdyn.h (which see).
+ * FRAME_OUTPUTS. Included by model.c after its rotation helpers; the same
+ * definitions as core_satdyn.h (which see): the poses are the named frames'.
  */
 #ifndef PLANT_CORE_SATTREE_H
 #define PLANT_CORE_SATTREE_H
@@ -18,12 +18,15 @@ static int core_init(CoreModel *model, const double real[N_VARIABLES], char *msg
     return 0;
 }
 
-static void core_frame_outputs(const CoreModel *model, CoreData *data, const Evaluation *e, double real[N_VARIABLES]) {
-    for (int f = 0; f < N_FRAME_OUTPUTS; f++) {
-        double R[9];
-        st_frame_pose(model, data, &e->base, e->q, FRAME_OUTPUTS[f][0], &real[FRAME_OUTPUTS[f][1]], R);
-        matrix_to_euler_xyz(R, &real[FRAME_OUTPUTS[f][2]]);
-    }
+#define N_POSES N_FRAME_OUTPUTS
+
+#if N_POSES > 0 /* a robot may have no named frame */
+static int core_pose_frame(int f) { return FRAME_OUTPUTS[f][0]; }
+
+static void core_pose_output(int f, const double p[3], const double R[9], double real[N_VARIABLES]) {
+    for (int j = 0; j < 3; j++) real[FRAME_OUTPUTS[f][1] + j] = p[j];
+    matrix_to_euler_xyz(R, &real[FRAME_OUTPUTS[f][2]]);
 }
+#endif
 
 #endif

@@ -114,7 +114,7 @@ void modelEnterInitialization(ModelInstance *comp, double startTime) {
     D->eval_valid = false;
 }
 
-/* the robot: core_init and core_frame_outputs (after the rotation helpers, which core_frame_outputs uses) */
+/* the robot: core_init and the pose outputs (after the rotation helpers, which core_pose_output uses) */
 #if defined(PLANT_CORE_SATTREE)
 #include "core_sattree.h"
 #else
@@ -127,11 +127,19 @@ static void core_dynamics(const CoreModel *model, CoreData *data, Evaluation *e,
     memcpy(e->reaction, st_data_reaction(data), sizeof(e->reaction));
 }
 
-/* The outputs only the core computes: the momentum, the system's centre of mass, the frames' poses. */
+/* The outputs only the core computes: the momentum, the system's centre of mass, the frames' poses (one pass). */
 static void core_outputs(const CoreModel *model, CoreData *data, const Evaluation *e, double real[N_VARIABLES]) {
-    st_momentum(model, data, &e->base, e->q, e->qd, e->h_wheels, &real[VR_MOMENTUM_P], &real[VR_MOMENTUM_L]);
-    st_center_of_mass(model, data, &e->base, e->q, &real[VR_SYSTEM_COM]);
-    core_frame_outputs(model, data, e, real);
+    int frames[AT_LEAST_ONE(N_POSES)] = {0};
+    double p[3 * AT_LEAST_ONE(N_POSES)], R[9 * AT_LEAST_ONE(N_POSES)];
+#if N_POSES > 0 /* a robot may have no named frame (and no dead loop then for the compiler's bounds checks) */
+    for (int f = 0; f < N_POSES; f++) frames[f] = core_pose_frame(f);
+#endif
+    if (st_outputs(model, data, &e->base, e->q, e->qd, e->h_wheels, &real[VR_MOMENTUM_P], &real[VR_MOMENTUM_L],
+                   &real[VR_SYSTEM_COM], N_POSES, frames, p, R) != 0)
+        return; /* never: the frames are the robot's */
+#if N_POSES > 0
+    for (int f = 0; f < N_POSES; f++) core_pose_output(f, &p[3 * f], &R[9 * f], real);
+#endif
 }
 
 static Status require_positive(ModelInstance *comp, ValueReference vr) {
