@@ -240,7 +240,8 @@ def reference_st_params(params: Parameters | SatParams | None = None, library: s
     Returns
     -------
     StParams
-        The filled struct.
+        The reference robot's 67 joints and 4 frames (``armA_tip``, ``target``, ``armB_tip``,
+        ``armB_monitoring``), as :func:`satfmu.plant.robot.from_parameters` orders them.
 
     Raises
     ------
@@ -411,12 +412,8 @@ class TreeDynamics:
 
         Parameters
         ----------
-        r, R, v, w : array_like
-            The base state.
-        q, qd : array_like
-            Joint coordinates and rates.
-        h_wheels : array_like, optional
-            Wheel spin momentum relative to the base, base frame.
+        r, R, v, w, q, qd, h_wheels : array_like
+            As :meth:`momentum`: the base state, the joint coordinates and rates, the wheels' spin momentum.
         frames : sequence of str
             Links' or named frames' names.
 
@@ -502,12 +499,8 @@ class TreeDynamics:
 
         Parameters
         ----------
-        r, R : array_like
-            The base pose.
-        q : array_like
-            Joint coordinates.
-        name : str
-            A link's or a named frame's name.
+        r, R, q, name : array_like, array_like, array_like, str
+            As :meth:`frame_pose`: the base pose, the joint coordinates, a link's or a named frame's name.
 
         Returns
         -------
