@@ -207,6 +207,7 @@ _SIGNATURES = {
     "st_frame_pose": (ctypes.c_int, [_vp] * 4 + [ctypes.c_int, _vp, _vp]),
     "st_frame_jacobian": (ctypes.c_int, [_vp] * 4 + [ctypes.c_int, _vp, _vp, _vp]),
     "st_outputs": (ctypes.c_int, [_vp] * 9 + [ctypes.c_int, _vp, _vp, _vp]),
+    "st_reaction_wrench": (None, [_vp] * 8),
 }
 
 
@@ -381,6 +382,32 @@ class TreeDynamics:
     def last_H(self) -> np.ndarray:
         """The composite inertia (6x6, about the base frame origin) of the last forward dynamics."""
         return self._H.copy()
+
+    def reaction_wrench(self, r, R, v, w, q, qd, qdd, acc=None) -> np.ndarray:
+        """The joints' wrench [F; T] on the base (about its frame origin, inertial) for a given base motion.
+
+        Parameters
+        ----------
+        r, R, v, w : array_like
+            The base state.
+        q, qd, qdd : array_like
+            Joint coordinates, rates and accelerations (every coordinate's, a torque joint's too).
+        acc : array_like, optional
+            [a; alpha] of the base frame origin (default zero).
+
+        Returns
+        -------
+        numpy.ndarray
+            (6,) the wrench (``st_reaction_wrench``).
+        """
+        self._stage(r, R, v, w, q, qd)
+        if self.n_q:
+            self._u[:] = qdd
+        self._acc[:] = 0.0 if acc is None else acc
+        out, A = np.zeros(6), self._A
+        self._lib.st_reaction_wrench(self._m, self._d, self._b, A(self._acc.ctypes.data), A(self._q.ctypes.data),
+                                     A(self._qd.ctypes.data), A(self._u.ctypes.data), A(out.ctypes.data))
+        return out
 
     def momentum(self, r, R, v, w, q, qd, h_wheels=None) -> tuple[np.ndarray, np.ndarray]:
         """Total linear momentum and angular momentum about the inertial origin (wheels included).

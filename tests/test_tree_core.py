@@ -207,6 +207,37 @@ def test_frame_jacobians_equal_satdyn(reference):
             assert not J[:, others].any(), name
 
 
+def test_reaction_wrench_equals_satdyn(reference):
+    """The reference robot's joints' wrench on the base for a given base motion (the controller's feedforward,
+    paper Eq. 20) equals satdyn's sat_reaction_wrench to round-off (RTOL), at zero and at a non-zero base
+    acceleration."""
+    robot, dyn, core = reference
+    m = load_parameters().mission
+    rng = np.random.default_rng(7)
+    for k in range(4):
+        s = random_state(rng, dyn.n_q)
+        q = np.r_[m.arm_a_initial, m.arm_b_initial] + rng.uniform(-0.3, 0.3, 17)
+        qd, qdd = rng.uniform(-0.3, 0.3, 17), rng.uniform(-0.3, 0.3, 17)
+        acc = None if k % 2 else rng.uniform(-0.1, 0.1, 6)
+        W = dyn.reaction_wrench(s["r"], s["R"], s["v"], s["w"], q, qd, qdd, acc)
+        W_ref = core.reaction_wrench_at(s["r"], s["R"], s["v"], s["w"], q, qd, qdd, acc)
+        assert close(W, W_ref), k
+
+
+@pytest.mark.parametrize("torque_mimic", [False, True])
+def test_reaction_wrench_at_the_forward_dynamics_motion(torque_mimic):
+    """On a tree with torque joints: the wrench for the motion the forward dynamics computed (base acceleration
+    and every coordinate's) is the reaction that forward dynamics reports (the same physics, another sweep)."""
+    robot = make_tree(torque_mimic=torque_mimic)
+    dyn = TreeDynamics(robot)
+    s = random_state(np.random.default_rng(11), dyn.n_q)
+    acc, qdd = dyn.forward_dynamics(s["r"], s["R"], s["v"], s["w"], s["q"], s["qd"], s["u"], None, None,
+                                    method="crba")
+    reaction = dyn.last_reaction
+    W = dyn.reaction_wrench(s["r"], s["R"], s["v"], s["w"], s["q"], s["qd"], qdd, acc)
+    assert close(W, reaction)
+
+
 # ---------------------------------------------------------------- conservation, closed forms
 
 def kinetic_energy(robot: Robot, s, h=1e-5) -> float:

@@ -668,6 +668,30 @@ SATTREE_API void st_forward_dynamics(const st_model *model, st_data *data, const
 SATTREE_API const double *st_data_reaction(const st_data *data) { return data->reaction; }
 SATTREE_API const double *st_data_H(const st_data *data) { return data->H; }
 
+SATTREE_API void st_reaction_wrench(const st_model *model, st_data *data, const st_base *base, const double acc[6],
+                                    const double *q, const double *qd, const double *qdd, double wrench[6])
+{
+    /* The Newton-Euler sweep of every joint on its acceleration qdd (whatever its mode) gives the joints'
+     * wrench W at the base acceleration acc* it solves for; W is affine in the base acceleration, W(a) =
+     * W(acc*) + (H - H_b)(acc* - a), H the locked inertia of the whole robot about O and H_b the base's. */
+    joint_values jv;
+    joint_values_init(model, q, &jv);
+    fd_in in = {base, qd, qdd, NULL, NULL, {0, 0, 0}};
+    double acc_star[6], Hb[36], Ic[9], d[6];
+    fd_rnea(model, data, &jv, &in, acc_star);
+    rigid_at b0;
+    body_at(&model->body[0], &data->link[0], Ic, &b0);
+    H_from_rigid(&b0, Hb);
+    for (int i = 0; i < 6; ++i)
+        d[i] = acc_star[i] - (acc != NULL ? acc[i] : 0.0);
+    for (int i = 0; i < 6; ++i) {
+        double s = data->reaction[i];
+        for (int j = 0; j < 6; ++j)
+            s += (data->H[6 * i + j] - Hb[6 * i + j]) * d[j];
+        wrench[i] = s;
+    }
+}
+
 /* ======================================================================
  * momentum, centre of mass, frames
  * ====================================================================== */

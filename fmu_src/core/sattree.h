@@ -239,6 +239,14 @@ SATTREE_API int st_forward_dynamics_method(const st_model *model, st_data *data,
 SATTREE_API const double *st_data_reaction(const st_data *data);
 SATTREE_API const double *st_data_H(const st_data *data);
 
+/* The joints' wrench [F; T] on the base (about its frame origin, inertial) for a given base motion: the base
+ * state and its acceleration acc[6] = [a; alpha] of the frame origin (NULL: zero), every coordinate's
+ * acceleration qdd (a torque joint's too: the joint motion is given), qd NULL: at rest. The feedforward of a
+ * controller (the reaction its commanded motion exerts). Overwrites the workspace (st_data_reaction and st_data_H
+ * are then those of the motion at the base acceleration the joints alone would cause). */
+SATTREE_API void st_reaction_wrench(const st_model *model, st_data *data, const st_base *base, const double acc[6],
+                                    const double *q, const double *qd, const double *qdd, double wrench[6]);
+
 /* Total linear momentum P and angular momentum L about the inertial origin (wheels
  * included; h_wheels and qd may be NULL). */
 SATTREE_API void st_momentum(const st_model *model, st_data *data, const st_base *base, const double *q,
