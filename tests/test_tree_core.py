@@ -187,16 +187,19 @@ def test_frame_jacobian_is_the_derivative_of_the_pose(tree):
         dyn.frame_jacobian(s["r"], s["R"], s["q"], "nowhere")
 
 
+def mission_states(rng, n):
+    """n random base states of the reference robot with its joints near the mission's initial posture."""
+    m = load_parameters().mission
+    for _ in range(n):
+        yield random_state(rng, 17), np.r_[m.arm_a_initial, m.arm_b_initial] + rng.uniform(-0.3, 0.3, 17)
+
+
 def test_frame_jacobians_equal_satdyn(reference):
     """The reference robot's Arm-a tip and Arm-b monitoring frames: pose and Jacobian equal satdyn's specialised
     ones (its 6x7, and its 6x10 with Arm-b's passive columns summed) to round-off (RTOL); the other arm's
     columns are zero."""
     robot, dyn, core = reference
-    m = load_parameters().mission
-    rng = np.random.default_rng(5)
-    for _ in range(3):
-        s = random_state(rng, dyn.n_q)
-        q = np.r_[m.arm_a_initial, m.arm_b_initial] + rng.uniform(-0.3, 0.3, 17)
+    for s, q in mission_states(np.random.default_rng(5), 3):
         for name, call, cols in (("armA_tip", core.arm_a_tip_and_jacobian, slice(0, 7)),
                                  ("armB_monitoring", core.monitoring_pose_and_jacobian, slice(7, 17))):
             (R, p), J = dyn.frame_jacobian(s["r"], s["R"], q, name)
@@ -212,11 +215,8 @@ def test_reaction_wrench_equals_satdyn(reference):
     paper Eq. 20) equals satdyn's sat_reaction_wrench to round-off (RTOL), at zero and at a non-zero base
     acceleration."""
     robot, dyn, core = reference
-    m = load_parameters().mission
     rng = np.random.default_rng(7)
-    for k in range(4):
-        s = random_state(rng, dyn.n_q)
-        q = np.r_[m.arm_a_initial, m.arm_b_initial] + rng.uniform(-0.3, 0.3, 17)
+    for k, (s, q) in enumerate(mission_states(rng, 4)):
         qd, qdd = rng.uniform(-0.3, 0.3, 17), rng.uniform(-0.3, 0.3, 17)
         acc = None if k % 2 else rng.uniform(-0.1, 0.1, 6)
         W = dyn.reaction_wrench(s["r"], s["R"], s["v"], s["w"], q, qd, qdd, acc)
