@@ -1,6 +1,7 @@
 """Benchmark: the reference robot's plant FMU built from its URDF (general tree core, ``satfmu build --urdf``)
-against the CombinedSystem plant FMU (the reference robot's own core), FMI 2.0 Co-Simulation, the same
-inputs (the joints of bench_plant_fmu.py's smooth motion, mapped in the reference's q order) and the
+against the CombinedSystem plant FMU (the same core, its tree made at initialisation from the FMU's
+parameter values by fmu_src/core/sattree_reference.c instead of compiled in), FMI 2.0 Co-Simulation, the
+same inputs (the joints of bench_plant_fmu.py's smooth motion, mapped in the reference's q order) and the
 built-in disturbance on in both, 10 ms steps.
 
 Prints the wall-clock time per communication step of each and their ratio (tree / CombinedSystem), and
