@@ -8,12 +8,16 @@ bench/bench_work_precision.py for the other methods):
   fmpy's low-level fmi2*/fmi3* functions with prebuilt ctypes arrays);
 * the same with doStep alone, the cost per communication step and the derivative
   evaluations (base forward dynamics) per step (the plant's solver.evaluations);
-* one Model Exchange derivative evaluation (fmi2GetDerivatives).
+* one Model Exchange derivative evaluation (fmi2GetDerivatives);
+* with ``--against DIR``: the same Co-Simulation cases for the FMUs of DIR (a folder holding
+  CombinedSystem.fmu and CombinedSystem_fmi3.fmu, e.g. copied from a build of an earlier commit; not
+  rebuilt), run in turn with this build's (the machine's other load hits both alike), best of
+  ``--repeat``, and the ratio this / DIR.
 
 The joint inputs follow a smooth motion of a few degrees (periods 5-12 s); the
 plant's cost does not depend on the trajectory.
 
-    .venv/bin/python bench/bench_plant_fmu.py [--build-dir build] [--seconds 60] [--repeat 3]
+    .venv/bin/python bench/bench_plant_fmu.py [--build-dir build] [--seconds 60] [--repeat 3] [--against DIR]
 """
 from __future__ import annotations
 
@@ -120,7 +124,9 @@ def derivative_call(path: Path, n_calls: int = 20000) -> float:
 def main() -> None:
     args = bench_arguments(__doc__, build,
                            ("--seconds", dict(type=float, default=60.0, help="simulated time (default: the 60 s mission)")),
-                           ("--repeat", dict(type=int, default=3, help="best of this many runs")))
+                           ("--repeat", dict(type=int, default=3, help="best of this many runs")),
+                           ("--against", dict(type=Path, default=None,
+                                              help="a folder of other plant FMUs to compare with, in turn")))
     n_steps = round(args.seconds / H)
     inputs = joint_inputs(n_steps)
     print(f"\n{args.seconds:g} s simulated, h = {H * 1e3:g} ms ({n_steps} steps), default integration "
@@ -135,6 +141,21 @@ def main() -> None:
                   f"{1e6 * wall / n_steps:10.2f} {evaluations / n_steps:13.2f}")
     d = min(derivative_call(args.build_dir / "fmus" / FMU_NAMES[2]) for _ in range(args.repeat))
     print(f"\nModel Exchange: one fmi2GetDerivatives call (through ctypes) {d * 1e6:.2f} us")
+    if args.against is not None:
+        compare(args.build_dir / "fmus", args.against, n_steps, inputs, args.repeat)
+
+
+def compare(ours: Path, other: Path, n_steps: int, inputs: np.ndarray, repeat: int) -> None:
+    """Print this build's and `other`'s us per step and their ratio, each case run in turn with both."""
+    print(f"\nagainst {other} (in turn, best of {repeat}):")
+    for version in (2, 3):
+        for label, data in (("51 inputs set + 25 outputs read", inputs), ("doStep only", None)):
+            best = {ours: np.inf, other: np.inf}
+            for _ in range(repeat):
+                for folder in best:
+                    best[folder] = min(best[folder], run_cs(folder / FMU_NAMES[version], version, n_steps, data)[0])
+            a, b = (1e6 * best[f] / n_steps for f in (ours, other))
+            print(f"FMI {version}  {label:<34} {a:8.2f} us / step against {b:8.2f}: ratio {a / b:.3f}")
 
 
 if __name__ == "__main__":
