@@ -14,14 +14,13 @@ from __future__ import annotations
 
 import ctypes
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 
 import numpy as np
 
 from ..docstrings import parameters_from
-from ..fmu_src import CORE_DIR, build_dir
-from ..plant.cdynamics import SatBase, compile_core_library, open_core_library
-from ..plant.ctree import MAX_JOINTS, TREE_HEADERS, TREE_SOURCES, TreeDynamics, to_st_params
+from ..fmu_src import CORE_DIR
+from ..plant.cdynamics import CoreLibrary, SatBase
+from ..plant.ctree import MAX_JOINTS, TREE_HEADERS, TREE_SOURCES, StParams, TreeDynamics, to_st_params
 from ..plant.parameters import ParameterError
 from .tree_trajectory import KINDS, Trajectory
 
@@ -236,37 +235,6 @@ def fill_structs(robot, actuators, trajectory: Trajectory, settings: TreeControl
 # the library
 # --------------------------------------------------------------------------
 
-def library_path() -> Path:
-    """The shared library :func:`build_library` writes (``lib/libtreectl.so`` of the build folder).
-
-    Returns
-    -------
-    Path
-        Its path.
-    """
-    return build_dir() / "lib" / LIBRARY_NAME
-
-
-def build_library(output: str | Path | None = None, force: bool = False) -> Path:
-    """Compile treectl and the tree core into one shared library (if out of date).
-
-    Parameters
-    ----------
-    output : str, Path or None
-        The library (default :func:`library_path`).
-    force : bool
-        Compile even when it is up to date.
-
-    Returns
-    -------
-    Path
-        The library.
-    """
-    return compile_core_library(library_path() if output is None else Path(output), TREECTL_SOURCES,
-                                TREECTL_HEADERS, {"TREECTL_BUILD_SHARED": None, "SATTREE_BUILD_SHARED": None,
-                                 "ST_MAX_JOINTS": MAX_JOINTS}, force)
-
-
 _vp = ctypes.c_void_p
 _SIGNATURES = {
     **{f"tc_{n}_size": (ctypes.c_size_t, []) for n in ("model", "data", "trajectory", "actuators", "settings",
@@ -282,26 +250,17 @@ _SIGNATURES = {
 }
 
 
-def load_library(path: str | Path | None = None) -> ctypes.CDLL:
-    """The loaded controller library (built first when ``path`` is None), its struct sizes checked.
-
-    Parameters
-    ----------
-    path : str or Path, optional
-        The shared library.
-
-    Returns
-    -------
-    ctypes.CDLL
-        The library.
-    """
-    from ..plant.ctree import StParams
-
-    lib = open_core_library(path, build_library, _SIGNATURES, "st_params_size", StParams)
+def _check_structs(lib: ctypes.CDLL) -> None:
     for name, struct in _STRUCTS.items():
         if getattr(lib, f"tc_{name}_size")() != ctypes.sizeof(struct):
             raise RuntimeError(f"tc_{name}: the binding's struct does not match the library's")  # internal
-    return lib
+
+
+#: treectl and the tree core in one library (:func:`load_library` also checks treectl's struct sizes)
+LIBRARY = CoreLibrary(LIBRARY_NAME, TREECTL_SOURCES, TREECTL_HEADERS,
+                      {"TREECTL_BUILD_SHARED": None, "SATTREE_BUILD_SHARED": None, "ST_MAX_JOINTS": MAX_JOINTS},
+                      _SIGNATURES, "st_params_size", StParams, _check_structs)
+library_path, build_library, load_library = LIBRARY.path, LIBRARY.build, LIBRARY.load
 
 
 def nnls(B, b) -> np.ndarray:

@@ -25,6 +25,8 @@ from __future__ import annotations
 import ctypes
 import re
 import threading
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -229,29 +231,6 @@ def to_sat_params(params: Parameters) -> SatParams:
 # building and loading the shared library
 # --------------------------------------------------------------------------
 
-def library_path() -> Path:
-    return build_dir() / "lib" / LIBRARY_NAME
-
-
-def build_library(output: str | Path | None = None, force: bool = False) -> Path:
-    """Compile the core into a shared library (if missing or older than its sources); return its path.
-
-    Parameters
-    ----------
-    output : str, Path or None
-        The library to write; None: :func:`library_path`.
-    force : bool
-        Compile even when the library is newer than its sources.
-
-    Returns
-    -------
-    Path
-        The library.
-    """
-    return compile_core_library(library_path() if output is None else Path(output), CORE_SOURCES, CORE_HEADERS,
-                                {"SATDYN_BUILD_SHARED": None, "SATCTL_BUILD_SHARED": None}, force)
-
-
 def compile_core_library(output: Path, sources, headers, defines: dict, force: bool = False) -> Path:
     """Compile C core sources (of :data:`CORE_DIR`) into a shared library with hidden visibility but for the
     exported API, if the library is missing or older than a source or header; return its path.
@@ -304,24 +283,8 @@ _LIBS: dict[Path, ctypes.CDLL] = {}
 _LOCK = threading.Lock()
 
 
-def load_library(path: str | Path | None = None) -> ctypes.CDLL:
-    """The loaded core library (built first when ``path`` is None); cached per path.
-
-    Parameters
-    ----------
-    path : str or Path, optional
-        The shared library; default the one :func:`build_library` builds.
-
-    Returns
-    -------
-    ctypes.CDLL
-        The library with its functions' signatures declared.
-    """
-    return open_core_library(path, build_library, _SIGNATURES, "sat_params_size", SatParams)
-
-
 def open_core_library(path: str | Path | None, build, signatures: dict, size_function: str,
-                      params_struct: type) -> ctypes.CDLL:
+                      params_struct: type, check: Callable[[ctypes.CDLL], None] | None = None) -> ctypes.CDLL:
     """A C core library loaded once per path, its functions' signatures declared, its parameter struct's size
     checked against the binding's ctypes copy.
 
@@ -337,6 +300,8 @@ def open_core_library(path: str | Path | None, build, signatures: dict, size_fun
         The library's function returning ``sizeof`` its parameter struct.
     params_struct : type
         The binding's ctypes copy of that struct.
+    check : callable or None
+        Called once with the newly loaded library (further struct checks); None: none.
 
     Returns
     -------
@@ -356,8 +321,91 @@ def open_core_library(path: str | Path | None, build, signatures: dict, size_fun
             if size != ctypes.sizeof(params_struct):
                 raise RuntimeError(f"{path}: {params_struct.__name__} is {size} bytes in C but "  # internal
                                    f"{ctypes.sizeof(params_struct)} in the binding: the binding is out of date")
+            if check is not None:
+                check(lib)
             _LIBS[path] = lib
         return lib
+
+
+@dataclass(frozen=True)
+class CoreLibrary:
+    """A C core shared library of the build folder's ``lib/``: what it compiles and how it is loaded.
+
+    Parameters
+    ----------
+    name : str
+        The file name, e.g. ``"libsatdyn.so"``.
+    sources, headers : tuple of Path
+        The C files compiled, and the headers they include (for the rebuild check).
+    defines : dict
+        Preprocessor definitions (``{"NAME": value or None}``): the API's export switches, capacities.
+    signatures : dict
+        ``{function: (restype, argtypes)}``.
+    size_function : str
+        The library's function returning ``sizeof`` its parameter struct.
+    params_struct : type
+        The binding's ctypes copy of that struct.
+    check : callable or None
+        Called once with the newly loaded library (further struct checks); None: none.
+    """
+    name: str
+    sources: tuple
+    headers: tuple
+    defines: dict
+    signatures: dict
+    size_function: str
+    params_struct: type
+    check: Callable[[ctypes.CDLL], None] | None = None
+
+    def path(self) -> Path:
+        """The library :meth:`build` writes by default (``lib/<name>`` of the build folder).
+
+        Returns
+        -------
+        Path
+            Its path.
+        """
+        return build_dir() / "lib" / self.name
+
+    def build(self, output: str | Path | None = None, force: bool = False) -> Path:
+        """Compile the library (if missing or older than its sources, see :func:`compile_core_library`).
+
+        Parameters
+        ----------
+        output : str, Path or None
+            The library to write; None: :meth:`path`.
+        force : bool
+            Compile even when the library is newer than its sources.
+
+        Returns
+        -------
+        Path
+            The library.
+        """
+        return compile_core_library(self.path() if output is None else Path(output), self.sources, self.headers,
+                                    self.defines, force)
+
+    def load(self, path: str | Path | None = None) -> ctypes.CDLL:
+        """The loaded library (built first when ``path`` is None), cached per path (:func:`open_core_library`).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            The shared library; default the one :meth:`build` builds.
+
+        Returns
+        -------
+        ctypes.CDLL
+            The library with its functions' signatures declared and its structs' sizes checked.
+        """
+        return open_core_library(path, self.build, self.signatures, self.size_function, self.params_struct,
+                                 self.check)
+
+
+#: the dynamics core and satctl in one library: :func:`build_library` compiles it, :func:`load_library` loads it
+LIBRARY = CoreLibrary(LIBRARY_NAME, CORE_SOURCES, CORE_HEADERS, {"SATDYN_BUILD_SHARED": None,
+                      "SATCTL_BUILD_SHARED": None}, _SIGNATURES, "sat_params_size", SatParams)
+library_path, build_library, load_library = LIBRARY.path, LIBRARY.build, LIBRARY.load
 
 
 # --------------------------------------------------------------------------

@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..fmu_src import CORE_DIR, build_dir
-from .cdynamics import SatBase, SatParams, compile_core_library, open_core_library, to_sat_params
+from ..fmu_src import CORE_DIR
+from .cdynamics import CoreLibrary, SatBase, SatParams, to_sat_params
 from .parameters import ParameterError, Parameters, load_parameters
 from .kinematics import Pose
 from .robot import Robot
@@ -159,38 +159,6 @@ def name_elements(robot: Robot, message: str) -> str:
 # the library
 # --------------------------------------------------------------------------
 
-def library_path() -> Path:
-    """The shared library :func:`build_library` writes (``lib/libsattree.so`` of the build folder).
-
-    Returns
-    -------
-    Path
-        Its path.
-    """
-    return build_dir() / "lib" / LIBRARY_NAME
-
-
-def build_library(output: str | Path | None = None, force: bool = False) -> Path:
-    """:func:`satfmu.plant.cdynamics.build_library` for the tree core (default :func:`library_path`).
-
-    Parameters
-    ----------
-    output : str, Path or None
-        The library to write.
-    force : bool
-        Compile even when it is up to date.
-
-    Returns
-    -------
-    Path
-        The library.
-    """
-    return compile_core_library(library_path() if output is None else Path(output),
-                                (*TREE_SOURCES, *REFERENCE_SOURCES), (*TREE_HEADERS, *REFERENCE_HEADERS),
-                                {"SATTREE_BUILD_SHARED": None, "ST_MAX_JOINTS": MAX_JOINTS,
-                                 "ST_MAX_FRAMES": MAX_FRAMES}, force)
-
-
 _vp = ctypes.c_void_p
 _SIGNATURES = {
     "st_model_size": (ctypes.c_size_t, []),
@@ -211,20 +179,11 @@ _SIGNATURES = {
 }
 
 
-def load_library(path: str | Path | None = None) -> ctypes.CDLL:
-    """:func:`satfmu.plant.cdynamics.load_library` for the tree core (built first when ``path`` is None).
-
-    Parameters
-    ----------
-    path : str or Path, optional
-        The shared library.
-
-    Returns
-    -------
-    ctypes.CDLL
-        The library, its signatures declared.
-    """
-    return open_core_library(path, build_library, _SIGNATURES, "st_params_size", StParams)
+#: the tree core (and the reference robot's conversion) in one library of MAX_JOINTS, MAX_FRAMES
+LIBRARY = CoreLibrary(LIBRARY_NAME, (*TREE_SOURCES, *REFERENCE_SOURCES), (*TREE_HEADERS, *REFERENCE_HEADERS),
+                      {"SATTREE_BUILD_SHARED": None, "ST_MAX_JOINTS": MAX_JOINTS, "ST_MAX_FRAMES": MAX_FRAMES},
+                      _SIGNATURES, "st_params_size", StParams)
+library_path, build_library, load_library = LIBRARY.path, LIBRARY.build, LIBRARY.load
 
 
 def reference_st_params(params: Parameters | SatParams | None = None, library: str | Path | None = None) -> StParams:
