@@ -283,50 +283,6 @@ _LIBS: dict[Path, ctypes.CDLL] = {}
 _LOCK = threading.Lock()
 
 
-def open_core_library(path: str | Path | None, build, signatures: dict, size_function: str,
-                      params_struct: type, check: Callable[[ctypes.CDLL], None] | None = None) -> ctypes.CDLL:
-    """A C core library loaded once per path, its functions' signatures declared, its parameter struct's size
-    checked against the binding's ctypes copy.
-
-    Parameters
-    ----------
-    path : str, Path or None
-        The shared library; None: ``build()``'s.
-    build : callable
-        Builds the default library and returns its path.
-    signatures : dict
-        ``{function: (restype, argtypes)}``.
-    size_function : str
-        The library's function returning ``sizeof`` its parameter struct.
-    params_struct : type
-        The binding's ctypes copy of that struct.
-    check : callable or None
-        Called once with the newly loaded library (further struct checks); None: none.
-
-    Returns
-    -------
-    ctypes.CDLL
-        The library.
-    """
-    with _LOCK:
-        path = (Path(path) if path is not None else build()).resolve()
-        lib = _LIBS.get(path)
-        if lib is None:
-            lib = ctypes.CDLL(str(path))
-            for name, (res, args) in signatures.items():
-                fn = getattr(lib, name)
-                fn.restype = res
-                fn.argtypes = args
-            size = getattr(lib, size_function)()
-            if size != ctypes.sizeof(params_struct):
-                raise RuntimeError(f"{path}: {params_struct.__name__} is {size} bytes in C but "  # internal
-                                   f"{ctypes.sizeof(params_struct)} in the binding: the binding is out of date")
-            if check is not None:
-                check(lib)
-            _LIBS[path] = lib
-        return lib
-
-
 @dataclass(frozen=True)
 class CoreLibrary:
     """A C core shared library of the build folder's ``lib/``: what it compiles and how it is loaded.
@@ -336,15 +292,15 @@ class CoreLibrary:
     name : str
         The file name, e.g. ``"libsatdyn.so"``.
     sources, headers : tuple of Path
-        The C files compiled, and the headers they include (for the rebuild check).
+        :func:`compile_core_library`'s.
     defines : dict
-        Preprocessor definitions (``{"NAME": value or None}``): the API's export switches, capacities.
+        Its preprocessor definitions: the API's export switches, capacities.
     signatures : dict
-        ``{function: (restype, argtypes)}``.
+        ``{function: (restype, argtypes)}``, declared on loading.
     size_function : str
-        The library's function returning ``sizeof`` its parameter struct.
+        The library's function returning ``sizeof`` its parameter struct ...
     params_struct : type
-        The binding's ctypes copy of that struct.
+        ... which must be that of the binding's ctypes copy.
     check : callable or None
         Called once with the newly loaded library (further struct checks); None: none.
     """
@@ -386,7 +342,7 @@ class CoreLibrary:
                                     self.defines, force)
 
     def load(self, path: str | Path | None = None) -> ctypes.CDLL:
-        """The loaded library (built first when ``path`` is None), cached per path (:func:`open_core_library`).
+        """The loaded library (built first when ``path`` is None), cached per path .
 
         Parameters
         ----------
@@ -398,8 +354,23 @@ class CoreLibrary:
         ctypes.CDLL
             The library with its functions' signatures declared and its structs' sizes checked.
         """
-        return open_core_library(path, self.build, self.signatures, self.size_function, self.params_struct,
-                                 self.check)
+        with _LOCK:
+            path = (Path(path) if path is not None else self.build()).resolve()
+            lib = _LIBS.get(path)
+            if lib is None:
+                lib = ctypes.CDLL(str(path))
+                for name, (res, args) in self.signatures.items():
+                    fn = getattr(lib, name)
+                    fn.restype = res
+                    fn.argtypes = args
+                size, struct = getattr(lib, self.size_function)(), self.params_struct
+                if size != ctypes.sizeof(struct):
+                    raise RuntimeError(f"{path}: {struct.__name__} is {size} bytes in C but "  # internal
+                                       f"{ctypes.sizeof(struct)} in the binding: the binding is out of date")
+                if self.check is not None:
+                    self.check(lib)
+                _LIBS[path] = lib
+            return lib
 
 
 #: the dynamics core and satctl in one library: :func:`build_library` compiles it, :func:`load_library` loads it
