@@ -429,10 +429,8 @@ class TreeDynamics:
 
         Parameters
         ----------
-        r, R : array_like
-            The base pose.
-        q : array_like
-            Joint coordinates.
+        r, R, q : array_like
+            The base pose and the joint coordinates (as :meth:`frame_pose`'s).
 
         Returns
         -------

@@ -237,7 +237,7 @@ def check_parameters(params) -> None:
     Parameters
     ----------
     params : Parameters
-        The parameter set.
+        The parameter set (its arms' shape and its thrusters are checked).
 
     Raises
     ------
