@@ -342,7 +342,7 @@ class CoreLibrary:
                                     self.defines, force)
 
     def load(self, path: str | Path | None = None) -> ctypes.CDLL:
-        """The loaded library (built first when ``path`` is None), cached per path .
+        """The loaded library (built first when ``path`` is None), cached per path.
 
         Parameters
         ----------
