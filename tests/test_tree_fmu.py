@@ -293,3 +293,120 @@ def test_command_line_writes_the_actuators_and_refuses_urdf_options_alone(tmp_pa
     assert "go with --urdf" in capsys.readouterr().err
     assert main(["build", "--urdf", str(ROBOTS / "serial7.urdf"), "--mode", "elbow", "--out", str(tmp_path)]) != 0
     assert "expected JOINT=MODE" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------
+# joint effort limits: <joint>.tau_max (the URDF effort) and <joint>.tau_applied
+# ----------------------------------------------------------------------------
+
+def torque_joints(robot) -> list[tuple[int, int, str]]:
+    """(coordinate, joint index, FMI prefix) of every torque-driven coordinate."""
+    joints, _ = element_names(robot)
+    return [(c, k, p) for c, (k, p) in enumerate(zip(robot.independent, joints)) if robot.joints[k].mode == "torque"]
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_torque_limits_are_the_urdf_efforts_in_the_model_description(fmus, version):
+    """Every torque joint has the parameter <joint>.tau_max, started at its URDF effort (a mimic source's own:
+    prismatic_mimic's boom_stage1 drives boom_stage2 too), and the output <joint>.tau_applied, in tau's unit;
+    a prescribed joint has neither."""
+    from fmpy import read_model_description
+
+    for robot in ("serial7", "branched", "prismatic_mimic"):
+        r, paths = fmus[robot]
+        variables = {v.name: v for v in read_model_description(str(paths[version])).modelVariables}
+        torque = torque_joints(r)
+        assert torque
+        for c, k, p in torque:
+            limit, applied = variables[f"{p}.tau_max"], variables[f"{p}.tau_applied"]
+            assert limit.causality == "parameter" and float(limit.start) == r.joints[k].effort
+            assert applied.causality == "output" and limit.unit == applied.unit == variables[f"{p}.tau"].unit
+        prescribed = set(element_names(r)[0]) - {p for _, _, p in torque}
+        assert not any(f"{p}.tau_max" in variables or f"{p}.tau_applied" in variables for p in prescribed)
+
+
+def test_a_joint_without_effort_gets_the_never_limit():
+    """No URDF effort (inf): tau_max starts at the finite sentinel 1e300, which no command reaches."""
+    from dataclasses import replace
+
+    from satfmu.fmu_src.plant_fmu.tree import UNLIMITED_EFFORT, tree_table
+
+    robot = load_urdf(ROBOTS / "serial7.urdf", default_mode="torque")
+    robot = replace(robot, joints=[replace(robot.joints[0], effort=np.inf), *robot.joints[1:]])
+    starts = {g.name: g.start(None) for g in tree_table(robot, 0, 0) if g.name.endswith(".tau_max")}
+    p0 = element_names(robot)[0][0]
+    assert UNLIMITED_EFFORT == 1e300 and starts[f"{p0}.tau_max"] == UNLIMITED_EFFORT
+    assert [v for n, v in starts.items() if n != f"{p0}.tau_max"] == [j.effort for j in robot.joints[1:]
+                                                                       if j.mimic is None]
+
+
+def limited_start(robot) -> tuple[dict, np.ndarray]:
+    """Start values commanding every other torque joint beyond its (lowered) limit and the rest within it, and the
+    generalized forces the plant must apply (the commands clamped)."""
+    joints, _ = element_names(robot)
+    start = joint_start(robot, 7)
+    u = np.array([start.get(f"{p}.qdd", 0.0) for p in joints])
+    for i, (c, _, p) in enumerate(torque_joints(robot)):
+        tau = 0.4 * (c + 1) * (-1) ** c
+        tau_max = 0.5 * abs(tau) if i % 2 == 0 else 2.0 * abs(tau)
+        start |= {f"{p}.tau": tau, f"{p}.tau_max": tau_max}
+        u[c] = np.clip(tau, -tau_max, tau_max)
+    return start, u
+
+
+@pytest.mark.parametrize("robot", ["branched", "prismatic_mimic"])
+@pytest.mark.parametrize("version", [2, 3])
+def test_a_torque_beyond_its_limit_applies_the_limit(fmus, robot, version):
+    """Model Exchange: <joint>.tau_applied is the command clamped to +-tau_max, bit for bit (the clamp returns
+    tau_max itself or the command), and the accelerations are the tree core's at the clamped forces (the same C
+    core through its binding: equal to round-off, 1e-12); Co-Simulation applies the same after a step."""
+    r, paths = fmus[robot]
+    start, u = limited_start(r)
+    torque = torque_joints(r)
+    applied_names = [f"{p}.tau_applied" for _, _, p in torque]
+    expected = np.array([u[c] for c, _, _ in torque])
+    assert any(abs(start[f"{p}.tau"]) > start[f"{p}.tau_max"] for _, _, p in torque)      # some are limited
+    assert any(abs(start[f"{p}.tau"]) < start[f"{p}.tau_max"] for _, _, p in torque)      # some are not
+    plant = Plant(paths[version], interface="ME", start=start)
+    joints, _ = element_names(r)
+    state_names = [v.name for v in plant.md.modelVariables if v.derivative is None and any(
+        d.derivative is not None and d.derivative.name == v.name for d in plant.md.modelVariables)]
+    x = dict(zip(state_names, plant.states()))
+    derivative_of = {d.derivative.name: d.name for d in plant.md.modelVariables if d.derivative is not None}
+    dx = dict(zip([derivative_of[n] for n in state_names], plant.derivatives()))
+    np.testing.assert_array_equal(plant.get(applied_names), expected)
+    vec = lambda prefix, n=3: np.array([x[f"{prefix}[{i}]"] for i in range(1, n + 1)])  # noqa: E731
+    is_torque = {c for c, _, _ in torque}
+    q = np.array([x[f"{p}.q"] if c in is_torque else start[f"{p}.q"] for c, p in enumerate(joints)])
+    qd = np.array([x[f"{p}.qd"] if c in is_torque else start[f"{p}.qd"] for c, p in enumerate(joints)])
+    h = np.zeros(3)
+    if "wheel.J[1]" in plant.vars:   # branched's spinning wheel
+        h = BRANCHED_ACTUATORS["wheels"][0]["J"] * x["wheel.speed[1]"] * np.array([0.0, 0.0, 1.0])
+    base = (vec("base.r"), quat_to_matrix(vec("base.quat", 4)), vec("base.v"), vec("base.w"), q, qd)
+    qdd = TreeDynamics(r).forward_dynamics(*base, u, np.zeros(6), h)[1]
+    got = np.array([dx[f"der({p}.qd)"] for _, _, p in torque])
+    want = np.array([qdd[c] for c, _, _ in torque])
+    commanded = np.array([start[f"{p}.tau"] if c in is_torque else u[c] for c, p in enumerate(joints)])
+    unclamped = TreeDynamics(r).forward_dynamics(*base, commanded, np.zeros(6), h)[1]
+    assert np.abs(unclamped[list(is_torque)] - want).max() > 1e-3 * np.abs(want).max()   # the clamp matters
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-14 * np.abs(want).max())
+    plant.free()
+    cs = Plant(paths[version], start=start)
+    cs.step(H)
+    np.testing.assert_array_equal(cs.get(applied_names), expected)
+    cs.free()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("value", [0.0, -2.0])
+def test_a_bad_torque_limit_is_refused_by_name(fmus, version, value):
+    """tau_max <= 0 fails the initialization, naming the parameter (as every other limit)."""
+    from plant_fmu_harness import FMICallException
+
+    r, paths = fmus["prismatic_mimic"]
+    p = torque_joints(r)[1][2]
+    plant = Plant(paths[version], start={f"{p}.tau_max": value}, initialize=False)
+    with pytest.raises(FMICallException):
+        plant.initialize()
+    assert f"{p}.tau_max = {value:g}: must be > 0" in plant.last_message, plant.last_message
+    plant.free()

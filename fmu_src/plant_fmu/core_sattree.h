@@ -3,7 +3,10 @@
  * plant of any tree robot (fmu_src/plant_fmu/tree.py). The robot is constant data
  * of the generated variables.h (ROBOT_PARAMS), its named frames' outputs the table
  * FRAME_OUTPUTS. Included by model.c after its rotation helpers; the same
- * definitions as core_satdyn.h (which see): the poses are the named frames'.
+ * definitions as core_satdyn.h (which see): the poses are the named frames'. A
+ * tree plant's torque joints have limits (N_TORQUE_LIMITS > 0; the CombinedSystem
+ * plant has none): TORQUE_LIMITS, per limited coordinate its index and the value
+ * references of <joint>.tau_max and <joint>.tau_applied (model.c clamps).
  */
 #ifndef PLANT_CORE_SATTREE_H
 #define PLANT_CORE_SATTREE_H
@@ -19,6 +22,10 @@ static int core_init(CoreModel *model, const double real[N_VARIABLES], char *msg
 }
 
 #define N_POSES N_FRAME_OUTPUTS
+
+#if N_TORQUE_LIMITS > 0 /* a robot may have no torque joint */
+static const int TORQUE_LIMITS[N_TORQUE_LIMITS][3] = TORQUE_LIMITS_INIT;
+#endif
 
 #if N_POSES > 0 /* a robot may have no named frame */
 static int core_pose_frame(int f) { return FRAME_OUTPUTS[f][0]; }

@@ -15,7 +15,8 @@
  * Per derivative evaluation at time t:
  *   - joint motion of a prescribed joint by its inputs, extrapolated to second order from
  *     the time they were given: q + qd s + qdd s^2/2, qd + qdd s, qdd (s = t - t_joint);
- *     a torque joint's q, qd are states, its input the generalized force;
+ *     a torque joint's q, qd are states, its input the generalized force, applied clamped to
+ *     +-<joint>.tau_max (the URDF effort) and reported as <joint>.tau_applied;
  *   - thrusters: f_i = clamp(thruster.F[i], 0, Fmax_i) along u_i at r_i (base
  *     frame); force R sum f_i u_i, torque R sum r_i x f_i u_i (Eq. 26);
  *   - wheels: tau_k = clamp(wheel.tau[k], +-tau_max_k), and 0 while
@@ -85,7 +86,10 @@ static void quat_to_matrix(const double q_in[4], double R[9]) {
     R[8] = 1 - 2 * (x * x + y * y);
 }
 
-static double clamp_unit(double x) { return x < -1.0 ? -1.0 : (x > 1.0 ? 1.0 : x); }
+/* x limited to [lo, hi] (the actuators' limits, the arguments of asin) */
+static double clamp(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+
+static double clamp_unit(double x) { return clamp(x, -1.0, 1.0); }
 
 /* X-Y-Z Euler angles (a, b, c) of R = Rx(a) Ry(b) Rz(c), b in [-pi/2, pi/2]. */
 static void matrix_to_euler_xyz(const double R[9], double e[3]) {
@@ -119,6 +123,9 @@ void modelEnterInitialization(ModelInstance *comp, double startTime) {
 #include "core_sattree.h"
 #else
 #include "core_satdyn.h"
+#endif
+#ifndef N_TORQUE_LIMITS /* the core header's torque joints' limits (core_sattree.h); the CombinedSystem has none */
+#define N_TORQUE_LIMITS 0
 #endif
 
 /* The base acceleration, every coordinate's acceleration and the reaction wrench of one evaluation. */
@@ -206,6 +213,10 @@ static Status prepare_model(ModelInstance *comp) {
             return Error;
         if (require_direction(comp, VR_WHEEL_AXIS + 3 * k, "spin-axis", D->wheel_axis[k]) > Warning) return Error;
     }
+#endif
+#if N_TORQUE_LIMITS > 0 /* a robot may have no torque joint */
+    for (int i = 0; i < N_TORQUE_LIMITS; i++)
+        if (require_positive(comp, TORQUE_LIMITS[i][1]) > Warning) return Error;
 #endif
     char named[640];
     if (core_init(&D->model, D->real, named, sizeof(named)) != 0) {
@@ -393,14 +404,21 @@ static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
     }
     quat_to_matrix(quat, e->base.R);
     joint_motion(comp, e->q, e->qd, e->u);
+#if N_TORQUE_LIMITS > 0 /* a torque joint's generalized force, clamped to its limit */
+    for (int i = 0; i < N_TORQUE_LIMITS; i++) {
+        const int c = TORQUE_LIMITS[i][0];
+        const double tmax = V(TORQUE_LIMITS[i][1]);
+        e->u[c] = clamp(e->u[c], -tmax, tmax);
+        V(TORQUE_LIMITS[i][2]) = e->u[c];
+    }
+#endif
 
     /* thrusters (Eq. 26): force and torque in the base frame */
     double F0[3] = {0, 0, 0}, T0[3] = {0, 0, 0};
 #if N_THRUSTER_F > 0 /* a robot may have none (and no dead loop then for the compiler's bounds checks) */
     for (int i = 0; i < N_THRUSTER_F; i++) {
         const double fmax = V(VR_THRUSTER_FMAX + i);
-        double f = V(VR_THRUSTER_F + i);
-        f = f < 0.0 ? 0.0 : (f > fmax ? fmax : f);
+        const double f = clamp(V(VR_THRUSTER_F + i), 0.0, fmax);
         V(VR_THRUSTER_F_APPLIED + i) = f;
         const double *u = D->thruster_u[i];
         const double *r = &V(VR_THRUSTER_R + 3 * i);
@@ -418,8 +436,7 @@ static Status evaluate_plant(ModelInstance *comp, Evaluation *e) {
     for (int k = 0; k < N_WHEEL_TAU; k++) {
         const double tmax = V(VR_WHEEL_TAU_MAX + k), smax = V(VR_WHEEL_SPEED_MAX + k);
         const double speed = V(VR_WHEEL_SPEED + k), J = V(VR_WHEEL_J + k);
-        double tau = V(VR_WHEEL_TAU + k);
-        tau = tau < -tmax ? -tmax : (tau > tmax ? tmax : tau);
+        double tau = clamp(V(VR_WHEEL_TAU + k), -tmax, tmax);
         if ((speed >= smax && tau > 0.0) || (speed <= -smax && tau < 0.0)) tau = 0.0;
         if (V(VR_WHEEL_OK + k) == 0.0) tau = 0.0; /* failed: no motor torque */
         V(VR_WHEEL_TAU_APPLIED + k) = tau;

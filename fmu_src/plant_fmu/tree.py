@@ -11,7 +11,12 @@ robot element (names derived from the URDF's, see :func:`fmi_name`):
 ==================================  ====================================================================
 ``<joint>.q/.qd/.qdd``              a prescribed joint: inputs (second-order extrapolation over a step,
                                     as the reference arms' joints)
-``<joint>.tau``                     a torque joint: input, the generalized force (N m, or N prismatic)
+``<joint>.tau``                     a torque joint: input, the commanded generalized force (N m, or N prismatic)
+``<joint>.tau_max``                 a torque joint: parameter, the limit the plant clamps ``<joint>.tau`` to
+                                    (+-), start value the URDF ``<limit effort>`` (:data:`UNLIMITED_EFFORT`
+                                    where none is given; a mimic joint's own effort is not used: the
+                                    coordinate's is its source joint's); > 0
+``<joint>.tau_applied``             a torque joint: output, the generalized force applied (the clamped command)
 ``<joint>.q/.qd``                   a torque joint: outputs, states of the forward dynamics, with the
                                     parameters ``<joint>.q0``, ``<joint>.qd0`` as their start values
 ``<frame>.r``, ``<frame>.euler``    each named frame's pose: origin and X-Y-Z Euler angles, inertial
@@ -44,6 +49,9 @@ RESERVED = ("time", "der", "base", "thruster", "wheel", "dist", "solver", "momen
             "reaction")
 #: the DefaultExperiment of a tree plant (no mission: a step of the reference's control period)
 STOP_TIME, STEP_SIZE = 10.0, 0.01
+#: ``<joint>.tau_max`` of a joint without an effort limit: a finite "never" (as ``wheel.fail_time``'s 1e300), so
+#: that the parameter keeps a number every FMI tool reads and writes
+UNLIMITED_EFFORT = 1e300
 _NOT_IDENTIFIER = re.compile(r"[^A-Za-z0-9_]")
 #: the arguments of the functions below (their Parameters sections)
 _robot_doc = parameters_from({
@@ -148,7 +156,8 @@ def element_names(robot) -> tuple[list[str], list[str]]:
 
 def _joint_groups(robot, prefixes: list[str]) -> dict[str, list[Group]]:
     """Per table section (inputs, states, derivatives, parameters) the joint coordinates' groups."""
-    out: dict[str, list[Group]] = {"prescribed": [], "torque": [], "states": [], "derivatives": [], "parameters": []}
+    out: dict[str, list[Group]] = {"prescribed": [], "torque": [], "states": [], "derivatives": [], "parameters": [],
+                                   "applied": [], "limits": []}
     for c, (k, prefix) in enumerate(zip(robot.independent, prefixes)):
         joint = robot.joints[k]
         uq, uqd, uqdd, uf, dq, dqd, dqdd = _UNITS["prismatic" if joint.type == "prismatic" else "revolute"]
@@ -167,6 +176,13 @@ def _joint_groups(robot, prefixes: list[str]) -> dict[str, list[Group]]:
         out["torque"].append(Group(f"{prefix}.tau", f"J{c}_TAU", "input", "continuous",
                                    f"generalized force on {moved}, held over the communication step", uf,
                                    start=zero, coord=("u", c)))
+        effort = joint.effort if np.isfinite(joint.effort) else UNLIMITED_EFFORT
+        out["applied"].append(Group(f"{prefix}.tau_applied", f"J{c}_TAU_APPLIED", "output", "continuous",
+                                    f"generalized force applied to {moved} ({prefix}.tau clamped to +-{prefix}.tau_max)",
+                                    uf, initial="calculated"))
+        out["limits"].append(Group(f"{prefix}.tau_max", f"J{c}_TAU_MAX", "parameter", "fixed",
+                                   f"limit of the generalized force on {moved} (URDF effort; 1e300: none)", uf,
+                                   start=lambda p, e=effort: e))
         out["states"] += [
             Group(f"{prefix}.q", f"J{c}_Q", "output", "continuous", f"position of {moved} (state)", uq, dq,
                   initial="calculated", state=True, nominal=1.0, depends="self", coord=("q", c)),
@@ -214,8 +230,8 @@ def tree_table(robot, n_thrusters: int, n_wheels: int) -> list[Group]:
         gp._out3("reaction.F", "REACTION_F", "force the joints exert on the base, inertial frame", "N"),
         gp._out3("reaction.T", "REACTION_T", f"torque the joints exert on the base about the {AT_ORIGIN}, inertial "
                  "frame", "N.m"),
-        *gp.system_outputs(n_thrusters, n_wheels, about=f"the {AT_ORIGIN}"), *gp.initial_parameters(AT_ORIGIN),
-        *j["parameters"], *gp.actuator_parameters(n_thrusters, n_wheels),
+        *gp.system_outputs(n_thrusters, n_wheels, about=f"the {AT_ORIGIN}"), *j["applied"],
+        *gp.initial_parameters(AT_ORIGIN), *j["parameters"], *j["limits"], *gp.actuator_parameters(n_thrusters, n_wheels),
         *gp.disturbance_parameters(builtin=False, at=AT_ORIGIN), *gp.failure_groups(n_wheels), *gp.solver_groups()]
 
 
@@ -296,12 +312,13 @@ def core_defines(robot) -> list[str]:
 @_robot_doc
 def robot_c_lines(robot, frame_vrs: list[tuple[int, int]]) -> list[str]:
     """The C lines of the robot compiled into its plant FMU: its ``st_params`` (the binding's,
-    :func:`satfmu.plant.ctree.to_st_params`, written as C) and the named frames' outputs.
+    :func:`satfmu.plant.ctree.to_st_params`, written as C), the named frames' outputs and the torque joints'
+    limits.
 
     Returns
     -------
     list of str
-        The lines (for ``variables.h``).
+        The lines (for ``variables.h``), the torque joints' limits (``TORQUE_LIMITS_INIT``) last.
     """
     from satfmu.plant.ctree import to_st_params
 
@@ -318,5 +335,10 @@ def robot_c_lines(robot, frame_vrs: list[tuple[int, int]]) -> list[str]:
         lines += ["    .frame = {", *(f"        {_c_value(p.frame[f])}, /* {fg.c_string(fr.name)[1:-1]} */"
                                      for f, fr in enumerate(robot.frames)), "    },"]
     rows = ", ".join(f"{{{n_j + 1 + f}, {r}, {e}}}" for f, (r, e) in enumerate(frame_vrs)) or "{0}"
+    torque = [c for c, k in enumerate(robot.independent) if robot.joints[k].mode == "torque"]
+    limits = ", ".join(f"{{{c}, VR_J{c}_TAU_MAX, VR_J{c}_TAU_APPLIED}}" for c in torque) or "{0}"
     return lines + ["};", "", "/* the named frames' outputs: core frame index, vr of <frame>.r, of <frame>.euler */",
-                    f"#define N_FRAME_OUTPUTS {n_f}", f"static const int FRAME_OUTPUTS[{max(n_f, 1)}][3] = {{{rows}}};"]
+                    f"#define N_FRAME_OUTPUTS {n_f}", f"static const int FRAME_OUTPUTS[{max(n_f, 1)}][3] = {{{rows}}};",
+                    "", "/* the torque joints' limits: coordinate, vr of <joint>.tau_max, of <joint>.tau_applied (a",
+                    " * macro: the VR_ defines follow; core_sattree.h makes the table) */",
+                    f"#define N_TORQUE_LIMITS {len(torque)}", f"#define TORQUE_LIMITS_INIT {{{limits}}}"]
