@@ -37,6 +37,8 @@ from . import cc
 FMI_DIR = Path(__file__).resolve().parent / "fmi"
 FMI_LAYER_SOURCES = (FMI_DIR / "instance.c", FMI_DIR / "cosimulation.c")
 FMI_LAYER_HEADERS = (FMI_DIR / "model.h", FMI_DIR / "guard.h")
+#: the value callbacks of a model with real[] and int32[] values and a parameter-built model (the controllers')
+MODEL_VALUES_HEADER = FMI_DIR / "model_values.h"
 
 
 def fmi_front_end(fmi_version: int) -> Path:

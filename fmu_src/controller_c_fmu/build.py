@@ -15,7 +15,8 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from ...plant.cdynamics import CORE_HEADERS, CORE_SOURCES
-from ..fmu_build import FMI_LAYER_HEADERS, FMI_LAYER_SOURCES, CSources, build_c_fmu, fmi_front_end
+from ..fmu_build import (FMI_LAYER_HEADERS, FMI_LAYER_SOURCES, MODEL_VALUES_HEADER, CSources, build_c_fmu,
+                         fmi_front_end)
 from . import generate
 
 FMU_SRC = Path(__file__).resolve().parent.parent
@@ -25,7 +26,7 @@ FMU_NAMES = {2: f"{generate.MODEL_NAME}.fmu", 3: f"{generate.MODEL_NAME}_fmi3.fm
 
 #: the C files both FMI versions share (they define the FMU state's layout), in unity-build order
 SHARED_SOURCES = [*CORE_SOURCES, *FMI_LAYER_SOURCES, FMU_SRC / "controller_c_fmu" / "model.c"]
-HEADERS = [*CORE_HEADERS, *FMI_LAYER_HEADERS, FMU_SRC / "controller_c_fmu" / "config.h"]
+HEADERS = [*CORE_HEADERS, *FMI_LAYER_HEADERS, MODEL_VALUES_HEADER, FMU_SRC / "controller_c_fmu" / "config.h"]
 
 
 def source_salt() -> bytes:

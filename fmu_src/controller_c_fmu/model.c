@@ -26,6 +26,7 @@
 #include <string.h>
 
 #include "model.h"
+#include "model_values.h"   /* modelGet/SetFloat64, modelGet/SetInt32 */
 
 #define D (&comp->s.data)
 #define W (&comp->work)
@@ -38,26 +39,8 @@
 /* ------------------------------------------------------------------ */
 
 void modelSetStartValues(ModelInstance *comp) {
-    memcpy(D->real, START_FLOAT64, sizeof(D->real));
-    memcpy(D->int32, START_INT32, sizeof(D->int32));
-    D->model_ready = false;
+    model_values_start(comp);
     D->tracking_warned = false;
-}
-
-double modelGetFloat64(const ModelInstance *comp, ValueReference vr) { return comp->s.data.real[vr]; }
-
-int32_t modelGetInt32(const ModelInstance *comp, ValueReference vr) { return comp->s.data.int32[vr]; }
-
-Status modelSetFloat64(ModelInstance *comp, ValueReference vr, double value) {
-    if (MODEL_VARIABLES[vr].causality == CausalityParameter) D->model_ready = false;
-    D->real[vr] = value;
-    return OK;
-}
-
-Status modelSetInt32(ModelInstance *comp, ValueReference vr, int32_t value) {
-    if (MODEL_VARIABLES[vr].causality == CausalityParameter) D->model_ready = false;
-    D->int32[vr] = value;
-    return OK;
 }
 
 /* ------------------------------------------------------------------ */

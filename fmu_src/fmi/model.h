@@ -15,7 +15,9 @@
  *               state; pointer-free) and ModelWorkspace (scratch memory and
  *               what the model allocates, never part of the state);
  *   model.c   - the callbacks declared at the end of this file; it calls no
- *               FMI function.
+ *               FMI function. A model whose values are real[] and int32[] of
+ *               ModelData and whose model is built from its parameters
+ *               includes model_values.h for the value callbacks.
  *
  * Value references index MODEL_VARIABLES directly (vr 0 is the independent
  * variable "time"), so one table serves FMI 2 and FMI 3 alike.

@@ -10,13 +10,14 @@ import hashlib
 from pathlib import Path
 
 from ...controller.tree_controller import TREECTL_HEADERS, TREECTL_SOURCES, default_settings
-from ..fmu_build import FMI_LAYER_HEADERS, FMI_LAYER_SOURCES, CSources, build_c_fmu, fmi_front_end
+from ..fmu_build import (FMI_LAYER_HEADERS, FMI_LAYER_SOURCES, MODEL_VALUES_HEADER, CSources, build_c_fmu,
+                         fmi_front_end)
 from . import generate
 
 FOLDER = Path(__file__).resolve().parent
 #: the C files both FMI versions share, in unity-build order
 SHARED_SOURCES = [*TREECTL_SOURCES, *FMI_LAYER_SOURCES, FOLDER / "model.c"]
-HEADERS = [*TREECTL_HEADERS, *FMI_LAYER_HEADERS, FOLDER / "config.h"]
+HEADERS = [*TREECTL_HEADERS, *FMI_LAYER_HEADERS, MODEL_VALUES_HEADER, FOLDER / "config.h"]
 
 
 def source_salt() -> bytes:
