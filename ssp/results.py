@@ -741,14 +741,27 @@ def saturation(cmd: np.ndarray, app: np.ndarray, working: np.ndarray | None = No
     return share, sat
 
 
+#: the actuators whose commands the plant limits, per kind: the controller's command and the plant's applied
+#: value (patterns of the variable names; a command pairs with the applied value of its name plus ``_applied``),
+#: the peaks' key and unit (None: no peaks, a robot's joint forces mix N.m and N), the saturation share's key and
+#: what the warning calls the applied value
+SATURATING = (
+    ("thrusters", r"thruster\.F\[\d+\]", r"thruster\.F_applied\[\d+\]", "peak_thrust", "N",
+     "thrust_saturation_share", "thrust"),
+    ("wheels", r"wheel\.tau\[\d+\]", r"wheel\.tau_applied\[\d+\]", "peak_wheel_torque", "Nm",
+     "wheel_saturation_share", "wheel torque"),
+    ("joints", r"[A-Za-z_]\w*\.tau", r"[A-Za-z_]\w*\.tau_applied", None, None, "joint_torque_saturation_share",
+     "joint torque"))
+
+
 def _saturation_warning(kind: str, share: float, cmd: np.ndarray, app: np.ndarray, sat: np.ndarray,
-                        unit: str) -> str:
-    """One line: how often ``kind`` saturated and to what the plant limited the value."""
+                        what: str, unit: str) -> str:
+    """One line: how often ``kind`` saturated and to what the plant limited the value (``what``, in ``unit``)."""
     low = sat & (np.abs(app) < np.abs(cmd))
     limit = np.max(np.abs(app[low])) if low.any() else None
     text = f"{kind} saturated during {100.0 * share:.3g} % of the run"
     if limit is not None and limit > 0:
-        text += (f"; the applied {'thrust' if unit == 'N' else 'wheel torque'} is limited to {limit:.4g} {unit} "
+        text += (f"; the applied {what} is limited to {limit:.4g} {unit} "
                  f"(commanded up to {np.nanmax(np.abs(cmd)):.4g} {unit})")
     elif limit is not None:
         text += "; the plant applied 0 there (a negative thrust or a wheel at its speed limit)"
@@ -776,7 +789,9 @@ def compute_metrics(result: Result, plant: str = PLANT, controller: str = CONTRO
       each communication step);
     * ``thrust_saturation_share`` / ``wheel_saturation_share``: the share of the communication steps in
       which the plant applied another value than commanded to any thruster / working wheel
-      (:func:`applied_pairs`, :func:`saturation`); ``warnings``: one line for each share > 0;
+      (:func:`applied_pairs`, :func:`saturation`); ``joint_torque_saturation_share``: the same for a tree
+      robot's torque joints (``<joint>.tau`` against ``<joint>.tau_applied``, clamped to +-tau_max);
+      ``warnings``: one line for each share > 0 (:data:`SATURATING`);
     * ``wheel_speed_absmax_rad_s`` / ``wheel_speed_extreme_rad_s``: per wheel.
 
     Parameters
@@ -814,23 +829,22 @@ def compute_metrics(result: Result, plant: str = PLANT, controller: str = CONTRO
             err = tracking_error(result, p + "target.euler", c + "target_des.euler", rows=rows)
             m.update(extremes("target_att", "deg", np.degrees(wrap_angle(err))))
     warnings = []
-    for kind, cmd_name, app_name, unit, key, share_key in (
-            ("thrusters", "thruster.F[", "thruster.F_applied[", "N", "peak_thrust", "thrust_saturation_share"),
-            ("wheels", "wheel.tau[", "wheel.tau_applied[", "Nm", "peak_wheel_torque", "wheel_saturation_share")):
-        commanded = [name for name in result.columns if name.startswith(c + cmd_name)]
-        applied = [name for name in result.columns if name.startswith(p + app_name)]
+    for kind, cmd_name, app_name, key, unit, share_key, what in SATURATING:
+        commanded = [name for name in result.columns if name.startswith(c) and re.fullmatch(cmd_name, name[len(c):])]
+        applied = [name for name in result.columns if name.startswith(p) and re.fullmatch(app_name, name[len(p):])]
         size = (lambda x: x) if kind == "thrusters" else np.abs      # thrust: the largest push; torque: |tau|
-        if n and commanded:
+        if n and commanded and key:
             x = np.column_stack([result[name] for name in commanded])
             m[f"{key}_cmd_{unit}"] = _clean(np.nanmax(size(x))) if np.isfinite(x).any() else None
-        if n and applied:
+        if n and applied and key:
             x = np.column_stack([result[name] for name in applied])
             m[f"{key}_{unit}"] = _clean(np.nanmax(size(x))) if np.isfinite(x).any() else None
             if kind == "thrusters":
                 total = np.nan_to_num(x.sum(axis=1))
                 m["thruster_impulse_Ns"] = float(np.sum(total[1:] * np.diff(result.time))) if n > 1 else 0.0
-        pairs = applied_pairs(result, commanded, applied, plant, controller) \
-            if commanded and len(commanded) == len(applied) else None
+        paired = [c + "".join(name[len(p):].rpartition("_applied")[::2]) for name in applied]  # tau_applied -> tau
+        pairs = applied_pairs(result, paired, applied, plant, controller) \
+            if applied and all(name in result for name in paired) else None
         if pairs is not None:
             cmd, app = pairs
             ok = [f"{p}wheel.ok[{k + 1}]" for k in range(len(applied))]
@@ -838,8 +852,9 @@ def compute_metrics(result: Result, plant: str = PLANT, controller: str = CONTRO
                 if kind == "wheels" and all(o in result for o in ok) else None
             m[share_key], sat = saturation(cmd, app, working)
             if m[share_key] > 0:
-                warnings.append(_saturation_warning(kind, m[share_key], cmd, app, sat,
-                                                    "N" if unit == "N" else "N.m"))
+                units = {result.units.get(name, "") for name in applied}
+                shown = {"N": "N", "Nm": "N.m"}.get(unit) or (units.pop() if len(units) == 1 else "") or "N.m or N"
+                warnings.append(_saturation_warning(kind, m[share_key], cmd, app, sat, what, shown))
     speeds = [name for name in result.columns if name.startswith(p + "wheel.speed[")]
     if n and speeds:
         m.update(extremes("wheel_speed", "rad_s", np.column_stack([result[name] for name in speeds])))

@@ -122,6 +122,23 @@ def test_momentum_is_conserved_without_actuation(fmus, robot):
             assert scale > 1e-3 and np.abs(m - m[0]).max() <= 1e-8 * scale
 
 
+def states_and_derivatives(plant) -> tuple[dict, dict]:
+    """A Model Exchange instance's continuous states and their derivatives, by the states' names."""
+    variables = plant.md.modelVariables
+    state_names = [v.name for v in variables if v.derivative is None and any(
+        d.derivative is not None and d.derivative.name == v.name for d in variables)]
+    derivative_of = {d.derivative.name: d.name for d in variables if d.derivative is not None}
+    return (dict(zip(state_names, plant.states())),
+            dict(zip([derivative_of[n] for n in state_names], plant.derivatives())))
+
+
+def wheel_momentum(plant, x: dict) -> np.ndarray:
+    """The wheels' spin momentum h_w (base frame) at the states x: branched's one wheel about z, else none."""
+    if "wheel.J[1]" not in plant.vars:
+        return np.zeros(3)
+    return BRANCHED_ACTUATORS["wheels"][0]["J"] * x["wheel.speed[1]"] * np.array([0.0, 0.0, 1.0])
+
+
 @pytest.mark.parametrize("robot", ["serial7", "branched", "prismatic_mimic"])
 @pytest.mark.parametrize("version", [2, 3])
 def test_model_exchange_derivatives_are_the_tree_cores(fmus, robot, version):
@@ -133,20 +150,13 @@ def test_model_exchange_derivatives_are_the_tree_cores(fmus, robot, version):
     torque = {c: r.joints[k].mode == "torque" for c, k in enumerate(r.independent)}
     start |= {f"{p}.tau": 0.3 * (c + 1) * (-1) ** c for c, p in enumerate(joints) if torque[c]}
     plant = Plant(paths[version], interface="ME", start=start)
-    md_vars = plant.vars
-    state_names = [v.name for v in plant.md.modelVariables if v.derivative is None and any(
-        d.derivative is not None and d.derivative.name == v.name for d in plant.md.modelVariables)]
-    x = dict(zip(state_names, plant.states()))
-    derivative_of = {d.derivative.name: d.name for d in plant.md.modelVariables if d.derivative is not None}
-    dx = dict(zip([derivative_of[n] for n in state_names], plant.derivatives()))
+    x, dx = states_and_derivatives(plant)
     vec = lambda prefix, n=3: np.array([x[f"{prefix}[{i}]"] for i in range(1, n + 1)])  # noqa: E731
     R = quat_to_matrix(vec("base.quat", 4))
     q = np.array([x[f"{p}.q"] if torque[c] else start[f"{p}.q"] for c, p in enumerate(joints)])
     qd = np.array([x[f"{p}.qd"] if torque[c] else start[f"{p}.qd"] for c, p in enumerate(joints)])
     u = np.array([start[f"{p}.tau"] if torque[c] else start[f"{p}.qdd"] for c, p in enumerate(joints)])
-    h = np.zeros(3)
-    if "wheel.J[1]" in md_vars:
-        h = BRANCHED_ACTUATORS["wheels"][0]["J"] * x["wheel.speed[1]"] * np.array([0.0, 0.0, 1.0])
+    h = wheel_momentum(plant, x)
     acc, qdd = TreeDynamics(r).forward_dynamics(vec("base.r"), R, vec("base.v"), vec("base.w"), q, qd, u,
                                                 np.zeros(6), h)
     got = np.array([dx[f"der(base.v[{i}])"] for i in (1, 2, 3)] + [dx[f"der(base.w[{i}])"] for i in (1, 2, 3)])
@@ -369,19 +379,13 @@ def test_a_torque_beyond_its_limit_applies_the_limit(fmus, robot, version):
     assert any(abs(start[f"{p}.tau"]) < start[f"{p}.tau_max"] for _, _, p in torque)      # some are not
     plant = Plant(paths[version], interface="ME", start=start)
     joints, _ = element_names(r)
-    state_names = [v.name for v in plant.md.modelVariables if v.derivative is None and any(
-        d.derivative is not None and d.derivative.name == v.name for d in plant.md.modelVariables)]
-    x = dict(zip(state_names, plant.states()))
-    derivative_of = {d.derivative.name: d.name for d in plant.md.modelVariables if d.derivative is not None}
-    dx = dict(zip([derivative_of[n] for n in state_names], plant.derivatives()))
+    x, dx = states_and_derivatives(plant)
     np.testing.assert_array_equal(plant.get(applied_names), expected)
     vec = lambda prefix, n=3: np.array([x[f"{prefix}[{i}]"] for i in range(1, n + 1)])  # noqa: E731
     is_torque = {c for c, _, _ in torque}
     q = np.array([x[f"{p}.q"] if c in is_torque else start[f"{p}.q"] for c, p in enumerate(joints)])
     qd = np.array([x[f"{p}.qd"] if c in is_torque else start[f"{p}.qd"] for c, p in enumerate(joints)])
-    h = np.zeros(3)
-    if "wheel.J[1]" in plant.vars:   # branched's spinning wheel
-        h = BRANCHED_ACTUATORS["wheels"][0]["J"] * x["wheel.speed[1]"] * np.array([0.0, 0.0, 1.0])
+    h = wheel_momentum(plant, x)
     base = (vec("base.r"), quat_to_matrix(vec("base.quat", 4)), vec("base.v"), vec("base.w"), q, qd)
     qdd = TreeDynamics(r).forward_dynamics(*base, u, np.zeros(6), h)[1]
     got = np.array([dx[f"der({p}.qd)"] for _, _, p in torque])
@@ -410,3 +414,21 @@ def test_a_bad_torque_limit_is_refused_by_name(fmus, version, value):
         plant.initialize()
     assert f"{p}.tau_max = {value:g}: must be > 0" in plant.last_message, plant.last_message
     plant.free()
+
+
+def test_the_run_metrics_count_the_joints_saturation():
+    """satfmu run's metrics pair each <joint>.tau command with the plant's <joint>.tau_applied (Jacobi: step k
+    applies row k's command, recorded in row k + 1) in the thrusters' and wheels' code: here the second joint is
+    limited to 2 N.m in 2 of the 4 steps, the first never, so the share is exactly 1/2 and there is one warning."""
+    from satfmu.ssp.results import Result, compute_metrics
+
+    cmd = np.array([[0.5, 1.0], [0.5, 3.0], [-0.5, -2.5], [0.5, 1.5], [0.0, 0.0]])
+    applied = np.vstack([np.zeros(2), np.clip(cmd[:-1], -2.0, 2.0)])
+    columns = ["controller.a.tau", "controller.b.tau", "plant.a.tau_applied", "plant.b.tau_applied"]
+    result = Result(np.arange(5) * H, columns, np.hstack([cmd, applied]), {"master": "jacobi"},
+                    {"plant.a.tau_applied": "N.m", "plant.b.tau_applied": "N.m"})
+    m = compute_metrics(result)
+    assert m["joint_torque_saturation_share"] == 0.5
+    assert m["warnings"] == ["joints saturated during 50 % of the run; the applied joint torque is limited to 2 N.m "
+                             "(commanded up to 3 N.m)"]
+    assert "thrust_saturation_share" not in m and "wheel_saturation_share" not in m
