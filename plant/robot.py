@@ -101,7 +101,8 @@ class Joint:
     mode : str
         One of :data:`JOINT_MODES` (a mimic joint's is its source's).
     lower, upper, effort, velocity : float
-        URDF limits (inf where not given); the dynamics do not enforce them.
+        URDF limits (inf where not given). The tree plant FMU clamps a torque-driven joint's force to
+        its effort (``<joint>.tau_max``); position and velocity limits are not enforced.
     """
     name: str
     type: str
