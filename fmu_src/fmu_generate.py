@@ -27,6 +27,13 @@ LOG_CATEGORIES = (("logStatusError", "errors: bad arguments, values, parameters 
                   ("logDebug", "every FMI call (only with loggingOn)"))
 
 TYPES = ("Float64", "Int32", "Boolean")
+#: the arguments of the C FMUs' generators (``c_header``, ``model_description``) beside their
+#: ``params``, described once for their ``satfmu.docstrings.parameters_from`` tables
+GENERATOR_ARGUMENTS = {
+    "fmi_version": ("int", "2 or 3."),
+    "source_files": ("list of str", "The C files FMI 2's SourceFiles elements list (FMI 3: unused)."),
+    "salt": ("bytes", "The hash of the C sources the instantiation token starts from."),
+}
 
 
 @dataclass(frozen=True)
@@ -470,3 +477,27 @@ def model_description_fmi3(model: Model, variables: list[Variable]) -> str:
     lines += [f'    <InitialUnknown valueReference="{vr}"/>' for vr in initial]
     lines += ["  </ModelStructure>", "</fmiModelDescription>", ""]
     return "\n".join(lines)
+
+
+def model_description(model: Model, variables: list[Variable], fmi_version: int, source_files=()) -> str:
+    """:func:`model_description_fmi2` or :func:`model_description_fmi3`, by FMI version.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    variables : list of Variable
+        Its scalar variables in value-reference order.
+    fmi_version : int
+        2 or 3.
+    source_files : sequence of str
+        FMI 2's SourceFiles (FMI 3: unused).
+
+    Returns
+    -------
+    str
+        The XML text.
+    """
+    if fmi_version == 2:
+        return model_description_fmi2(model, variables, list(source_files))
+    return model_description_fmi3(model, variables)

@@ -233,9 +233,9 @@ def test_the_cross_module_names_are_found():
     assert {"satfmu.analysis.channels.BasePlant", "satfmu.controller.ik.CoreKinematics",
             "satfmu.plant.parameters.read_data_file", "satfmu.ssp.results.plan_rows",
             "satfmu.fmu_src.fmu_build.CSources", "satfmu.build.ensure_built"} <= names
-    # names used through an imported module: `import ... fmu_generate as fg` (fg.model_description_fmi2),
+    # names used through an imported module: `import ... fmu_generate as fg` (fg.model_description),
     # `from . import guard` (guard.guarded), `from . import kinematics as kin` (kin.target_pose)
-    assert {"satfmu.fmu_src.fmu_generate.model_description_fmi2", "satfmu.fmu_src.controller_fmu.guard.guarded",
+    assert {"satfmu.fmu_src.fmu_generate.model_description", "satfmu.fmu_src.controller_fmu.guard.guarded",
             "satfmu.plant.kinematics.target_pose", "satfmu.analysis.paper_figures.fig_control"} <= names
     # exported names are checked once, with the API; private names and submodules are not in it
     assert "satfmu.plant.parameters.load_parameters" not in names

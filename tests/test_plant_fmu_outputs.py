@@ -37,8 +37,7 @@ def reference_fmus(tmp_path_factory):
     for v in (2, 3):
         sources = plant_build.plant_sources(PARAMS, v, salt)
         sources.preamble.append("#define PLANT_NO_EVAL_REUSE")
-        describe = (partial(generate.model_description_fmi2, PARAMS, salt=salt) if v == 2
-                    else lambda _files: generate.model_description_fmi3(PARAMS, salt))
+        describe = partial(generate.model_description, PARAMS, v, salt=salt)
         fmus[v], _ = build_c_fmu(out / plant_build.FMU_NAMES[v], model_identifier=plant_build.MODEL_NAME,
                                  fmi_version=v, model_description=describe, sources=sources, force=True)
     return fmus

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import hashlib
 from concurrent.futures import ThreadPoolExecutor
+from functools import partial
 from pathlib import Path
 
 from ...plant.cdynamics import CORE_HEADERS, CORE_SOURCES
@@ -49,13 +50,9 @@ def build_controller_c_fmu(output: str | Path, fmi_version: int, params=None,
                        # both cores' functions become static in the FMU's one translation unit
                        preamble=["#define SATDYN_STATIC", "#define SATCTL_STATIC"])
 
-    def describe(files: list[str]) -> str:
-        if fmi_version == 2:
-            return generate.model_description_fmi2(params, files, salt)
-        return generate.model_description_fmi3(params, salt)
-
     return build_c_fmu(output, model_identifier=generate.MODEL_NAME, fmi_version=fmi_version,
-                       model_description=describe, sources=sources, force=force)
+                       model_description=partial(generate.model_description, params, fmi_version, salt=salt),
+                       sources=sources, force=force)
 
 
 def build(build_dir: str | Path, force: bool = False, params=None) -> list[tuple[Path, bool]]:

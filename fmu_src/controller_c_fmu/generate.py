@@ -219,11 +219,7 @@ def instantiation_token(params, salt: bytes = b"") -> str:
 
 
 #: the arguments of the generators, described once
-GENERATOR_ARGUMENTS = {
-    "params": ("Parameters", "The parameter set the FMU is built for."),
-    "source_files": ("list of str", "The C files the SourceFiles elements list."),
-    "salt": ("bytes", "The hash of the C sources the instantiation token starts from."),
-}
+GENERATOR_ARGUMENTS = {"params": ("Parameters", "The parameter set the FMU is built for."), **fg.GENERATOR_ARGUMENTS}
 _generator = parameters_from(GENERATOR_ARGUMENTS)
 
 
@@ -279,28 +275,16 @@ def _model(params, salt: bytes) -> fg.Model:
 
 
 @_generator
-def model_description_fmi2(params, source_files: list[str], salt: bytes = b"") -> str:
-    """The FMI 2.0 modelDescription.xml of the native controller (BaseControllerC) FMU.
+def model_description(params, fmi_version: int, source_files=(), salt: bytes = b"") -> str:
+    """The FMI 2.0 or 3.0 modelDescription.xml of the native controller (BaseControllerC) FMU.
 
     Returns
     -------
     str
         The XML text.
     """
-    return fg.model_description_fmi2(_model(params, salt), variables(params), source_files)
+    return fg.model_description(_model(params, salt), variables(params), fmi_version, source_files)
 
 
-@_generator
-def model_description_fmi3(params, salt: bytes = b"") -> str:
-    """The FMI 3.0 modelDescription.xml of the native controller (BaseControllerC) FMU.
-
-    Returns
-    -------
-    str
-        The XML text.
-    """
-    return fg.model_description_fmi3(_model(params, salt), variables(params))
-
-
-__all__ = ["GenerateError", "c_header", "model_description_fmi2", "model_description_fmi3",
+__all__ = ["GenerateError", "c_header", "model_description",
            "start_values", "variables"]

@@ -119,10 +119,7 @@ def build_plant_fmu(output: str | Path, fmi_version: int, params=None, force: bo
 
     spec = generate.as_spec(load_parameters() if params is None else params)
     salt = source_salt(spec)
-    if fmi_version == 2:
-        describe = partial(generate.model_description_fmi2, spec, salt=salt)
-    else:
-        describe = lambda _files: generate.model_description_fmi3(spec, salt)  # noqa: E731
+    describe = partial(generate.model_description, spec, fmi_version, salt=salt)
     return build_c_fmu(output, model_identifier=spec.name, fmi_version=fmi_version, model_description=describe,
                        sources=plant_sources(spec, fmi_version, salt), force=force)
 

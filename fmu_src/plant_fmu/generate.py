@@ -23,11 +23,17 @@ from typing import Any
 
 import numpy as np
 
+from ...docstrings import parameters_from
 from .. import fmu_generate as fg
 from . import variables as vt
 
 GENERATOR = "satfmu.fmu_src.plant_fmu.generate"
 HEADER_NAME = "variables.h"
+#: the arguments of the generators, described once
+GENERATOR_ARGUMENTS = {"params": ("Parameters or PlantSpec",
+                                  "The parameter set the CombinedSystem FMU is built for, or a plant."),
+                       **fg.GENERATOR_ARGUMENTS}
+_generator = parameters_from(GENERATOR_ARGUMENTS)
 
 
 @dataclass(frozen=True)
@@ -311,17 +317,11 @@ def robot_c_lines(spec: PlantSpec, sc: list[Scalar]) -> list[str]:
     return lines(spec.robot, frames)
 
 
+@_generator
 def c_header(params, salt: bytes = b"") -> str:
     """The C header ``variables.h`` of a plant FMU: value references, the variable table, start values,
     the state vector, the joint coordinates' variables, the core's part (the CombinedSystem plant: the
     parameters' mapping onto the reference core; a tree plant: the robot), the instantiation token.
-
-    Parameters
-    ----------
-    params : Parameters or PlantSpec
-        The parameter set the CombinedSystem FMU is built for, or a plant.
-    salt : bytes
-        The hash of the C sources the instantiation token starts from.
 
     Returns
     -------
@@ -376,24 +376,9 @@ def _dependencies(s: Scalar, sc: list[Scalar]) -> list[Scalar] | None:
     return [x for x in sc if x.group is not None and x.group.c == g.depends]
 
 
-def _model(params, salt: bytes) -> fg.Model:
-    spec = as_spec(params)
-    return fg.Model(spec.name, spec.name, spec.description, instantiation_token(spec, salt), GENERATOR,
-                    {name: (u.base, u.display) for name, u in vt.UNITS.items()},
-                    stop_time=spec.stop_time, step_size=spec.step_size)
-
-
-def model_description_fmi2(params, source_files: list[str], salt: bytes = b"") -> str:
-    """The FMI 2.0 modelDescription.xml of a plant FMU.
-
-    Parameters
-    ----------
-    params : Parameters or PlantSpec
-        The parameter set the CombinedSystem FMU is built for, or a plant.
-    source_files : list of str
-        The C files the SourceFiles elements list.
-    salt : bytes
-        The hash of the C sources the instantiation token starts from.
+@_generator
+def model_description(params, fmi_version: int, source_files=(), salt: bytes = b"") -> str:
+    """The FMI 2.0 or 3.0 modelDescription.xml of a plant FMU.
 
     Returns
     -------
@@ -403,25 +388,7 @@ def model_description_fmi2(params, source_files: list[str], salt: bytes = b"") -
     spec = as_spec(params)
     sc = scalars(spec)
     _states_and_derivatives(sc)
-    return fg.model_description_fmi2(_model(spec, salt), described(sc), source_files)
-
-
-def model_description_fmi3(params, salt: bytes = b"") -> str:
-    """The FMI 3.0 modelDescription.xml of a plant FMU.
-
-    Parameters
-    ----------
-    params : Parameters or PlantSpec
-        The parameter set the CombinedSystem FMU is built for, or a plant.
-    salt : bytes
-        The hash of the C sources the instantiation token starts from.
-
-    Returns
-    -------
-    str
-        The XML text.
-    """
-    spec = as_spec(params)
-    sc = scalars(spec)
-    _states_and_derivatives(sc)
-    return fg.model_description_fmi3(_model(spec, salt), described(sc))
+    model = fg.Model(spec.name, spec.name, spec.description, instantiation_token(spec, salt), GENERATOR,
+                     {name: (u.base, u.display) for name, u in vt.UNITS.items()},
+                     stop_time=spec.stop_time, step_size=spec.step_size)
+    return fg.model_description(model, described(sc), fmi_version, source_files)

@@ -267,6 +267,4 @@ def model_description(robot, actuators, trajectory, settings, fmi_version: int, 
     header = c_header(robot, actuators, trajectory, settings, salt)
     token = header.split('INSTANTIATION_TOKEN "', 1)[1].split('"', 1)[0]
     model = _model(robot, trajectory, rows, salt, token)
-    if fmi_version == 2:
-        return fg.model_description_fmi2(model, rows, source_files)
-    return fg.model_description_fmi3(model, rows)
+    return fg.model_description(model, rows, fmi_version, source_files)
