@@ -274,15 +274,9 @@ def _model(params, salt: bytes) -> fg.Model:
                     step_size=params.controller.control_period, model_exchange=False)
 
 
-@_generator
+@parameters_from(GENERATOR_ARGUMENTS, returns=("str", "The XML text."))
 def model_description(params, fmi_version: int, source_files=(), salt: bytes = b"") -> str:
-    """The FMI 2.0 or 3.0 modelDescription.xml of the native controller (BaseControllerC) FMU.
-
-    Returns
-    -------
-    str
-        The XML text.
-    """
+    """The FMI 2.0 or 3.0 modelDescription.xml of the native controller (BaseControllerC) FMU."""
     return fg.model_description(_model(params, salt), variables(params), fmi_version, source_files)
 
 

@@ -376,15 +376,9 @@ def _dependencies(s: Scalar, sc: list[Scalar]) -> list[Scalar] | None:
     return [x for x in sc if x.group is not None and x.group.c == g.depends]
 
 
-@_generator
+@parameters_from(GENERATOR_ARGUMENTS, returns=("str", "The XML text."))
 def model_description(params, fmi_version: int, source_files=(), salt: bytes = b"") -> str:
-    """The FMI 2.0 or 3.0 modelDescription.xml of a plant FMU.
-
-    Returns
-    -------
-    str
-        The XML text.
-    """
+    """The FMI 2.0 or 3.0 modelDescription.xml of a plant FMU."""
     spec = as_spec(params)
     sc = scalars(spec)
     _states_and_derivatives(sc)
