@@ -234,6 +234,37 @@ def check_variables(variables: list[Variable]) -> None:
         raise ValueError("value reference 0 must be the independent variable time")  # internal
 
 
+def c_header_head(comment: str, guard: str, includes: list[str], model_identifier: str, token: str,
+                  n_variables: int) -> list[str]:
+    """The first lines of a generated ``variables.h``: its comment, include guard and includes, and the
+    defines the generic FMI layer reads from every model (``MODEL_IDENTIFIER``, ``INSTANTIATION_TOKEN``,
+    ``N_VARIABLES``).
+
+    Parameters
+    ----------
+    comment : str
+        The C comment at the top (one or more lines).
+    guard : str
+        The include guard's macro.
+    includes : list of str
+        The ``#include`` lines (and blank lines between groups).
+    model_identifier : str
+        The FMU's model identifier.
+    token : str
+        Its instantiation token.
+    n_variables : int
+        The number of variables (with ``time``).
+
+    Returns
+    -------
+    list of str
+        The lines.
+    """
+    return [*comment.splitlines(), f"#ifndef {guard}", f"#define {guard}", "", *includes, "",
+            f'#define MODEL_IDENTIFIER "{model_identifier}"', f'#define INSTANTIATION_TOKEN "{token}"',
+            f"#define N_VARIABLES {n_variables}"]
+
+
 def c_variable_table(variables: list[Variable]) -> list[str]:
     """``MODEL_VARIABLES``: one VariableInfo per value reference.
 
