@@ -171,7 +171,7 @@ def read_csv_table(robot, text: str, what: str = "trajectory") -> Trajectory:
     Returns
     -------
     Trajectory
-        The table.
+        The table, checked as :func:`table` checks one.
 
     Raises
     ------

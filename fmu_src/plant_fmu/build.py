@@ -161,7 +161,7 @@ def tree_fmu_names(robot) -> dict[int, str]:
     Parameters
     ----------
     robot : Robot
-        The robot.
+        The robot, whose name they carry.
 
     Returns
     -------
