@@ -72,7 +72,7 @@ class Chain:
     Parameters
     ----------
     name : str
-        The chain's name.
+        ``"arm_a"`` or ``"arm_b"``.
     mount_position : numpy.ndarray
         The origin of the chain's frame {0} in the base frame (m).
     mount_rotation : numpy.ndarray

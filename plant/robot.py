@@ -372,7 +372,7 @@ def from_parameters(params: Parameters | None = None) -> Robot:
     Parameters
     ----------
     params : Parameters or None
-        The parameter set; None loads the reference set.
+        The parameter set, as :func:`~satfmu.plant.model.build_model` takes it.
 
     Returns
     -------
