@@ -41,10 +41,11 @@ NQ = NA + NB
 NB_SEG, NB_UJ = 5, 6
 
 #: the dynamics core: the recursion (satdyn.c) and the model it runs on (satdyn_model.c), on the
-#: algebra of spatial.h, the messages of core_msg.h and the parameter checks of core_check.h; the plant
-#: FMU compiles these
+#: algebra of spatial.h, the messages of core_msg.h, the parameter checks of core_check.h and the linkage
+#: of core_api.h; the plant FMU compiles these
 DYNAMICS_SOURCES = (CORE_DIR / "satdyn.c", CORE_DIR / "satdyn_model.c")
-DYNAMICS_HEADERS = (CORE_DIR / "satdyn.h", CORE_DIR / "spatial.h", CORE_DIR / "core_msg.h", CORE_DIR / "core_check.h")
+DYNAMICS_HEADERS = (CORE_DIR / "satdyn.h", CORE_DIR / "spatial.h", CORE_DIR / "core_msg.h", CORE_DIR / "core_check.h",
+                    CORE_DIR / "core_api.h")
 #: the dynamics core and the controller numerics on it (satctl), one shared library; the native
 #: controller FMU compiles these, the pythonfmu controller FMU bundles them
 CORE_SOURCES = (*DYNAMICS_SOURCES, CORE_DIR / "satctl.c")

@@ -30,7 +30,8 @@ from .robot import Robot
 
 #: the tree core and the model it runs on; a plant FMU on the tree core compiles these
 TREE_SOURCES = (CORE_DIR / "sattree.c", CORE_DIR / "sattree_model.c")
-TREE_HEADERS = (CORE_DIR / "sattree.h", CORE_DIR / "spatial.h", CORE_DIR / "core_msg.h", CORE_DIR / "core_check.h")
+TREE_HEADERS = (CORE_DIR / "sattree.h", CORE_DIR / "spatial.h", CORE_DIR / "core_msg.h", CORE_DIR / "core_check.h",
+                CORE_DIR / "core_api.h")
 #: the reference robot (sat_params) as a tree description, on satdyn's model (its checks and lumped bodies);
 #: compiled with the tree core (the headers are those beyond TREE_HEADERS)
 REFERENCE_SOURCES = (CORE_DIR / "sattree_reference.c", CORE_DIR / "satdyn_model.c")

@@ -44,20 +44,15 @@
 
 #include "satdyn.h"
 
-/* SATCTL_API: as SATDYN_API (SATCTL_BUILD_SHARED, SATCTL_STATIC or neither). */
+#include "core_api.h"
+
+/* SATCTL_API: the linkage of the public functions (core_api.h; with satdyn, in plant/cdynamics.py's library:
+ * SATCTL_BUILD_SHARED, an FMU's unity build: SATCTL_STATIC). */
 #ifndef SATCTL_API
 #  if defined(SATCTL_BUILD_SHARED)
-#    if defined(_WIN32)
-#      define SATCTL_API __declspec(dllexport)
-#    else
-#      define SATCTL_API __attribute__((visibility("default")))
-#    endif
+#    define SATCTL_API CORE_API_EXPORT
 #  elif defined(SATCTL_STATIC)
-#    if defined(__GNUC__)
-#      define SATCTL_API static __attribute__((unused))
-#    else
-#      define SATCTL_API static
-#    endif
+#    define SATCTL_API CORE_API_STATIC
 #  else
 #    define SATCTL_API
 #  endif

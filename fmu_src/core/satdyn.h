@@ -23,34 +23,23 @@
  *   - satdyn.c: kinematics and the Newton-Euler dynamics on a model;
  *   - spatial.h: the 3-vector / 3x3 / rigid-body algebra both use (and satctl.c).
  *   - core_msg.h: the message a failed check writes (also satctl.c's);
- *   - core_check.h: the parameter checks (finite numbers, bodies; also sattree_model.c's).
+ *   - core_check.h: the parameter checks (finite numbers, bodies; also sattree_model.c's);
+ *   - core_api.h: the linkage of the public functions (every core's).
  */
 #ifndef SATDYN_H
 #define SATDYN_H
 
 #include <stddef.h>
 
-/* SATDYN_API marks the public functions.
- *   - SATDYN_BUILD_SHARED: exported with default visibility (the shared library
- *     plant/cdynamics.py loads with ctypes; build/lib/libsatdyn.so);
- *   - SATDYN_STATIC: `static` (a unity build that #includes satdyn.c and satdyn_model.c
- *     into an FMU's single translation unit; unused functions raise no warning);
- *   - neither: plain external declarations (an FMU compiled with
- *     -fvisibility=hidden then keeps them internal to its binary).
- * A build may also define SATDYN_API itself. */
+#include "core_api.h"
+
+/* SATDYN_API: the linkage of the public functions (core_api.h; the shared library plant/cdynamics.py loads:
+ * SATDYN_BUILD_SHARED, an FMU's unity build: SATDYN_STATIC). */
 #ifndef SATDYN_API
 #  if defined(SATDYN_BUILD_SHARED)
-#    if defined(_WIN32)
-#      define SATDYN_API __declspec(dllexport)
-#    else
-#      define SATDYN_API __attribute__((visibility("default")))
-#    endif
+#    define SATDYN_API CORE_API_EXPORT
 #  elif defined(SATDYN_STATIC)
-#    if defined(__GNUC__)
-#      define SATDYN_API static __attribute__((unused))
-#    else
-#      define SATDYN_API static
-#    endif
+#    define SATDYN_API CORE_API_STATIC
 #  else
 #    define SATDYN_API
 #  endif

@@ -45,23 +45,15 @@
 
 #include <stddef.h>
 
-/* SATTREE_API marks the public functions, as SATDYN_API does (satdyn.h):
- *   - SATTREE_BUILD_SHARED: exported with default visibility (the shared library of plant/ctree.py);
- *   - SATTREE_STATIC: `static` (a unity build #including sattree.c and sattree_model.c);
- *   - neither: plain external declarations. A build may define SATTREE_API itself. */
+#include "core_api.h"
+
+/* SATTREE_API: the linkage of the public functions (core_api.h; plant/ctree.py's library:
+ * SATTREE_BUILD_SHARED, an FMU's unity build: SATTREE_STATIC). */
 #ifndef SATTREE_API
 #  if defined(SATTREE_BUILD_SHARED)
-#    if defined(_WIN32)
-#      define SATTREE_API __declspec(dllexport)
-#    else
-#      define SATTREE_API __attribute__((visibility("default")))
-#    endif
+#    define SATTREE_API CORE_API_EXPORT
 #  elif defined(SATTREE_STATIC)
-#    if defined(__GNUC__)
-#      define SATTREE_API static __attribute__((unused))
-#    else
-#      define SATTREE_API static
-#    endif
+#    define SATTREE_API CORE_API_STATIC
 #  else
 #    define SATTREE_API
 #  endif

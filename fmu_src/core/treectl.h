@@ -43,20 +43,15 @@
 
 #include "sattree.h"
 
-/* TREECTL_API: as SATTREE_API (TREECTL_BUILD_SHARED, TREECTL_STATIC or neither). */
+#include "core_api.h"
+
+/* TREECTL_API: the linkage of the public functions (core_api.h; controller/tree_controller.py's library:
+ * TREECTL_BUILD_SHARED, an FMU's unity build: TREECTL_STATIC). */
 #ifndef TREECTL_API
 #  if defined(TREECTL_BUILD_SHARED)
-#    if defined(_WIN32)
-#      define TREECTL_API __declspec(dllexport)
-#    else
-#      define TREECTL_API __attribute__((visibility("default")))
-#    endif
+#    define TREECTL_API CORE_API_EXPORT
 #  elif defined(TREECTL_STATIC)
-#    if defined(__GNUC__)
-#      define TREECTL_API static __attribute__((unused))
-#    else
-#      define TREECTL_API static
-#    endif
+#    define TREECTL_API CORE_API_STATIC
 #  else
 #    define TREECTL_API
 #  endif
