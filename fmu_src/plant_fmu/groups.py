@@ -196,7 +196,7 @@ def actuator_inputs(n_thrusters: int, n_wheels: int) -> list[Group]:
     Returns
     -------
     list of Group
-        The two groups.
+        ``thruster.F``, then ``wheel.tau``.
     """
     return [
         Group("thruster.F[{0}]", "THRUSTER_F", "input", "continuous",
@@ -234,7 +234,7 @@ def base_states(n_wheels: int, at: str = AT_COM) -> list[Group]:
     Returns
     -------
     list of Group
-        The five state groups.
+        The state groups, each with the ``nominal`` that scales the integrator's error on it.
     """
     return [
         _state3("base.r", "BASE_R", f"{at} position, inertial frame (state)", "m", "mm", nominal=1.0),
@@ -256,7 +256,7 @@ def base_derivatives(n_wheels: int, at: str = AT_COM) -> list[Group]:
     Returns
     -------
     list of Group
-        The five derivative groups.
+        One local per state, its ``derivative_of`` naming that state.
     """
     return [
         _der("base.r", "DER_BASE_R", "BASE_R", f"{at} velocity", "m/s"),
@@ -402,7 +402,7 @@ def failure_groups(n_wheels: int) -> list[Group]:
     Returns
     -------
     list of Group
-        The two groups.
+        The parameter, then the output.
     """
     return [
         Group("wheel.fail_time[{0}]", "WHEEL_FAIL_TIME", "parameter", "fixed",
