@@ -360,3 +360,19 @@ def test_fmu_state_round_trip(fmus):
     assert steps(6) == first
     fmu.terminate()
     fmu.freeInstance()
+
+
+def test_a_joint_named_like_a_controller_variable_is_refused(setup):
+    # a joint called "ff" would name ff.q, ff.qd, ... beside the controller's own ff.F, ff.T
+    import dataclasses
+
+    from satfmu.fmu_src.tree_controller_fmu.generate import TreeControllerBuildError, table
+
+    _, robot, _, actuators, trajectory = setup
+    k = robot.independent[0]
+    joints = list(robot.joints)
+    joints[k] = dataclasses.replace(joints[k], name="ff")
+    renamed = dataclasses.replace(robot, joints=tuple(joints))
+    with pytest.raises(TreeControllerBuildError, match=r"joint 'ff' would name variables ff\.\*, which the "
+                                                       r"controller's own variables use \(reserved: time, base, "):
+        table(renamed, actuators, tcm.default_settings(renamed, actuators, trajectory))
