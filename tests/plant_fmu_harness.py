@@ -15,7 +15,7 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 
-__all__ = ["Plant", "FMICallException", "names"]
+__all__ = ["Plant", "FMICallException", "cs_rows", "names"]
 
 _libc = ctypes.CDLL(None)
 _libc.calloc.restype = ctypes.c_void_p
@@ -159,3 +159,15 @@ class Plant:
 
     def deserialize(self, data: bytes):
         return (self.fmu.deserializeFMUState if self.fmi3 else self.fmu.deSerializeFMUstate)(data)
+
+
+def cs_rows(fmu, start: dict, outputs: list[str], steps: int, h: float) -> np.ndarray:
+    """The outputs after each of ``steps`` Co-Simulation steps of ``h`` of a fresh instance with the start
+    values ``start``: (steps, len(outputs))."""
+    p = Plant(fmu, start=start)
+    rows = []
+    for _ in range(steps):
+        p.step(h)
+        rows.append(p.get(outputs))
+    p.free()
+    return np.array(rows)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from importer_checks import libcosim_run, rebuilt_from_sources, relative_differences, valgrind_c_host
-from plant_fmu_harness import Plant, names
+from plant_fmu_harness import Plant, cs_rows, names
 
 START = {"thruster.F[1]": 1.2, "thruster.F[9]": 0.7, "wheel.tau[3]": 0.4, "armA.qd[2]": 0.01,
          "armA.qdd[4]": 0.003, "armB.qdd[3]": -0.002, "base.w0[1]": 0.001}
@@ -20,20 +20,10 @@ H = 0.01
 STEPS = 200
 
 
-def fmpy_run(fmu, start=START) -> np.ndarray:
-    p = Plant(fmu, start=start)
-    rows = []
-    for _ in range(STEPS):
-        p.step(H)
-        rows.append(p.get(OUTPUTS))
-    p.free()
-    return np.array(rows)
-
-
 @pytest.mark.parametrize("start", [START, FAILURE], ids=["nominal", "wheel failures"])
 def test_libcosim_runs_the_fmi2_fmu_like_fmpy(plant_fmus, start):
     libcosim = libcosim_run(plant_fmus[2], "plant", start, OUTPUTS, STEPS, H)
-    reference = fmpy_run(plant_fmus[2], start)
+    reference = cs_rows(plant_fmus[2], start, OUTPUTS, STEPS, H)
     worst = relative_differences(libcosim, reference).max()
     print("largest relative difference libcosim - fmpy:", worst)
     assert worst <= 1e-12
@@ -62,16 +52,6 @@ def test_valgrind_finds_no_leak_or_invalid_access(plant_fmus, tmp_path):
 @pytest.mark.parametrize("version", [2, 3])
 def test_fmpy_rebuilds_the_binary_from_the_sources(plant_fmus, version, tmp_path):
     unzipped = rebuilt_from_sources(plant_fmus[version], tmp_path, "CombinedSystem")
-    rebuilt = np.array(fmpy_run_dir(unzipped))
-    original = np.array(fmpy_run_dir(plant_fmus[version]))
+    rebuilt = cs_rows(unzipped, START, OUTPUTS, 50, H)
+    original = cs_rows(plant_fmus[version], START, OUTPUTS, 50, H)
     assert relative_differences(rebuilt, original).max() <= 1e-12
-
-
-def fmpy_run_dir(fmu):
-    p = Plant(fmu, start=START)
-    rows = []
-    for _ in range(50):
-        p.step(H)
-        rows.append(p.get(OUTPUTS))
-    p.free()
-    return rows
