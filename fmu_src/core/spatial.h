@@ -20,15 +20,22 @@
 #include <math.h>
 #include <stddef.h>
 
+/* out = (x, y, z): the last step of the 3-vector kernels below, which compute every component before
+ * writing any (so that out may alias an input) */
+static inline void sp_store3(double out[3], double x, double y, double z)
+{
+    out[0] = x;
+    out[1] = y;
+    out[2] = z;
+}
+
 /* out = a x b */
 static inline void sp_cross(const double a[3], const double b[3], double out[3])
 {
     const double x = a[1] * b[2] - a[2] * b[1];
     const double y = a[2] * b[0] - a[0] * b[2];
     const double z = a[0] * b[1] - a[1] * b[0];
-    out[0] = x;
-    out[1] = y;
-    out[2] = z;
+    sp_store3(out, x, y, z);
 }
 
 /* a . b over n elements, summed from the first */
@@ -46,9 +53,7 @@ static inline void sp_matvec(const double M[9], const double v[3], double out[3]
     const double x = M[0] * v[0] + M[1] * v[1] + M[2] * v[2];
     const double y = M[3] * v[0] + M[4] * v[1] + M[5] * v[2];
     const double z = M[6] * v[0] + M[7] * v[1] + M[8] * v[2];
-    out[0] = x;
-    out[1] = y;
-    out[2] = z;
+    sp_store3(out, x, y, z);
 }
 
 /* out = M^T v */
@@ -57,9 +62,7 @@ static inline void sp_mattvec(const double M[9], const double v[3], double out[3
     const double x = M[0] * v[0] + M[3] * v[1] + M[6] * v[2];
     const double y = M[1] * v[0] + M[4] * v[1] + M[7] * v[2];
     const double z = M[2] * v[0] + M[5] * v[1] + M[8] * v[2];
-    out[0] = x;
-    out[1] = y;
-    out[2] = z;
+    sp_store3(out, x, y, z);
 }
 
 /* out = S v for a symmetric S (only its upper triangle is read) */
@@ -69,9 +72,7 @@ static inline void sp_symvec(const double S[9], const double v[3], double out[3]
     const double x = s00 * v[0] + s01 * v[1] + s02 * v[2];
     const double y = s01 * v[0] + s11 * v[1] + s12 * v[2];
     const double z = s02 * v[0] + s12 * v[1] + s22 * v[2];
-    out[0] = x;
-    out[1] = y;
-    out[2] = z;
+    sp_store3(out, x, y, z);
 }
 
 /* out = A B (straight-line: the compiler keeps everything in registers) */
