@@ -103,13 +103,19 @@ static inline void sp_matmul_bt(const double A[9], const double B[9], double out
         out[i] = t[i];
 }
 
-/* out = the symmetric matrix of upper triangle (a00, a01, a02, a11, a12, a22) */
-static inline void sp_sym_store(double a00, double a01, double a02, double a11, double a12, double a22,
-                                double out[9])
+/* out = X Y^T for a product known to be symmetric (the congruences below): its upper triangle computed,
+ * then mirrored, so that out is exactly symmetric; out may alias X or Y */
+static inline void sp_sym_product(const double X[9], const double Y[9], double out[9])
 {
-    out[0] = a00; out[1] = a01; out[2] = a02;
-    out[3] = a01; out[4] = a11; out[5] = a12;
-    out[6] = a02; out[7] = a12; out[8] = a22;
+    const double o00 = X[0] * Y[0] + X[1] * Y[1] + X[2] * Y[2];
+    const double o01 = X[0] * Y[3] + X[1] * Y[4] + X[2] * Y[5];
+    const double o02 = X[0] * Y[6] + X[1] * Y[7] + X[2] * Y[8];
+    const double o11 = X[3] * Y[3] + X[4] * Y[4] + X[5] * Y[5];
+    const double o12 = X[3] * Y[6] + X[4] * Y[7] + X[5] * Y[8];
+    const double o22 = X[6] * Y[6] + X[7] * Y[7] + X[8] * Y[8];
+    out[0] = o00; out[1] = o01; out[2] = o02;
+    out[3] = o01; out[4] = o11; out[5] = o12;
+    out[6] = o02; out[7] = o12; out[8] = o22;
 }
 
 /* out = A S A^T for a symmetric S (only its upper triangle is read); out is exactly symmetric.
@@ -117,24 +123,17 @@ static inline void sp_sym_store(double a00, double a01, double a02, double a11, 
 static inline void sp_congruence(const double A[9], const double S[9], double out[9])
 {
     const double s00 = S[0], s01 = S[1], s02 = S[2], s11 = S[4], s12 = S[5], s22 = S[8];
-    /* B = A S */
-    const double b00 = A[0] * s00 + A[1] * s01 + A[2] * s02;
-    const double b01 = A[0] * s01 + A[1] * s11 + A[2] * s12;
-    const double b02 = A[0] * s02 + A[1] * s12 + A[2] * s22;
-    const double b10 = A[3] * s00 + A[4] * s01 + A[5] * s02;
-    const double b11 = A[3] * s01 + A[4] * s11 + A[5] * s12;
-    const double b12 = A[3] * s02 + A[4] * s12 + A[5] * s22;
-    const double b20 = A[6] * s00 + A[7] * s01 + A[8] * s02;
-    const double b21 = A[6] * s01 + A[7] * s11 + A[8] * s12;
-    const double b22 = A[6] * s02 + A[7] * s12 + A[8] * s22;
-    /* B A^T, upper triangle */
-    const double o00 = b00 * A[0] + b01 * A[1] + b02 * A[2];
-    const double o01 = b00 * A[3] + b01 * A[4] + b02 * A[5];
-    const double o02 = b00 * A[6] + b01 * A[7] + b02 * A[8];
-    const double o11 = b10 * A[3] + b11 * A[4] + b12 * A[5];
-    const double o12 = b10 * A[6] + b11 * A[7] + b12 * A[8];
-    const double o22 = b20 * A[6] + b21 * A[7] + b22 * A[8];
-    sp_sym_store(o00, o01, o02, o11, o12, o22, out);
+    const double B[9] = {   /* A S */
+        A[0] * s00 + A[1] * s01 + A[2] * s02,
+        A[0] * s01 + A[1] * s11 + A[2] * s12,
+        A[0] * s02 + A[1] * s12 + A[2] * s22,
+        A[3] * s00 + A[4] * s01 + A[5] * s02,
+        A[3] * s01 + A[4] * s11 + A[5] * s12,
+        A[3] * s02 + A[4] * s12 + A[5] * s22,
+        A[6] * s00 + A[7] * s01 + A[8] * s02,
+        A[6] * s01 + A[7] * s11 + A[8] * s12,
+        A[6] * s02 + A[7] * s12 + A[8] * s22};
+    sp_sym_product(B, A, out);
 }
 
 /* S = [a], the cross-product matrix: S v = a x v */
@@ -266,16 +265,10 @@ static inline void sp_sym_eigen(const double A[9], double d[3], double Q[9])
 /* out = R diag(d) R^T (exactly symmetric): an inertia given in its principal axes, carried by R */
 static inline void sp_diag_congruence(const double R[9], const double d[3], double out[9])
 {
-    const double t0 = R[0] * d[0], t1 = R[1] * d[1], t2 = R[2] * d[2];
-    const double t3 = R[3] * d[0], t4 = R[4] * d[1], t5 = R[5] * d[2];
-    const double t6 = R[6] * d[0], t7 = R[7] * d[1], t8 = R[8] * d[2];
-    const double o00 = t0 * R[0] + t1 * R[1] + t2 * R[2];
-    const double o01 = t0 * R[3] + t1 * R[4] + t2 * R[5];
-    const double o02 = t0 * R[6] + t1 * R[7] + t2 * R[8];
-    const double o11 = t3 * R[3] + t4 * R[4] + t5 * R[5];
-    const double o12 = t3 * R[6] + t4 * R[7] + t5 * R[8];
-    const double o22 = t6 * R[6] + t7 * R[7] + t8 * R[8];
-    sp_sym_store(o00, o01, o02, o11, o12, o22, out);
+    const double T[9] = {R[0] * d[0], R[1] * d[1], R[2] * d[2],    /* R diag(d) */
+                         R[3] * d[0], R[4] * d[1], R[5] * d[2],
+                         R[6] * d[0], R[7] * d[1], R[8] * d[2]};
+    sp_sym_product(T, R, out);
 }
 
 /* ---------------------------------------------------------------------- rigid bodies */
