@@ -23,7 +23,7 @@
  * Needs satdyn.h and sattree.h (the latter with ST_MAX_JOINTS >= ST_REF_N_JOINTS and
  * ST_MAX_FRAMES >= ST_REF_N_FRAMES, checked at run time). The Python binding is
  * plant/ctree.py reference_st_params; the CombinedSystem plant FMU calls it
- * (fmu_src/plant_fmu/core_satdyn.h).
+ * (fmu_src/plant_fmu/core_reference.h).
  */
 #ifndef SATTREE_REFERENCE_H
 #define SATTREE_REFERENCE_H

@@ -31,7 +31,7 @@ FMU_NAMES = {2: f"{MODEL_NAME}.fmu", 3: f"{MODEL_NAME}_fmi3.fmu"}
 #: tree core and the reference robot's conversion to it, on satdyn's model: sattree_reference.h)
 SHARED_SOURCES = [*TREE_SOURCES, *REFERENCE_SOURCES, *FMI_LAYER_SOURCES, PLANT_DIR / "model.c"]
 HEADERS = [*TREE_HEADERS, *REFERENCE_HEADERS, *FMI_LAYER_HEADERS, PLANT_DIR / "config.h",
-           PLANT_DIR / "core_satdyn.h"]
+           PLANT_DIR / "core_reference.h"]
 #: the CombinedSystem plant's unity file starts with: satdyn's model functions plain (hidden by the FMU's
 #: visibility; SATDYN_STATIC would leave its recursion's declarations static and undefined), the tree core's
 #: static, sized exactly for the reference robot (67 joints, 4 frames; no torque joint)

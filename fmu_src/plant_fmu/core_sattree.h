@@ -3,7 +3,7 @@
  * plant of any tree robot (fmu_src/plant_fmu/tree.py). The robot is constant data
  * of the generated variables.h (ROBOT_PARAMS), its named frames' outputs the table
  * FRAME_OUTPUTS. Included by model.c after its rotation helpers; the same
- * definitions as core_satdyn.h (which see): the poses are the named frames'. A
+ * definitions as core_reference.h (which see): the poses are the named frames'. A
  * tree plant's torque joints have limits (N_TORQUE_LIMITS > 0; the CombinedSystem
  * plant has none): TORQUE_LIMITS, per limited coordinate its index and the value
  * references of <joint>.tau_max and <joint>.tau_applied (model.c clamps).

@@ -4,7 +4,7 @@
  * (fmu_src/plant_fmu/tree.py). It implements the model callbacks of
  * fmu_src/fmi/model.h and calls no FMI function; the dynamics are the general tree
  * core's (sattree.h, core_dynamics and core_outputs below), on the robot core_init
- * builds and with the frame outputs of core_satdyn.h (the reference robot from the
+ * builds and with the frame outputs of core_reference.h (the reference robot from the
  * parameter values, sattree_reference.h) or core_sattree.h (a robot compiled in), as
  * the generated variables.h chooses.
  *
@@ -122,7 +122,7 @@ void modelEnterInitialization(ModelInstance *comp, double startTime) {
 #if defined(PLANT_CORE_SATTREE)
 #include "core_sattree.h"
 #else
-#include "core_satdyn.h"
+#include "core_reference.h"
 #endif
 #ifndef N_TORQUE_LIMITS /* the core header's torque joints' limits (core_sattree.h); the CombinedSystem has none */
 #define N_TORQUE_LIMITS 0

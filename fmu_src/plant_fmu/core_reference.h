@@ -1,5 +1,5 @@
 /*
- * core_satdyn.h: what the CombinedSystem plant adds to model.c: the reference robot
+ * core_reference.h: what the CombinedSystem plant adds to model.c: the reference robot
  * (satdyn.h's sat_params, its model parameters) on the general tree core (sattree.h),
  * through st_params_from_reference (sattree_reference.h). Included by model.c after
  * its rotation helpers; the tree plant's counterpart is core_sattree.h, with the same
@@ -12,8 +12,8 @@
  *   core_pose_output  writes pose f (origin p, rotation R) into its variables.
  * model.c's core_dynamics and core_outputs (momentum, centre of mass, the poses) are sattree's for both.
  */
-#ifndef PLANT_CORE_SATDYN_H
-#define PLANT_CORE_SATDYN_H
+#ifndef PLANT_CORE_REFERENCE_H
+#define PLANT_CORE_REFERENCE_H
 
 /* Z-Y-X Euler angles (psi, theta, phi) of R = Rz(psi) Ry(theta) Rx(phi). */
 static void matrix_to_euler_zyx(const double R[9], double e[3]) {
