@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from importer_checks import libcosim_run, relative_differences
-from plant_fmu_harness import Plant, names
+from plant_fmu_harness import Plant, cs_rows, names
 from satfmu.fmu_src.plant_fmu.build import build_tree
 from satfmu.fmu_src.plant_fmu.tree import TreeBuildError, element_names, fmi_name, tree_spec
 from satfmu.plant import ParameterError, load_parameters
@@ -78,13 +78,7 @@ def joint_start(robot, seed: int) -> dict:
 
 
 def cs_run(path, start: dict, outputs: list[str], steps: int) -> np.ndarray:
-    plant = Plant(path, start=start)
-    rows = []
-    for _ in range(steps):
-        plant.step(H)
-        rows.append(plant.get(outputs))
-    plant.free()
-    return np.array(rows)
+    return cs_rows(path, start, outputs, steps, H)
 
 
 @pytest.mark.parametrize("robot", ["serial7", "branched", "prismatic_mimic", "reference"])
