@@ -295,7 +295,7 @@ def run(m: Mutant, keep: bool = False) -> tuple[str, float]:
                                cwd=scratch, env=env, capture_output=True, text=True)
         if not check.stdout.startswith(str(scratch)):
             return f"ERROR: the copy is not the one imported ({check.stdout.strip()}{check.stderr[-300:]})", 0.0
-        proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-p", "no:cacheprovider",
+        proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-x", "-n", "0", "-p", "no:cacheprovider",
                                *(str(src / t) if t.startswith("tests/") else t for t in m.tests)],
                               cwd=scratch, env=env, capture_output=True, text=True, timeout=3600)
         if re.search(r"\.[ch]:\d+:\d+: error:", proc.stdout + proc.stderr):

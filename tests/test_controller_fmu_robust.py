@@ -325,7 +325,10 @@ try:
 except KeyboardInterrupt:
     print("interrupted after instantiation" if done else "interrupted before the FMU ran", flush=True)
 except Exception as exc:
-    print(f"failed: {exc}", flush=True)
+    # the FMU's Python had begun if its prelude imported the guard (the slave module itself is gone from
+    # sys.modules after a failed import, the guard stays)
+    began = any(m.endswith(".fmu_src.controller_fmu.guard") for m in sys.modules)
+    print(f"failed {'after' if began else 'before'} the FMU's Python began: {exc}", flush=True)
 if done:
     fmu.freeInstance()
 print("done", flush=True)
@@ -343,7 +346,10 @@ def test_sigint_while_the_fmu_loads_its_modules(fmus, tmp_path, fmi_version):
     call has returned; 10 runs each. (Before: FMI 2 failed to instantiate, pythonfmu3 segfaulted its
     host 36 of 40 times - it crashes whenever the slave module fails to import.) The signal comes 10 to
     80 ms after the call: in its first 2-5 ms pythonfmu has not run any of the FMU's Python yet, and a
-    Ctrl-C then is the host's to hold (controller/README.md; satfmu's master does)."""
+    Ctrl-C then is the host's to hold (controller/README.md; satfmu's master does). On a loaded machine
+    that window can outlast the earliest delays: a run whose signal landed before the FMU's Python began
+    (the FMU's guard was never imported) is the host's case, not the FMU's, and passes; one that
+    landed after must have been held."""
     script = tmp_path / "instantiate_host.py"
     script.write_text(INSTANTIATE_HOST)
     rng = random.Random(fmi_version + 10)
@@ -351,8 +357,8 @@ def test_sigint_while_the_fmu_loads_its_modules(fmus, tmp_path, fmi_version):
             for _ in range(10)]
     for cmd, proc in zip(cmds, _run_all(cmds, timeout=300)):
         assert proc.returncode == 0 and not _crashed(proc), (cmd[-1], proc.returncode, proc.stderr[-2000:])
-        assert proc.stdout.startswith("interrupted ") and proc.stdout.rstrip().endswith("done"), \
-            (cmd[-1], proc.stdout, proc.stderr[-2000:])
+        held = proc.stdout.startswith("interrupted ") or proc.stdout.startswith("failed before the FMU's Python began")
+        assert held and proc.stdout.rstrip().endswith("done"), (cmd[-1], proc.stdout, proc.stderr[-2000:])
 
 
 # ------------------------------------------------------------------------------------------------
