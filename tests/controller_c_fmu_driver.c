@@ -4,26 +4,33 @@
  *   instantiate / a rejected initialisation (method = 7) that is corrected /
  *   STEPS steps (inputs set, outputs read; at the middle an FMU state got,
  *   serialized, deserialized, set and freed, and one rejected NaN input) /
- *   reset / a second initialisation with the sensor on (noise and delay) and
+ *   reset / a second initialisation with the sensor on (noise and delay; if it has one) and
  *   STEPS / 10 steps / terminate / free.
+ * Any controller FMU with a method parameter (7 refused, 1 valid), 12 contiguous base-state inputs and
+ * NT contiguous thrust outputs (default 12) runs: a tree controller (issue 16) has no sensor, so
+ * VR_DELAY and VR_R_STD1 may be "-" (the second initialisation is then the first one again).
  *
- * usage: controller_c_fmu_driver BINARY GUID VR_METHOD VR_DELAY VR_R_STD1 VR_BASE_R1 VR_THRUST1 STEPS
+ * usage: controller_c_fmu_driver BINARY GUID VR_METHOD VR_DELAY VR_R_STD1 VR_BASE_R1 VR_THRUST1 STEPS [NT]
  * exit status 0 when every call behaved as expected.
  */
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "fmi2_host.h"
 
 int main(int argc, char **argv) {
-    if (argc != 9) {
-        fprintf(stderr, "usage: %s BINARY GUID VR_METHOD VR_DELAY VR_R_STD1 VR_BASE_R1 VR_THRUST1 STEPS\n", argv[0]);
+    const int nt = argc == 10 ? atoi(argv[9]) : 12;
+    if ((argc != 9 && argc != 10) || nt < 1 || nt > 12) {
+        fprintf(stderr, "usage: %s BINARY GUID VR_METHOD VR_DELAY VR_R_STD1 VR_BASE_R1 VR_THRUST1 STEPS [NT <= 12]\n",
+                argv[0]);
         return 2;
     }
+    const int sensor = strcmp(argv[4], "-") != 0 && strcmp(argv[5], "-") != 0;
     const fmi2ValueReference vr_method = (fmi2ValueReference)atoi(argv[3]);
-    const fmi2ValueReference vr_delay = (fmi2ValueReference)atoi(argv[4]);
-    const fmi2ValueReference vr_std = (fmi2ValueReference)atoi(argv[5]);
+    const fmi2ValueReference vr_delay = sensor ? (fmi2ValueReference)atoi(argv[4]) : 0;
+    const fmi2ValueReference vr_std = sensor ? (fmi2ValueReference)atoi(argv[5]) : 0;
     const fmi2ValueReference vr_r = (fmi2ValueReference)atoi(argv[6]);
     const fmi2ValueReference vr_thrust = (fmi2ValueReference)atoi(argv[7]);
     const int steps = atoi(argv[8]);
@@ -57,8 +64,8 @@ int main(int argc, char **argv) {
             CHECK(fmi2SetReal(c, vr_x, 12, x));
             CHECK(fmi2DoStep(c, t, h, fmi2True));
             t = (n + 1) * h;
-            CHECK(fmi2GetReal(c, vr_f, 12, thrust));
-            for (int j = 0; j < 12; j++)
+            CHECK(fmi2GetReal(c, vr_f, (size_t)nt, thrust));
+            for (int j = 0; j < nt; j++)
                 if (!isfinite(thrust[j]) || thrust[j] < 0.0) return 1;
             if (n == steps / 2) {
                 STATE_ROUND_TRIP(c, 1);                                /* deserialized into the existing state too */
@@ -69,18 +76,20 @@ int main(int argc, char **argv) {
         /* again from the start, with a noisy and delayed measurement */
         CHECK(fmi2Reset(c));
         CHECK(fmi2SetupExperiment(c, fmi2False, 0.0, 0.0, fmi2False, 0.0));
-        const fmi2Integer delay = 3;
-        const double std[3] = {1e-5, 2e-5, 3e-5};
-        const fmi2ValueReference vr_stds[3] = {vr_std, vr_std + 1, vr_std + 2};
-        CHECK(fmi2SetInteger(c, &vr_delay, 1, &delay));
-        CHECK(fmi2SetReal(c, vr_stds, 3, std));
+        if (sensor) {
+            const fmi2Integer delay = 3;
+            const double std[3] = {1e-5, 2e-5, 3e-5};
+            const fmi2ValueReference vr_stds[3] = {vr_std, vr_std + 1, vr_std + 2};
+            CHECK(fmi2SetInteger(c, &vr_delay, 1, &delay));
+            CHECK(fmi2SetReal(c, vr_stds, 3, std));
+        }
         CHECK(fmi2EnterInitializationMode(c));
         CHECK(fmi2ExitInitializationMode(c));
         t = 0.0;
         for (int n = 0; n < steps / 10; n++) {
             CHECK(fmi2DoStep(c, t, h, fmi2True));
             t = (n + 1) * h;
-            CHECK(fmi2GetReal(c, vr_f, 12, thrust));
+            CHECK(fmi2GetReal(c, vr_f, (size_t)nt, thrust));
         }
         CHECK(fmi2Terminate(c));
         fmi2FreeInstance(c);
