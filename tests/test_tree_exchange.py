@@ -50,9 +50,11 @@ def built(tmp_path_factory):
 
 def same_trace(time, columns, ours):
     """A third-party Jacobi run against ours: same scheme, same FMUs, same step, so only round-off
-    separates them (measured: <= 6e-13 of each column's size, from the FMI Library's and our own value
-    passing order). 1e-9 of the column's size, as test_ecos.py's same_base_trace: far above that
-    round-off, far below the one-step-delay difference of another coupling (~1e-3 of the size)."""
+    separates them. Measured (libcosim): <= 4.2e-13 of each base column's size, 2.6e-14 on the joint
+    torques -- not bit-equal, and largest on the base, whose small deviation (~1e-5 m) is the difference
+    of the arm's reaction and the feedforward that cancels it. 1e-9 of the column's size, as
+    test_ecos.py's same_base_trace: three orders above that round-off, seven below the difference
+    Gauss-Seidel makes (8e-3 to 0.15 of the size), so another coupling would fail it."""
     np.testing.assert_allclose(time, ours.time, rtol=0, atol=1e-12)
     reference = np.column_stack([ours[n] for n in RECORD])
     assert np.all(np.abs(reference).max(axis=0) > 0)          # every column moved
