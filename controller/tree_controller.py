@@ -245,8 +245,8 @@ _SIGNATURES = {
     "tc_trajectory_at": (None, [_vp, ctypes.c_double, _vp, _vp, _vp]),
     "tc_feedforward": (None, [_vp] * 7),
     "tc_nnls": (ctypes.c_int, [_vp, ctypes.c_int, ctypes.c_int, _vp, _vp]),
-    "tc_allocate": (None, [_vp] * 6),
-    "tc_step": (None, [_vp, _vp, ctypes.c_double, _vp, _vp, _vp, _vp]),
+    "tc_allocate": (None, [_vp] * 7),
+    "tc_step": (None, [_vp, _vp, ctypes.c_double, _vp, _vp, _vp, _vp, _vp]),
 }
 
 
@@ -359,13 +359,25 @@ class TreeController:
                                  ff.ctypes.data)
         return ff
 
-    def allocate(self, F0, T0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _wheel_flags(self, wheel_ok):
+        """The wheel flags as the C reads them: None (all work) or a contiguous array of one per wheel."""
+        if wheel_ok is None:
+            return None
+        ok = np.ascontiguousarray(wheel_ok, dtype=float).ravel()
+        if ok.size != len(self.actuators.wheels):
+            raise ParameterError(f"wheel_ok: {ok.size} flags for {len(self.actuators.wheels)} wheels")
+        return np.r_[ok, 1.0]   # never empty: a valid pointer without wheels
+
+    def allocate(self, F0, T0, wheel_ok=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Thrusts and wheel torques for a base-frame wrench (treectl.h's rule).
 
         Parameters
         ----------
         F0, T0 : array_like
             Force and torque about the base frame origin, base frame.
+        wheel_ok : array_like, optional
+            One flag per wheel, the plant's ``wheel.ok[k]`` (>= 0.5: working; a failed wheel gets 0 and the
+            torque goes to the others by minimum norm). Default: all work.
 
         Returns
         -------
@@ -374,11 +386,12 @@ class TreeController:
         """
         F0, T0 = np.ascontiguousarray(F0, dtype=float), np.ascontiguousarray(T0, dtype=float)
         thrust, wheel, tau = np.zeros(MAX_THR), np.zeros(MAX_WHEEL), np.zeros(3)
-        self._lib.tc_allocate(self._model, F0.ctypes.data, T0.ctypes.data, thrust.ctypes.data, wheel.ctypes.data,
-                              tau.ctypes.data)
+        ok = self._wheel_flags(wheel_ok)
+        self._lib.tc_allocate(self._model, F0.ctypes.data, T0.ctypes.data, None if ok is None else ok.ctypes.data,
+                              thrust.ctypes.data, wheel.ctypes.data, tau.ctypes.data)
         return thrust[:len(self.actuators.thrusters)], wheel[:len(self.actuators.wheels)], tau
 
-    def step(self, t: float, x, q_meas=None, qd_meas=None) -> dict[str, np.ndarray]:
+    def step(self, t: float, x, q_meas=None, qd_meas=None, wheel_ok=None) -> dict[str, np.ndarray]:
         """One control step.
 
         Parameters
@@ -389,6 +402,8 @@ class TreeController:
             [r, euler (X-Y-Z), v, w] of the base frame origin (12).
         q_meas, qd_meas : array_like, optional
             The measured coordinates (read for torque joints only; default zero).
+        wheel_ok : array_like, optional
+            The wheel flags (:meth:`allocate`'s; default: all work).
 
         Returns
         -------
@@ -399,8 +414,9 @@ class TreeController:
         n = max(self.n_q, 1)
         qm = np.zeros(n) if q_meas is None else np.r_[np.asarray(q_meas, dtype=float), np.zeros(n - self.n_q)]
         qdm = np.zeros(n) if qd_meas is None else np.r_[np.asarray(qd_meas, dtype=float), np.zeros(n - self.n_q)]
+        ok = self._wheel_flags(wheel_ok)
         self._lib.tc_step(self._model, self._data, float(t), x.ctypes.data, qm.ctypes.data, qdm.ctypes.data,
-                          ctypes.byref(self._out))
+                          None if ok is None else ok.ctypes.data, ctypes.byref(self._out))
         o = self._out
         nq, nt, nw = self.n_q, len(self.actuators.thrusters), len(self.actuators.wheels)
         return {"q": np.array(o.q[:nq]), "qd": np.array(o.qd[:nq]), "qdd": np.array(o.qdd[:nq]),

@@ -2,10 +2,12 @@
 --ssp <robot>.ssp [--method ffpd|pd] [--fmi 3]`` runs (docs/urdf-plant.md).
 
 Written as the study's package is (:mod:`.author`: the same components ``plant`` and ``controller``,
-connectors and connections by name, one parameter binding per component from an ``.ssv`` under
-``resources/``, the fixed master step as an OSP annotation), with the variants ``ffpd_c.ssd`` and
-``pd_c.ssd`` (``_fmi3`` for FMI 3.0; ``SystemStructure.ssd`` is FF+PD with FMI 2.0), the controller's
-``method`` parameter selecting the law.
+connectors and connections by name -- the controller's outputs to the plant's inputs, the plant's base state,
+torque joints' states and wheel flags ``wheel.ok[k]`` to the controller --, one parameter binding per component
+from an ``.ssv`` under ``resources/``, the fixed master step as an OSP annotation), with the variants
+``ffpd_c.ssd`` and ``pd_c.ssd`` (``_fmi3`` for FMI 3.0; ``SystemStructure.ssd`` is FF+PD with FMI 2.0), the
+controller's ``method`` parameter selecting the law. ``satfmu run --ssp <robot>.ssp --wheel-fail K@T`` sets the
+plant's ``wheel.fail_time[K]`` (K of 1..4).
 """
 from __future__ import annotations
 

@@ -24,16 +24,19 @@ ACTUATORS = {"thrusters": [{"r": r, "u": u, "Fmax": 40.0} for r, u in (
     "wheels": [{"axis": a, "J": 1.0, "tau_max": 60.0, "speed_max": 600.0} for a in ([1, 0, 0], [0, 1, 0], [0, 0, 1])]}
 
 
-@pytest.fixture(scope="module")
-def setup(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("treectl")
-    (folder / "act.json").write_text(json.dumps(ACTUATORS))
+def make_case(folder: Path, actuators: dict) -> tuple:
+    """serial7 (TORQUE joints torque-driven) with the given actuators and the quintic of every joint to 0.1 rad
+    over [0.5, 4.5] s, written to folder's act.json and q.json: (folder, robot, names, actuators, trajectory)."""
+    (folder / "act.json").write_text(json.dumps(actuators))
     robot = load_urdf(ROBOTS / "serial7.urdf", {j: "torque" for j in TORQUE}, "prescribed")
     names = [robot.joints[k].name for k in robot.independent]
     (folder / "q.json").write_text(json.dumps({"t0": 0.5, "T": 4.0, "qf": {n: 0.1 for n in names}}))
-    actuators = load_actuators(folder / "act.json")
-    trajectory = load_trajectory(robot, folder / "q.json")
-    return folder, robot, names, actuators, trajectory
+    return folder, robot, names, load_actuators(folder / "act.json"), load_trajectory(robot, folder / "q.json")
+
+
+@pytest.fixture(scope="module")
+def setup(tmp_path_factory):
+    return make_case(tmp_path_factory.mktemp("treectl"), ACTUATORS)
 
 
 @pytest.fixture(scope="module")
@@ -152,17 +155,21 @@ def test_law_and_allocation(setup, controller):
 # the FMUs: built once by the CLI, coupled by a few lines of fmpy
 # --------------------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def fmus(setup):
+def build_pair(folder: Path) -> Path:
+    """`satfmu build` of serial7 (TORQUE joints torque-driven) with folder's act.json and q.json: its FMUs and SSP."""
     from satfmu.cli import main
 
-    folder = setup[0]
     args = ["build", "--urdf", str(ROBOTS / "serial7.urdf"), "--actuators", str(folder / "act.json"),
             "--quintic", str(folder / "q.json"), "--out", str(folder / "fmus")]
     for j in TORQUE:
         args += ["--mode", f"{j}=torque"]
     assert main(args) == 0
     return folder / "fmus"
+
+
+@pytest.fixture(scope="module")
+def fmus(setup):
+    return build_pair(setup[0])
 
 
 def _slave(path, name, real=None, integer=None):

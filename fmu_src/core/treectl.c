@@ -337,14 +337,18 @@ TREECTL_API int tc_nnls(const double *B, int m, int n, const double *b, double *
     return iter;
 }
 
-/* the minimum-norm least-squares wheel torques for A tau = rhs (A: the wheel axes as columns):
- * tau = A^T (A A^T)^+ rhs, the pseudo-inverse of the 3x3 A A^T by its eigen-decomposition */
-static void tc_wheels(const tc_model *m, const double rhs[3], double *tau)
+/* wheel k works: no flags (NULL) or its flag >= 0.5 (a NaN flag counts as failed, as satctl's) */
+static int tc_wheel_works(const double *wheel_ok, int k) { return wheel_ok == NULL || wheel_ok[k] >= 0.5; }
+
+/* the minimum-norm least-squares wheel torques for A tau = rhs over the working wheels (A: their axes as
+ * columns; a failed wheel gets 0): tau = A^T (A A^T)^+ rhs, the pseudo-inverse of the 3x3 A A^T by its
+ * eigen-decomposition, so a rhs the working axes do not span leaves its least-squares remainder */
+static void tc_wheels(const tc_model *m, const double rhs[3], const double *wheel_ok, double *tau)
 {
     const int nw = m->act.n_wheel;
     double G[9] = {0};
     for (int k = 0; k < nw; ++k)
-        for (int i = 0; i < 3; ++i)
+        for (int i = 0; i < 3 && tc_wheel_works(wheel_ok, k); ++i)   /* a failed wheel's axis stays out */
             for (int j = 0; j < 3; ++j)
                 G[3 * i + j] += m->act.wheel_axis[k][i] * m->act.wheel_axis[k][j];
     double d[3], Q[9], y[3] = {0, 0, 0};
@@ -360,11 +364,11 @@ static void tc_wheels(const tc_model *m, const double rhs[3], double *tau)
             y[i] += Q[3 * i + e] * p / d[e];
     }
     for (int k = 0; k < nw; ++k)
-        tau[k] = sp_dot(m->act.wheel_axis[k], y, 3);
+        tau[k] = tc_wheel_works(wheel_ok, k) ? sp_dot(m->act.wheel_axis[k], y, 3) : 0.0;
 }
 
-TREECTL_API void tc_allocate(const tc_model *model, const double F0[3], const double T0[3], double *thrust,
-                             double *wheel_tau, double tau_thr[3])
+TREECTL_API void tc_allocate(const tc_model *model, const double F0[3], const double T0[3], const double *wheel_ok,
+                             double *thrust, double *wheel_tau, double tau_thr[3])
 {
     const int nt = model->act.n_thr, nw = model->act.n_wheel;
     double tau[3] = {0, 0, 0};
@@ -386,7 +390,7 @@ TREECTL_API void tc_allocate(const tc_model *model, const double F0[3], const do
         double rhs[3];
         for (int j = 0; j < 3; ++j)
             rhs[j] = -(T0[j] - tau[j]);   /* Eq. 27: the base receives -sum tau_k a_k = T0 - tau_thr */
-        tc_wheels(model, rhs, wheel_tau);
+        tc_wheels(model, rhs, wheel_ok, wheel_tau);
     }
     if (tau_thr != NULL)
         memcpy(tau_thr, tau, sizeof tau);
@@ -397,7 +401,7 @@ TREECTL_API void tc_allocate(const tc_model *model, const double F0[3], const do
  * ====================================================================== */
 
 TREECTL_API void tc_step(const tc_model *model, tc_data *data, double t, const double x[12], const double *q_meas,
-                         const double *qd_meas, tc_outputs *out)
+                         const double *qd_meas, const double *wheel_ok, tc_outputs *out)
 {
     const int nq = model->n_q;
     tc_trajectory_at(model, t, out->q, out->qd, out->qdd);
@@ -425,5 +429,5 @@ TREECTL_API void tc_step(const tc_model *model, tc_data *data, double t, const d
     double F0[3], T0[3];
     sp_mattvec(b.R, out->cmd, F0);
     sp_mattvec(b.R, out->cmd + 3, T0);
-    tc_allocate(model, F0, T0, out->thrust, out->wheel_tau, NULL);
+    tc_allocate(model, F0, T0, wheel_ok, out->thrust, out->wheel_tau, NULL);
 }

@@ -24,7 +24,9 @@
  *     (Lawson-Hanson; exact when F0 lies in the cone of the directions), their torque
  *     tau_thr = sum f_i r_i x u_i (about the base frame origin) goes to the wheels, which
  *     solve A tau_w = -(T0 - tau_thr) in the minimum-norm least-squares sense (A their axes;
- *     the base receives -tau_w,k a_k; Eq. 26-27 generalised). Without wheels the thrusters take
+ *     the base receives -tau_w,k a_k; Eq. 26-27 generalised) over the working wheels only (the plant's
+ *     wheel.ok[k] flags: a failed wheel gets 0, the thrusters keep the force; if the working axes do not
+ *     span the torque demand, its least-squares remainder is left unrealised). Without wheels the thrusters take
  *     the whole wrench, min |[U; r x U] f - [F0; T0]|, f >= 0; without thrusters the wheels take
  *     the torque alone. Thrust limits are the plant's (it clips).
  *
@@ -160,14 +162,17 @@ TREECTL_API void tc_feedforward(const tc_model *model, tc_data *data, const st_b
  * n <= TC_MAX_COLS. Returns the iterations, or -1 if n or m is out of range. */
 TREECTL_API int tc_nnls(const double *B, int m, int n, const double *b, double *x);
 
-/* Thrusts and wheel torques for the base-frame wrench (F0, T0 about the base frame origin); tau_thr
- * (may be NULL): the thrusters' torque. */
-TREECTL_API void tc_allocate(const tc_model *model, const double F0[3], const double T0[3], double *thrust,
-                             double *wheel_tau, double tau_thr[3]);
+/* Thrusts and wheel torques for the base-frame wrench (F0, T0 about the base frame origin); wheel_ok
+ * (n_wheel flags, the plant's wheel.ok[k]: wheel k works while its flag >= 0.5, a NaN one counts as failed;
+ * NULL: all work): the wheels the torque goes to, a failed one gets 0; tau_thr (may be NULL): the
+ * thrusters' torque. */
+TREECTL_API void tc_allocate(const tc_model *model, const double F0[3], const double T0[3], const double *wheel_ok,
+                             double *thrust, double *wheel_tau, double tau_thr[3]);
 
 /* One control step at t: x[12] = [r, euler (X-Y-Z), v, w] of the base frame origin (inertial), q_meas and
- * qd_meas the measured coordinates (read only for torque joints; may be NULL without them). */
+ * qd_meas the measured coordinates (read only for torque joints; may be NULL without them), wheel_ok the
+ * wheel flags (tc_allocate's; NULL: all work). */
 TREECTL_API void tc_step(const tc_model *model, tc_data *data, double t, const double x[12], const double *q_meas,
-                         const double *qd_meas, tc_outputs *out);
+                         const double *qd_meas, const double *wheel_ok, tc_outputs *out);
 
 #endif

@@ -9,6 +9,8 @@ connects name to name:
 ==================================  ===================================================================
 ``base.r``, ``base.euler``,         inputs: the plant's base state (origin of the root link frame)
 ``base.v``, ``base.w``
+``wheel.ok[k]``                     inputs: the plant's wheel flags (start 1: working); the wheel torque goes
+                                    to the working wheels only
 ``<joint>.q``, ``<joint>.qd``       inputs for a torque joint (the plant's states); outputs (the command,
                                     with ``<joint>.qdd``) for a prescribed joint
 ``<joint>.tau``                     output for a torque joint: the servo torque
@@ -88,6 +90,9 @@ def table(robot, actuators, settings) -> list[fg.Variable]:
                              ("base.euler", "base attitude, X-Y-Z Euler angles", "rad"),
                              ("base.v", "base frame origin velocity", "m/s"), ("base.w", "base angular velocity", "rad/s")):
         _vec(rows, name, "input", f"measured {what}, inertial frame (the plant's output)", unit, (0.0, 0.0, 0.0))
+    rows += [(f"wheel.ok[{k + 1}]", "Float64", "input", "reaction wheel k works (>= 0.5) or has failed, from the "
+              "plant: a failed wheel gets no torque, the others take it by minimum norm", None, 1.0)
+             for k in range(len(actuators.wheels))]
     lin = lambda c: robot.joints[robot.independent[c]].type == "prismatic"  # noqa: E731
     for c, (p, mode) in enumerate(zip(prefixes, modes)):
         if mode == "torque":
@@ -197,7 +202,11 @@ def c_header(robot, actuators, trajectory, settings, salt: bytes = b"") -> str:
     outs += [f"    real[{vr(f'wheel.tau[{k + 1}]')}] = o->wheel_tau[{k}];" for k in range(len(actuators.wheels))]
     for name, field, off in (("cmd.F", "cmd", 0), ("cmd.T", "cmd", 3), ("ff.F", "ff", 0), ("ff.T", "ff", 3)):
         outs += [f"    real[{vr(f'{name}[{i + 1}]')}] = o->{field}[{off + i}];" for i in range(3)]
-    out += ["}", "", "/* the measured coordinates of the torque joints (the others' are not read) */",
+    flags = [f"    ok[{k}] = real[{vr(f'wheel.ok[{k + 1}]')}];" for k in range(len(actuators.wheels))]
+    out += ["}", "", "/* the plant's wheel flags (tc_step's wheel_ok) */",
+            "static void wheel_ok_from_values(const double *real, double *ok) {",
+            *(flags or ["    (void)real; (void)ok;"]), "}", "",
+            "/* the measured coordinates of the torque joints (the others' are not read) */",
             "static void measured_from_values(const double *real, double *q, double *qd) {",
             f"    (void)real; memset(q, 0, {max(robot.n_q, 1)} * sizeof(double)); "
             f"memset(qd, 0, {max(robot.n_q, 1)} * sizeof(double));", *meas, "}", "",
@@ -237,7 +246,8 @@ def _model(robot, trajectory, rows, salt: bytes, token: str) -> fg.Model:
     desc = (f"FF+PD base-stabilisation controller of the free-floating tree robot {robot.name} "
             "(docs/reference-model.md §8 with the robot's own model; fmu_src/core/treectl.h): the joint "
             f"{trajectory.kind} compiled in, its feedforward from the general tree core at zero base acceleration, "
-            "torque-joint servos, thruster (non-negative least squares) and wheel (minimum norm) allocation. "
+            "torque-joint servos, thruster (non-negative least squares) and wheel (minimum norm over the working "
+            "wheels, wheel.ok) allocation. "
             "doStep(t, h) computes the outputs from the inputs at t and holds them over the step.")
     units = {name: (base, {}) for name, base in unit_exponents(v.unit for v in rows).items()}
     return fg.Model(model_name(robot), model_name(robot), desc, token, GENERATOR, units,

@@ -48,9 +48,11 @@ static Status control_step(ModelInstance *comp, double t, bool commit) {
         D->next_sample = D->start_time + period * (floor((t - D->start_time) / period + 1e-9) + 1.0);
     }
     double q[ST_MAX_JOINTS], qd[ST_MAX_JOINTS];
+    double ok[TC_MAX_WHEEL];
     measured_from_values(D->real, q, qd);
+    wheel_ok_from_values(D->real, ok);
     tc_outputs out;
-    tc_step(&D->model, &W->data, t, &D->real[VR_BASE], q, qd, &out);
+    tc_step(&D->model, &W->data, t, &D->real[VR_BASE], q, qd, ok, &out);
     values_from_outputs(D->real, &out);
     return OK;
 }
