@@ -57,6 +57,27 @@ def merge_bodies(b1: Body, b2: Body, R_12: np.ndarray, p_12: np.ndarray) -> Body
     return Body(m, c, 0.5 * (inertia + inertia.T))
 
 
+def move_body(body: Body, R: np.ndarray, p: np.ndarray) -> Body:
+    """A body expressed in another frame, in which its own frame sits at p with rotation R.
+
+    Parameters
+    ----------
+    body : Body
+        The body, in its own frame.
+    R : numpy.ndarray
+        Its frame's rotation in the new frame (3x3).
+    p : numpy.ndarray
+        Its frame's origin in the new frame (m, 3).
+
+    Returns
+    -------
+    Body
+        The same mass; CoM p + R com; inertia R I R^T (symmetrised), both in the new frame.
+    """
+    inertia = R @ body.inertia @ R.T
+    return Body(body.mass, p + R @ body.com, 0.5 * (inertia + inertia.T))
+
+
 @dataclass(frozen=True)
 class Row:
     """One revolute row of a chain: standard D-H constants, the active joint it follows, its body."""

@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .kinematics import Pose, dh_transform
-from .model import N_ARM_A, build_model
+from .model import N_ARM_A, build_model, move_body
 from .parameters import ParameterError, Parameters, _check_inertia
 from .rotations import quat_to_matrix, rot_z
 
@@ -394,9 +394,8 @@ def from_parameters(params: Parameters | None = None) -> Robot:
             joints.append(Joint(joint_name, "revolute", parent, origin_R, np.array(p_C, dtype=float),
                                 np.array([0.0, 0.0, 1.0]), mimic, "prescribed", -limit, limit))
             R_C, p_C = dh_transform(0.0, row.dh.a, row.dh.alpha, row.dh.d, 0.0)
-            body = row.body
-            inertia = R_C @ body.inertia @ R_C.T
-            links.append(Link(link_name, body.mass, p_C + R_C @ body.com, 0.5 * (inertia + inertia.T)))
+            body = move_body(row.body, R_C, p_C)
+            links.append(Link(link_name, body.mass, body.com, body.inertia))
             parent = len(links) - 1
         return R_C, p_C
 

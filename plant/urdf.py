@@ -48,7 +48,7 @@ from lxml import etree
 
 from satfmu.errors import OutputError
 
-from .model import merge_bodies
+from .model import merge_bodies, move_body
 from .parameters import Body, ParameterError, _check_inertia, read_text_file
 from .robot import JOINT_MODES, JOINT_TYPES, Frame, Joint, Link, Mimic, Robot, RobotError, validate
 from .rotations import matrix_to_rpy
@@ -162,9 +162,7 @@ def _inertial_body(link, path: Path) -> Body | None:
     except ParameterError as exc:
         raise UrdfError(str(exc)) from None
     origin = np.eye(4) if inertial.origin is None else np.asarray(inertial.origin, dtype=float)
-    R = origin[:3, :3]
-    inertia = R @ inertia @ R.T
-    return Body(mass, origin[:3, 3].copy(), 0.5 * (inertia + inertia.T))
+    return move_body(Body(mass, np.zeros(3), inertia), origin[:3, :3], origin[:3, 3])
 
 
 def _add_body(acc: Body | None, body: Body | None, R: np.ndarray, p: np.ndarray) -> Body | None:
@@ -172,8 +170,7 @@ def _add_body(acc: Body | None, body: Body | None, R: np.ndarray, p: np.ndarray)
     if body is None:
         return acc
     if acc is None:
-        inertia = R @ body.inertia @ R.T
-        return Body(body.mass, p + R @ body.com, 0.5 * (inertia + inertia.T))
+        return move_body(body, R, p)
     return merge_bodies(acc, body, R, p)
 
 
