@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ParameterError
-from ..plant.parameters import read_json_file
+from ..plant.parameters import read_json_file, read_text_file
 
 #: the kinds of trajectory (treectl.h TC_TABLE, TC_QUINTIC)
 KINDS = {"table": 0, "quintic": 1}
@@ -110,7 +110,7 @@ def quintic(robot, t0: float, T: float, q0: dict | None = None, qf: dict | None 
     if T <= 0.0:
         raise TrajectoryError(f"T = {T!r}: the duration must be > 0")
     out = []
-    for key, given, default in (("q0", q0 or {}, None), ("qf", qf or {}, None)):
+    for key, given in (("q0", q0 or {}), ("qf", qf or {})):
         unknown = sorted(set(given) - set(names))
         if unknown:
             raise TrajectoryError(f"{key}: no independent joint named {unknown[0]!r} in robot {robot.name!r} "
@@ -220,11 +220,7 @@ def load_trajectory(robot, path: str | Path) -> Trajectory:
     """
     path = Path(path)
     if path.suffix.lower() == ".csv":
-        try:
-            text = path.read_text(encoding="utf-8")
-        except OSError as exc:
-            raise TrajectoryError(f"{path}: cannot read ({exc.strerror})") from None
-        return read_csv_table(robot, text, str(path))
+        return read_csv_table(robot, read_text_file(path, "trajectory file", TrajectoryError), str(path))
     data = read_json_file(path, "quintic file", TrajectoryError)
     if not isinstance(data, dict) or set(data) - {"t0", "T", "q0", "qf"} or "T" not in data:
         raise TrajectoryError(f"{path}: expected an object with T and optional t0, q0, qf")
