@@ -291,16 +291,18 @@ TREECTL_API int tc_nnls(const double *B, int m, int n, const double *b, double *
     const double tol = 1e-12 * (scale > 0.0 ? scale * scale : 1.0) * (double)(m + n);
     int iter = 0;
     for (; iter < 3 * n + 3; ++iter) {
+        double res[6];   /* the residual b - B x, once per iteration */
+        for (int r = 0; r < m; ++r) {
+            res[r] = b[r];
+            for (int k = 0; k < n; ++k)
+                res[r] -= B[n * r + k] * x[k];
+        }
         int jmax = -1;
         double wmax = tol;
         for (int j = 0; j < n; ++j) {   /* the gradient s = (B^T (b - B x))_j */
             double s = 0.0;
-            for (int r = 0; r < m; ++r) {
-                double res = b[r];
-                for (int k = 0; k < n; ++k)
-                    res -= B[n * r + k] * x[k];
-                s += B[n * r + j] * res;
-            }
+            for (int r = 0; r < m; ++r)
+                s += B[n * r + j] * res[r];
             if (!passive[j] && s > wmax) {
                 wmax = s;
                 jmax = j;
