@@ -414,7 +414,7 @@ class TreeDynamics:
         KeyError
             If the robot has no link or frame of one of the names.
         """
-        index = [self._frame(r, R, q, name) for name in frames]
+        index = [self._index(name) for name in frames]
         self._stage(r, R, v, w, q, qd, h_wheels)
         n = len(index)
         idx, p, Rs = (ctypes.c_int * max(n, 1))(*index), np.zeros((max(n, 1), 3)), np.zeros((max(n, 1), 3, 3))
@@ -472,10 +472,15 @@ class TreeDynamics:
 
     _A = ctypes.c_void_p
 
-    def _frame(self, r, R, q, name: str) -> int:
+    def _index(self, name: str) -> int:
+        """The core's index of a link or named frame (KeyError naming it when the robot has none)."""
         index = self._frame_index.get(name)
         if index is None:
             raise KeyError(f"robot {self.robot.name!r}: no link or frame named {name!r}")
+        return index
+
+    def _frame(self, r, R, q, name: str) -> int:
+        index = self._index(name)
         self._stage(r, R, q=q)
         return index
 
