@@ -247,6 +247,8 @@ class TreeDynamics:
         The robot's mass (kg).
     """
 
+    _A = ctypes.c_void_p    # an address argument of the core's calls
+
     def __init__(self, robot: Robot, library: str | Path | None = None):
         self.robot = robot
         self._params = to_st_params(robot)
@@ -323,7 +325,7 @@ class TreeDynamics:
         self._wext[:] = 0.0 if wrench_ext is None else wrench_ext
         if method not in METHOD_CODES:
             raise ValueError(f"method {method!r}: not one of {', '.join(METHOD_CODES)}")
-        A = ctypes.c_void_p
+        A = self._A
         rc = self._lib.st_forward_dynamics_method(
             self._m, self._d, self._b, A(self._q.ctypes.data), A(self._qd.ctypes.data), A(self._u.ctypes.data),
             A(self._wext.ctypes.data), A(self._hw.ctypes.data), A(self._acc.ctypes.data),
@@ -387,7 +389,7 @@ class TreeDynamics:
             (P, L).
         """
         self._stage(r, R, v, w, q, qd, h_wheels)
-        A = ctypes.c_void_p
+        A = self._A
         self._lib.st_momentum(self._m, self._d, self._b, A(self._q.ctypes.data), A(self._qd.ctypes.data),
                               A(self._hw.ctypes.data), A(self._P3.ctypes.data), A(self._p3.ctypes.data))
         return self._P3.copy(), self._p3.copy()
@@ -439,7 +441,7 @@ class TreeDynamics:
             (3,).
         """
         self._stage(r, R, q=q)
-        A = ctypes.c_void_p
+        A = self._A
         self._lib.st_center_of_mass(self._m, self._d, self._b, A(self._q.ctypes.data), A(self._p3.ctypes.data))
         return self._p3.copy()
 
@@ -469,8 +471,6 @@ class TreeDynamics:
         self._lib.st_frame_pose(self._m, self._d, self._b, self._A(self._q.ctypes.data), self._frame(r, R, q, name),
                                 self._A(self._p3.ctypes.data), self._A(self._R9.ctypes.data))
         return Pose(self._R9.reshape(3, 3).copy(), self._p3.copy())
-
-    _A = ctypes.c_void_p
 
     def _index(self, name: str) -> int:
         """The core's index of a link or named frame (KeyError naming it when the robot has none)."""
