@@ -349,10 +349,13 @@ static void tc_wheels(const tc_model *m, const double rhs[3], const double *whee
 {
     const int nw = m->act.n_wheel;
     double G[9] = {0};
-    for (int k = 0; k < nw; ++k)
-        for (int i = 0; i < 3 && tc_wheel_works(wheel_ok, k); ++i)   /* a failed wheel's axis stays out */
+    for (int k = 0; k < nw; ++k) {
+        if (!tc_wheel_works(wheel_ok, k))
+            continue;   /* a failed wheel's axis stays out */
+        for (int i = 0; i < 3; ++i)
             for (int j = 0; j < 3; ++j)
                 G[3 * i + j] += m->act.wheel_axis[k][i] * m->act.wheel_axis[k][j];
+    }
     double d[3], Q[9], y[3] = {0, 0, 0};
     sp_sym_eigen(G, d, Q);
     const double dmax = fmax(fabs(d[0]), fmax(fabs(d[1]), fabs(d[2])));
