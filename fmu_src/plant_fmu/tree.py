@@ -310,22 +310,20 @@ def core_defines(robot) -> list[str]:
 
 
 @_robot_doc
-def robot_c_lines(robot, frame_vrs: list[tuple[int, int]]) -> list[str]:
-    """The C lines of the robot compiled into its plant FMU: its ``st_params`` (the binding's,
-    :func:`satfmu.plant.ctree.to_st_params`, written as C), the named frames' outputs and the torque joints'
-    limits.
+def st_params_lines(robot) -> list[str]:
+    """The robot's ``st_params`` (the binding's, :func:`satfmu.plant.ctree.to_st_params`) written as C: the
+    constant ``ROBOT_PARAMS`` its plant and controller FMUs compile in.
 
     Returns
     -------
     list of str
-        The lines (for ``variables.h``), the torque joints' limits (``TORQUE_LIMITS_INIT``) last.
+        The lines, a comment first.
     """
     from satfmu.plant.ctree import to_st_params
 
     p = to_st_params(robot)
     n_j, n_f = len(robot.joints), len(robot.frames)
-    lines = ['#include "sattree.h" /* sized by the unity file\'s preamble (core_defines) */', "#define PLANT_CORE_SATTREE 1",
-             "", f"/* robot {fg.c_string(robot.name)[1:-1]} (plant/robot.py; joint: parent, type, mode, mimic source,",
+    lines = [f"/* robot {fg.c_string(robot.name)[1:-1]} (plant/robot.py; joint: parent, type, mode, mimic source,",
              " * multiplier, offset, origin R, p, axis, child body) */", "static const st_params ROBOT_PARAMS = {",
              f"    .n_joints = {n_j}, .n_frames = {n_f}, .base = {_c_value(p.base)},"]
     if n_j:
@@ -334,10 +332,26 @@ def robot_c_lines(robot, frame_vrs: list[tuple[int, int]]) -> list[str]:
     if n_f:
         lines += ["    .frame = {", *(f"        {_c_value(p.frame[f])}, /* {fg.c_string(fr.name)[1:-1]} */"
                                      for f, fr in enumerate(robot.frames)), "    },"]
+    return lines + ["};"]
+
+
+@_robot_doc
+def robot_c_lines(robot, frame_vrs: list[tuple[int, int]]) -> list[str]:
+    """The C lines of the robot compiled into its plant FMU: its ``st_params`` (:func:`st_params_lines`), the
+    named frames' outputs and the torque joints' limits.
+
+    Returns
+    -------
+    list of str
+        The lines (for ``variables.h``), the torque joints' limits (``TORQUE_LIMITS_INIT``) last.
+    """
+    n_j, n_f = len(robot.joints), len(robot.frames)
+    lines = ['#include "sattree.h" /* sized by the unity file\'s preamble (core_defines) */', "#define PLANT_CORE_SATTREE 1",
+             "", *st_params_lines(robot)]
     rows = ", ".join(f"{{{n_j + 1 + f}, {r}, {e}}}" for f, (r, e) in enumerate(frame_vrs)) or "{0}"
     torque = [c for c, k in enumerate(robot.independent) if robot.joints[k].mode == "torque"]
     limits = ", ".join(f"{{{c}, VR_J{c}_TAU_MAX, VR_J{c}_TAU_APPLIED}}" for c in torque) or "{0}"
-    return lines + ["};", "", "/* the named frames' outputs: core frame index, vr of <frame>.r, of <frame>.euler */",
+    return lines + ["", "/* the named frames' outputs: core frame index, vr of <frame>.r, of <frame>.euler */",
                     f"#define N_FRAME_OUTPUTS {n_f}", f"static const int FRAME_OUTPUTS[{max(n_f, 1)}][3] = {{{rows}}};",
                     "", "/* the torque joints' limits: coordinate, vr of <joint>.tau_max, of <joint>.tau_applied (a",
                     " * macro: the VR_ defines follow; core_sattree.h makes the table) */",

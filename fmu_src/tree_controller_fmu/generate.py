@@ -1,7 +1,7 @@
 """The variable table, modelDescription.xml and C header ``variables.h`` of the tree controller FMU of a robot.
 
 The FMU is the FF+PD base controller of ``fmu_src/core/treectl.h`` with the robot (its ``st_params``,
-written as the plant FMU writes it, :func:`satfmu.fmu_src.plant_fmu.tree.robot_c_lines`), its actuators
+written as the plant FMU writes it, :func:`satfmu.fmu_src.plant_fmu.tree.st_params_lines`), its actuators
 and the joint trajectory compiled in as constants; the gains, the limiter and the desired base pose are
 parameters. Its names are the plant FMU's (:func:`satfmu.fmu_src.plant_fmu.tree.element_names`), so the pair
 connects name to name:
@@ -28,7 +28,7 @@ from ...docstrings import parameters_from
 from ...errors import BuildError
 from .. import fmu_generate as fg
 from ..controller_c_fmu.generate import struct_fields
-from ..plant_fmu.tree import element_names, fmi_name, robot_c_lines
+from ..plant_fmu.tree import element_names, fmi_name, st_params_lines
 from ..units import unit_exponents
 
 GENERATOR = "satfmu.fmu_src.tree_controller_fmu.generate"
@@ -151,9 +151,7 @@ def _constants(robot, actuators, trajectory, settings, rows, salt: bytes) -> tup
     instantiation token of them, the variables and the sources."""
     structs = struct_types(*capacities(robot, actuators, trajectory))
     _, act, tr, _ = fill_structs(robot, actuators, trajectory, settings, structs)
-    robot_lines = robot_c_lines(robot, [])
-    robot_lines = robot_lines[robot_lines.index("static const st_params ROBOT_PARAMS = {") - 2:]
-    robot_lines = robot_lines[:robot_lines.index("};") + 1]
+    robot_lines = st_params_lines(robot)
     token = fg.instantiation_token(salt, [model_name(robot), *map(repr, rows), *robot_lines,
                                           repr(struct_fields(act)), repr(struct_fields(tr))])
     return robot_lines, act, tr, token
