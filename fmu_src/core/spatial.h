@@ -228,7 +228,7 @@ static inline void sp_sym_eigen(const double A[9], double d[3], double Q[9])
     }
     for (int sweep = 0; sweep < 32; ++sweep) {
         const double off = fabs(a[1]) + fabs(a[2]) + fabs(a[5]);
-        if (off == 0.0 || off < 1e-300)
+        if (off < 1e-300)
             break;
         for (int p = 0; p < 2; ++p)
             for (int q = p + 1; q < 3; ++q) {
