@@ -137,13 +137,14 @@ def _build_urdf(args: argparse.Namespace, default_build_dir) -> int:
     results = build_tree(robot, actuators, out, force=args.force)
     if trajectory is not None:
         from satfmu.fmu_src.tree_controller_fmu.build import build_tree_controller
+        from satfmu.fmu_src.tree_controller_fmu.generate import stop_time
 
         from satfmu.fmu_src.plant_fmu.tree import fmi_name
         from satfmu.ssp.tree_package import build_tree_ssp
 
         results += build_tree_controller(robot, actuators, trajectory, out, force=args.force)
         # the pair as an SSP package, which `satfmu run --ssp` runs
-        results.append(build_tree_ssp(fmi_name(robot.name), out, max(trajectory.end_time + 1.0, 1.0)))
+        results.append(build_tree_ssp(fmi_name(robot.name), out, stop_time(trajectory)))
     for path, rebuilt in results:
         print(f"{'built     ' if rebuilt else 'up to date'}  {path}")
     return 0

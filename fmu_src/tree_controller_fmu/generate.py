@@ -247,6 +247,23 @@ def preamble(robot, actuators, trajectory) -> list[str]:
             f"#define TC_MAX_KNOTS {knots}", f"#define TC_MAX_THR {thr}", f"#define TC_MAX_WHEEL {wheel}"]
 
 
+def stop_time(trajectory) -> float:
+    """The default experiment's stop time of a robot's controller FMUs and package: a second past the joint
+    trajectory's end, at least 1 s.
+
+    Parameters
+    ----------
+    trajectory : Trajectory
+        The joint command.
+
+    Returns
+    -------
+    float
+        The stop time (s).
+    """
+    return max(trajectory.end_time + 1.0, 1.0)
+
+
 def _model(robot, trajectory, rows, token: str) -> fg.Model:
     desc = (f"FF+PD base-stabilisation controller of the free-floating tree robot {robot.name} "
             "(docs/reference-model.md §8 with the robot's own model; fmu_src/core/treectl.h): the joint "
@@ -256,7 +273,7 @@ def _model(robot, trajectory, rows, token: str) -> fg.Model:
             "doStep(t, h) computes the outputs from the inputs at t and holds them over the step.")
     units = {name: (base, {}) for name, base in unit_exponents(v.unit for v in rows).items()}
     return fg.Model(model_name(robot), model_name(robot), desc, token, GENERATOR, units,
-                    stop_time=max(trajectory.end_time + 1.0, 1.0), step_size=0.01, model_exchange=False)
+                    stop_time=stop_time(trajectory), step_size=0.01, model_exchange=False)
 
 
 @_doc
