@@ -188,10 +188,7 @@ TREECTL_API int tc_init(tc_model *model, const st_params *robot, const tc_actuat
     if (traj->kind == TC_TABLE)
         for (int c = 0; c < nq; ++c)
             tc_spline_init(model, c);
-    /* the locked base (link 0) and the paper's gain rule (docs/reference-model.md §8.2) */
-    model->base_mass = robot->base.mass;
-    memcpy(model->base_com, robot->base.com, sizeof model->base_com);
-    memcpy(model->base_inertia, robot->base.inertia, sizeof model->base_inertia);
+    /* the paper's gain rule on the locked base (link 0) (docs/reference-model.md §8.2) */
     for (int i = 0; i < 3; ++i) {
         model->gain_e[i][i] = robot->base.mass * settings->kp_bar_p;
         model->gain_de[i][i] = robot->base.mass * settings->kd_bar_p;
@@ -214,31 +211,8 @@ TREECTL_API int tc_init(tc_model *model, const st_params *robot, const tc_actuat
 TREECTL_API void tc_feedforward(const tc_model *model, tc_data *data, const st_base *base, const double *q,
                                 const double *qd, const double *qdd, double ff[6])
 {
-    /* The core gives the joints' wrench W(acc) at the base acceleration its dynamics compute; it is affine in
-     * acc, W(acc) = W(0) - (H - H_b) acc with H the locked inertia of the whole robot about the base origin and
-     * H_b the base body's, so W(0) = W(acc) + H acc - H_b acc. */
-    double acc[6], qdd_out[TC_MAX_Q > 0 ? TC_MAX_Q : 1];
-    st_forward_dynamics(&model->tree, &data->dyn, base, q, qd, qdd, NULL, NULL, acc, qdd_out);
-    const double *W = st_data_reaction(&data->dyn), *H = st_data_H(&data->dyn);
-    double c[3], Ib[9], t[3], u[3], Ja[3];
-    sp_matvec(base->R, model->base_com, c);
-    sp_congruence(base->R, model->base_inertia, Ib);   /* R I R^T: the base inertia about its CoM, inertial */
-    sp_parallel_axis(Ib, model->base_mass, c);         /* about the base origin */
-    const double mb = model->base_mass;
-    sp_cross(acc + 3, c, t);                           /* alpha x c */
-    double Fb[3], Tb[3];
-    for (int i = 0; i < 3; ++i)
-        Fb[i] = mb * (acc[i] + t[i]);
-    sp_cross(c, acc, u);
-    sp_symvec(Ib, acc + 3, Ja);
-    for (int i = 0; i < 3; ++i)
-        Tb[i] = mb * u[i] + Ja[i];
-    for (int i = 0; i < 6; ++i) {
-        double s = W[i];
-        for (int j = 0; j < 6; ++j)
-            s += H[6 * i + j] * acc[j];
-        ff[i] = s - (i < 3 ? Fb[i] : Tb[i - 3]);
-    }
+    /* the joints' wrench on the base at zero base acceleration, on the robot with every joint prescribed */
+    st_reaction_wrench(&model->tree, &data->dyn, base, NULL, q, qd, qdd, ff);
 }
 
 /* ======================================================================

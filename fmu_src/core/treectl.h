@@ -124,7 +124,6 @@ typedef struct {
     st_model tree;                         /* the robot with every joint prescribed */
     int32_t n_q;
     int32_t torque[TC_MAX_Q];              /* coordinate is torque-driven (in the robot as given) */
-    double base_mass, base_com[3], base_inertia[9];   /* link 0: the locked base */
     double gain_e[6][6], gain_de[6][6];
     double ff_limit[6];
     double pose_des[6];
