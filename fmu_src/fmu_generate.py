@@ -19,6 +19,7 @@ import math
 import uuid
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 #: the log categories of the generic FMI layer (fmi/instance.c, setDebugLogging)
@@ -176,6 +177,26 @@ def effective_initial(causality: str, initial: str | None) -> str | None:
     if causality in ("input", "independent"):
         return None
     return "calculated"
+
+
+def source_salt(paths: Iterable[Path]) -> bytes:
+    """The salt of :func:`instantiation_token` for an FMU built from C files: their contents' hash, so that a
+    new core or model file is a new FMU.
+
+    Parameters
+    ----------
+    paths : iterable of Path
+        The C sources and headers, in a fixed order.
+
+    Returns
+    -------
+    bytes
+        The SHA-256 digest of their bytes, one after the other.
+    """
+    h = hashlib.sha256()
+    for path in paths:
+        h.update(Path(path).read_bytes())
+    return h.digest()
 
 
 def instantiation_token(salt: bytes, parts: Iterable[str]) -> str:

@@ -11,12 +11,12 @@ the general tree core ``sattree``: the CombinedSystem plant builds its tree from
 """
 from __future__ import annotations
 
-import hashlib
 from functools import partial
 from pathlib import Path
 
 from ...plant.cdynamics import NA, NB_SEG, NB_UJ
 from ...plant.ctree import REFERENCE_HEADERS, REFERENCE_SOURCES, TREE_HEADERS, TREE_SOURCES
+from .. import fmu_generate as fg
 from ..fmu_build import FMI_LAYER_HEADERS, FMI_LAYER_SOURCES, CSources, build_c_fmu, fmi_front_end
 from . import generate
 from .variables import MODEL_NAME
@@ -67,10 +67,7 @@ def source_salt(params=None) -> bytes:
         The SHA-256 digest of its core's, the FMI layer's and the model file's sources.
     """
     sources, headers, _ = _core_files(getattr(params, "robot", None))
-    h = hashlib.sha256()
-    for path in [*sources, *headers]:
-        h.update(path.read_bytes())
-    return h.digest()
+    return fg.source_salt([*sources, *headers])
 
 
 def plant_sources(params, fmi_version: int, salt: bytes) -> CSources:

@@ -6,10 +6,10 @@ builds them beside the robot's plant FMUs (docs/urdf-plant.md).
 """
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 from ...controller.tree_controller import TREECTL_HEADERS, TREECTL_SOURCES, default_settings
+from .. import fmu_generate as fg
 from ..fmu_build import (FMI_LAYER_HEADERS, FMI_LAYER_SOURCES, MODEL_VALUES_HEADER, CSources, build_c_fmu,
                          fmi_front_end)
 from . import generate
@@ -28,10 +28,7 @@ def source_salt() -> bytes:
     bytes
         The SHA-256 digest.
     """
-    h = hashlib.sha256()
-    for path in (*SHARED_SOURCES, *HEADERS):
-        h.update(path.read_bytes())
-    return h.digest()
+    return fg.source_salt([*SHARED_SOURCES, *HEADERS])
 
 
 def build_tree_controller(robot, actuators, trajectory, out: str | Path, settings=None,
