@@ -10,12 +10,12 @@ plant: libc and libm only, the sources inside (FMI 2 ``<SourceFiles>``, FMI 3
 """
 from __future__ import annotations
 
-import hashlib
 from concurrent.futures import ThreadPoolExecutor
 from functools import partial
 from pathlib import Path
 
 from ...plant.cdynamics import CORE_HEADERS, CORE_SOURCES
+from .. import fmu_generate as fg
 from ..fmu_build import (FMI_LAYER_HEADERS, FMI_LAYER_SOURCES, MODEL_VALUES_HEADER, CSources, build_c_fmu,
                          fmi_front_end)
 from . import generate
@@ -32,10 +32,7 @@ HEADERS = [*CORE_HEADERS, *FMI_LAYER_HEADERS, MODEL_VALUES_HEADER, FMU_SRC / "co
 
 def source_salt() -> bytes:
     """Hash of the shared C sources: part of the instantiation token (a new core is a new FMU)."""
-    h = hashlib.sha256()
-    for path in (*SHARED_SOURCES, *HEADERS):
-        h.update(path.read_bytes())
-    return h.digest()
+    return fg.source_salt([*SHARED_SOURCES, *HEADERS])
 
 
 def build_controller_c_fmu(output: str | Path, fmi_version: int, params=None,
