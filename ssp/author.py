@@ -23,6 +23,10 @@ Written for the weakest importer (libcosim, fmpy.ssp, OMSimulator), see architec
   (OSP annotation, placed last), the FMUs under ``resources/``; Integer rather than Enumeration.
 
 Every file is checked against the SSP 1.0 schemas before the package is written.
+
+It is one module because the pieces that write a package (the .ssv and .ssd writers, the wiring of
+two FMUs by name, the schema check, the deterministic archive written only when it changed) serve
+both this study's package and a URDF robot's pair package (:mod:`satfmu.ssp.tree_package`).
 """
 from __future__ import annotations
 
@@ -394,6 +398,27 @@ def build_ssp(build_dir: str | Path | None = None, fmu_dir: str | Path | None = 
         files[f"resources/{PLANT_FMUS[fmi]}"] = plant.path.read_bytes()
         files[f"resources/{CONTROLLER_FMUS[impl, fmi]}"] = controller.path.read_bytes()
 
+    return write_package(files, out, force)
+
+
+def write_package(files: dict[str, bytes], out: Path, force: bool = False) -> tuple[Path, bool]:
+    """Write an SSP archive of ``files`` (deterministic, :func:`_archive`) to ``out`` unless the file there
+    already holds the same bytes; through a temporary file, so that a reader never sees half an archive.
+
+    Parameters
+    ----------
+    files : dict
+        Archive member name -> contents.
+    out : Path
+        The .ssp file.
+    force : bool
+        Write even when ``out`` holds the same bytes.
+
+    Returns
+    -------
+    tuple
+        ``(out, written)``.
+    """
     data = _archive(files)
     if not force and out.is_file() and out.read_bytes() == data:
         return out, False

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .author import (_archive, _bytes, _pair_ssd, _read, _ssv, _wiring, AuthoringError,
-                     fmu_parameter_values)
+from .author import (_bytes, _pair_ssd, _read, _ssv, _wiring, AuthoringError, fmu_parameter_values,
+                     write_package)
 from .cases import Case
 
 #: the laws of a tree controller's package: case method -> the controller's ``method`` value
@@ -76,10 +76,4 @@ def build_tree_ssp(robot_name: str, fmu_dir: str | Path, stop_time: float, step:
                 files["SystemStructure.ssd"] = ssd
         for name in (plant_file, controller_file):
             files[f"resources/{name}"] = (fmu_dir / name).read_bytes()
-    data = _archive(files)
-    if out.is_file() and out.read_bytes() == data:
-        return out, False
-    tmp = out.with_suffix(".ssp.tmp")
-    tmp.write_bytes(data)
-    tmp.replace(out)
-    return out, True
+    return write_package(files, out)
