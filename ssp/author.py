@@ -76,7 +76,24 @@ class _FmuInfo:
         return [v for v in self.md.modelVariables if v.causality == causality]
 
 
-def _read(path: Path) -> _FmuInfo:
+def read_fmu(path: Path) -> _FmuInfo:
+    """An FMU's model description, for writing a package around it.
+
+    Parameters
+    ----------
+    path : Path
+        The FMU file.
+
+    Returns
+    -------
+    _FmuInfo
+        Its path and fmpy model description.
+
+    Raises
+    ------
+    AuthoringError
+        If the file is missing or the FMU has no Co-Simulation interface.
+    """
     from fmpy import read_model_description
 
     if not path.is_file():
@@ -144,7 +161,21 @@ def fmu_parameter_values(info: _FmuInfo) -> dict[str, tuple[str, object]]:
     return out
 
 
-def _ssv(values: dict[str, tuple[str, object]], description: str) -> etree._Element:
+def parameter_set_xml(values: dict[str, tuple[str, object]], description: str) -> etree._Element:
+    """An .ssv parameter set (named :data:`PARAMETER_SET`) of typed values.
+
+    Parameters
+    ----------
+    values : dict
+        Parameter name -> (SSP type "Real", "Integer", "Boolean" or "String", value).
+    description : str
+        The set's description.
+
+    Returns
+    -------
+    lxml.etree._Element
+        The ParameterSet element.
+    """
     root = etree.Element(f"{{{NS['ssv']}}}ParameterSet", {"version": "1.0", "name": PARAMETER_SET,
                                                           "description": description,
                                                           "generationTool": "satfmu"},
@@ -175,7 +206,25 @@ class _Wiring:
     unconnected_plant_inputs: list[str]
 
 
-def _wiring(plant: _FmuInfo, controller: _FmuInfo) -> _Wiring:
+def wire_by_name(plant: _FmuInfo, controller: _FmuInfo) -> _Wiring:
+    """Connect a controller and a plant by variable name, checking types.
+
+    Parameters
+    ----------
+    plant, controller : _FmuInfo
+        The two FMUs (:func:`read_fmu`).
+
+    Returns
+    -------
+    _Wiring
+        The connections each way and the plant inputs left unconnected.
+
+    Raises
+    ------
+    AuthoringError
+        When a controller input has no plant output of its name, a connection's types differ, or nothing
+        connects.
+    """
     p_in = {v.name: v for v in plant.variables("input")}
     p_out = {v.name: v for v in plant.variables("output")}
     c_in = {v.name: v for v in controller.variables("input")}
@@ -227,7 +276,7 @@ def _component(elements, name: str, fmu: str, info: _FmuInfo, inputs: list[str],
 
 def _ssd(case: Case, fmi: int, impl: str, plant: _FmuInfo, controller: _FmuInfo, wiring: _Wiring,
          plant_ssv: str, stop_time: float, step: float) -> etree._Element:
-    return _pair_ssd(
+    return pair_ssd(
         "Transposition_" + case.variant(fmi, impl).removesuffix(".ssd"),
         f"Transposition of a captured target satellite by a dual-arm space robot; base controller {case.label} "
         f"({controller.path.name}); FMI {fmi}.0 FMUs", "Transposition",
@@ -237,10 +286,29 @@ def _ssd(case: Case, fmi: int, impl: str, plant: _FmuInfo, controller: _FmuInfo,
         wiring, stop_time, step)
 
 
-def _pair_ssd(name: str, description: str, system_name: str, system_description: str, controller: tuple,
+def pair_ssd(name: str, description: str, system_name: str, system_description: str, controller: tuple,
               plant: tuple, wiring: _Wiring, stop_time: float, step: float) -> etree._Element:
-    """The .ssd of a controller and a plant connected by name; each of ``controller`` and ``plant`` is
-    (its FMU's file name under resources/, its _FmuInfo, its parameter set's file name under resources/)."""
+    """The .ssd of a controller and a plant connected by name.
+
+    Parameters
+    ----------
+    name, description : str
+        The document's name and description.
+    system_name, system_description : str
+        The system's.
+    controller, plant : tuple
+        Each (its FMU's file name under resources/, its :func:`read_fmu` info, its parameter set's file
+        name under resources/).
+    wiring : _Wiring
+        :func:`wire_by_name`'s connections.
+    stop_time, step : float
+        The default experiment's stop time and the fixed master step (s).
+
+    Returns
+    -------
+    lxml.etree._Element
+        The SystemStructureDescription.
+    """
     root = etree.Element(f"{{{NS['ssd']}}}SystemStructureDescription",
                          {"version": "1.0", "name": name, "description": description, "generationTool": "satfmu"},
                          nsmap={"ssd": NS["ssd"], "ssc": NS["ssc"], "ssv": NS["ssv"], "osp": OSP_NS})
@@ -282,7 +350,26 @@ def _pair_ssd(name: str, description: str, system_name: str, system_description:
 # the package
 # --------------------------------------------------------------------------
 
-def _bytes(root: etree._Element, label: str) -> bytes:
+def checked_xml(root: etree._Element, label: str) -> bytes:
+    """A generated SSP file's bytes, after checking it against the SSP 1.0 schemas.
+
+    Parameters
+    ----------
+    root : lxml.etree._Element
+        The document.
+    label : str
+        Its name, for the schema messages.
+
+    Returns
+    -------
+    bytes
+        The UTF-8 XML with its declaration.
+
+    Raises
+    ------
+    AuthoringError
+        If the document breaks the schema (an internal error: the writers make valid files).
+    """
     problems = validate_tree(root, label)
     if problems:
         raise AuthoringError("the generated file violates the SSP 1.0 schema:\n  " + "\n  ".join(problems))  # internal
@@ -329,7 +416,7 @@ def build_ssp(build_dir: str | Path | None = None, fmu_dir: str | Path | None = 
     stop_time, step = params.mission.tf, params.controller.control_period
 
     def read(path: Path, fmi: int) -> _FmuInfo:
-        info = _read(path)
+        info = read_fmu(path)
         if info.fmi != fmi:
             raise AuthoringError(f"{path}: expected an FMI {fmi} FMU, it is FMI {info.md.fmiVersion}")
         return info
@@ -351,14 +438,14 @@ def build_ssp(build_dir: str | Path | None = None, fmu_dir: str | Path | None = 
     controller_set = None          # (FMU name, its parameter values): every controller FMU must agree
     for (impl, fmi), controller in pairs.items():
         plant = plants[fmi]
-        wiring = _wiring(plant, controller)
+        wiring = wire_by_name(plant, controller)
         plant_values = fmu_parameter_values(plant)
         key = tuple(sorted(plant_values.items()))
         if key not in plant_sets:
             name = "plant_nominal" + ("" if not plant_sets else f"_fmi{fmi}")
             plant_sets[key] = name + ".ssv"
-            files[f"resources/{name}.ssv"] = _bytes(
-                _ssv(plant_values, "the reference parameter set (plant/reference_model.json)"), name)
+            files[f"resources/{name}.ssv"] = checked_xml(
+                parameter_set_xml(plant_values, "the reference parameter set (plant/reference_model.json)"), name)
         nominal_ssv = plant_sets[key]
         nominal_controller = fmu_parameter_values(controller)
         if controller_set is None:
@@ -374,7 +461,7 @@ def build_ssp(build_dir: str | Path | None = None, fmu_dir: str | Path | None = 
                         raise AuthoringError(f"{controller_set[0]}: no parameter {pname!r} to select the case "
                                              f"{case.name}")
                     values[pname] = (kind, value)
-                files[ssv_name] = _bytes(_ssv(values,
+                files[ssv_name] = checked_xml(parameter_set_xml(values,
                                               f"controller of case {case.name}: {case.label}"), ssv_name)
             plant_ssv = nominal_ssv
             if case.plant_values():     # the case's plant set: the nominal values with its changes
@@ -387,11 +474,11 @@ def build_ssp(build_dir: str | Path | None = None, fmu_dir: str | Path | None = 
                             raise AuthoringError(f"{plant.path.name}: no parameter {pname!r} to make the case "
                                                  f"{case.name}")
                         values[pname] = (kind, value)
-                    files[f"resources/{plant_ssv}"] = _bytes(
-                        _ssv(values, f"plant of case {case.name}: {case.label}"),
+                    files[f"resources/{plant_ssv}"] = checked_xml(
+                        parameter_set_xml(values, f"plant of case {case.name}: {case.label}"),
                         plant_ssv)
             variant = case.variant(fmi, impl)
-            ssd = _bytes(_ssd(case, fmi, impl, plant, controller, wiring, plant_ssv, stop_time, step), variant)
+            ssd = checked_xml(_ssd(case, fmi, impl, plant, controller, wiring, plant_ssv, stop_time, step), variant)
             files[variant] = ssd
             if fmi == 2 and impl == DEFAULT_CONTROLLER and case == NOMINAL:
                 files["SystemStructure.ssd"] = ssd

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .author import (_bytes, _pair_ssd, _read, _ssv, _wiring, AuthoringError, fmu_parameter_values,
-                     write_package)
+from .author import (AuthoringError, checked_xml, fmu_parameter_values, pair_ssd, parameter_set_xml, read_fmu,
+                     wire_by_name, write_package)
 from .cases import Case
 
 #: the laws of a tree controller's package: case method -> the controller's ``method`` value
@@ -52,20 +52,20 @@ def build_tree_ssp(robot_name: str, fmu_dir: str | Path, stop_time: float, step:
     files: dict[str, bytes] = {}
     for fmi, suffix in ((2, ""), (3, "_fmi3")):
         plant_file, controller_file = f"{robot_name}{suffix}.fmu", f"{robot_name}_controller{suffix}.fmu"
-        plant, controller = _read(fmu_dir / plant_file), _read(fmu_dir / controller_file)
-        wiring = _wiring(plant, controller)
+        plant, controller = read_fmu(fmu_dir / plant_file), read_fmu(fmu_dir / controller_file)
+        wiring = wire_by_name(plant, controller)
         plant_ssv = f"plant_nominal{suffix}.ssv"
-        files[f"resources/{plant_ssv}"] = _bytes(_ssv(fmu_parameter_values(plant), f"plant of {robot_name}"),
-                                                 plant_ssv)
+        files[f"resources/{plant_ssv}"] = checked_xml(
+            parameter_set_xml(fmu_parameter_values(plant), f"plant of {robot_name}"), plant_ssv)
         values = fmu_parameter_values(controller)
         if "method" not in values:
             raise AuthoringError(f"{controller_file}: no parameter 'method' to select the control law")
         for method, code in METHODS.items():
             case = Case(method)
             ssv = f"controller_{method}{suffix}.ssv"
-            files[f"resources/{ssv}"] = _bytes(_ssv({**values, "method": ("Integer", code)},
+            files[f"resources/{ssv}"] = checked_xml(parameter_set_xml({**values, "method": ("Integer", code)},
                                                     f"controller of {robot_name}: {case.label}"), ssv)
-            ssd = _bytes(_pair_ssd(
+            ssd = checked_xml(pair_ssd(
                 f"{robot_name}_{case.variant(fmi).removesuffix('.ssd')}",
                 f"Free-floating robot {robot_name}: base controller {case.label} ({controller_file}); FMI {fmi}.0 FMUs",
                 robot_name, f"{controller_file} (FF+PD / PD base stabilisation, joint trajectory) coupled to "
