@@ -114,7 +114,27 @@ def _array(value: Any, path: str, shape: tuple[int, ...]) -> np.ndarray:
     return arr
 
 
-def _check_inertia(value: Any, path: str) -> np.ndarray:
+def check_inertia(value: Any, path: str) -> np.ndarray:
+    """A physical inertia tensor, or a ParameterError naming it.
+
+    Parameters
+    ----------
+    value : array_like
+        The 3x3 tensor (kg m^2).
+    path : str
+        What it is, for the message (``arm_a.links[3].inertia``, ``link 'bus' <inertial>``).
+
+    Returns
+    -------
+    numpy.ndarray
+        The tensor, as floats.
+
+    Raises
+    ------
+    ParameterError
+        Unless it is symmetric, non-zero, positive definite, its principal moments in range and obeying
+        the triangle inequality.
+    """
     inertia = _array(value, path, (3, 3))
     scale = float(np.max(np.abs(inertia)))
     if scale == 0.0 or np.max(np.abs(inertia - inertia.T)) > INERTIA_RTOL * scale:
@@ -190,7 +210,7 @@ def _convert(kind: str, value: Any, path: str) -> Any:
         unit.setflags(write=False)
         return unit
     if kind == "inertia":
-        return _check_inertia(value, path)
+        return check_inertia(value, path)
     if kind == "text":
         if not isinstance(value, str):
             raise ParameterError(f"{path}: expected text, got {value!r}")

@@ -30,7 +30,7 @@ import numpy as np
 
 from .kinematics import Pose, dh_transform
 from .model import N_ARM_A, build_model, move_body
-from .parameters import ParameterError, Parameters, _check_inertia
+from .parameters import ParameterError, Parameters, check_inertia
 from .rotations import quat_to_matrix, rot_z
 
 #: the joint types of the core (URDF's "continuous" is a revolute joint without limits)
@@ -243,7 +243,7 @@ def validate(robot: Robot) -> Robot:
         if not np.all(np.isfinite(link.com)):
             raise RobotError(f"link {link.name!r}: CoM must be finite, got {np.asarray(link.com).tolist()}")
         try:
-            _check_inertia(np.asarray(link.inertia, dtype=float).tolist(), f"link {link.name!r}")
+            check_inertia(np.asarray(link.inertia, dtype=float).tolist(), f"link {link.name!r}")
         except ParameterError as exc:
             raise RobotError(str(exc)) from None
     for k, joint in enumerate(robot.joints):

@@ -49,7 +49,7 @@ from lxml import etree
 from satfmu.errors import OutputError
 
 from .model import merge_bodies, move_body
-from .parameters import Body, ParameterError, _check_inertia, read_text_file
+from .parameters import Body, ParameterError, check_inertia, read_text_file
 from .robot import JOINT_MODES, JOINT_TYPES, Frame, Joint, Link, Mimic, Robot, RobotError, validate
 from .rotations import matrix_to_rpy
 
@@ -158,7 +158,7 @@ def _inertial_body(link, path: Path) -> Body | None:
             raise UrdfError(f"{path}: {where}: mass 0 with a non-zero inertia is not a physical body")
         return None
     try:
-        _check_inertia(inertia.tolist(), f"{path}: {where}")
+        check_inertia(inertia.tolist(), f"{path}: {where}")
     except ParameterError as exc:
         raise UrdfError(str(exc)) from None
     origin = np.eye(4) if inertial.origin is None else np.asarray(inertial.origin, dtype=float)
